@@ -1,0 +1,122 @@
+"""Command line: ``mobman reproduce``, ``mobman run``, ``mobman scenario``.
+
+Bad input exits with status 2 and one line on stderr naming the field; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from mobman.errors import MissingExtraError, MobmanInputError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (argparse's convention)
+        sys.stderr.write(f"mobman: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _positive_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number of seconds > 0, got {text!r}") from None
+        if not v > 0 or v != v or v == float("inf"):
+            raise argparse.ArgumentTypeError(f"{name} must be a number of seconds > 0, got {text!r}")
+        return v
+
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from mobman.plants import PLANTS
+
+    p = _Parser(prog="mobman", description="Simulate and control nonholonomic mobile manipulators (Peng, Yu & Wang 2014).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    r = sub.add_parser("reproduce", help="reproduce the paper's Figs. 2-5 with metrics.csv and report.md")
+    r.add_argument("--out", type=Path, default=Path("reproduction"), help="output folder (default: ./reproduction)")
+    r.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s (default: the scenario's 20 s)")
+    r.add_argument("--plant", choices=PLANTS, default="paper", help="plant model (default: paper)")
+    r.add_argument("--jobs", type=int, default=None, help="parallel processes (default: one per core)")
+    r.add_argument("--no-timeseries", action="store_true", help="skip the per-run time-series CSV files")
+    r.add_argument("--quiet", action="store_true", help="no progress display")
+
+    u = sub.add_parser("run", help="run every controller and variant of a scenario TOML file")
+    u.add_argument("scenario", type=Path, help="scenario file (TOML); `mobman scenario` prints the paper's")
+    u.add_argument("--out", type=Path, required=True, help="output folder")
+    u.add_argument("--variant", action="append", default=None, help="variant(s) to run (default: all)")
+    u.add_argument("--plant", choices=PLANTS, default=None, help="override the scenario's plant model")
+    u.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
+    u.add_argument("--jobs", type=int, default=None, help="parallel processes")
+    u.add_argument("--quiet", action="store_true", help="no progress display")
+
+    s = sub.add_parser("scenario", help="print the packaged paper scenario (a starting point for your own)")
+    s.add_argument("--check", type=Path, default=None, help="validate this scenario file instead and exit")
+    return p
+
+
+def _run(args) -> int:
+    from mobman.metrics import summary_metrics  # noqa: F401
+    from mobman.reporting import figures
+    from mobman.reproduce import _run_with_progress, metrics_table
+    from mobman.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    variants = args.variant or scenario.variants
+    for v in variants:
+        scenario.variant(v)
+    runs = [(c, v) for c in scenario.model.controller.names for v in variants]
+    plant = args.plant or scenario.model.plant.model
+    results = _run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs, show=not args.quiet)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    df = metrics_table(results)
+    df.to_csv(out / "metrics.csv", index=False)
+    for (c, v), res in results.items():
+        res.to_csv(out / f"timeseries_{c}_{v}.csv")
+        figures.controller_figure(res, out / f"fig_{c}_{v}.png", title=f"{figures.CONTROLLER_TITLES.get(c, c)} — {scenario.name}")
+    for v in variants:
+        figures.comparison_figure({c: results[(c, v)] for c in scenario.model.controller.names},
+                                  out / f"comparison_{v}.png", title=f"{scenario.name}, variant {v}, plant {plant}")
+    failed = [f"{c}/{v}" for (c, v), r in results.items() if not r.success[0]]
+    print(f"wrote {out}/metrics.csv and {len(results)} runs" + (f"; failed: {', '.join(failed)}" if failed else ""))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "reproduce":
+            from mobman.reproduce import reproduce
+
+            if args.jobs is not None and args.jobs < 1:
+                raise MobmanInputError(f"--jobs must be >= 1, got {args.jobs}")
+            rep = reproduce(args.out, horizon=args.horizon, plant=args.plant, jobs=args.jobs,
+                            progress=not args.quiet, timeseries=not args.no_timeseries)
+            print(f"wrote {len(rep.files)} files to {rep.out_dir}/ in {rep.elapsed_s:.1f} s (report: {rep.out_dir / 'report.md'})")
+            return 0
+        if args.command == "run":
+            return _run(args)
+        if args.command == "scenario":
+            if args.check is not None:
+                from mobman.scenario import load_scenario
+
+                sc = load_scenario(args.check)
+                print(f"{args.check}: ok ({sc.name}; variants: {', '.join(sc.variants)})")
+                return 0
+            from importlib import resources
+
+            print(resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text(), end="")
+            return 0
+    except (MobmanInputError, MissingExtraError) as exc:
+        sys.stderr.write(f"mobman: error: {exc}\n")
+        return 2
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,35 @@
+"""Control laws: kinematic (Eq. 14), robust adaptive (Eqs. 41-48) and the two baselines."""
+
+from mobman.controllers.base import ControlOutput, Controller
+from mobman.controllers.computed_torque import computed_torque_controller, computed_torque_law
+from mobman.controllers.gains import PAPER_GAINS, ControllerGains
+from mobman.controllers.kinematic import arm_errors, kinematic_control, platform_errors
+from mobman.controllers.robust_adaptive import (
+    robust_adaptive_controller,
+    robust_adaptive_law,
+    robust_controller,
+    robust_law,
+)
+
+CONTROLLERS = {
+    "computed_torque": computed_torque_controller,
+    "robust": robust_controller,
+    "robust_adaptive": robust_adaptive_controller,
+}
+
+__all__ = [
+    "CONTROLLERS",
+    "ControlOutput",
+    "Controller",
+    "ControllerGains",
+    "PAPER_GAINS",
+    "arm_errors",
+    "computed_torque_controller",
+    "computed_torque_law",
+    "kinematic_control",
+    "platform_errors",
+    "robust_adaptive_controller",
+    "robust_adaptive_law",
+    "robust_controller",
+    "robust_law",
+]

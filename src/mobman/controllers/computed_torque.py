@@ -1,0 +1,44 @@
+"""Computed-torque baseline (the paper's ref. [17]; its law is not printed).
+
+Chosen law: inverse dynamics of the *nominal* coupled reduced model with the
+accelerations the errors ask for, plus the paper's PD terms::
+
+    [tau_bar_v; tau_r] = Mbar_nom(q) [nu_d_dot; q_rd_ddot + k e_dot]
+                         + h_nom(q, nu, q_r_dot) + [-kappa1 z; kappa2 r]
+
+``Mbar`` and ``h`` are :func:`mobman.model.reduced_mass_matrix` and
+:func:`mobman.model.reduced_bias` (Coriolis, coupling and gravity). On the exact model
+with no disturbance the errors ``w = [z; -r]`` obey ``Mbar w_dot = -diag(kappa1,
+kappa2) w``, a linear ODE (a test checks it against ``expm``). No robust term.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mobman import model
+from mobman.controllers.base import ControlOutput, Controller
+from mobman.controllers.gains import PAPER_GAINS, ControllerGains
+from mobman.controllers.kinematic import arm_errors, kinematic_control
+from mobman.params import TABLE1_NOMINAL, RobotParams
+
+
+def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
+    ref_p, ref_a = ref
+    q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, float(nominal.d))
+    arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
+    z = nu - kin.nu_d
+    acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)
+    tau_red = np.einsum("nij,nj->ni", model.reduced_mass_matrix(q, nominal), acc) + model.reduced_bias(
+        q, nu, qr_dot, nominal
+    )
+    tau_bar_v = tau_red[:, :2] - z @ gains.kappa1.T
+    tau_r = tau_red[:, 2:] + arm.r @ gains.kappa2.T
+    tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r}
+    return ControlOutput(tau, tau_bar_v, np.zeros((x.shape[0], 0)), signals)
+
+
+def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+    return Controller("computed_torque", computed_torque_law, nominal, gains, 0, np.zeros(0))

@@ -1,0 +1,92 @@
+"""Kinematic controller of the platform (Eqs. 13-15) and the arm error signals (Eqs. 20-21).
+
+Errors of point C in the platform frame, Eq. (13)::
+
+    e1 =  cos phi (x_r - x) + sin phi (y_r - y)
+    e2 = -sin phi (x_r - x) + cos phi (y_r - y)
+    e3 =  phi_r - phi
+
+Velocity law, Eq. (14)::
+
+    nu_d = [v_r cos e3 + k1 e1,  omega_r + k2 v_r e2 + k3 v_r sin e3]
+
+Its time derivative ``nu_d_dot`` (needed by Eqs. 43-44) by the chain rule, with the
+error dynamics of C at distance d ahead of the axle (``nu = [v, omega]`` measured)::
+
+    e1_dot = omega e2 - v + v_r cos e3
+    e2_dot = -omega e1 + v_r sin e3 - d omega
+    e3_dot = omega_r - omega
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman.references import ArmReferenceSample, PlatformReferenceSample
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class KinematicOutput:
+    """``e (n,3)`` Eq. (13) errors, ``e_dot (n,3)``, ``nu_d (n,2)``, ``nu_d_dot (n,2)``."""
+
+    e: FloatArray
+    e_dot: FloatArray
+    nu_d: FloatArray
+    nu_d_dot: FloatArray
+
+
+def platform_errors(q_v: FloatArray, q_vd: FloatArray) -> FloatArray:
+    """Eq. (13): ``q_v (n,3)``, ``q_vd (3,)`` or ``(n,3)`` -> ``e (n,3)``."""
+    phi = q_v[:, 2]
+    s, c = np.sin(phi), np.cos(phi)
+    dx = q_vd[..., 0] - q_v[:, 0]
+    dy = q_vd[..., 1] - q_v[:, 1]
+    return np.stack([c * dx + s * dy, -s * dx + c * dy, q_vd[..., 2] - phi], axis=-1)
+
+
+def kinematic_control(
+    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1: float, k2: float, k3: float, d: float
+) -> KinematicOutput:
+    """Eq. (14) and its analytic derivative. ``q_v (n,3)``, ``nu (n,2)``, ``d`` (m)."""
+    e = platform_errors(q_v, ref.q_vd)
+    e1, e2, e3 = e[:, 0], e[:, 1], e[:, 2]
+    v, w = nu[:, 0], nu[:, 1]
+    v_r, w_r = ref.nu_r
+    v_r_dot, w_r_dot = ref.nu_r_dot
+    se3, ce3 = np.sin(e3), np.cos(e3)
+    nu_d = np.stack([v_r * ce3 + k1 * e1, w_r + k2 * v_r * e2 + k3 * v_r * se3], axis=-1)  # Eq. (14)
+    e1_dot = w * e2 - v + v_r * ce3
+    e2_dot = -w * e1 + v_r * se3 - d * w
+    e3_dot = w_r - w
+    nu_d_dot = np.stack(
+        [
+            v_r_dot * ce3 - v_r * se3 * e3_dot + k1 * e1_dot,
+            w_r_dot + k2 * (v_r_dot * e2 + v_r * e2_dot) + k3 * (v_r_dot * se3 + v_r * ce3 * e3_dot),
+        ],
+        axis=-1,
+    )
+    return KinematicOutput(e, np.stack([e1_dot, e2_dot, e3_dot], axis=-1), nu_d, nu_d_dot)
+
+
+@dataclass(frozen=True)
+class ArmErrors:
+    """``e, e_dot, r (n,2)`` and ``a_r = q_rd_ddot + k e_dot (n,2)``."""
+
+    e: FloatArray
+    e_dot: FloatArray
+    r: FloatArray
+    a_r: FloatArray
+
+
+def arm_errors(q_r: FloatArray, qr_dot: FloatArray, ref: ArmReferenceSample, k: FloatArray) -> ArmErrors:
+    """Eqs. (20)-(21) [reading]: ``e = q_rd - q_r``, ``r = e_dot + k e``."""
+    e = ref.q_rd - q_r
+    e_dot = ref.q_rd_dot - qr_dot
+    r = e_dot + e @ k.T
+    a_r = ref.q_rd_ddot + e_dot @ k.T
+    return ArmErrors(e, e_dot, r, a_r)

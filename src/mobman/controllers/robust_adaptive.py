@@ -1,0 +1,115 @@
+"""The robust adaptive controller (Theorem 2, Eqs. 41-48) and the robust baseline.
+
+Notation as in the paper (spec section 6), all model terms with *nominal* parameters::
+
+    z         = nu - nu_d                                              (16)
+    tau_bar_v = tau_v0 - kappa1 z + phi1                               (41)
+    tau_r     = tau_r0 + kappa2 r - phi2                               (42)
+    tau_v0    = M11bar nu_d_dot + S^T M12 (q_rd_ddot + k e_dot)        (43) [reading: +]
+    tau_r0    = M22 (q_rd_ddot + k e_dot) + M12^T (S nu_d_dot + S_dot nu_d)   (44)
+    phi1      = -(Theta1_hat^T Psi1) sign(z)                           (45)
+    phi2      = -(Theta2_hat^T Psi2) sign(r)                           (46)
+    Psi1      = [|q_dot| |nu_d|, |q_dot| |k e + q_rd_dot|, |q_dot|, 1] (36)
+    Psi2      = [|q_dot| |k e + q_rd_dot|, |q_dot| |nu_d|, |q_dot|, 1] (39)
+    Theta1_hat_dot = Gamma1^-1 (Psi1 |z| - mu1 Theta1_hat)             (47) [reading: Gamma^-1]
+    Theta2_hat_dot = Gamma2^-1 (Psi2 |r| - mu2 Theta2_hat)             (48)
+
+The robust baseline (the paper's ref. [20]) is Eqs. (41)-(46) with constant
+``Theta1 = gains.Theta1_const``, ``Theta2 = gains.Theta2_const`` and no adaptation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman import model
+from mobman.controllers.base import ControlOutput, Controller
+from mobman.controllers.gains import PAPER_GAINS, ControllerGains
+from mobman.controllers.kinematic import arm_errors, kinematic_control
+from mobman.params import TABLE1_NOMINAL, RobotParams
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def sign_or_sat(x: FloatArray, boundary_layer: float) -> FloatArray:
+    """``sign(x)`` (``boundary_layer == 0``, as printed) or ``clip(x / eps, -1, 1)``."""
+    if boundary_layer > 0:
+        return np.clip(x / boundary_layer, -1.0, 1.0)
+    return np.sign(x)
+
+
+def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
+    """Shared pieces of Eqs. (14), (20)-(21), (36), (39), (43), (44)."""
+    ref_p, ref_a = ref
+    q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
+    n = x.shape[0]
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, float(nominal.d))
+    arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
+    phi, omega = q[:, 2], nu[:, 1]
+    Sm = model.S(phi, nominal)
+    m12 = model.M12(nominal, n)
+    STM12 = np.einsum("nji,njk->nik", Sm, m12)  # S^T M12 (n,2,2)
+    tau_v0 = np.einsum("nij,nj->ni", model.M11bar(phi, nominal), kin.nu_d_dot) + np.einsum(
+        "nij,nj->ni", STM12, arm.a_r
+    )  # Eq. (43)
+    qv_dd_d = np.einsum("nij,nj->ni", Sm, kin.nu_d_dot) + np.einsum(
+        "nij,nj->ni", model.S_dot(phi, omega, nominal), kin.nu_d
+    )
+    tau_r0 = np.einsum("nij,nj->ni", model.M22(nominal, n), arm.a_r) + np.einsum(
+        "nji,nj->ni", m12, qv_dd_d
+    )  # Eq. (44)
+    qdot_norm = np.linalg.norm(model.q_dot(q, nu, qr_dot, nominal), axis=1)
+    nud_norm = np.linalg.norm(kin.nu_d, axis=1)
+    ke_qrd = np.linalg.norm(arm.e @ gains.k.T + ref_a.q_rd_dot, axis=1)
+    one = np.ones(n)
+    Psi1 = np.stack([qdot_norm * nud_norm, qdot_norm * ke_qrd, qdot_norm, one], axis=-1)  # Eq. (36)
+    Psi2 = np.stack([qdot_norm * ke_qrd, qdot_norm * nud_norm, qdot_norm, one], axis=-1)  # Eq. (39)
+    z = nu - kin.nu_d  # Eq. (16)
+    return kin, arm, z, tau_v0, tau_r0, Psi1, Psi2
+
+
+def _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains, state_dot):
+    phi1 = -np.sum(Theta1 * Psi1, axis=1)[:, None] * sign_or_sat(z, gains.boundary_layer)  # Eq. (45)
+    phi2 = -np.sum(Theta2 * Psi2, axis=1)[:, None] * sign_or_sat(arm.r, gains.boundary_layer)  # Eq. (46)
+    tau_bar_v = tau_v0 - z @ gains.kappa1.T + phi1  # Eq. (41)
+    tau_r = tau_r0 + arm.r @ gains.kappa2.T - phi2  # Eq. (42)
+    tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r}
+    return ControlOutput(tau, tau_bar_v, state_dot, signals)
+
+
+def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
+    """Theorem 2. ``state (n,8) = [Theta1_hat (4), Theta2_hat (4)]``."""
+    kin, arm, z, tau_v0, tau_r0, Psi1, Psi2 = _nominal_terms(t, x, ref, nominal, gains)
+    Theta1, Theta2 = state[:, :4], state[:, 4:]
+    z_norm = np.linalg.norm(z, axis=1)[:, None]
+    r_norm = np.linalg.norm(arm.r, axis=1)[:, None]
+    Theta1_dot = (Psi1 * z_norm - Theta1 @ gains.mu1.T) @ gains._Gamma1_inv.T  # Eq. (47)
+    Theta2_dot = (Psi2 * r_norm - Theta2 @ gains.mu2.T) @ gains._Gamma2_inv.T  # Eq. (48)
+    state_dot = np.concatenate([Theta1_dot, Theta2_dot], axis=1)
+    return _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains, state_dot)
+
+
+def robust_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
+    """Robust baseline: Eqs. (41)-(46) with constant ``Theta = gains.Theta*_const``."""
+    kin, arm, z, tau_v0, tau_r0, Psi1, Psi2 = _nominal_terms(t, x, ref, nominal, gains)
+    n = x.shape[0]
+    return _robust_output(
+        kin, arm, z, tau_v0, tau_r0, Psi1, Psi2,
+        np.broadcast_to(gains.Theta1_const, (n, 4)), np.broadcast_to(gains.Theta2_const, (n, 4)),
+        nominal, gains, np.zeros((n, 0)),
+    )
+
+
+def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+    """The paper's controller; state ``[Theta1_hat, Theta2_hat]`` from ``gains.Theta*_0``."""
+    return Controller(
+        "robust_adaptive", robust_adaptive_law, nominal, gains, 8,
+        np.concatenate([gains.Theta1_0, gains.Theta2_0]),
+    )
+
+
+def robust_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+    """Robust control without adaptation (constant ``Theta``)."""
+    return Controller("robust", robust_law, nominal, gains, 0, np.zeros(0))

@@ -1,0 +1,357 @@
+"""A dimensioned drawing of the physical robot of :mod:`mobman.plants.geometry`.
+
+``python -m mobman.plants.drawing docs/geometry.png`` regenerates ``docs/geometry.png``
+from Table 1's nominal parameters and the default geometry assumptions.
+
+Two views, both in the platform frame P (origin G, the axle midpoint):
+
+* top view (x_P right, y_P up) at joint angles ``theta1``, ``theta2``; link 2 appears
+  as its projection onto the ground plane, of length ``l2 sin theta2``;
+* side view (x_P right, z up) with ``theta1 = 0``, so link 1 and link 2 lie in the
+  drawing plane and ``theta2`` is seen in true size.
+
+The positions come from :func:`robot_points`, written once from the geometry's text.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman.plants.geometry import Geometry
+
+FloatArray = npt.NDArray[np.float64]
+
+# Drawing-only sizes (m): not part of the dynamics.
+_WHEEL_WIDTH = 0.05
+_CHASSIS_REAR = 0.22  # chassis outline behind G
+_CHASSIS_FRONT = 0.12  # chassis outline ahead of C
+_CASTER_RADIUS = 0.04
+_COLORS = {
+    "chassis": "#d9e2ec",
+    "edge": "#243b53",
+    "wheel": "#334e68",
+    "link1": "#2f80ed",
+    "link2": "#eb5757",
+    "dim": "#52606d",
+    "caster": "#829ab1",
+}
+
+
+def robot_points(geometry: Geometry, theta1: float, theta2: float) -> dict[str, FloatArray]:
+    """Key points of the robot in the platform frame P (origin G), each ``(3,)`` in m.
+
+    ``G`` (axle midpoint, height r), ``C`` = G + d x_P, wheel centres G -/+ R y_P,
+    ``J1`` joint 1 on the mast top (height ``mast_height``), ``G1`` link 1's centre of
+    mass at ``l1/2``, ``J2`` joint 2 at the end of link 1, ``G2`` link 2's centre of
+    mass at ``l2`` from J2 (``theta2 = 0`` hanging down), casters at G -/+
+    ``caster_reach`` x_P on the ground.
+    """
+    g = geometry
+    z = np.array([0.0, 0.0, 1.0])
+    e1 = np.array([np.cos(theta1), np.sin(theta1), 0.0])  # direction of link 1
+    G = np.array([0.0, 0.0, g.r])
+    C = G + g.d * np.array([1.0, 0.0, 0.0])
+    J1 = np.array([C[0], C[1], g.mast_height])
+    J2 = J1 + g.l1 * e1
+    return {
+        "G": G,
+        "C": C,
+        "wheel_right": G - g.R * np.array([0.0, 1.0, 0.0]),
+        "wheel_left": G + g.R * np.array([0.0, 1.0, 0.0]),
+        "J1": J1,
+        "G1": J1 + 0.5 * g.l1 * e1,
+        "J2": J2,
+        "G2": J2 + g.l2 * (np.sin(theta2) * e1 - np.cos(theta2) * z),
+        "caster_front": np.array([g.caster_reach, 0.0, 0.0]),
+        "caster_rear": np.array([-g.caster_reach, 0.0, 0.0]),
+    }
+
+
+def _dimension(ax, p0, p1, text, offset, *, gap=0.05, fontsize=11):
+    """A dimension line between ``p0`` and ``p1`` (2-D points), drawn ``offset`` (m) to
+    the left of ``p0 -> p1`` with extension lines, labelled ``text`` ``gap`` (m) beyond."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    t = (p1 - p0) / np.linalg.norm(p1 - p0)
+    n = np.array([-t[1], t[0]])
+    a, b = p0 + offset * n, p1 + offset * n
+    c = _COLORS["dim"]
+    side = np.sign(offset) if offset else 1.0
+    if offset:
+        for p, q in ((p0, a), (p1, b)):
+            ax.plot(*np.column_stack([p + 0.2 * gap * side * n, q + 0.5 * gap * side * n]), color=c, lw=0.6)
+    ax.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="<|-|>", color=c, lw=0.9,
+                                                      shrinkA=0, shrinkB=0, mutation_scale=9))
+    m = 0.5 * (a + b) + side * gap * n
+    ax.text(*m, text, ha="center", va="center", fontsize=fontsize, color="black", zorder=10,
+            bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.85))
+
+
+def _com(ax, p, size):
+    """The centre-of-mass symbol (a quartered circle) of radius ``size`` (m) at ``p``."""
+    from matplotlib.patches import Circle, Wedge
+
+    ax.add_patch(Circle(p, size, fc="white", ec="black", lw=1.0, zorder=6))
+    for a0 in (0, 180):
+        ax.add_patch(Wedge(p, size, a0, a0 + 90, fc="black", ec="none", zorder=7))
+
+
+def _angle(ax, center, radius, a0, a1, text, *, text_radius=None):
+    """An arc from angle ``a0`` to ``a1`` (rad) about ``center`` with an arrow head."""
+    from matplotlib.patches import FancyArrowPatch
+
+    ts = np.linspace(a0, a1, 60)
+    pts = np.column_stack([center[0] + radius * np.cos(ts), center[1] + radius * np.sin(ts)])
+    ax.plot(pts[:-4, 0], pts[:-4, 1], color="black", lw=1.0, zorder=8)
+    ax.add_patch(FancyArrowPatch(pts[-6], pts[-1], arrowstyle="-|>", mutation_scale=11,
+                                 color="black", lw=1.0, zorder=8))
+    tr = text_radius or radius * 1.3
+    am = 0.5 * (a0 + a1)
+    ax.text(center[0] + tr * np.cos(am), center[1] + tr * np.sin(am), text, ha="center",
+            va="center", fontsize=13, zorder=10)
+
+
+def _arrow(ax, p0, p1, text, text_at, **kw):
+    ax.annotate("", xy=p1, xytext=p0, zorder=8,
+                arrowprops=dict(arrowstyle="-|>", color="black", lw=1.1, mutation_scale=11))
+    ax.text(*text_at, text, fontsize=kw.pop("fontsize", 12), **kw)
+
+
+def _platform_top(ax, g: Geometry, pts: dict[str, FloatArray], *, detail: bool) -> None:
+    """Chassis outline, wheels, G and C in the top view."""
+    from matplotlib.patches import FancyBboxPatch, Rectangle
+
+    half_w = g.R - _WHEEL_WIDTH / 2 - 0.012
+    ax.add_patch(FancyBboxPatch(
+        (-_CHASSIS_REAR, -half_w), _CHASSIS_REAR + g.d + _CHASSIS_FRONT, 2 * half_w,
+        boxstyle="round,pad=0,rounding_size=0.03", fc=_COLORS["chassis"], ec=_COLORS["edge"],
+        lw=1.2, zorder=2))
+    for name in ("wheel_right", "wheel_left"):
+        c = pts[name][:2]
+        ax.add_patch(Rectangle((c[0] - g.r, c[1] - _WHEEL_WIDTH / 2), 2 * g.r, _WHEEL_WIDTH,
+                               fc=_COLORS["wheel"], ec="black", lw=0.8, zorder=3))
+    ms = 6 if detail else 4
+    for name in ("G", "C"):
+        ax.plot(*pts[name][:2], "ko", ms=ms, zorder=9)
+
+
+def _top_view(ax, g: Geometry, pts: dict[str, FloatArray], theta1: float, theta2: float) -> None:
+    from matplotlib.patches import Circle
+
+    xy = {k: v[:2] for k, v in pts.items()}
+    # outrigger beam and casters
+    ax.plot([-g.caster_reach, g.caster_reach], [0, 0], color=_COLORS["caster"], lw=3, zorder=1,
+            solid_capstyle="butt")
+    for name in ("caster_front", "caster_rear"):
+        ax.add_patch(Circle(xy[name], _CASTER_RADIUS, fc="white", ec=_COLORS["caster"], lw=2, zorder=3))
+        ax.text(xy[name][0], 0.1, "caster", fontsize=10, ha="center", va="bottom")
+    _platform_top(ax, g, pts, detail=False)
+    ax.text(-0.06, -0.05, "G", fontsize=13, ha="right", va="top", weight="bold", zorder=9)
+    ax.text(g.d + 0.02, -0.08, "C", fontsize=13, ha="left", va="top", weight="bold", zorder=9)
+    # links: link 1 solid, link 2 as its ground projection (dashed)
+    j1, j2, g1, g2 = xy["J1"], xy["J2"], xy["G1"], xy["G2"]
+    ax.plot(*np.column_stack([j1, j2]), color=_COLORS["link1"], lw=6, solid_capstyle="round", zorder=4)
+    ax.plot(*np.column_stack([j2, g2]), color=_COLORS["link2"], lw=4, ls=(0, (2, 1)), zorder=4)
+    for p in (j1, j2):
+        ax.add_patch(Circle(p, 0.03, fc="white", ec="black", lw=1.2, zorder=6))
+    _com(ax, g1, 0.035)
+    _com(ax, g2, 0.035)
+    e1 = np.array([np.cos(theta1), np.sin(theta1)])
+    n1 = np.array([-e1[1], e1[0]])
+    rot = np.degrees(theta1)
+    ax.text(*(g1 - 0.06 * n1 + 0.02 * e1), "link 1 COM ($l_1/2$)", fontsize=9, ha="left", va="top",
+            rotation=rot, rotation_mode="anchor")
+    ax.text(*(g2 + np.array([0.06, 0.0])), "link 2 COM", fontsize=9, ha="left", va="center")
+    ax.text(*(g2 + np.array([-0.1, 0.0])), "link 2, projected:\n$l_2 \\sin\\theta_2$",
+            fontsize=9, ha="right", va="center", color=_COLORS["link2"])
+    ax.text(*(j2 + np.array([0.06, -0.03])), "joint 2", fontsize=9, ha="left", va="top")
+    # heading, dimensions, theta1
+    ax.plot([g.d, g.d + 0.75], [0.0, 0.0], color="black", lw=0.8, ls="--", zorder=5)
+    ax.text(g.d + 0.78, 0.0, "$x_P$", fontsize=12, ha="left", va="center")
+    _dimension(ax, j1, j2, "$l_1$", 0.2, gap=0.07)
+    _dimension(ax, xy["G"], xy["caster_front"], "caster_reach", -0.45, gap=0.08, fontsize=10)
+    _dimension(ax, xy["G"], xy["C"], "$d$", -0.22, gap=0.07)
+    _angle(ax, j1, 0.3, 0.0, theta1, "$\\theta_1$", text_radius=0.39)
+    ax.set_title(f"Top view in the platform frame   ($\\theta_1$ = {np.degrees(theta1):.0f}°, "
+                 f"$\\theta_2$ = {np.degrees(theta2):.0f}°)", fontsize=12)
+
+
+def _detail_view(ax, g: Geometry, pts: dict[str, FloatArray], theta1: float) -> None:
+    """Top view of the platform alone, enlarged."""
+    xy = {k: v[:2] for k, v in pts.items()}
+    _platform_top(ax, g, pts, detail=True)
+    ax.plot([-0.5, g.d + 0.5], [0, 0], color=_COLORS["caster"], lw=3, zorder=1)
+    j1 = xy["J1"]
+    e1 = np.array([np.cos(theta1), np.sin(theta1)])
+    ax.plot(*np.column_stack([j1, j1 + 0.6 * e1]), color=_COLORS["link1"], lw=8, zorder=4,
+            solid_capstyle="butt", alpha=0.85)
+    ax.text(*(j1 + 0.45 * e1 + np.array([-0.06, 0.03])), "link 1", fontsize=10, ha="right",
+            color=_COLORS["link1"], rotation=np.degrees(theta1), rotation_mode="anchor")
+    ax.text(-0.025, 0.025, "G", fontsize=14, ha="right", va="bottom", weight="bold", zorder=9)
+    ax.text(g.d + 0.02, -0.02, "C", fontsize=14, ha="left", va="top", weight="bold", zorder=9)
+    ax.text(-0.05, -0.015, "chassis COM", fontsize=8, ha="right", va="top")
+    ax.text(g.d, -0.07, "arm base: mast, joint 1", fontsize=8, ha="center", va="top")
+    for name in ("wheel_left", "wheel_right"):
+        c = xy[name]
+        ax.text(c[0] + g.r + 0.02, c[1], name.replace("_", " ").replace("wheel left", "left wheel")
+                .replace("wheel right", "right wheel"), fontsize=10, ha="left", va="center")
+    _arrow(ax, (0, 0), (0.0, 0.36), "$y_P$", (0.015, 0.35), ha="left", va="center")
+    _dimension(ax, xy["G"], xy["C"], "$d$", -0.30, gap=0.025)
+    _dimension(ax, xy["G"], xy["wheel_left"], "$R$", 0.29, gap=0.025)
+    _dimension(ax, xy["wheel_right"], xy["G"], "$R$", 0.29, gap=0.025)
+    c = xy["wheel_left"]
+    _dimension(ax, (c[0], c[1]), (c[0] + g.r, c[1]), "$r$", 0.07, gap=0.025)
+    ax.plot([g.d, g.d + 0.4], [0, 0], color="black", lw=0.8, ls="--", zorder=5)
+    _angle(ax, j1, 0.2, 0.0, theta1, "$\\theta_1$", text_radius=0.25)
+    ax.text(g.d + 0.42, 0.0, "$x_P$", fontsize=12, ha="left", va="center")
+    ax.set_title("Top view, platform enlarged", fontsize=12)
+
+
+def _side_view(ax, g: Geometry, theta2: float) -> None:
+    from matplotlib.patches import Circle, Rectangle
+
+    pts = robot_points(g, 0.0, theta2)
+    xz = {k: v[[0, 2]] for k, v in pts.items()}
+    # ground and casters on the outrigger beam
+    ax.axhline(0.0, color="black", lw=1.0)
+    ax.fill_between([-10, 10], -0.06, 0.0, color="#e4e7eb", zorder=0)
+    ax.plot([-g.caster_reach, g.caster_reach], [g.r, g.r], color=_COLORS["caster"], lw=3, zorder=1)
+    for name in ("caster_front", "caster_rear"):
+        x = xz[name][0]
+        ax.plot([x, x], [_CASTER_RADIUS, g.r], color=_COLORS["caster"], lw=2)
+        ax.add_patch(Circle((x, _CASTER_RADIUS), _CASTER_RADIUS, fc="white", ec=_COLORS["caster"], lw=2, zorder=3))
+        ax.text(x, g.r + 0.06, "caster", fontsize=10, ha="center", va="bottom")
+    # chassis, mast, near wheel
+    ax.add_patch(Rectangle((-_CHASSIS_REAR, g.r - 0.06), _CHASSIS_REAR + g.d + _CHASSIS_FRONT, 0.16,
+                           fc=_COLORS["chassis"], ec=_COLORS["edge"], lw=1.2, zorder=2))
+    ax.add_patch(Circle(xz["G"], g.r, fc=_COLORS["wheel"], ec="black", lw=1.0, zorder=3))
+    rim = xz["G"] + g.r * np.array([np.cos(-2.4), np.sin(-2.4)])
+    ax.plot(*np.column_stack([xz["G"], rim]), color="white", lw=1.0, zorder=4)
+    ax.text(*(xz["G"] + np.array([-0.05, -0.045])), "$r$", fontsize=12, ha="right", va="center", zorder=10,
+            color="white")
+    ax.plot([g.d, g.d], [g.r + 0.1, g.mast_height], color=_COLORS["edge"], lw=5, zorder=2,
+            solid_capstyle="butt")
+    ax.text(g.d + 0.04, 0.55 * g.mast_height, "mast", fontsize=10, ha="left", rotation=90)
+    ax.plot(*xz["G"], "wo", ms=4, zorder=9, mec="black")
+    ax.plot(*xz["C"], "ko", ms=5, zorder=9)
+    ax.text(xz["G"][0], xz["G"][1] + 0.16, "G", fontsize=13, ha="center", weight="bold")
+    ax.text(g.d + 0.04, g.r + 0.16, "C", fontsize=13, ha="left", weight="bold")
+    ax.text(-_CHASSIS_REAR - 0.02, g.r + 0.16, "near wheel: right", fontsize=9, ha="right", va="center")
+    # links
+    j1, j2, g2 = xz["J1"], xz["J2"], xz["G2"]
+    ax.plot(*np.column_stack([j1, j2]), color=_COLORS["link1"], lw=6, solid_capstyle="round", zorder=4)
+    ax.plot(*np.column_stack([j2, g2]), color=_COLORS["link2"], lw=5, solid_capstyle="round", zorder=4)
+    ax.plot([j2[0], j2[0]], [j2[1], j2[1] - g.l2 - 0.1], color="black", lw=0.8, ls="--", zorder=3)
+    ax.text(j2[0], j2[1] - g.l2 - 0.12, "$\\theta_2 = 0$ (hanging)", fontsize=9, ha="center", va="top")
+    for p in (j1, j2):
+        ax.add_patch(Circle(p, 0.035, fc="white", ec="black", lw=1.2, zorder=6))
+    _com(ax, xz["G1"], 0.035)
+    _com(ax, g2, 0.035)
+    ax.text(xz["G1"][0], xz["G1"][1] - 0.07, "link 1 COM", fontsize=9, ha="center", va="top")
+    ax.text(g2[0] + 0.06, g2[1] - 0.02, "link 2 COM", fontsize=9, ha="left", va="top")
+    ax.text(j1[0] - 0.06, j1[1] + 0.03, "joint 1\n(vertical axis)", fontsize=9, ha="right", va="bottom")
+    ax.text(j2[0] + 0.06, j2[1] + 0.03, "joint 2 (axis normal\nto the drawing)", fontsize=9,
+            ha="left", va="bottom")
+    _angle(ax, j2, 0.3, -np.pi / 2, -np.pi / 2 + theta2, "$\\theta_2$", text_radius=0.4)
+    # gravity
+    gx = -g.caster_reach + 0.1
+    _arrow(ax, (gx, 1.55), (gx, 1.15), "$g$", (gx + 0.06, 1.35), ha="left", va="center")
+    # dimensions
+    _dimension(ax, (-_CHASSIS_REAR - 0.05, 0.0), (-_CHASSIS_REAR - 0.05, g.mast_height), "mast_height",
+               0.2, gap=0.0, fontsize=10)
+    _dimension(ax, j1, j2, "$l_1$", 0.22, gap=0.07)
+    _dimension(ax, g2, j2, "$l_2$", 0.18, gap=0.07)
+    _dimension(ax, xz["G"], xz["C"], "$d$", -0.25, gap=0.07)
+    ax.set_title("Side view   ($\\theta_1$ = 0: both links in the $x_P$–$z$ plane)", fontsize=12)
+
+
+def draw_robot(
+    geometry: Geometry,
+    path: str | Path,
+    *,
+    theta1: float = np.deg2rad(35.0),
+    theta2: float = np.deg2rad(40.0),
+) -> Path:
+    """Draw the robot's top view, an enlarged top view of the platform and a side view,
+    dimensioned, to ``path`` (any format matplotlib writes, chosen by the suffix).
+
+    ``theta1``, ``theta2`` (rad) pose the arm in the top view (the side view uses
+    ``theta1 = 0``). Returns the path written.
+    """
+    from matplotlib.figure import Figure
+
+    g = geometry
+    pts = robot_points(g, theta1, theta2)
+    fig = Figure(figsize=(16, 10.5), dpi=120, layout="constrained")
+    grid = fig.add_gridspec(2, 3, width_ratios=[1.0, 1.0, 0.9])
+    ax_top = fig.add_subplot(grid[0, :2])
+    ax_detail = fig.add_subplot(grid[0, 2])
+    ax_side = fig.add_subplot(grid[1, :2])
+    ax_text = fig.add_subplot(grid[1, 2])
+    _top_view(ax_top, g, pts, theta1, theta2)
+    _detail_view(ax_detail, g, pts, theta1)
+    _side_view(ax_side, g, theta2)
+    for ax, ylabel in ((ax_top, "$y_P$ (m)"), (ax_detail, "$y_P$ (m)"), (ax_side, "$z$ (m)")):
+        ax.set_aspect("equal")
+        ax.set_xlabel("$x_P$ (m)")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, lw=0.3, alpha=0.5)
+    reach = g.caster_reach
+    ax_top.set_xlim(-reach - 0.25, max(reach, pts["G2"][0]) + 0.75)
+    ax_top.set_ylim(-0.75, max(pts["G2"][1], pts["J2"][1]) + 0.25)
+    ax_detail.set_xlim(-0.42, g.d + 0.55)
+    ax_detail.set_ylim(-0.36, 0.50)
+    ax_side.set_xlim(-reach - 0.25, max(reach, pts["G2"][0]) + 0.75)
+    ax_side.set_ylim(-0.25, g.mast_height + 0.42)
+    ax_text.axis("off")
+    lines = [
+        ("Table 1 (nominal)", ""),
+        ("m0", f"{g.m0:g} kg  (chassis m0 - 2 mw at G)"),
+        ("m1, m2", f"{g.m1:g} kg, {g.m2:g} kg"),
+        ("l1, l2", f"{g.l1:g} m, {g.l2:g} m  (l2: joint 2 to COM)"),
+        ("r, R, d", f"{g.r:g} m, {g.R:g} m, {g.d:g} m"),
+        ("Iw", f"{g.Iw:g} kg m²  (spin; diametral Iw/2)"),
+        ("I0", f"{g.I0:g} kg m²  (chassis yaw, about G)"),
+        ("I1, I2", f"{g.I1:g}, {g.I2:g} kg m²  (about COM, across link)"),
+        ("g", f"{g.g:g} m/s²  (along -z)"),
+        ("", ""),
+        ("Assumptions (geometry.py)", ""),
+        ("mw", f"{g.mw:g} kg per wheel"),
+        ("link_axial_inertia", f"{g.link_axial_inertia:g} kg m²  (along a link)"),
+        ("mast_height", f"{g.mast_height:g} m  (joint 1 above ground)"),
+        ("caster_reach", f"{g.caster_reach:g} m  (drawn at G ± reach x_P)"),
+        ("", ""),
+        ("Right wheel at G - R y_P; theta2 > 0 swings", ""),
+        ("the tip outwards; casters carry vertical", ""),
+        ("forces only.", ""),
+    ]
+    y = 0.98
+    for key, value in lines:
+        bold = value == "" and key != ""
+        ax_text.text(0.02, y, key, fontsize=11 if bold else 10.5, weight="bold" if bold else "normal",
+                     va="top", transform=ax_text.transAxes)
+        ax_text.text(0.36, y, value, fontsize=10.5, va="top", transform=ax_text.transAxes)
+        y -= 0.052
+    fig.suptitle("mobman physical robot (mobman.plants.geometry): platform frame P, origin G "
+                 "(axle midpoint), arm base C", fontsize=14)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mobman.plants.drawing [PATH]``: draw Table 1's nominal robot."""
+    from mobman.params import TABLE1_NOMINAL
+
+    args = sys.argv[1:] if argv is None else argv
+    out = draw_robot(Geometry.from_params(TABLE1_NOMINAL), args[0] if args else "docs/geometry.png")
+    print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,111 @@
+"""The physical robot of the paper's Fig. 1, defined precisely (shared by the
+SymPy-derived plant and the MuJoCo plant; the paper's Section 6 model does not use it).
+
+Frames: world ``W`` (z up, ground plane z = 0). Platform frame ``P``: origin at G, the
+midpoint of the driven-wheel axle, at axle height ``r``; ``x_P`` forward (heading
+``phi``), ``y_P`` to the left, ``z_P`` up.
+
+Bodies and the Table 1 parameter each one carries:
+
+========  ==========================================================================
+chassis   mass ``m0 - 2 mw`` with its centre of mass at G; yaw inertia about the
+          vertical through G ``I0`` (minus nothing: wheel yaw inertia is extra);
+          roll/pitch inertias ``I0/2`` (irrelevant to the planar motion).
+          Carries a rigid mast at C = G + d x_P whose top, at height ``mast_height``,
+          is joint 1. Passive support: frictionless ball casters (vertical forces
+          only, so they do not enter the planar dynamics).
+wheels    two, at G -/+ R y_P (right wheel at -R, as the paper's B: a positive
+          right-wheel torque turns the platform counter-clockwise), radius ``r``,
+          mass ``mw`` each, spin inertia ``Iw`` about the axle, diametral inertia
+          ``Iw / 2`` (thin disc). Driven by ``tau_right``, ``tau_left`` acting between
+          chassis and wheel. Roll without slipping: no lateral slip of G and
+          ``psi_dot_right = (v + R omega) / r``, ``psi_dot_left = (v - R omega) / r``.
+link 1    turns about the vertical axis through C (``theta1`` measured from ``x_P``);
+          a horizontal bar of length ``l1``, mass ``m1``, centre of mass at ``l1/2``
+          from the axis, inertia about its centre of mass ``I1`` about the vertical
+          and about the horizontal axis across the bar, ``link_axial_inertia``
+          about its own length.
+link 2    turns about a horizontal axis at the outer end of link 1, perpendicular to
+          link 1 (``theta2 = 0`` hanging straight down, positive swinging the tip
+          outwards/upwards in the vertical plane that contains link 1), so gravity
+          acts on joint 2 only, as in the paper's F2. Mass ``m2`` with its centre of
+          mass at ``l2`` from joint 2 (the paper's lever arm in F2 = m2 g l2 sin
+          theta2), inertia about its centre of mass ``I2`` about both axes
+          perpendicular to the link, ``link_axial_inertia`` about its length.
+========  ==========================================================================
+
+What this changes against the paper's Section 6 model (reported, not hidden):
+
+* The paper puts ``m0`` at C and ``m1 + m2`` at a point ``d`` ahead of C; here the
+  chassis mass is at G (a distance ``d`` *behind* C) and the arm masses move with the
+  joints.
+* The paper's wheel term ``b = 2 Iw / r^2`` acts laterally (``b sin^2 phi`` in the x-x
+  entry); rolling wheels resist *forward* motion, so here it acts along ``x_P``.
+* The paper's arm inertia is constant (``M22 = diag(I1 + I2, I2)``) and couples to the
+  platform only through ``I12`` on ``phi``; here joint 2 sees ``I2 + m2 l2^2`` and
+  joint 1 a yaw inertia that depends on ``theta2``, with Coriolis and centripetal
+  coupling to the platform.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mobman.errors import MobmanInputError
+from mobman.params import RobotParams
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Dimensions and inertias of the physical robot (SI units), from :class:`RobotParams`.
+
+    The fields below ``g`` are assumptions the paper does not give; their defaults
+    are stated choices (see the module docstring).
+    """
+
+    m0: float  # kg, platform total mass (chassis + both wheels)
+    m1: float  # kg
+    m2: float  # kg
+    l1: float  # m, link 1 length (joint 1 axis to joint 2 axis)
+    l2: float  # m, joint 2 axis to link 2 centre of mass
+    r: float  # m, wheel radius
+    R: float  # m, half track
+    d: float  # m, G to C
+    Iw: float  # kg m^2, wheel spin inertia
+    I0: float  # kg m^2, chassis yaw inertia about G
+    I1: float  # kg m^2, link 1 inertia about its centre of mass
+    I2: float  # kg m^2, link 2 inertia about its centre of mass
+    g: float  # m/s^2
+    mw: float = 1.0  # kg, mass of one wheel (taken out of m0)
+    mast_height: float = 1.6  # m, height of joint 1 (and link 1) above the ground
+    link_axial_inertia: float = 1e-3  # kg m^2, inertia of a link about its own length
+    caster_reach: float = 1.5  # m, distance of the outrigger casters from G
+
+    @classmethod
+    def from_params(cls, p: RobotParams, **assumptions: float) -> Geometry:
+        """Geometry from scalar parameters (a batch element, not a batch)."""
+        values = {}
+        for name in ("m0", "m1", "m2", "l1", "l2", "r", "R", "d", "Iw", "I0", "I1", "I2", "g"):
+            v = np.asarray(getattr(p, name), dtype=float)
+            if v.ndim != 0:
+                raise MobmanInputError(
+                    f"Geometry.from_params needs scalar parameters, got params.{name} of shape {v.shape}"
+                )
+            values[name] = float(v)
+        geom = cls(**values, **assumptions)
+        if geom.m0 <= 2 * geom.mw:
+            raise MobmanInputError(
+                f"params.m0 must exceed the two wheel masses 2*mw = {2 * geom.mw} kg, got {geom.m0}"
+            )
+        if geom.mast_height <= geom.l2 + 0.05:
+            raise MobmanInputError(
+                f"mast_height must exceed l2 + 0.05 m = {geom.l2 + 0.05} m so link 2 clears "
+                f"the ground, got {geom.mast_height}"
+            )
+        return geom
+
+    @property
+    def chassis_mass(self) -> float:
+        return self.m0 - 2.0 * self.mw

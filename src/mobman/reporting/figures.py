@@ -1,0 +1,167 @@
+"""Figures of a run: the paper's panels (Figs. 2-4), Fig. 5 and comparisons.
+
+All functions take :class:`~mobman.simulation.SimulationResult` objects (batches of
+one) and write a PNG; they never simulate.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mobman.metrics import wrap_angle, xy_distance  # noqa: E402
+from mobman.simulation import SimulationResult  # noqa: E402
+
+CONTROLLER_TITLES = {
+    "computed_torque": "Computed torque control",
+    "robust": "Robust control (constant $\\Theta$)",
+    "robust_adaptive": "Robust adaptive control",
+}
+COLORS = {"computed_torque": "tab:blue", "robust": "tab:orange", "robust_adaptive": "tab:green"}
+REF_STYLE = dict(color="k", ls="--", lw=1.2)
+
+
+def _mark_failure(ax, res: SimulationResult, label: str = "") -> None:
+    if not res.success[0]:
+        ax.axvline(res.failed_at_s[0], color="tab:red", lw=0.8, ls=":")
+
+
+def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful: SimulationResult | None = None) -> Path:
+    """Figs. 2-4: (a) x-y path, (b) platform errors, (c) link 1, (d) link 2,
+    (e) link errors, (f) wheel torques, (g) joint torques, (h) heading error."""
+    t = res.t
+    x = res.x[0]
+    fig, axes = plt.subplots(4, 2, figsize=(11, 13), constrained_layout=True)
+    ax = axes[0, 0]
+    ax.plot(res.q_vd[:, 0], res.q_vd[:, 1], label="reference", **REF_STYLE)
+    ax.plot(x[:, 0], x[:, 1], color=COLORS.get(res.controller, "C0"), label="platform (point C)")
+    ax.plot(x[0, 0], x[0, 1], "o", color="tab:gray", label="start")
+    ax.plot(res.q_vd[0, 0], res.q_vd[0, 1], "s", color="k", ms=4, label="reference start")
+    ax.set(xlabel="x (m)", ylabel="y (m)", title="(a) path on the x-y plane")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=8)
+    ax = axes[0, 1]
+    ax.plot(t, res.q_vd[:, 0] - x[:, 0], label="$x_r - x$")
+    ax.plot(t, res.q_vd[:, 1] - x[:, 1], label="$y_r - y$")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel="t (s)", ylabel="error (m)", title="(b) platform tracking errors")
+    ax.legend(fontsize=8)
+    for j, ax in ((0, axes[1, 0]), (1, axes[1, 1])):
+        ax.plot(t, res.q_rd[:, j], label=f"$\\theta_{{{j + 1}d}}$ reference", **REF_STYLE)
+        ax.plot(t, x[:, 3 + j], color=COLORS.get(res.controller, "C0"), label=f"$\\theta_{j + 1}$")
+        ax.set(xlabel="t (s)", ylabel="angle (rad)", title=f"({'cd'[j]}) link {j + 1} tracking")
+        ax.legend(fontsize=8, loc="upper right")
+    ax = axes[2, 0]
+    ax.plot(t, res.e_arm[0, :, 0], label="$e_1 = \\theta_{1d} - \\theta_1$")
+    ax.plot(t, res.e_arm[0, :, 1], label="$e_2 = \\theta_{2d} - \\theta_2$")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel="t (s)", ylabel="error (rad)", title="(e) link tracking errors")
+    ax.legend(fontsize=8)
+    ax = axes[2, 1]
+    ax.plot(t, wrap_angle(res.e_platform[0, :, 2]), color="tab:purple")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel="t (s)", ylabel="$e_3 = \\varphi_r - \\varphi$ (rad)", title="(f) heading error")
+    ax = axes[3, 0]
+    ax.plot(t, res.tau[0, :, 0], lw=0.7, label="right wheel")
+    ax.plot(t, res.tau[0, :, 1], lw=0.7, label="left wheel")
+    ax.set(xlabel="t (s)", ylabel="torque (N m)", title="(g) wheel torques $\\tau_v$")
+    ax.legend(fontsize=8)
+    ax = axes[3, 1]
+    ax.plot(t, res.tau[0, :, 2], lw=0.7, label="joint 1")
+    ax.plot(t, res.tau[0, :, 3], lw=0.7, label="joint 2")
+    ax.set(xlabel="t (s)", ylabel="torque (N m)", title="(h) joint torques $\\tau_r$")
+    ax.legend(fontsize=8)
+    for a in axes.flat[1:]:
+        a.grid(alpha=0.3)
+        a.set_xlim(t[0], t[-1])
+    axes[0, 0].grid(alpha=0.3)
+    sub = f"plant: {res.plant}, variant: {res.labels[0] if res.labels else ''}"
+    if faithful is not None and not faithful.success[0]:
+        sub += f"; the faithful variant fails at t = {faithful.failed_at_s[0]:.2f} s (red line)"
+        for a in axes.flat[1:]:
+            a.axvline(faithful.failed_at_s[0], color="tab:red", lw=0.8, ls=":")
+    if not res.success[0]:
+        sub += f"; this run FAILED at t = {res.failed_at_s[0]:.2f} s"
+    fig.suptitle(f"{title}\n{sub}", fontsize=12)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def adaptive_coefficients_figure(res: SimulationResult, path: Path) -> Path:
+    """Fig. 5: ``Theta1_hat`` and ``Theta2_hat`` against time."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for b, ax in enumerate(axes):
+        for j in range(4):
+            ax.plot(res.t, res.theta_hat[0, :, 4 * b + j], label=f"$\\hat\\Theta_{{{b + 1},{j + 1}}}$")
+        ax.set(xlabel="t (s)", ylabel="estimate", title=f"({'ab'[b]}) $\\hat\\Theta_{b + 1}$")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_xlim(res.t[0], res.t[-1])
+    fig.suptitle(f"Adaptive coefficients (plant: {res.plant}, variant: {res.labels[0] if res.labels else ''})")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
+                      faithful: dict[str, SimulationResult] | None = None, title: str = "") -> Path:
+    """Errors of the controllers on log axes: x-y distance, |e3|, |e_link1|, |e_link2|."""
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True, sharex=True)
+    panels = [
+        ("x-y distance to reference (m)", lambda r: xy_distance(r)[0]),
+        ("|heading error| (rad)", lambda r: np.abs(wrap_angle(r.e_platform[0, :, 2]))),
+        ("|link 1 error| (rad)", lambda r: np.abs(r.e_arm[0, :, 0])),
+        ("|link 2 error| (rad)", lambda r: np.abs(r.e_arm[0, :, 1])),
+    ]
+    for ax, (label, fn) in zip(axes.flat, panels):
+        for name, res in results.items():
+            ax.semilogy(res.t, np.maximum(fn(res), 1e-8), color=COLORS.get(name, None), lw=0.9,
+                        label=CONTROLLER_TITLES.get(name, name).replace("$\\Theta$", "Θ"))
+            if faithful and name in faithful:
+                fr = faithful[name]
+                ax.semilogy(fr.t, np.maximum(fn(fr), 1e-8), color=COLORS.get(name, None), lw=0.8, ls=":")
+        ax.set(ylabel=label)
+        ax.grid(alpha=0.3, which="both")
+        ax.set_ylim(1e-6, None)
+    for ax in axes[1]:
+        ax.set_xlabel("t (s)")
+    axes[0, 0].legend(fontsize=8, loc="lower left")
+    note = "solid: default variant; dotted: faithful Table 1 until it fails" if faithful else ""
+    fig.suptitle(f"{title}\n{note}".strip())
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path: Path, *, title: str = "") -> Path:
+    """x-y paths and link errors of every (plant, controller) pair."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), constrained_layout=True)
+    styles = {"paper": "-", "symbolic": "--", "mujoco": ":"}
+    ref_drawn = False
+    for (plant, ctrl), res in results.items():
+        ls = styles.get(plant, "-.")
+        col = COLORS.get(ctrl, None)
+        if not ref_drawn:
+            axes[0].plot(res.q_vd[:, 0], res.q_vd[:, 1], color="k", lw=2.5, alpha=0.25, label="reference")
+            ref_drawn = True
+        axes[0].plot(res.x[0, :, 0], res.x[0, :, 1], ls=ls, color=col, lw=1, label=f"{plant} / {ctrl}")
+        for j in range(2):
+            axes[1 + j].semilogy(res.t, np.maximum(np.abs(res.e_arm[0, :, j]), 1e-8), ls=ls, color=col, lw=0.9)
+    axes[0].set(xlabel="x (m)", ylabel="y (m)", title="x-y path")
+    axes[0].set_aspect("equal", adjustable="datalim")
+    axes[0].legend(fontsize=7)
+    for j in range(2):
+        axes[1 + j].set(xlabel="t (s)", ylabel=f"|link {j + 1} error| (rad)", title=f"link {j + 1} error")
+        axes[1 + j].set_ylim(1e-6, None)
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.suptitle(title or "Controllers on the three plants (line style: plant; colour: controller)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

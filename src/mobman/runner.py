@@ -1,0 +1,126 @@
+"""Run a scenario: every (controller, variant) pair of a :class:`~mobman.scenario.Scenario`.
+
+Variants that share control period, mode and integration step run as one batch (one
+sample per variant, the per-variant parameter floors as batch arrays), so the
+scenario is simulated through the same batch-first path as a Monte Carlo campaign.
+Groups run in parallel processes (``jobs``), one task per (controller, group).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from mobman.errors import MobmanInputError
+from mobman.params import ParameterSchedule
+from mobman.scenario import Scenario
+from mobman.simulation import SimulationResult, simulate
+
+
+@dataclass(frozen=True)
+class RunTask:
+    controller: str
+    variants: tuple[str, ...]
+    plant: str
+    horizon: float
+
+
+def _group_variants(scenario: Scenario, variants: list[str]) -> list[tuple[str, ...]]:
+    groups: dict[tuple, list[str]] = {}
+    for v in variants:
+        vm = scenario.variant(v)
+        key = (scenario.control_period(v), scenario.mode(v), vm.dt_s or scenario.model.plant.dt_s)
+        groups.setdefault(key, []).append(v)
+    return [tuple(g) for g in groups.values()]
+
+
+def _batched_schedule(scenario: Scenario, variants: tuple[str, ...]) -> ParameterSchedule:
+    base = scenario.schedule(variants[0])
+    names = sorted({f for v in variants for f in scenario.variant(v).floors})
+    if len(variants) == 1:
+        return base
+    floors = {
+        f: np.array([scenario.variant(v).floors.get(f, scenario.model.plant.actual.floors.get(f, 0.0)) for v in variants])
+        for f in names
+    }
+    return ParameterSchedule(base=base.base, varying=base.varying, floors={**scenario.model.plant.actual.floors, **floors})
+
+
+def run_task(scenario: Scenario, task: RunTask, progress: Callable[[int, int], None] | None = None) -> SimulationResult:
+    """Simulate one controller on a group of variants (one batch sample each)."""
+    v0 = task.variants[0]
+    vm = scenario.variant(v0)
+    from mobman.plants import make_plant
+
+    plant = make_plant(task.plant, _batched_schedule(scenario, task.variants), scenario.disturbance(),
+                       dt=vm.dt_s or scenario.model.plant.dt_s)
+    x0 = np.tile(scenario.x0(), (len(task.variants), 1))
+    return simulate(
+        plant, scenario.controller(task.controller), scenario.reference(), x0,
+        horizon=task.horizon, control_period=scenario.control_period(v0), mode=scenario.mode(v0),
+        labels=list(task.variants), progress=progress,
+    )
+
+
+def _worker(args: tuple[Scenario, RunTask]) -> SimulationResult:
+    scenario, task = args
+    return run_task(scenario, task)
+
+
+def run_scenario(
+    scenario: Scenario,
+    *,
+    controllers: list[str] | None = None,
+    variants: list[str] | None = None,
+    runs: list[tuple[str, str]] | None = None,
+    plant: str | None = None,
+    horizon: float | None = None,
+    jobs: int | None = None,
+    on_done: Callable[[RunTask, SimulationResult], None] | None = None,
+) -> dict[tuple[str, str], SimulationResult]:
+    """All requested runs; returns ``{(controller, variant): result}`` (batches of one).
+
+    ``runs`` lists ``(controller, variant)`` pairs explicitly; otherwise every
+    combination of ``controllers`` and ``variants`` (default: all in the scenario).
+    """
+    if runs is None:
+        controllers = controllers or list(scenario.model.controller.names)
+        variants = variants or scenario.variants
+        runs = [(c, v) for c in controllers for v in variants]
+    for c, v in runs:
+        scenario.variant(v)
+        scenario.controller(c)
+    horizon = horizon or scenario.model.horizon_s
+    if not horizon > 0:
+        raise MobmanInputError(f"horizon must be > 0 s, got {horizon}")
+    plant = plant or scenario.model.plant.model
+    by_controller: dict[str, list[str]] = {}
+    for c, v in runs:
+        by_controller.setdefault(c, []).append(v)
+    tasks = [RunTask(c, g, plant, horizon) for c, vs in by_controller.items() for g in _group_variants(scenario, vs)]
+    # the longest tasks (smallest control period) first
+    tasks.sort(key=lambda t: scenario.control_period(t.variants[0]))
+    jobs = jobs or min(len(tasks), os.cpu_count() or 1)
+    out: dict[tuple[str, str], SimulationResult] = {}
+
+    def collect(task: RunTask, res: SimulationResult) -> None:
+        for i, v in enumerate(task.variants):
+            out[(task.controller, v)] = res.select(i)
+        if on_done is not None:
+            on_done(task, res)
+
+    if jobs <= 1 or len(tasks) == 1:
+        for task in tasks:
+            collect(task, run_task(scenario, task))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = {pool.submit(_worker, (scenario, t)): t for t in tasks}
+            from concurrent.futures import as_completed
+
+            for fut in as_completed(futures):
+                collect(futures[fut], fut.result())
+    return out
