@@ -1,4 +1,4 @@
-"""The physical robot of :mod:`mobman.plants.geometry` simulated by MuJoCo (extra ``mobman[mujoco]``).
+"""The physical robot of :mod:`mobman.plants.geometry` in MuJoCo (extra ``mobman[mujoco]``).
 
 This plant does not integrate the reduced equations: MuJoCo integrates the full
 rigid-body system (a free-floating chassis, two wheels, two links; ``nq = 11``,
@@ -143,7 +143,9 @@ def _resolve_assumptions(geometry_assumptions: Mapping[str, float] | None) -> di
     out = {**_ASSUMPTION_DEFAULTS, **{k: float(v) for k, v in given.items()}}
     for name, value in out.items():
         if not (math.isfinite(value) and value >= 0):
-            raise MobmanInputError(f"geometry_assumptions.{name} must be a finite value >= 0, got {value}")
+            raise MobmanInputError(
+                f"geometry_assumptions.{name} must be a finite value >= 0, got {value}"
+            )
     return out
 
 
@@ -165,9 +167,13 @@ class MujocoSettings:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep) and self.timestep > 0):
-            raise MobmanInputError(f"timestep must be a positive number of seconds, got {self.timestep}")
+            raise MobmanInputError(
+                f"timestep must be a positive number of seconds, got {self.timestep}"
+            )
         if self.integrator not in INTEGRATORS:
-            raise MobmanInputError(f"integrator must be one of {list(INTEGRATORS)}, got {self.integrator!r}")
+            raise MobmanInputError(
+                f"integrator must be one of {list(INTEGRATORS)}, got {self.integrator!r}"
+            )
         if not (math.isfinite(self.friction) and self.friction > 0):
             raise MobmanInputError(f"friction must be a positive coefficient, got {self.friction}")
         if self.contact_timeconst is not None and not (
@@ -178,7 +184,9 @@ class MujocoSettings:
                 f"clamps smaller values), got {self.contact_timeconst}"
             )
         if not (math.isfinite(self.caster_radius) and self.caster_radius > 0):
-            raise MobmanInputError(f"caster_radius must be a positive length (m), got {self.caster_radius}")
+            raise MobmanInputError(
+                f"caster_radius must be a positive length (m), got {self.caster_radius}"
+            )
 
     @property
     def timeconst(self) -> float:
@@ -244,7 +252,8 @@ def build_mjcf(
         )
     if not geom.caster_reach > geom.R + geom.r:
         raise MobmanInputError(
-            f"caster_reach must exceed R + r = {geom.R + geom.r} m (outside the wheels), got {geom.caster_reach}"
+            f"caster_reach must exceed R + r = {geom.R + geom.r} m (outside the wheels), "
+            f"got {geom.caster_reach}"
         )
 
     def inertial(body: str, pos: str) -> str:
@@ -252,9 +261,7 @@ def build_mjcf(
         return f'<inertial pos="{pos}" mass="{_f(mass)}" diaginertia="{_f(a)} {_f(b)} {_f(c)}"/>'
 
     r, rc, reach = geom.r, st.caster_radius, geom.caster_reach
-    contact = (
-        f'priority="1" solref="{_f(st.timeconst)} 1" solimp="0.9 0.95 0.001 0.5 2"'
-    )
+    contact = f'priority="1" solref="{_f(st.timeconst)} 1" solimp="0.9 0.95 0.001 0.5 2"'
     casters = "\n".join(
         f'      <geom name="caster_{name}" type="sphere" size="{_f(rc)}" '
         f'pos="{_f(reach * cx)} {_f(reach * cy)} {_f(rc - r)}" condim="1" friction="0 0 0" '
@@ -279,8 +286,8 @@ def build_mjcf(
       {inertial("chassis", "0 0 0")}
       <geom name="chassis_plate" type="box" size="{_f(geom.d + 0.1)} {_f(geom.R)} 0.02"
             pos="{_f(geom.d / 2)} 0 0" {visual} rgba="0.2 0.4 0.8 1"/>
-      <geom name="mast" type="capsule" fromto="{_f(geom.d)} 0 0 {_f(geom.d)} 0 {_f(geom.mast_height - r)}"
-            size="0.02" {visual}/>
+      <geom name="mast" type="capsule" size="0.02" {visual}
+            fromto="{_f(geom.d)} 0 0 {_f(geom.d)} 0 {_f(geom.mast_height - r)}"/>
 {casters}
       <body name="wheel_right" pos="0 {_f(-geom.R)} 0">
         <joint name="wheel_right" type="hinge" axis="0 1 0"/>
@@ -295,11 +302,13 @@ def build_mjcf(
       <body name="link1" pos="{_f(geom.d)} 0 {_f(geom.mast_height - r)}">
         <joint name="theta1" type="hinge" axis="0 0 1"/>
         {inertial("link1", f"{_f(geom.l1 / 2)} 0 0")}
-        <geom type="capsule" fromto="0 0 0 {_f(geom.l1)} 0 0" size="0.03" {visual} rgba="0.8 0.4 0.2 1"/>
+        <geom type="capsule" fromto="0 0 0 {_f(geom.l1)} 0 0" size="0.03" {visual}
+              rgba="0.8 0.4 0.2 1"/>
         <body name="link2" pos="{_f(geom.l1)} 0 0">
           <joint name="theta2" type="hinge" axis="0 -1 0"/>
           {inertial("link2", f"0 0 {_f(-geom.l2)}")}
-          <geom type="capsule" fromto="0 0 0 0 0 {_f(-geom.l2)}" size="0.025" {visual} rgba="0.8 0.6 0.2 1"/>
+          <geom type="capsule" fromto="0 0 0 0 0 {_f(-geom.l2)}" size="0.025" {visual}
+                rgba="0.8 0.6 0.2 1"/>
         </body>
       </body>
     </body>
@@ -331,10 +340,22 @@ def build_model(
 
 def _check_layout(mujoco: Any, model: Any) -> None:
     """The index constants of this module match the compiled model."""
-    qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in JOINT_NAMES]
-    vadr = [model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in JOINT_NAMES]
+    qadr = [
+        model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]
+        for n in JOINT_NAMES
+    ]
+    vadr = [
+        model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]
+        for n in JOINT_NAMES
+    ]
     bid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in BODY_NAMES]
-    if (model.nq, model.nv, qadr, vadr, bid) != (NQ_MJ, NV_MJ, [0, 7, 8, 9, 10], [0, 6, 7, 8, 9], [1, 2, 3, 4, 5]):
+    if (model.nq, model.nv, qadr, vadr, bid) != (
+        NQ_MJ,
+        NV_MJ,
+        [0, 7, 8, 9, 10],
+        [0, 6, 7, 8, 9],
+        [1, 2, 3, 4, 5],
+    ):
         raise RuntimeError(
             f"unexpected MuJoCo model layout: nq {model.nq}, nv {model.nv}, qpos addresses "
             f"{qadr}, dof addresses {vadr}, body ids {bid}"
@@ -358,7 +379,7 @@ def _col(value: object) -> FloatArray:
 
 
 def _rotation(quat: FloatArray) -> FloatArray:
-    """Rotation matrices ``(..., 3, 3)`` (body to world) from unit quaternions ``(..., 4)`` [w, x, y, z]."""
+    """Rotation matrices ``(..., 3, 3)``, body to world, of quaternions ``(..., 4)`` [w, x, y, z]."""
     w, x, y, z = np.moveaxis(quat / np.linalg.norm(quat, axis=-1, keepdims=True), -1, 0)
     return np.stack(
         [
@@ -515,7 +536,9 @@ def _sample_params(p: RobotParams, i: int, n: int) -> RobotParams:
         elif v.shape in ((n,), (1,)):
             values[name] = float(v[i if v.shape == (n,) else 0])
         else:
-            raise MobmanInputError(f"params.{name} must be a scalar or of shape ({n},), got {v.shape}")
+            raise MobmanInputError(
+                f"params.{name} must be a scalar or of shape ({n},), got {v.shape}"
+            )
     new = object.__new__(RobotParams)  # values already validated (or scheduled) upstream
     for name, value in values.items():
         object.__setattr__(new, name, value)
@@ -552,7 +575,8 @@ def reduced_mass_and_bias(
     n = q.shape[0]
     if q.shape[1] != 5 or nu.shape != (n, 2) or qr_dot.shape != (n, 2):
         raise MobmanInputError(
-            f"q, nu, qr_dot must have shapes (n, 5), (n, 2), (n, 2), got {q.shape}, {nu.shape}, {qr_dot.shape}"
+            f"q, nu, qr_dot must have shapes (n, 5), (n, 2), (n, 2), got {q.shape}, {nu.shape}, "
+            f"{qr_dot.shape}"
         )
     X = mujoco_from_canonical(np.concatenate([q, nu, qr_dot], axis=1), params)
     w = np.concatenate([nu, qr_dot], axis=1)
@@ -654,10 +678,16 @@ class MujocoPlant:
                 f"time-varying parameters must be among {list(TIME_VARYING_OK)}"
             )
         self.disturbance = disturbance or zero_disturbance()
-        self.settings = MujocoSettings(timestep, integrator, friction, contact_timeconst, caster_radius)
+        self.settings = MujocoSettings(
+            timestep, integrator, friction, contact_timeconst, caster_radius
+        )
         self.geometry_assumptions = _resolve_assumptions(geometry_assumptions)
         self.checks = checks or ODEChecks()
-        for name, value in (("max_tilt", max_tilt), ("min_mass", min_mass), ("min_inertia", min_inertia)):
+        for name, value in (
+            ("max_tilt", max_tilt),
+            ("min_mass", min_mass),
+            ("min_inertia", min_inertia),
+        ):
             if not (math.isfinite(value) and value > 0):
                 raise MobmanInputError(f"{name} must be a positive number, got {value}")
         self.max_tilt = float(max_tilt)
@@ -671,34 +701,56 @@ class MujocoPlant:
     def _geometry(self, p: RobotParams) -> Geometry:
         new = object.__new__(Geometry)  # from_params without its checks (done at build)
         for f in dataclasses.fields(Geometry):
-            value = getattr(p, f.name) if f.name in PARAMETER_FIELDS else self.geometry_assumptions[f.name]
+            value = (
+                getattr(p, f.name)
+                if f.name in PARAMETER_FIELDS
+                else self.geometry_assumptions[f.name]
+            )
             object.__setattr__(new, f.name, float(value))
         return new
 
     def _ensure_samples(self, n: int) -> list[_Sample]:
-        """One model per sample, built from the parameters at t = 0 (masses and inertias
-        made admissible for the compiler, then rewritten from the schedule)."""
+        """One model per sample, compiled from the parameters at t = 0.
+
+        Where those are not admissible to MuJoCo's compiler (a zero mass, an inertia
+        violating the triangle inequality), the model is compiled with placeholder
+        values and the actual ones are written afterwards (the sample then fails at its
+        first step if they cannot be simulated). Compile-time constants derived from the
+        masses (``dof_invweight0``, which only scales the soft-contact regularisation)
+        stay those of the compiled values.
+        """
         if len(self._samples) == n:
             return self._samples
         p0 = self.params(0.0)
+        asm = self.geometry_assumptions
         samples = []
         for i in range(n):
             pi = _sample_params(p0, i, n)
             geom = self._geometry(pi)
-            ax = self.geometry_assumptions["link_axial_inertia"]
-            safe = pi.replace(
-                m1=max(pi.m1, 1.0), m2=max(pi.m2, 1.0), I0=max(pi.I0, 1.0), I1=max(pi.I1, ax),
-                I2=max(pi.I2, ax), Iw=max(pi.Iw, 1e-3),
-                m0=max(pi.m0, 2 * self.geometry_assumptions["mw"] + 1.0),
-            )
-            model = build_model(safe, geometry_assumptions=self.geometry_assumptions, settings=self.settings)
-            _write_inertials(model, geom)
-            samples.append(_Sample(model, self._mujoco.MjData(model), geom, self._admissible(geom)))
+            why = self._admissible(geom)
+            try:
+                if why:
+                    raise MobmanInputError(why)
+                model = build_model(pi, geometry_assumptions=asm, settings=self.settings)
+            except MobmanInputError:
+                ax = asm["link_axial_inertia"]
+                placeholder = pi.replace(
+                    m0=max(pi.m0, 2 * asm["mw"] + 1.0),
+                    m1=max(pi.m1, 1.0),
+                    m2=max(pi.m2, 1.0),
+                    I0=max(pi.I0, 1.0),
+                    I1=max(pi.I1, ax),
+                    I2=max(pi.I2, ax),
+                    Iw=max(pi.Iw, 1e-3),
+                )
+                model = build_model(placeholder, geometry_assumptions=asm, settings=self.settings)
+                _write_inertials(model, geom)
+            samples.append(_Sample(model, self._mujoco.MjData(model), geom, why))
         self._samples = samples
         return samples
 
     def _admissible(self, geom: Geometry) -> str:
-        """"" if MuJoCo can take ``geom``'s masses and inertias, else the reason."""
+        """Why MuJoCo cannot simulate ``geom``'s masses and inertias ("" if it can)."""
         bad = []
         for name, value, floor, unit in (
             ("m0 - 2 mw", geom.chassis_mass, self.min_mass, "kg"),
@@ -788,31 +840,49 @@ class MujocoPlant:
                 why = s.inadmissible if p_t is None else self._admissible(geom)
                 if why:
                     report.flag(
-                        _one(n, i), Failure.SINGULAR_MASS_MATRIX, t_mid,
-                        [f"the parameters give {why} at t = {t_mid:.4f} s: MuJoCo cannot "
-                         "simulate a massless moving body (the paper's m2, I2 reach 0 at t = 3 pi; "
-                         "see ParameterSchedule.floors)"],
+                        _one(n, i),
+                        Failure.SINGULAR_MASS_MATRIX,
+                        t_mid,
+                        [
+                            (
+                                f"the parameters give {why} at t = {t_mid:.4f} s: MuJoCo cannot "
+                                "simulate a massless moving body (the paper's m2, I2 reach 0 at "
+                                "t = 3 pi; see ParameterSchedule.floors)"
+                            )
+                        ],
                     )
                     live[i] = False
                     continue
                 if p_t is not None:
                     _write_inertials(m, geom)
-                # disturbances: -tau_d1 at C (force + yaw torque) on the chassis, -tau_d2 on the joints
+                # disturbances: -tau_d1 at C on the chassis, -tau_d2 on the joints
                 dat.xfrc_applied[1] = disturbance_wrench(dat.qpos[3:7], d[i], tau_d1[i])
                 dat.qfrc_applied[8:10] = -tau_d2[i]
                 warn0[:] = [dat.warning[j].number for j in range(len(warn0))]
-                qpos_prev, qvel_prev, warm_prev = dat.qpos.copy(), dat.qvel.copy(), dat.qacc_warmstart.copy()
+                qpos_prev, qvel_prev, warm_prev = (
+                    dat.qpos.copy(),
+                    dat.qvel.copy(),
+                    dat.qacc_warmstart.copy(),
+                )
                 mujoco.mj_step(m, dat)
                 warned = [
                     (mujoco.mjtWarning(j).name, dat.warning[j].lastinfo)
-                    for j in range(len(warn0)) if dat.warning[j].number > warn0[j]
+                    for j in range(len(warn0))
+                    if dat.warning[j].number > warn0[j]
                 ]
                 finite = np.all(np.isfinite(dat.qpos)) and np.all(np.isfinite(dat.qvel))
                 if warned or not finite:
                     code = Failure.NON_FINITE if not finite and not warned else Failure.PLANT_ERROR
-                    what = ", ".join(f"{name} (info {info})" for name, info in warned) or "non-finite state"
+                    what = (
+                        ", ".join(f"{name} (info {info})" for name, info in warned)
+                        or "non-finite state"
+                    )
                     report.flag(_one(n, i), code, t_end, [f"MuJoCo: {what} at t = {t_end:.4f} s"])
-                    dat.qpos[:], dat.qvel[:], dat.qacc_warmstart[:] = qpos_prev, qvel_prev, warm_prev
+                    dat.qpos[:], dat.qvel[:], dat.qacc_warmstart[:] = (
+                        qpos_prev,
+                        qvel_prev,
+                        warm_prev,
+                    )
                     live[i] = False
                     continue
                 lat, slip_r, slip_l, tilt = _slip_and_tilt_data(dat, r[i], R[i])
@@ -823,11 +893,21 @@ class MujocoPlant:
                     report.substeps[i, k] = (t_end, lat, slip_r, slip_l, tilt)
                 if tilt > self.max_tilt:
                     report.flag(
-                        _one(n, i), Failure.PLANT_ERROR, t_end,
-                        [f"chassis tilted {tilt:.3g} rad > max_tilt {self.max_tilt:g} rad at "
-                         f"t = {t_end:.4f} s (the robot left the planar regime)"],
+                        _one(n, i),
+                        Failure.PLANT_ERROR,
+                        t_end,
+                        [
+                            (
+                                f"chassis tilted {tilt:.3g} rad > max_tilt {self.max_tilt:g} rad "
+                                f"at t = {t_end:.4f} s (the robot left the planar regime)"
+                            )
+                        ],
                     )
-                    dat.qpos[:], dat.qvel[:], dat.qacc_warmstart[:] = qpos_prev, qvel_prev, warm_prev
+                    dat.qpos[:], dat.qvel[:], dat.qacc_warmstart[:] = (
+                        qpos_prev,
+                        qvel_prev,
+                        warm_prev,
+                    )
                     live[i] = False
 
         X_new = X.copy()
@@ -840,7 +920,9 @@ class MujocoPlant:
         ok = active & (report.code == Failure.OK)
         if np.any(ok):  # divergence bounds on the canonical state, as the ODE plants
             sub = StepReport.ok(int(ok.sum()))
-            check_state(canonical_from_mujoco(X_new[ok], _rows(p_t0, ok, n)), t0 + period, sub, self.checks)
+            check_state(
+                canonical_from_mujoco(X_new[ok], _rows(p_t0, ok, n)), t0 + period, sub, self.checks
+            )
             idx = np.flatnonzero(ok)
             for j in np.flatnonzero(sub.code != Failure.OK):
                 report.flag(_one(n, idx[j]), Failure(sub.code[j]), sub.time[j], [sub.detail[j]])
@@ -880,9 +962,15 @@ def _quat_to_mat(quat: FloatArray) -> tuple[float, ...]:
     w, x, y, z = (float(c) for c in quat)
     s = 1.0 / (w * w + x * x + y * y + z * z)
     return (
-        1 - 2 * s * (y * y + z * z), 2 * s * (x * y - w * z), 2 * s * (x * z + w * y),
-        2 * s * (x * y + w * z), 1 - 2 * s * (x * x + z * z), 2 * s * (y * z - w * x),
-        2 * s * (x * z - w * y), 2 * s * (y * z + w * x), 1 - 2 * s * (x * x + y * y),
+        1 - 2 * s * (y * y + z * z),
+        2 * s * (x * y - w * z),
+        2 * s * (x * z + w * y),
+        2 * s * (x * y + w * z),
+        1 - 2 * s * (x * x + z * z),
+        2 * s * (y * z - w * x),
+        2 * s * (x * z - w * y),
+        2 * s * (y * z + w * x),
+        1 - 2 * s * (x * x + y * y),
     )
 
 
@@ -930,8 +1018,8 @@ __all__ = [
     "SlipAndTilt",
     "build_mjcf",
     "build_model",
-    "disturbance_wrench",
     "canonical_from_mujoco",
+    "disturbance_wrench",
     "mujoco_from_canonical",
     "reduced_mass_and_bias",
     "rolling_basis",
