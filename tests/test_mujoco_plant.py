@@ -164,10 +164,15 @@ def test_rolling_basis_dot_matches_finite_difference(mj):
 # ---- (b) symbolic vs MuJoCo: reduced mass matrix and bias -------------------------------
 
 
-def test_reduced_mass_and_bias_match_symbolic(mj):
+@pytest.mark.parametrize(
+    "assumptions",
+    [None, {"mw": 3.0, "link_axial_inertia": 0.05, "mast_height": 2.0, "caster_reach": 2.0}],
+)
+def test_reduced_mass_and_bias_match_symbolic(mj, assumptions):
     """Oracle: the independent Kane's-method derivation
     (:func:`mobman.plants.symbolic.symbolic_reduced_dynamics`, bias ``h = -f`` at zero
-    input and disturbance) at 8 seeded random states, relative error < 1e-9."""
+    input and disturbance) at 8 seeded random states, relative error < 1e-9 (measured
+    ~1e-15), for the default and for non-default geometry assumptions."""
     from mobman.plants.symbolic import symbolic_reduced_dynamics
 
     rng = np.random.default_rng(0)
@@ -176,8 +181,17 @@ def test_reduced_mass_and_bias_match_symbolic(mj):
     nu = rng.uniform(-1.5, 1.5, (n, 2))
     qr_dot = rng.uniform(-2, 2, (n, 2))
     p = P_ACTUAL.replace(m2=np.full(n, 2.0) + rng.uniform(0, 1, n))  # a batch of parameters
-    Mbar, h = mj.reduced_mass_and_bias(p, q, nu, qr_dot)
-    Ms, fs = symbolic_reduced_dynamics(q, nu, qr_dot, np.zeros((n, 4)), np.zeros(3), np.zeros(2), p)
+    Mbar, h = mj.reduced_mass_and_bias(p, q, nu, qr_dot, geometry_assumptions=assumptions)
+    Ms, fs = symbolic_reduced_dynamics(
+        q,
+        nu,
+        qr_dot,
+        np.zeros((n, 4)),
+        np.zeros(3),
+        np.zeros(2),
+        p,
+        geometry_assumptions=assumptions,
+    )
     scale_M = np.abs(Ms).max(axis=(1, 2), keepdims=True)
     scale_h = np.abs(fs).max(axis=1, keepdims=True)
     assert np.max(np.abs(Mbar - Ms) / scale_M) < 1e-9
@@ -185,7 +199,7 @@ def test_reduced_mass_and_bias_match_symbolic(mj):
     # the G_dot w term matters: without it the bias is off by about m v omega
     import mujoco
 
-    m = mj.build_model(mj._sample_params(p, 0, n))
+    m = mj.build_model(mj._sample_params(p, 0, n), geometry_assumptions=assumptions)
     d = mujoco.MjData(m)
     X = mj.mujoco_from_canonical(np.concatenate([q, nu, qr_dot], axis=1)[:1], p)
     d.qpos[:], d.qvel[:] = X[0, :11], X[0, 11:21]
@@ -349,24 +363,32 @@ def test_nonpositive_mass_from_schedule_is_reported_with_time(mj):
         assert rep.code[0] == Failure.OK
 
 
-def test_batch_equals_single_runs_and_failures_stay_per_sample(mj):
-    """Oracle: naive single-sample runs, bit for bit. A batch of 3 with per-sample
-    parameters, where sample 1 gets a NaN torque (MuJoCo's bad-ctrl warning): sample 1
-    is flagged PLANT_ERROR at the first physics step and keeps its state; samples 0 and 2
-    equal their solo runs exactly."""
+def test_batch_equals_single_runs_and_failures_stay_per_sample(mj, monkeypatch, tmp_path):
+    """Oracle: naive single-sample runs, bit for bit. A batch of 4 with per-sample
+    parameters: sample 1 gets a NaN torque (NON_FINITE at t0, caught before MuJoCo),
+    sample 3 a huge one (MuJoCo's bad-ctrl warning: PLANT_ERROR after the first physics
+    step); both keep their start state, and samples 0 and 2 equal their solo runs."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT on a warning
     assert isinstance(mj.MujocoPlant(P_ACTUAL), Plant)
-    p = P_ACTUAL.replace(m1=np.array([8.0, 6.0, 4.0]))
-    x0 = np.repeat(X0, 3, axis=0)
-    u = np.array([[10.0, 5, 1, 2], [np.nan, 0, 0, 0], [3.0, 8, -2, 1]])
+    p = P_ACTUAL.replace(m1=np.array([8.0, 6.0, 4.0, 5.0]))
+    x0 = np.repeat(X0, 4, axis=0)
+    u = np.array([[10.0, 5, 1, 2], [np.nan, 0, 0, 0], [3.0, 8, -2, 1], [0, 0, 0, 1e12]])
     batch = mj.MujocoPlant(p)
     X = batch.initial_state(x0)
     X_start = X.copy()
     for k in range(5):
-        X, rep = batch.advance(k * PERIOD, X, u, PERIOD, np.array([True, k == 0, True]))
+        active = np.array([True, k == 0, True, k == 0])
+        X, rep = batch.advance(k * PERIOD, X, u, PERIOD, active)
         if k == 0:
-            assert list(rep.code) == [Failure.OK, Failure.PLANT_ERROR, Failure.OK]
-            assert "mjWARN_BADCTRL" in rep.detail[1] and rep.time[1] == pytest.approx(0.001)
-    np.testing.assert_array_equal(X[1], X_start[1])
+            assert list(rep.code) == [
+                Failure.OK,
+                Failure.NON_FINITE,
+                Failure.OK,
+                Failure.PLANT_ERROR,
+            ]
+            assert "non-finite input torque" in rep.detail[1] and rep.time[1] == 0.0
+            assert "mjWARN_BADCTRL" in rep.detail[3] and rep.time[3] == pytest.approx(0.001)
+    np.testing.assert_array_equal(X[[1, 3]], X_start[[1, 3]])
     for i in (0, 2):
         solo = mj.MujocoPlant(P_ACTUAL.replace(m1=float(p.m1[i])))
         Xs = solo.initial_state(x0[i : i + 1])

@@ -7,6 +7,8 @@ steady-state window that the sample did not reach gives NaN (its ``success`` say
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import numpy.typing as npt
 
@@ -19,7 +21,8 @@ THETA_CHANGE_WINDOW_S = 2.0  # s, window for the change of Theta_hat at the end
 
 
 def _rms(a: FloatArray, axis: int = -1) -> FloatArray:
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
         return np.sqrt(np.nanmean(a * a, axis=axis)) if a.size else np.full(a.shape[0], np.nan)
 
 
@@ -47,8 +50,8 @@ def wrap_angle(a: FloatArray) -> FloatArray:
 def _stat(res: SimulationResult, series: FloatArray, window_s: float | None, kind: str) -> FloatArray:
     mask = _window(res, window_s)
     part = series[:, mask]
-    with np.errstate(invalid="ignore"), np.testing.suppress_warnings() as sup:
-        sup.filter(RuntimeWarning)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of failed samples
         value = _rms(part) if kind == "rms" else np.nanmax(np.abs(part), axis=-1)
     if window_s is not None:
         value = np.where(_window_complete(res, series, mask), value, np.nan)

@@ -11,8 +11,8 @@ building it in. The robot (frames, bodies, inertias) is exactly the one of
     wheels    spheres of radius r on the wheel bodies (one contact point straight below
               the axle; condim 3: normal + 2 tangential friction directions, friction
               ``friction`` (default 10), no torsional/rolling friction). A cylinder
-              touches a plane in several points and slips visibly (more than 10x the
-              lateral slip of the sphere in the same run), so spheres are used.
+              touches a plane in several points that fight each other: in the test
+              manoeuvre its lateral slip was 0.5 m/s against 3e-3 m/s for the sphere.
     casters   4 frictionless spheres (condim 1: normal force only) fixed to the chassis
               at ``caster_reach`` from G, front/left/back/right, just touching the
               ground. They carry part of the weight and keep the chassis flat (the
@@ -25,10 +25,10 @@ building it in. The robot (frames, bodies, inertias) is exactly the one of
               floor's friction). ``solref = (contact_timeconst, 1)`` with
               ``contact_timeconst = 2 * timestep`` by default, the stiffest value MuJoCo
               allows.
-    solver    elliptic friction cones, Newton solver, RK4 integrator, timestep 1 ms
-              (RK4 is 4th order in the smooth dynamics; ``implicitfast`` is 1st order
-              and gives ~10x larger trajectory deviations at the same step).
-              ``noslip_iterations`` is left at 0: it *increased* the slip here.
+    solver    elliptic friction cones (pyramidal ones slipped 20x more), Newton
+              solver, RK4 integrator, timestep 1 ms (``implicitfast`` is 1st order and
+              gave 3-8x larger deviations from the symbolic plant at the same step).
+              ``noslip_iterations`` is left at 0: it *increased* the slip (3x) here.
     arm       link geoms are visual only (contype = conaffinity = 0).
     inertias  explicit ``<inertial pos mass diaginertia>`` on every body, the values of
               :class:`~mobman.plants.geometry.Geometry`; geoms carry no mass.
@@ -813,7 +813,20 @@ class MujocoPlant:
         if self.record_substeps:
             report.substeps = np.full((n, nsub, 5), np.nan)
         live = active.copy()
-        for i in np.flatnonzero(live):
+        bad_u = live & ~np.all(np.isfinite(u), axis=1)
+        if np.any(bad_u):  # caught here rather than by MuJoCo's bad-ctrl warning
+            report.flag(
+                bad_u,
+                Failure.NON_FINITE,
+                t0,
+                [
+                    f"non-finite input torque u = {u[i].tolist()} at t = {t0:.4f} s"
+                    for i in np.flatnonzero(bad_u)
+                ],
+            )
+            live &= ~bad_u
+        loaded = live.copy()  # the samples whose MjData holds their state from here on
+        for i in np.flatnonzero(loaded):
             s = samples[i]
             s.data.qpos[:] = X[i, _QPOS]
             s.data.qvel[:] = X[i, _QVEL]
@@ -833,6 +846,17 @@ class MujocoPlant:
             tau_d1, tau_d2 = self.disturbance(t_mid)
             tau_d1 = np.broadcast_to(np.asarray(tau_d1, dtype=float), (n, 3))
             tau_d2 = np.broadcast_to(np.asarray(tau_d2, dtype=float), (n, 2))
+            bad_d = live & ~(
+                np.all(np.isfinite(tau_d1), axis=1) & np.all(np.isfinite(tau_d2), axis=1)
+            )
+            if np.any(bad_d):
+                report.flag(
+                    bad_d,
+                    Failure.NON_FINITE,
+                    t_mid,
+                    [f"non-finite disturbance at t = {t_mid:.4f} s" for _ in np.flatnonzero(bad_d)],
+                )
+                live &= ~bad_d
             for i in np.flatnonzero(live):
                 s = samples[i]
                 m, dat = s.model, s.data
@@ -911,7 +935,7 @@ class MujocoPlant:
                     live[i] = False
 
         X_new = X.copy()
-        for i in np.flatnonzero(active):
+        for i in np.flatnonzero(loaded):
             dat = samples[i].data
             X_new[i, _QPOS] = dat.qpos
             X_new[i, _QVEL] = dat.qvel

@@ -129,7 +129,23 @@ def write_report(path: Path, scenario: Scenario, results, df: pd.DataFrame, *, p
     lines += ["## The paper's claims", "", "| claim | verdict | evidence |", "|---|---|---|"]
     for c, v, ev in claims(df, results, variant):
         lines.append(f"| {c} | **{v}** | {ev} |")
+    ra = results[("robust_adaptive", variant)]
+    sched = scenario.schedule(variant)
+    win = ra.t >= ra.t[-1] - 5.0
+    grav = np.array([float(sched(t).m2 * sched(t).g * sched(t).l2 * abs(np.sin(x)))
+                     for t, x in zip(ra.t[win], ra.x[0, win, 4])])
+    kp2 = float(g.kappa2[1, 1] * g.k[1, 1])
+    th2 = ra.theta_hat[0, -1, 4:]
+    psi_bound = float(np.max(np.abs(ra.e_arm[0, win, 1])))
     lines += [
+        "",
+        "**Why link 2 is worse under the robust laws.** Eq. (44) has no gravity term, so the robust and robust"
+        f" adaptive laws leave the actual F2 = m2(t) g l2 sin θ2 (up to {grav.max():.3g} N m in the last 5 s) to the"
+        f" feedback κ2 r and the bound Θ2ᵀΨ2. The static error that F2 alone forces through κ2 k = {kp2:.0f} N m/rad is"
+        f" up to {grav.max() / kp2:.3g} rad (observed max |e2| in the window: {psi_bound:.3g} rad). The σ-modification"
+        f" (μ2 = {float(g.mu2[0, 0]):g}) keeps Θ̂2 small (final {np.round(th2, 3).tolist()}), far below what would"
+        " cancel F2. Computed torque feeds forward the nominal gravity m2 g l2 sin θ2 (4 × 9.81 × 0.8) and so tracks"
+        " link 2 better, but keeps platform errors because its nominal inverse dynamics are wrong (Table 1 masses).",
         "",
         "## What happens with the faithful parameters, and why",
         "",

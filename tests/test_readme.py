@@ -1,0 +1,39 @@
+"""The README is executable and its table is what the code prints today."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _python_blocks(text: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+
+
+def test_readme_api_example_runs():
+    """Oracle: the README's own assertions (batch succeeds) and the faithful failure time of the report."""
+    blocks = _python_blocks(README.read_text())
+    assert blocks, "README has no python example"
+    ns: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), ns)
+    assert ns["res"].theta_hat.shape == (64, 401, 8)
+    assert not ns["one"].success[0] and 7.0 < ns["one"].failed_at_s[0] < 7.5
+
+
+@pytest.mark.slow
+def test_readme_table_is_current(tmp_path):
+    """Oracle: `mobman reproduce` today — the README's metrics table must equal the report's."""
+    from mobman.reproduce import reproduce
+
+    rep = reproduce(tmp_path, progress=False, timeseries=False)
+    text = (tmp_path / "report.md").read_text()
+    report_table = text[text.index("| controller |"):text.index("\n\nAll metrics")]
+    readme = README.read_text()
+    readme_table = readme[readme.index("<!-- metrics:start -->") + 23:readme.index("<!-- metrics:end -->")].strip()
+    assert readme_table == report_table.strip()
+    assert len(rep.metrics) == 7
+    for name in ("fig2_computed_torque.png", "fig3_robust.png", "fig4_robust_adaptive.png",
+                 "fig5_adaptive_coefficients.png", "comparison_errors.png", "metrics.csv", "report.md"):
+        assert (tmp_path / name).stat().st_size > 1000

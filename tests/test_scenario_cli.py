@@ -1,0 +1,127 @@
+"""Scenario validation and the command line: every bad input gives one line naming the field."""
+
+import subprocess
+import sys
+import tomllib
+from importlib import resources
+
+import pytest
+
+from mobman.cli import main
+from mobman.errors import MobmanInputError
+from mobman.scenario import load_scenario, paper_scenario, parse_scenario
+
+PAPER = tomllib.loads(resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text())
+
+
+def _with(path: str, value):
+    import copy
+
+    data = copy.deepcopy(PAPER)
+    keys = path.split(".")
+    node = data
+    for k in keys[:-1]:
+        node = node.setdefault(k, {})
+    node[keys[-1]] = value
+    return data
+
+
+def test_paper_scenario_is_table1():
+    """Oracle: Table 1 and Section 6 of the paper, as restated in spec sections 3-5."""
+    sc = paper_scenario()
+    assert sc.nominal.m0 == 40.0 and sc.nominal.l2 == 0.8 and sc.nominal.R == 0.15
+    p = sc.schedule("faithful")(1.0)
+    assert p.m0 == 50.0 and p.m1 == 8.0 and p.l1 == 1.2 and p.l2 == 1.2
+    assert sc.control_period("faithful") == 0.01
+    assert list(sc.x0()) == [3.0, 1.0, 0.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0]
+    ref = sc.reference()(0.0)[0]
+    assert list(ref.q_vd[:2]) == [2.0, 2.0] and abs(ref.q_vd[2] - 0.7853981633974483) < 1e-15
+    td1, td2 = sc.disturbance()(1.0)
+    import math
+
+    assert td1 == pytest.approx([-math.sin(1), 3 * math.cos(1), -2 * math.sin(1)])
+    assert td2 == pytest.approx([math.sin(1), -math.cos(1)])
+
+
+@pytest.mark.parametrize(
+    "path, value, message",
+    [
+        ("plant.actual.m0", -5.0, "plant.actual.m0: Input should be greater than 0, got -5.0"),
+        ("nominal.m1", float("nan"), "nominal.m1: Input should be a finite number, got nan"),
+        ("horizon_s", "long", "horizon_s: Input should be a valid number"),
+        ("controller.gains.kappa1", [50.0, -1.0], "controller.gains.kappa1: must be positive definite, got eigenvalues [-1.0, 50.0]"),
+        ("controller.gains.Gamma2", [5.0, 5.0], "controller.gains.Gamma2: must be a 4x4 matrix or its 4 diagonal entries, got shape (2,)"),
+        ("plant.actual.varying.mass", {"mean": 1.0}, "unknown parameter 'mass'"),
+        ("plant.colour", "red", "unknown key 'plant.colour'"),
+        ("plant.model", "gazebo", "plant.model: Input should be 'paper', 'symbolic' or 'mujoco', got 'gazebo'"),
+        ("initial.q", [1.0, 2.0], "initial.q: List should have at least 5 items"),
+        ("default_variant", "nope", "default_variant must name one of the variants"),
+    ],
+)
+def test_bad_scenarios_rejected_with_field(path, value, message):
+    """Oracle: style pattern 5 — the message names the field and what was expected."""
+    with pytest.raises(MobmanInputError) as info:
+        parse_scenario(_with(path, value), "s.toml")
+    text = str(info.value)
+    assert message in text
+    assert "\n" not in text
+    assert text.startswith("s.toml")
+
+
+def _write(tmp_path, text: str):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+def test_cli_bad_scenario_exit_2_one_line(tmp_path, capsys):
+    """Oracle: exit code 2 and a single stderr line, no traceback (issue item 6)."""
+    text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
+    path = _write(tmp_path, text.replace("m0 = 50.0", "m0 = -1.0", 1))
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "plant.actual.m0: Input should be greater than 0, got -1.0" in err
+    assert "Traceback" not in err
+
+
+def test_cli_invalid_toml_and_missing_file(tmp_path, capsys):
+    path = _write(tmp_path, "m0 = = 3\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "not valid TOML" in capsys.readouterr().err
+    assert main(["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert "cannot be read" in capsys.readouterr().err
+
+
+def test_cli_bad_argument_in_subprocess(tmp_path):
+    """Oracle: the installed entry point — exit 2, one line, no traceback."""
+    proc = subprocess.run([sys.executable, "-m", "mobman.cli", "reproduce", "--horizon", "-1"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == "mobman: error: argument --horizon: --horizon must be a number of seconds > 0, got '-1'"
+
+
+def test_cli_run_scenario_file(tmp_path):
+    """Oracle: the run writes metrics for every (controller, variant) and the numbers equal
+    a direct simulation of the same scenario (one code path)."""
+    import pandas as pd
+
+    from mobman.runner import run_scenario
+
+    text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
+    text = text.replace("horizon_s = 20.0", "horizon_s = 1.0")
+    text = text.replace('names = ["computed_torque", "robust", "robust_adaptive"]', 'names = ["robust_adaptive"]')
+    path = _write(tmp_path, text)
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--variant", "inertia_floor", "--quiet", "--jobs", "1"]) == 0
+    df = pd.read_csv(tmp_path / "o" / "metrics.csv")
+    assert list(df.controller) == ["robust_adaptive"] and list(df.variant) == ["inertia_floor"]
+    res = run_scenario(load_scenario(path), variants=["inertia_floor"], jobs=1)[("robust_adaptive", "inertia_floor")]
+    from mobman.metrics import rms_xy
+
+    assert df.rms_xy_m.iloc[0] == pytest.approx(float(rms_xy(res)[0]), rel=1e-12)
+    assert (tmp_path / "o" / "fig_robust_adaptive_inertia_floor.png").stat().st_size > 10_000
+
+
+def test_scenario_check_command(tmp_path, capsys):
+    path = _write(tmp_path, resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text())
+    assert main(["scenario", "--check", str(path)]) == 0
+    assert "ok (peng2014" in capsys.readouterr().out
