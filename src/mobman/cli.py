@@ -54,6 +54,12 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--jobs", type=int, default=None, help="parallel processes")
     u.add_argument("--quiet", action="store_true", help="no progress display")
 
+    c = sub.add_parser("plants", help="the three controllers on the paper, symbolic and MuJoCo plants")
+    c.add_argument("--out", type=Path, default=Path("plants"), help="output folder (default: ./plants)")
+    c.add_argument("--plant", action="append", choices=PLANTS, default=None, help="plant(s) (default: all three)")
+    c.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
+    c.add_argument("--jobs", type=int, default=None, help="parallel processes (default: 2)")
+
     s = sub.add_parser("scenario", help="print the packaged paper scenario (a starting point for your own)")
     s.add_argument("--check", type=Path, default=None, help="validate this scenario file instead and exit")
     return p
@@ -87,6 +93,9 @@ def _run(args) -> int:
     return 0
 
 
+PLANTS_ALL = ("paper", "symbolic", "mujoco")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -101,6 +110,12 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "run":
             return _run(args)
+        if args.command == "plants":
+            from mobman.plant_comparison import compare_plants
+
+            df = compare_plants(args.out, plants=tuple(args.plant or PLANTS_ALL), horizon=args.horizon, jobs=args.jobs)
+            print(f"wrote {args.out}/plants_metrics.csv, plants_overlay.png, plants.md ({len(df)} runs)")
+            return 0
         if args.command == "scenario":
             if args.check is not None:
                 from mobman.scenario import load_scenario

@@ -180,12 +180,15 @@ def simulate(
     mode: str = "zoh",
     labels: list[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    observer: Callable[[int, float, FloatArray], None] | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop for ``horizon`` seconds.
 
     ``x0``: canonical initial state ``(9,)`` or ``(nbatch, 9)``; ``control_period`` (s)
     the zero-order-hold period (``mode="zoh"``, the paper's 0.01 s) or the logging
     period (``mode="continuous"``); ``horizon`` (s) must be a whole number of periods.
+    ``observer(k, t_k, X_k)`` is called with the plant-internal state at every control
+    instant (e.g. to record MuJoCo's wheel slip); it must not modify ``X_k``.
     """
     if mode not in ("zoh", "continuous"):
         raise MobmanInputError(f"mode must be 'zoh' or 'continuous', got {mode!r}")
@@ -215,6 +218,8 @@ def simulate(
 
     X = plant.initial_state(x0)
     c = controller.initial_state(nb)
+    if observer is not None:
+        observer(0, 0.0, X)
     active = np.ones(nb, dtype=bool)
     code = np.zeros(nb, np.int8)
     failed_at = np.full(nb, np.nan)
@@ -259,6 +264,8 @@ def simulate(
             check_state(plant.measure(X), tk + control_period, report, getattr(plant, "checks", None) or _DEFAULT_CHECKS)
             absorb(report)
             c = np.where(active[:, None], c_next, c)
+            if observer is not None:
+                observer(k + 1, t[k + 1], X)
             if progress is not None:
                 progress(k + 1, nsteps)
             if not np.any(active):

@@ -276,9 +276,7 @@ def build_mjcf(
     return f"""<mujoco model="mobman">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <option timestep="{_f(st.timestep)}" gravity="0 0 {_f(-geom.g)}" integrator="{st.integrator}"
-          cone="elliptic" solver="Newton">
-    <flag autoreset="disable"/>
-  </option>
+          cone="elliptic" solver="Newton"/>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 1" condim="1" rgba="0.8 0.8 0.8 1"/>
     <body name="chassis" pos="0 0 {_f(r)}">
@@ -335,7 +333,21 @@ def build_model(
         build_mjcf(params, geometry_assumptions=geometry_assumptions, settings=settings)
     )
     _check_layout(mujoco, model)
+    # keep the bad state after a MuJoCo warning instead of a silent reset to qpos0 (the
+    # plant detects warnings either way); the flag does not exist in older releases
+    autoreset = getattr(mujoco.mjtDisableBit, "mjDSBL_AUTORESET", None)
+    if autoreset is not None:
+        model.opt.disableflags |= int(autoreset)
     return model
+
+
+def _full_mass_matrix(mujoco: Any, model: Any, data: Any, out: FloatArray) -> None:
+    """Dense ``M (nv, nv)`` into ``out``: ``mj_fullM(m, d, dst)`` in MuJoCo 4, ``mj_fullM(m,
+    dst, d.qM)`` in MuJoCo 3."""
+    if hasattr(data, "qM"):
+        mujoco.mj_fullM(model, out, data.qM)
+    else:
+        mujoco.mj_fullM(model, data, out)
 
 
 def _check_layout(mujoco: Any, model: Any) -> None:
@@ -594,7 +606,7 @@ def reduced_mass_and_bias(
         data.qpos[:] = X[i, _QPOS]
         data.qvel[:] = X[i, _QVEL]
         mujoco.mj_forward(model, data)
-        mujoco.mj_fullM(model, data, M)
+        _full_mass_matrix(mujoco, model, data, M)
         Mbar[i] = G[i].T @ M @ G[i]
         h[i] = G[i].T @ (data.qfrc_bias + M @ Gdw[i])
     return (Mbar[0], h[0]) if single else (Mbar, h)
