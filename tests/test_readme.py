@@ -37,3 +37,23 @@ def test_readme_table_is_current(tmp_path):
     for name in ("fig2_computed_torque.png", "fig3_robust.png", "fig4_robust_adaptive.png",
                  "fig5_adaptive_coefficients.png", "comparison_errors.png", "metrics.csv", "report.md"):
         assert (tmp_path / name).stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_readme_plants_table_is_current(tmp_path):
+    """Oracle: `mobman plants` today — the README's three-plant table must equal plants.md."""
+    from mobman.plant_comparison import compare_plants
+
+    df = compare_plants(tmp_path)
+    text = (tmp_path / "plants.md").read_text()
+    table = text[text.index("| plant |"):text.index("\n\n## Where")]
+    readme = README.read_text()
+    readme_table = readme[readme.index("<!-- plants:start -->") + 21:readme.index("<!-- plants:end -->")].strip()
+    assert readme_table == table.strip()
+    assert df.success.all()
+    # symbolic and MuJoCo are independent models of one robot: their metrics agree to 1 %
+    sym = df[df.plant == "symbolic"].set_index("controller")
+    mj = df[df.plant == "mujoco"].set_index("controller")
+    for col in ("ss_xy_rms_m", "ss_link1_rms_rad", "ss_link2_rms_rad", "rms_xy_m"):
+        assert (abs(mj[col] / sym[col] - 1) < 0.01).all(), col
+    assert (mj.max_lateral_slip_mps < 5e-3).all() and (mj.max_tilt_rad < 1e-3).all()

@@ -87,6 +87,15 @@ def compare_plants(out_dir: str | Path, *, plants=PLANTS, horizon: float | None 
     return df
 
 
+def paper_vs_symbolic_table() -> str:
+    """Entry-by-entry reduced mass matrix and bias of the two models at one state."""
+    from mobman.params import TABLE1_NOMINAL
+    from mobman.plants.symbolic import compare_with_paper
+
+    cmp = compare_with_paper(np.zeros((1, 5)), np.array([[0.5, 0.2]]), np.zeros((1, 2)), TABLE1_NOMINAL)
+    return cmp.table()
+
+
 def plants_markdown(df: pd.DataFrame, elapsed: float, variant: str) -> str:
     return "\n".join([
         "# The paper's controllers on three plants",
@@ -97,5 +106,15 @@ def plants_markdown(df: pd.DataFrame, elapsed: float, variant: str) -> str:
         " (the ODE plants satisfy the constraint by construction).",
         "",
         markdown_table(df, PLANT_COLUMNS),
+        "",
+        "## Where the paper model and the rigid-body model differ",
+        "",
+        "Reduced mass matrix `Mbar` and bias `h` at q = 0, nu = [0.5 m/s, 0.2 rad/s], arm at rest, Table 1 nominal"
+        " (`mobman.plants.symbolic.compare_with_paper`). MuJoCo's projected `mj_fullM` / `qfrc_bias` equal the"
+        " symbolic ones to ~1e-14 (`tests/test_mujoco_plant.py`).",
+        "",
+        "```",
+        paper_vs_symbolic_table(),
+        "```",
         "",
     ])

@@ -12,8 +12,11 @@ chassis   mass ``m0 - 2 mw`` with its centre of mass at G; yaw inertia about the
           vertical through G ``I0`` (minus nothing: wheel yaw inertia is extra);
           roll/pitch inertias ``I0/2`` (irrelevant to the planar motion).
           Carries a rigid mast at C = G + d x_P whose top, at height ``mast_height``,
-          is joint 1. Passive support: frictionless ball casters (vertical forces
-          only, so they do not enter the planar dynamics).
+          is joint 1. Passive support: four frictionless ball casters (radius 0.05 m,
+          normal force only, just touching the ground) at ``caster_reach`` from G,
+          ahead, left, behind and right of it; they keep the 0.3 m-track chassis from
+          tipping under an arm reaching ~2 m and do not enter the planar dynamics
+          (MuJoCo measures tilt < 1e-5 rad).
 wheels    two, at G -/+ R y_P (right wheel at -R, as the paper's B: a positive
           right-wheel torque turns the platform counter-clockwise), radius ``r``,
           mass ``mw`` each, spin inertia ``Iw`` about the axle, diametral inertia
@@ -28,11 +31,22 @@ link 1    turns about the vertical axis through C (``theta1`` measured from ``x_
 link 2    turns about a horizontal axis at the outer end of link 1, perpendicular to
           link 1 (``theta2 = 0`` hanging straight down, positive swinging the tip
           outwards/upwards in the vertical plane that contains link 1), so gravity
-          acts on joint 2 only, as in the paper's F2. Mass ``m2`` with its centre of
+          acts on joint 2 only, as in the paper's F2; the axis is ``-y`` of link 1's
+          frame (``e_link1 x z``), so a positive ``tau_2`` lifts the tip outwards. Mass ``m2`` with its centre of
           mass at ``l2`` from joint 2 (the paper's lever arm in F2 = m2 g l2 sin
           theta2), inertia about its centre of mass ``I2`` about both axes
           perpendicular to the link, ``link_axial_inertia`` about its length.
 ========  ==========================================================================
+
+Physical admissibility (the paper's numbers are taken as they are, and flagged):
+
+* ``Iw = 2 kg m^2`` on a 1 kg wheel of radius 0.1 m is 200 times what a solid disc
+  can have; read it as wheel plus reflected motor/gearbox inertia. Its diametral
+  share ``Iw / 2`` still adds ``Iw + 2 mw R^2`` of yaw inertia.
+* link 2's principal inertias ``(I2, I2, link_axial_inertia)`` satisfy the triangle
+  inequality only while ``I2 >= link_axial_inertia / 2``; Table 1's ``I2(t)`` violates
+  it just before ``t = 3 pi`` (MuJoCo then stops the sample), another reason for a
+  floor on ``I2``.
 
 What this changes against the paper's Section 6 model (reported, not hidden):
 

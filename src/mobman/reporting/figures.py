@@ -140,28 +140,35 @@ def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
 
 
 def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path: Path, *, title: str = "") -> Path:
-    """x-y paths and link errors of every (plant, controller) pair."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), constrained_layout=True)
+    """x-y paths, x-y distance and link errors of every (plant, controller) pair."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9), constrained_layout=True)
+    ax_path, ax_xy, ax_l1, ax_l2 = axes.flat
     styles = {"paper": "-", "symbolic": "--", "mujoco": ":"}
     ref_drawn = False
     for (plant, ctrl), res in results.items():
         ls = styles.get(plant, "-.")
         col = COLORS.get(ctrl, None)
         if not ref_drawn:
-            axes[0].plot(res.q_vd[:, 0], res.q_vd[:, 1], color="k", lw=2.5, alpha=0.25, label="reference")
+            ax_path.plot(res.q_vd[:, 0], res.q_vd[:, 1], color="k", lw=2.5, alpha=0.25, label="reference")
             ref_drawn = True
-        axes[0].plot(res.x[0, :, 0], res.x[0, :, 1], ls=ls, color=col, lw=1, label=f"{plant} / {ctrl}")
-        for j in range(2):
-            axes[1 + j].semilogy(res.t, np.maximum(np.abs(res.e_arm[0, :, j]), 1e-8), ls=ls, color=col, lw=0.9)
-    axes[0].set(xlabel="x (m)", ylabel="y (m)", title="x-y path")
-    axes[0].set_aspect("equal", adjustable="datalim")
-    axes[0].legend(fontsize=7)
-    for j in range(2):
-        axes[1 + j].set(xlabel="t (s)", ylabel=f"|link {j + 1} error| (rad)", title=f"link {j + 1} error")
-        axes[1 + j].set_ylim(1e-6, None)
-    for a in axes:
+        ax_path.plot(res.x[0, :, 0], res.x[0, :, 1], ls=ls, color=col, lw=1, label=f"{plant} / {ctrl}")
+        ax_xy.semilogy(res.t, np.maximum(xy_distance(res)[0], 1e-8), ls=ls, color=col, lw=0.9)
+        for j, ax in ((0, ax_l1), (1, ax_l2)):
+            ax.semilogy(res.t, np.maximum(np.abs(res.e_arm[0, :, j]), 1e-8), ls=ls, color=col, lw=0.9)
+    ax_path.set(xlabel="x (m)", ylabel="y (m)", title="(a) x-y path of C")
+    ax_path.set_xlim(1.5, 6.5)
+    ax_path.set_ylim(0.5, 6.0)
+    ax_path.set_aspect("equal", adjustable="box")
+    ax_path.legend(fontsize=7, loc="lower right")
+    ax_xy.set(xlabel="t (s)", ylabel="x-y distance to reference (m)", title="(b) platform error")
+    ax_xy.set_ylim(1e-5, None)
+    for j, ax in ((0, ax_l1), (1, ax_l2)):
+        ax.set(xlabel="t (s)", ylabel=f"|link {j + 1} error| (rad)", title=f"({'cd'[j]}) link {j + 1} error")
+        ax.set_ylim(1e-6, None)
+    for a in axes.flat:
         a.grid(alpha=0.3)
-    fig.suptitle(title or "Controllers on the three plants (line style: plant; colour: controller)")
+    fig.suptitle((title or "The paper's controllers on three plants")
+                 + "\nline style: plant (solid paper, dashed symbolic, dotted MuJoCo); colour: controller")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -165,7 +165,7 @@ def write_report(path: Path, scenario: Scenario, results, df: pd.DataFrame, *, p
             lines.append(f"- `{c}`: " + (f"fails at t = {r.failed_at_s:.3f} s — {r.failure}" if not r.success else "finishes"))
     lines += [
         "",
-        f"Named resolutions (all in the scenario file): `inertia_floor` (default) floors the actual I2 at 0.9 kg m²,"
+        f"Named resolutions (all in the scenario file): `inertia_floor` (default) floors the actual I2 at 0.9 kg m² (and m2 at 0.1 kg),"
         f" {0.9 / Jc - 1:.0%} above the critical inertia, leaving everything else as printed; `fast_control` samples at"
         f" {scenario.control_period('fast_control') if 'fast_control' in scenario.variants else '–'} s (critical inertia"
         f" {Jc_fast:.3g} kg m²) with I2 floored at 0.1 kg m² to stay off the singularity; `continuous` evaluates the"
