@@ -31,6 +31,19 @@ def _mark_failure(ax, res: SimulationResult, label: str = "") -> None:
         ax.axvline(res.failed_at_s[0], color="tab:red", lw=0.8, ls=":")
 
 
+def _robust_ylim(ax, values: np.ndarray) -> None:
+    """Limit the y axis to the 99.5th percentile of |values| (a start-up spike would
+    otherwise flatten everything else) and say so when something is cut."""
+    finite = np.abs(values[np.isfinite(values)])
+    if finite.size == 0:
+        return
+    lim = 1.15 * float(np.percentile(finite, 99.5))
+    if finite.max() > lim > 0:
+        ax.set_ylim(-lim, lim)
+        ax.text(0.99, 0.02, f"clipped: peak |τ| = {finite.max():.3g} N m", transform=ax.transAxes,
+                ha="right", va="bottom", fontsize=7, color="0.35")
+
+
 def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful: SimulationResult | None = None) -> Path:
     """Figs. 2-4: (a) x-y path, (b) platform errors, (c) link 1, (d) link 2,
     (e) link errors, (f) wheel torques, (g) joint torques, (h) heading error."""
@@ -76,6 +89,8 @@ def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful
     ax.plot(t, res.tau[0, :, 3], lw=0.7, label="joint 2")
     ax.set(xlabel="t (s)", ylabel="torque (N m)", title="(h) joint torques $\\tau_r$")
     ax.legend(fontsize=8)
+    for ax, cols in ((axes[3, 0], slice(0, 2)), (axes[3, 1], slice(2, 4))):
+        _robust_ylim(ax, res.tau[0, :, cols])
     for a in axes.flat[1:]:
         a.grid(alpha=0.3)
         a.set_xlim(t[0], t[-1])
