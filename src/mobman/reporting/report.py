@@ -159,6 +159,13 @@ def write_report(path: Path, scenario: Scenario, results, df: pd.DataFrame, *, p
         " geometrically and the simulator stops each run when a velocity passes 10³ (failure recorded as data):",
         "",
     ]
+    if plant != "paper":
+        lines += [
+            f"(This analysis is for the paper's Section 6 model. On the `{plant}` plant joint 2's inertia is the"
+            " rigid-body `I2 + m2 l2^2` (both shrink with Table 1's schedule), so the 100 Hz loop crosses its"
+            " stability limit later; the failure times below are this plant's.)",
+            "",
+        ]
     for c in ("computed_torque", "robust", "robust_adaptive"):
         r = _row(df, c, "faithful")
         if r is not None:
