@@ -166,3 +166,44 @@ def test_params_validation_names_field():
         RobotParams(m0=-1.0)
     with pytest.raises(MobmanInputError, match=r"params.I2 must be finite, got nan"):
         RobotParams(I2=float("nan"))
+
+
+def test_regression_nonfinite_torque_is_not_called_singular():
+    """Regression (review): an infinite input torque was reported as a singular mass matrix.
+    Oracle: the mass matrix is regular (eigenvalues ~1 .. 60), so the cause is the input."""
+    plant = paper_plant(TABLE1_NOMINAL, dt=0.01)
+    X = np.tile(initial_state([0, 0, 0, 0, 0]), (2, 1))
+    u = np.zeros((2, 4))
+    u[1, 2] = np.inf
+    X1, report = plant.advance(0.0, X, u, 0.01, np.ones(2, bool))
+    assert report.code[0] == Failure.OK and report.code[1] == Failure.NON_FINITE
+    assert "non-finite generalised force" in report.detail[1]
+    np.testing.assert_array_equal(X1[1], X[1])
+
+
+def test_regression_batch_nominal_d():
+    """Regression (review): a batch array in the nominal parameters (here d) broke the laws.
+    Oracle: row i of the batch equals the single run with the scalar d_i."""
+    ref = Reference()
+    x0 = np.tile(initial_state([3.0, 1.0, 0.0, 0.5, 0.5]), (2, 1))
+    ds = np.array([0.3, 0.4])
+    plant = paper_plant(TABLE1_NOMINAL.replace(d=ds))
+    batch = simulate(plant, robust_adaptive_controller(TABLE1_NOMINAL.replace(d=ds)), ref, x0, horizon=0.3)
+    for i, d in enumerate(ds):
+        single = simulate(paper_plant(TABLE1_NOMINAL.replace(d=d)), robust_adaptive_controller(TABLE1_NOMINAL.replace(d=d)),
+                          ref, x0[i], horizon=0.3)
+        np.testing.assert_allclose(batch.x[i], single.x[0], rtol=1e-12, atol=1e-12)
+
+
+def test_regression_last_state_is_last_good_substep():
+    """Regression (review): last_state was the state at the start of the failing period.
+    Oracle: replaying the failing period with the plant alone gives the state it kept."""
+    sched = table1_actual()
+    plant = paper_plant(sched, paper_disturbance(), dt=0.002)
+    res = simulate(plant, robust_adaptive_controller(), Reference(), initial_state([3.0, 1.0, 0.0, 0.5, 0.5]), horizon=9.0)
+    assert not res.success[0]
+    k = int(np.floor(res.failed_at_s[0] / 0.01 - 1e-9))  # the period in which it failed
+    X_kept, report = plant.advance(res.t[k], res.x[0, k:k + 1], res.tau[0, k:k + 1], 0.01, np.ones(1, bool))
+    assert report.code[0] != Failure.OK
+    np.testing.assert_array_equal(res.last_state[0], X_kept[0])
+    assert np.all(np.isfinite(res.last_state[0]))

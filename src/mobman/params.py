@@ -146,9 +146,10 @@ class ParameterSchedule:
                     )
         for name, floor in self.floors.items():
             arr = np.asarray(floor, dtype=float)
-            if arr.ndim > 1 or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            # -inf is "no floor" (used for the samples of a batch that have none)
+            if arr.ndim > 1 or np.any(np.isnan(arr)) or np.any(arr == np.inf) or np.any(np.isfinite(arr) & (arr < 0)):
                 raise MobmanInputError(
-                    f"floors.{name} must be a finite value >= 0 (or a 1-D batch of them), got {floor}"
+                    f"floors.{name} must be a finite value >= 0 (or a 1-D batch of them, -inf for none), got {floor}"
                 )
 
     @property

@@ -44,7 +44,7 @@ def _batched_schedule(scenario: Scenario, variants: tuple[str, ...]) -> Paramete
     if len(variants) == 1:
         return base
     floors = {
-        f: np.array([scenario.variant(v).floors.get(f, scenario.model.plant.actual.floors.get(f, 0.0)) for v in variants])
+        f: np.array([scenario.variant(v).floors.get(f, scenario.model.plant.actual.floors.get(f, -np.inf)) for v in variants])
         for f in names
     }
     return ParameterSchedule(base=base.base, varying=base.varying, floors={**scenario.model.plant.actual.floors, **floors})

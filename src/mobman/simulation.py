@@ -239,8 +239,10 @@ def simulate(
         th[a, k] = c_now[a]
         q_vd[k], nu_r[k], q_rd[k] = ref[0].q_vd, ref[0].nu_r, ref[1].q_rd
 
-    def absorb(report: StepReport) -> None:
+    def absorb(report: StepReport, X_now: FloatArray) -> None:
         newly = active & (report.code != Failure.OK)
+        if np.any(newly):  # the plant kept each failed sample's last good sub-step state
+            last_state[newly] = plant.measure(X_now)[newly]
         for i in np.flatnonzero(newly):
             code[i] = report.code[i]
             failed_at[i] = report.time[i]
@@ -262,7 +264,7 @@ def simulate(
                 record(k, x, out, c, ref)
                 X, c_next, report = _advance_continuous(plant, controller, reference, tk, X, c, control_period, active)
             check_state(plant.measure(X), tk + control_period, report, getattr(plant, "checks", None) or _DEFAULT_CHECKS)
-            absorb(report)
+            absorb(report, X)
             c = np.where(active[:, None], c_next, c)
             if observer is not None:
                 observer(k + 1, t[k + 1], X)

@@ -26,7 +26,7 @@ from mobman.params import TABLE1_NOMINAL, RobotParams
 def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
-    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, float(nominal.d))
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d))
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
     z = nu - kin.nu_d
     acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)

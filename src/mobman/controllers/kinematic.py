@@ -50,7 +50,7 @@ def platform_errors(q_v: FloatArray, q_vd: FloatArray) -> FloatArray:
 
 
 def kinematic_control(
-    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1: float, k2: float, k3: float, d: float
+    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1: float, k2: float, k3: float, d: float | FloatArray
 ) -> KinematicOutput:
     """Eq. (14) and its analytic derivative. ``q_v (n,3)``, ``nu (n,2)``, ``d`` (m)."""
     e = platform_errors(q_v, ref.q_vd)

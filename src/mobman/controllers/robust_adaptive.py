@@ -44,7 +44,7 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
     n = x.shape[0]
-    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, float(nominal.d))
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d))
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
     phi, omega = q[:, 2], nu[:, 1]
     Sm = model.S(phi, nominal)

@@ -113,7 +113,8 @@ def check_substeps(period: float, dt: float, *, name: str = "plant dt") -> int:
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
         raise MobmanInputError(
-            f"control period {period} s must be a whole multiple of the {name} {dt} s, "
+            f"{'horizon' if name == 'control period' else 'control period'} {period} s must be a whole "
+            f"multiple of the {name} {dt} s, "
             f"got ratio {ratio:.6g}"
         )
     return n
@@ -171,23 +172,33 @@ class ReducedODEPlant:
         eig = np.linalg.eigvalsh(Mbar)  # ascending, (nbatch, 4)
         lo, hi = eig[:, 0], eig[:, -1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            bad = ~(np.isfinite(lo) & (lo > 0) & (hi <= self.checks.max_condition * lo))
-        bad |= ~np.all(np.isfinite(f), axis=1)
+            singular = ~(np.isfinite(lo) & (lo > 0) & (hi <= self.checks.max_condition * lo))
+        nonfinite = ~np.all(np.isfinite(f), axis=1) & ~singular
+        bad = singular | nonfinite
         if np.any(bad):
             Mbar = Mbar.copy()
             Mbar[bad] = np.eye(4)
             f = np.where(bad[:, None], 0.0, f)
             if report is not None:
-                idx = np.flatnonzero(bad)
                 report.flag(
-                    bad,
+                    singular,
                     Failure.SINGULAR_MASS_MATRIX,
                     t,
                     [
                         f"reduced mass matrix singular or ill-conditioned at t = {t:.4f} s "
                         f"(eigenvalues {lo[i]:.3g} .. {hi[i]:.3g}, condition limit "
                         f"{self.checks.max_condition:.0e})"
-                        for i in idx
+                        for i in np.flatnonzero(singular)
+                    ],
+                )
+                report.flag(
+                    nonfinite,
+                    Failure.NON_FINITE,
+                    t,
+                    [
+                        f"non-finite generalised force at t = {t:.4f} s (input torques "
+                        f"{np.round(u[i], 6).tolist()}, or a disturbance)"
+                        for i in np.flatnonzero(nonfinite)
                     ],
                 )
         acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
