@@ -12,14 +12,16 @@ def _python_blocks(text: str) -> list[str]:
     return re.findall(r"```python\n(.*?)```", text, flags=re.S)
 
 
-def test_readme_api_example_runs():
+def test_readme_api_example_runs(tmp_path, monkeypatch):
     """Oracle: the README's own assertions (batch succeeds) and the faithful failure time of the report."""
+    monkeypatch.chdir(tmp_path)
     blocks = _python_blocks(README.read_text())
     assert blocks, "README has no python example"
     ns: dict = {}
     exec(compile(blocks[0], "README.md", "exec"), ns)
     assert ns["res"].theta_hat.shape == (64, 401, 8)
     assert not ns["one"].success[0] and 7.0 < ns["one"].failed_at_s[0] < 7.5
+    assert (tmp_path / "circle.png").stat().st_size > 10_000
 
 
 @pytest.mark.slow

@@ -133,6 +133,15 @@ class SimulationResult:
         """Write :meth:`to_pandas` to ``path`` (CSV)."""
         self.to_pandas().to_csv(path, index=False)
 
+    def plot(self, path, sample: int = 0, *, title: str | None = None):
+        """The paper's panels (Figs. 2-4 layout) for one sample, written to ``path`` (PNG)."""
+        from pathlib import Path
+
+        from mobman.reporting.figures import CONTROLLER_TITLES, controller_figure
+
+        return controller_figure(self.select(sample), Path(path),
+                                 title=title or CONTROLLER_TITLES.get(self.controller, self.controller))
+
     def select(self, index: int | list[int]) -> SimulationResult:
         """The samples ``index`` as a new result (a batch of ``len(index)``)."""
         idx = [index] if isinstance(index, int) else list(index)

@@ -95,7 +95,8 @@ def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful
         a.grid(alpha=0.3)
         a.set_xlim(t[0], t[-1])
     axes[0, 0].grid(alpha=0.3)
-    sub = f"plant: {res.plant}, variant: {res.labels[0] if res.labels else ''}"
+    label = res.labels[0] if res.labels else ""
+    sub = f"plant: {res.plant}, " + (f"sample {label}" if label.isdigit() or not label else f"variant: {label}")
     if faithful is not None and not faithful.success[0]:
         sub += f"; the faithful variant fails at t = {faithful.failed_at_s[0]:.2f} s (red line)"
         for a in axes.flat[1:]:
