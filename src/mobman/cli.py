@@ -31,6 +31,16 @@ def _positive_float(name: str):
     return parse
 
 
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"--jobs must be a whole number >= 1, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     from mobman.plants import PLANTS
 
@@ -41,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, default=Path("reproduction"), help="output folder (default: ./reproduction)")
     r.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s (default: the scenario's 20 s)")
     r.add_argument("--plant", choices=PLANTS, default="paper", help="plant model (default: paper)")
-    r.add_argument("--jobs", type=int, default=None, help="parallel processes (default: one per core)")
+    r.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: one per core)")
     r.add_argument("--no-timeseries", action="store_true", help="skip the per-run time-series CSV files")
     r.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -51,14 +61,14 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--variant", action="append", default=None, help="variant(s) to run (default: all)")
     u.add_argument("--plant", choices=PLANTS, default=None, help="override the scenario's plant model")
     u.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
-    u.add_argument("--jobs", type=int, default=None, help="parallel processes")
+    u.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes")
     u.add_argument("--quiet", action="store_true", help="no progress display")
 
     c = sub.add_parser("plants", help="the three controllers on the paper, symbolic and MuJoCo plants")
     c.add_argument("--out", type=Path, default=Path("plants"), help="output folder (default: ./plants)")
     c.add_argument("--plant", action="append", choices=PLANTS, default=None, help="plant(s) (default: all three)")
     c.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
-    c.add_argument("--jobs", type=int, default=None, help="parallel processes (default: 2)")
+    c.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: 2)")
 
     s = sub.add_parser("scenario", help="print the packaged paper scenario (a starting point for your own)")
     s.add_argument("--check", type=Path, default=None, help="validate this scenario file instead and exit")
@@ -102,8 +112,6 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "reproduce":
             from mobman.reproduce import reproduce
 
-            if args.jobs is not None and args.jobs < 1:
-                raise MobmanInputError(f"--jobs must be >= 1, got {args.jobs}")
             rep = reproduce(args.out, horizon=args.horizon, plant=args.plant, jobs=args.jobs,
                             progress=not args.quiet, timeseries=not args.no_timeseries)
             print(f"wrote {len(rep.files)} files to {rep.out_dir}/ in {rep.elapsed_s:.1f} s (report: {rep.out_dir / 'report.md'})")
