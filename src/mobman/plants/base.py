@@ -257,14 +257,24 @@ def check_state(x: FloatArray, t: float, report: StepReport, checks: ODEChecks) 
         pos = np.max(np.abs(x[:, 0:5]), axis=1)
     div = finite & ((speed > checks.max_speed) | (pos > checks.max_position))
     if np.any(div):
+        idx = np.flatnonzero(div)
+        which = np.argmax(np.abs(x[idx]) / _LIMIT_SCALE(checks), axis=1)
         report.flag(
             div, Failure.DIVERGED, t,
             [
-                f"diverged at t = {t:.4f} s (max |velocity| {speed[i]:.3g}, limit "
-                f"{checks.max_speed:g}; max |coordinate| {pos[i]:.3g}, limit {checks.max_position:g})"
-                for i in np.flatnonzero(div)
+                f"diverged at t = {t:.4f} s: |{_STATE_NAMES[j]}| = {abs(x[i, j]):.3g} {_STATE_UNITS[j]} "
+                f"exceeds {(checks.max_speed if j >= 5 else checks.max_position):g}"
+                for i, j in zip(idx, which)
             ],
         )
+
+
+_STATE_NAMES = ("x", "y", "phi", "theta1", "theta2", "v", "omega", "theta1_dot", "theta2_dot")
+_STATE_UNITS = ("m", "m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s")
+
+
+def _LIMIT_SCALE(checks: ODEChecks) -> FloatArray:  # noqa: N802
+    return np.array([checks.max_position] * 5 + [checks.max_speed] * 4)
 
 
 __all__ = [
