@@ -20,13 +20,13 @@ from mobman.simulation import simulate
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--horizon", type=float, default=5.0)
-    ap.add_argument("--plants", nargs="+", default=["paper", "symbolic"])
+    ap.add_argument("--plants", nargs="+", default=["paper", "symbolic", "mujoco"])
     args = ap.parse_args()
     sc = paper_scenario()
     print(f"{'plant':10s} {'controller':16s} {'nbatch':>7s} {'wall (s)':>9s} {'sample-s / s':>13s}")
     for plant_name in args.plants:
         for ctrl in ("computed_torque", "robust_adaptive"):
-            for nb in (1, 64, 1024):
+            for nb in ((1, 8) if plant_name == "mujoco" else (1, 64, 1024)):
                 plant = make_plant(plant_name, sc.schedule("inertia_floor"), sc.disturbance(), dt=0.005)
                 x0 = np.tile(sc.x0(), (nb, 1))
                 x0[:, 0] += np.linspace(-0.2, 0.2, nb)
