@@ -207,3 +207,20 @@ def test_regression_last_state_is_last_good_substep():
     assert report.code[0] != Failure.OK
     np.testing.assert_array_equal(res.last_state[0], X_kept[0])
     assert np.all(np.isfinite(res.last_state[0]))
+
+
+@pytest.mark.parametrize("period", [0.01, 0.001])
+def test_faithful_failure_time_follows_discrete_loop_analysis(period):
+    """Oracle: mobman.stability — the ZOH joint-2 loop loses stability when I2(t) drops below
+    Kd T / 2; the faithful run must fail after that crossing and within 1 s of it, at both
+    the paper's 100 Hz and at 1 kHz (crossings 6.74 s and 8.63 s)."""
+    from mobman.stability import critical_inertia, time_inertia_below
+
+    sc = paper_scenario()
+    plant = paper_plant(sc.schedule("faithful"), sc.disturbance(), dt=period if period < 0.005 else 0.005)
+    t_cross = time_inertia_below(critical_inertia(T=period))
+    res = simulate(plant, sc.controller("robust_adaptive"), sc.reference(), sc.x0(),
+                   horizon=round(t_cross + 1.5, 2), control_period=period)
+    assert not res.success[0]
+    assert t_cross < res.failed_at_s[0] < t_cross + 1.0
+    assert "theta2_dot" in res.message[0]

@@ -188,6 +188,9 @@ def write_report(path: Path, scenario: Scenario, results, df: pd.DataFrame, *, p
         )
         lines.append("")
     lines += [
+        "The same controllers on the SymPy rigid-body model and on MuJoCo: `mobman reproduce --plant symbolic|mujoco`"
+        " (this report for that plant) or `mobman plants` (all three plants in one table, with MuJoCo's wheel slip).",
+        "",
         "## Figures",
         "",
         "- `fig2_computed_torque.png`, `fig3_robust.png`, `fig4_robust_adaptive.png`: panels (a)-(e) of the paper plus"
