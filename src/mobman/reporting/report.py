@@ -144,7 +144,8 @@ def write_report(path: Path, scenario: Scenario, results, df: pd.DataFrame, *, p
         f" feedback κ2 r and the bound Θ2ᵀΨ2. The static error that F2 alone forces through κ2 k = {kp2:.0f} N m/rad is"
         f" up to {grav.max() / kp2:.3g} rad (observed max |e2| in the window: {psi_bound:.3g} rad). The σ-modification"
         f" (μ2 = {float(g.mu2[0, 0]):g}) keeps Θ̂2 small (final {np.round(th2, 3).tolist()}), far below what would"
-        " cancel F2. Computed torque feeds forward the nominal gravity m2 g l2 sin θ2 (4 × 9.81 × 0.8) and so tracks"
+        f" cancel F2. Computed torque feeds forward the nominal gravity m2 g l2 sin θ2 ({float(scenario.nominal.m2):g} ×"
+        f" {float(scenario.nominal.g):g} × {float(scenario.nominal.l2):g} N m) and so tracks"
         " link 2 better, but keeps platform errors because its nominal inverse dynamics are wrong (Table 1 masses).",
         "",
         "## What happens with the faithful parameters, and why",
