@@ -62,6 +62,20 @@ def run_pair(plant_a, plant_b, x0, t0, duration):
 # ---- (a) the model ------------------------------------------------------------------------
 
 
+def random_poses(mj, m, d, p, seed: int, n: int):
+    """Yield ``n`` random canonical states at rest, with ``d`` posed there (kinematics and
+    com positions computed)."""
+    import mujoco
+
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        x = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-4, 4, 3), np.zeros(4)])[None]
+        d.qpos[:] = mj.mujoco_from_canonical(x, p)[0, :11]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        yield x, rng
+
+
 def test_mjcf_inertials_match_geometry(mj):
     """Oracle: the body table of :mod:`mobman.plants.geometry` (masses, COM positions,
     inertias written out by hand), total mass ``m0 + m1 + m2``, and textbook entries of
@@ -131,12 +145,7 @@ def test_rolling_basis_gives_zero_contact_velocity(mj):
     p = P_ACTUAL
     m = mj.build_model(p)
     d = mujoco.MjData(m)
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        x = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-4, 4, 3), np.zeros(4)])[None]
-        d.qpos[:] = mj.mujoco_from_canonical(x, p)[0, :11]
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
+    for x, _ in random_poses(mj, m, d, p, seed=3, n=5):
         G = mj.rolling_basis(x[:, 2], p)[0]
         for body in ("wheel_right", "wheel_left"):
             point = d.xpos[m.body(body).id] - np.array([0, 0, p.r])
@@ -217,13 +226,8 @@ def test_disturbance_wrench_is_the_generalised_force(mj):
     p = P_ACTUAL
     m = mj.build_model(p)
     d = mujoco.MjData(m)
-    rng = np.random.default_rng(5)
-    for _ in range(4):
-        x = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-4, 4, 3), np.zeros(4)])[None]
+    for x, rng in random_poses(mj, m, d, p, seed=5, n=4):
         tau_d1 = rng.normal(size=3)
-        d.qpos[:] = mj.mujoco_from_canonical(x, p)[0, :11]
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
         wrench = np.array(mj.disturbance_wrench(d.qpos[3:7], p.d, tau_d1))
         q_plant, q_oracle = np.zeros(10), np.zeros(10)
         mujoco.mj_applyFT(m, d, wrench[:3], wrench[3:], d.xipos[1], 1, q_plant)

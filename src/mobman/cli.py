@@ -76,9 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _run(args) -> int:
-    from mobman.metrics import summary_metrics  # noqa: F401
     from mobman.reporting import figures
-    from mobman.reproduce import _run_with_progress, metrics_table
+    from mobman.reproduce import run_with_progress, metrics_table
     from mobman.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -87,7 +86,7 @@ def _run(args) -> int:
         scenario.variant(v)
     runs = [(c, v) for c in scenario.model.controller.names for v in variants]
     plant = args.plant or scenario.model.plant.model
-    results = _run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs, show=not args.quiet)
+    results = run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs, show=not args.quiet)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     df = metrics_table(results)

@@ -32,7 +32,7 @@ def _window(res: SimulationResult, window_s: float | None) -> npt.NDArray[np.boo
     return res.t >= res.t[-1] - window_s - 1e-12
 
 
-def _window_complete(res: SimulationResult, a: FloatArray, mask) -> FloatArray:
+def _window_complete(a: FloatArray, mask) -> FloatArray:
     """NaN for samples that did not complete the window (a failure inside it)."""
     complete = np.all(np.isfinite(a[:, mask].reshape(a.shape[0], -1)), axis=1)
     return complete
@@ -54,7 +54,7 @@ def _stat(res: SimulationResult, series: FloatArray, window_s: float | None, kin
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of failed samples
         value = _rms(part) if kind == "rms" else np.nanmax(np.abs(part), axis=-1)
     if window_s is not None:
-        value = np.where(_window_complete(res, series, mask), value, np.nan)
+        value = np.where(_window_complete(series, mask), value, np.nan)
     return value
 
 

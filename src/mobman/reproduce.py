@@ -73,7 +73,7 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     scenario = paper_scenario()
     runs = default_runs(scenario)
-    results = _run_with_progress(scenario, runs, plant=plant, horizon=horizon, jobs=jobs, show=progress)
+    results = run_with_progress(scenario, runs, plant=plant, horizon=horizon, jobs=jobs, show=progress)
     default = scenario.model.default_variant
     df = metrics_table(results)
     files = [out / "metrics.csv"]
@@ -100,7 +100,7 @@ def reproduce(
     return Reproduction(out, results, df, files, elapsed)
 
 
-def _run_with_progress(scenario, runs, *, plant, horizon, jobs, show):
+def run_with_progress(scenario, runs, *, plant, horizon, jobs, show):
     if not show:
         return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn

@@ -32,7 +32,9 @@ import numpy.typing as npt
 
 from mobman.controllers.base import Controller
 from mobman.errors import MobmanInputError
-from mobman.plants.base import Failure, Plant, ReducedODEPlant, StepReport, check_state, check_substeps, rk4_step
+from mobman.plants.base import (
+    Failure, ODEChecks, Plant, ReducedODEPlant, StepReport, check_state, check_substeps, rk4_step,
+)
 from mobman.references import Reference
 
 FloatArray = npt.NDArray[np.float64]
@@ -235,7 +237,7 @@ def simulate(
     message = [""] * nb
     last_state = x0.copy()
 
-    def record(k: int, x: FloatArray, out, c_now: FloatArray, ref) -> None:
+    def record(k: int, x: FloatArray, out, c_now: FloatArray) -> None:
         a = active
         xs[a, k] = x[a]
         nu_d[a, k] = out.signals["nu_d"][a]
@@ -246,7 +248,6 @@ def simulate(
         taus[a, k] = out.tau[a]
         tbv[a, k] = out.tau_bar_v[a]
         th[a, k] = c_now[a]
-        q_vd[k], nu_r[k], q_rd[k] = ref[0].q_vd, ref[0].nu_r, ref[1].q_rd
 
     def absorb(report: StepReport, X_now: FloatArray) -> None:
         newly = active & (report.code != Failure.OK)
@@ -258,6 +259,7 @@ def simulate(
             message[i] = report.detail[i]
         active[newly] = False
 
+    checks = getattr(plant, "checks", None) or ODEChecks()
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(nsteps):
             tk = t[k]
@@ -266,13 +268,13 @@ def simulate(
             ref = reference(tk)
             if mode == "zoh":
                 out, c_next = controller.step(tk, x, ref, c, control_period)
-                record(k, x, out, c, ref)
+                record(k, x, out, c)
                 X, report = plant.advance(tk, X, out.tau, control_period, active)
             else:
                 out = controller(tk, x, ref, c)
-                record(k, x, out, c, ref)
+                record(k, x, out, c)
                 X, c_next, report = _advance_continuous(plant, controller, reference, tk, X, c, control_period, active)
-            check_state(plant.measure(X), tk + control_period, report, getattr(plant, "checks", None) or _DEFAULT_CHECKS)
+            check_state(plant.measure(X), tk + control_period, report, checks)
             absorb(report, X)
             c = np.where(active[:, None], c_next, c)
             if observer is not None:
@@ -286,8 +288,8 @@ def simulate(
         ref = reference(t[-1])
         out = controller(t[-1], x, ref, c)
         if active.any():
-            record(nsteps, x, out, c, ref)
-    # references at every instant (cheap, and complete even if all samples failed)
+            record(nsteps, x, out, c)
+    # references at every instant, recorded once (complete even if every sample failed)
     for k in range(nt):
         rp, ra = reference(t[k])
         q_vd[k], nu_r[k], q_rd[k] = rp.q_vd, rp.nu_r, ra.q_rd
@@ -299,11 +301,6 @@ def simulate(
         plant=getattr(plant, "name", type(plant).__name__), labels=list(labels or []),
         control_period=control_period, mode=mode,
     )
-
-
-from mobman.plants.base import ODEChecks as _ODEChecks  # noqa: E402
-
-_DEFAULT_CHECKS = _ODEChecks()
 
 
 def _advance_continuous(plant: ReducedODEPlant, controller: Controller, reference: Reference,
