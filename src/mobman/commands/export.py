@@ -1,0 +1,62 @@
+"""``mobman export RESULT --out FILE``: convert a saved result to another format.
+
+``RESULT`` and ``FILE`` are files written by :func:`mobman.export.write` (``.parquet``,
+``.nc``, ``.mat``, ``.csv``); the format of ``FILE`` comes from its suffix or
+``--format``. ``--sample`` keeps some samples of a batch; ``--run`` one run of a file
+that holds several (``controller/variant``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add ``export`` to ``subparsers`` (an ``argparse`` sub-parsers action)."""
+    from mobman.export import FORMATS
+
+    p = subparsers.add_parser(
+        "export", help="convert a saved result (.parquet, .nc, .mat, .csv) to another format",
+        description=__doc__.split("\n\n")[0].strip("`"),
+    )
+    p.add_argument("result", type=Path, help="result file written by mobman (.parquet, .nc, .mat, .csv)")
+    p.add_argument("--out", type=Path, required=True, help="output file; its suffix picks the format")
+    p.add_argument("--format", choices=FORMATS, default=None, help="output format (default: from the suffix of --out)")
+    p.add_argument("--run", default=None, help="keep only this run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
+    p.add_argument("--sample", type=int, action="append", default=None,
+                   help="keep only this sample index (repeat for several; default: all)")
+    p.set_defaults(func=run)
+    return p
+
+
+def select(obj, run: str | None, samples: list[int] | None):
+    """The run ``run`` of a dict of results (or the result itself), then ``samples``."""
+    from mobman.errors import MobmanInputError
+
+    if isinstance(obj, dict):
+        if run is not None:
+            names = {("/".join(k) if isinstance(k, tuple) else k): k for k in obj}
+            if run not in names:
+                raise MobmanInputError(f"--run must be one of {sorted(names)}, got {run!r}")
+            obj = obj[names[run]]
+        elif samples is not None:
+            raise MobmanInputError("--sample needs --run for a file that holds several runs")
+    elif run is not None:
+        raise MobmanInputError("--run given, but the file holds a single result")
+    if samples is not None and not isinstance(obj, dict):
+        nb = obj.x.shape[0]
+        bad = [s for s in samples if not 0 <= s < nb]
+        if bad:
+            raise MobmanInputError(f"--sample must be in 0..{nb - 1}, got {bad[0]}")
+        obj = obj.select(samples)
+    return obj
+
+
+def run(args) -> int:
+    from mobman import export
+
+    res = select(export.read(args.result), args.run, args.sample)
+    path = export.write(res, args.out, args.format)
+    print(f"wrote {path}")
+    return 0

@@ -1,0 +1,229 @@
+"""Exports: every format returns the result it was given (the oracle is the result in
+memory), MATLAB / xarray / Parquet layouts as documented, atomic writes, install hints."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import mobman as mm
+from mobman import export
+from mobman.errors import MissingExtraError, MobmanInputError
+from mobman.simulation import SimulationResult
+
+FORMATS = ["parquet", "nc", "mat", "csv"]
+SUFFIX = {"parquet": ".parquet", "nc": ".nc", "mat": ".mat", "csv": ".csv"}
+
+
+def _run(horizon=0.3, control_period=0.01, controller="robust_adaptive", nb=2,
+         variant="inertia_floor") -> SimulationResult:
+    sc = mm.paper_scenario()
+    x0 = np.tile(sc.x0(), (nb, 1))
+    x0[:, 0] += np.linspace(0.0, 0.3, nb)
+    return mm.simulate(sc.plant(variant), sc.controller(controller), sc.reference(), x0,
+                       horizon=horizon, control_period=control_period,
+                       labels=[f"start {i}, \"quoted\" é" for i in range(nb)])
+
+
+def _with_failure(res: SimulationResult) -> SimulationResult:
+    """Sample 1 failed at 0.15 s: NaN series from there on, as the simulator records it."""
+    x = res.x.copy()
+    cut = res.t >= 0.15
+    x[1, cut] = np.nan
+    kw = {"x": x, "success": np.array([True, False]), "failed_at_s": np.array([np.nan, 0.1525]),
+          "failure": np.array([0, 3], np.int8), "message": ["", "diverged at t = 0.1525 s: |v| = 1e3, m/s\nline 2"]}
+    if hasattr(res, "metrics"):
+        kw["metrics"] = {k: np.asarray(v, float) for k, v in res.metrics.items()}
+    return dataclasses.replace(res, **kw)
+
+
+@pytest.fixture(scope="module")
+def result() -> SimulationResult:
+    return _with_failure(_run())
+
+
+def assert_same_result(a: SimulationResult, b: SimulationResult) -> None:
+    """Every field equal: arrays bit for bit (NaN where NaN), the rest by ==."""
+    for f in dataclasses.fields(SimulationResult):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(va, np.ndarray):
+            assert va.shape == vb.shape, f.name
+            assert va.dtype == vb.dtype or va.dtype.kind == vb.dtype.kind, f.name
+            np.testing.assert_allclose(vb, va, rtol=1e-15, atol=0, equal_nan=True, err_msg=f.name)
+            np.testing.assert_array_equal(vb, va, err_msg=f.name)  # in fact bit for bit
+        elif isinstance(va, dict):
+            assert va.keys() == vb.keys(), f.name
+            for k in va:
+                np.testing.assert_array_equal(np.asarray(vb[k]), np.asarray(va[k]), err_msg=f"{f.name}[{k}]")
+        else:
+            assert list(va) == list(vb) if isinstance(va, (list, tuple)) else va == vb, f.name
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_round_trip_one_result(fmt, result, tmp_path):
+    """Oracle: the result in memory; write then read gives every field back exactly."""
+    path = export.write(result, tmp_path / f"run{SUFFIX[fmt]}")
+    back = export.read(path)
+    assert_same_result(result, back)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary file left behind"
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_round_trip_dict_of_results(fmt, tmp_path):
+    """Oracle: the dict in memory; runs of different lengths and control periods (the
+    scenario's fast_control variant) and tuple keys come back as written."""
+    results = {
+        ("robust_adaptive", "inertia_floor"): _run(horizon=0.2),
+        ("robust", "fast_control"): _run(horizon=0.02, control_period=0.001, controller="robust", nb=1,
+                                        variant="fast_control"),
+    }
+    back = export.read(export.write(results, tmp_path / f"runs{SUFFIX[fmt]}"))
+    assert list(back) == list(results)
+    for key in results:
+        assert_same_result(results[key], back[key])
+
+
+def test_matlab_layout(result, tmp_path):
+    """Oracle: the documented MATLAB layout — t a column vector, (nt, k, nbatch) arrays,
+    units and labels as cell arrays of strings, per-sample columns."""
+    from scipy.io import loadmat
+
+    path = export.write(result, tmp_path / "run.mat")
+    m = loadmat(path, squeeze_me=False)
+    nt, nb = result.t.size, result.nbatch
+    assert m["t"].shape == (nt, 1)
+    np.testing.assert_array_equal(m["t"][:, 0], result.t)
+    assert m["x"].shape == (nt, 9, nb)
+    np.testing.assert_array_equal(m["x"][:, 3, 0], result.x[0, :, 3])  # theta1 of sample 1 = x(:, 4, 1)
+    assert m["tau"].shape == (nt, 4, nb)
+    assert m["signals"]["e_arm"][0, 0].shape == (nt, 2, nb)
+    assert [c[0] for c in m["units"]["x"][0, 0][:, 0]] == list(export.STATE_UNITS)
+    assert [c[0] for c in m["labels"]["tau"][0, 0][:, 0]] == list(export.TORQUE_LABELS)
+    assert m["success"].shape == (nb, 1) and m["success"][:, 0].tolist() == [1, 0]
+    from scipy.io import whosmat
+
+    assert ("success", (nb, 1), "logical") in whosmat(path)  # MATLAB class logical
+    assert m["message"][1, 0][0].startswith("diverged")
+    assert m["info"]["controller"][0, 0][0] == "robust_adaptive"
+    assert float(m["info"]["control_period"][0, 0][0, 0]) == 0.01
+
+
+def test_parquet_is_a_plain_long_table_with_units(result, tmp_path):
+    """Oracle: the result's arrays; pandas reads the file without mobman, one row per
+    (sample, time); each column's unit sits in its Arrow field metadata."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    path = export.write(result, tmp_path / "run.parquet")
+    df = pd.read_parquet(path)
+    assert len(df) == result.nbatch * result.t.size
+    np.testing.assert_array_equal(df["theta2"].to_numpy(), result.x[..., 4].ravel())
+    np.testing.assert_array_equal(df["e_arm.e_link1"].to_numpy(), result.e_arm[..., 0].ravel())
+    schema = pq.read_schema(path)
+    assert schema.field("phi").metadata[b"unit"] == b"rad"
+    assert schema.field("tau_1").metadata[b"unit"] == b"N m"
+    assert schema.field("t").metadata[b"unit"] == b"s"
+    assert json.loads(schema.metadata[b"mobman"])["runs"][0]["per_sample"]["success"] == [True, False]
+
+
+def test_xarray_dataset_dims_and_units(result, tmp_path):
+    """Oracle: the result's arrays; named dims (sample, time), units as attributes,
+    stackable into (signal, sample, time)."""
+    ds = export.to_xarray(result)
+    assert ds["theta1"].dims == ("sample", "time")
+    assert ds["theta1"].attrs["units"] == "rad" and ds["v"].attrs["units"] == "m/s"
+    assert ds["time"].attrs["units"] == "s"
+    np.testing.assert_array_equal(ds["theta1"].sel(sample=0).values, result.x[0, :, 3])
+    stack = ds[["x", "y", "phi"]].to_array("signal")
+    assert stack.dims == ("signal", "sample", "time")
+    np.testing.assert_array_equal(stack.values, np.moveaxis(result.x[..., :3], -1, 0))
+    assert list(ds["label"].values) == result.labels
+    import xarray as xr
+
+    path = export.write(result, tmp_path / "run.nc")
+    on_disk = xr.load_dataset(path)
+    assert on_disk["tau_2"].attrs["units"] == "N m"
+
+
+def test_flatten_reads_the_signals_dict_layout():
+    """Oracle: hand-built arrays in the layout of INTERFACES.md (signals dict,
+    controller_state with state_labels, per-sample references (1, nt, 3))."""
+    nb, nt = 2, 5
+    rng = np.random.default_rng(3)
+    arr = lambda *s: rng.standard_normal(s)  # noqa: E731
+    res = SimpleNamespace(
+        t=np.arange(nt) * 0.01, x=arr(nb, nt, 9), tau=arr(nb, nt, 4), q_vd=arr(1, nt, 3), nu_r=arr(nb, nt, 2),
+        q_rd=arr(1, nt, 2), signals={"nu_d": arr(nb, nt, 2), "mine": arr(nb, nt, 3)},
+        controller_state=arr(nb, nt, 2), state_labels=("a_hat", "b_hat"), success=np.ones(nb, bool),
+        failed_at_s=np.full(nb, np.nan), failure=np.zeros(nb, np.int8), message=["", ""],
+        last_state=arr(nb, 9), metrics={"rms_xy_m": arr(nb)}, controller="mine", plant="paper",
+        labels=[], control_period=0.01, mode="zoh",
+    )
+    flat = export.flatten(res)
+    np.testing.assert_array_equal(flat.block("q_vd").values[1], res.q_vd[0])
+    np.testing.assert_array_equal(flat.block("nu_r").values, res.nu_r)
+    assert flat.block("mine").columns == ("mine.0", "mine.1", "mine.2")
+    assert flat.block("nu_d").units == ("m/s", "rad/s")
+    assert flat.block("controller_state").columns == ("a_hat", "b_hat")
+    assert flat.attrs["reference_batch"] == {"q_vd": 1, "nu_r": 2, "q_rd": 1}
+    df = export.to_table(flat)
+    np.testing.assert_array_equal(df["b_hat"].to_numpy(), res.controller_state[..., 1].ravel())
+
+
+def test_atomic_write_keeps_the_old_file_on_failure(tmp_path):
+    """A writer that fails half-way leaves the previous file untouched and no temp file."""
+    path = tmp_path / "run.parquet"
+    path.write_bytes(b"old")
+    with pytest.raises(RuntimeError), export.atomic_path(path) as tmp:
+        tmp.write_bytes(b"half")
+        raise RuntimeError("disk full")
+    assert path.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.parquet"]
+
+
+def test_missing_pyarrow_gives_install_hint(result, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    with pytest.raises(MissingExtraError, match=r"pip install 'mobman\[export\]'"):
+        export.write(result, tmp_path / "run.parquet")
+    assert not (tmp_path / "run.parquet").exists()
+
+
+def test_missing_xarray_gives_install_hint(result, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    with pytest.raises(MissingExtraError, match=r"'xarray'.*pip install 'mobman\[export\]'"):
+        export.write(result, tmp_path / "run.nc")
+
+
+def test_bad_format_and_suffix_messages(result, tmp_path):
+    with pytest.raises(MobmanInputError, match=r"format must be one of \['parquet', 'nc', 'mat', 'csv'\], got 'xls'"):
+        export.write(result, tmp_path / "run.parquet", "xls")
+    with pytest.raises(MobmanInputError, match=r"cannot tell the format of .*'.h5'"):
+        export.write(result, tmp_path / "run.h5")
+    with pytest.raises(MobmanInputError, match="result keys must be strings or tuples of strings, got 3"):
+        export.write({3: result}, tmp_path / "run.mat")
+    with pytest.raises(MobmanInputError, match="does not exist"):
+        export.read(tmp_path / "nothing.nc")
+
+
+def test_export_command_converts_and_selects(result, tmp_path):
+    """Oracle: ``result.select(1)`` written directly; the subcommand converts Parquet to
+    MATLAB keeping sample 1 only."""
+    import argparse
+
+    from mobman.commands import export as export_cmd
+
+    parser = argparse.ArgumentParser(prog="mobman")
+    export_cmd.register(parser.add_subparsers(dest="command"))
+    src = export.write(result, tmp_path / "run.parquet")
+    args = parser.parse_args(["export", str(src), "--out", str(tmp_path / "one.mat"), "--sample", "1"])
+    assert args.func(args) == 0
+    assert_same_result(result.select(1), export.read(tmp_path / "one.mat"))
+    args = parser.parse_args(["export", str(src), "--out", str(tmp_path / "x.mat"), "--sample", "5"])
+    with pytest.raises(MobmanInputError, match="--sample must be in 0..1, got 5"):
+        args.func(args)
