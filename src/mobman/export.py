@@ -382,7 +382,8 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     ``path``, on error remove it (``path`` is written whole or not at all)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    # same folder (os.replace stays atomic), hidden, and the suffix kept for writers that read it
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
     try:
         yield tmp
         with open(tmp, "rb+") as fh:

@@ -1,0 +1,399 @@
+"""Animations of a run: the robot from above beside the arm's side view.
+
+``mobman animate RESULT --out FILE.gif|.mp4`` and :func:`animate` draw, for each chosen
+sample (samples side by side), two panels side by side:
+
+* **top view** (world x-y, a window that follows the robot): the reference path of C
+  (dashed, as in the paper-style figures), the trail of C in the controller's colour,
+  the platform (chassis, wheels, G, C) at ``(x, y, phi)``, link 1 at ``phi + theta1``
+  and link 2's ground projection ``l2 sin theta2``, with the reference pose
+  ``(x_r, y_r, phi_r, theta1_d)`` as a grey ghost;
+* **side view** of the arm in its own vertical plane (the plane of link 1): mast, link 1
+  horizontal, link 2 at ``theta2`` (``theta2 = 0`` hanging), the reference ``theta2_d``
+  as a grey ghost;
+
+with the time stamp, the controller, the sample's label and its current x-y and link
+errors. The robot's dimensions are Table 1's nominal ones (:mod:`mobman.plants.geometry`)
+unless ``geometry=`` is given; a saved result does not carry its plant's parameters.
+
+Rendering is headless: a :class:`matplotlib.figure.Figure` on a ``FigureCanvasAgg``
+(no pyplot, no backend switch). GIFs are written with Pillow (a matplotlib
+dependency), MP4 with imageio + imageio-ffmpeg (extra ``mobman[anim]``). Files are
+written whole or not at all.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman.errors import MissingExtraError, MobmanInputError
+from mobman.export import FlatResult, atomic_path, flatten, read_flat
+from mobman.plants.drawing import robot_points
+from mobman.plants.geometry import Geometry
+
+FloatArray = npt.NDArray[np.float64]
+
+#: The paper-style figures' controller colours and reference style
+#: (:data:`mobman.reporting.figures.COLORS`, ``REF_STYLE``; a test keeps them equal —
+#: that module switches matplotlib's backend on import, which a library must not do).
+CONTROLLER_COLORS = {"computed_torque": "tab:blue", "robust": "tab:orange", "robust_adaptive": "tab:green"}
+CONTROLLER_TITLES = {
+    "computed_torque": "Computed torque control",
+    "robust": "Robust control (constant Θ)",
+    "robust_adaptive": "Robust adaptive control",
+}
+REF_STYLE = dict(color="k", ls="--", lw=1.2)
+#: Robot colours of the geometry drawing (:mod:`mobman.plants.drawing`).
+ROBOT_COLORS = {"chassis": "#d9e2ec", "edge": "#243b53", "wheel": "#334e68", "link1": "#2f80ed",
+                "link2": "#eb5757", "ghost": "0.6"}
+GHOST_ALPHA = 0.45
+
+_CHASSIS_REAR = 0.22  # m, chassis outline behind G (as in the drawing)
+_CHASSIS_FRONT = 0.12  # m, ahead of C
+_WHEEL_WIDTH = 0.05  # m
+FORMATS = {".gif": "gif", ".mp4": "mp4"}
+
+
+@dataclass(frozen=True)
+class AnimationSettings:
+    """``fps`` frames per second of the file; ``speed`` simulated seconds per second of
+    playback; ``start``, ``end`` (s) the simulated interval (default: the whole run);
+    ``trail_s`` (s) how much of C's past path is drawn (``None``: all); ``window_m``
+    (m) side of the top view's square that follows the robot; ``width_px``,
+    ``height_px`` the size of one sample's panel pair (even, for H.264); several samples
+    sit side by side, ``len(samples) * width_px`` wide."""
+
+    fps: float = 10.0
+    speed: float = 1.0
+    start: float | None = None
+    end: float | None = None
+    trail_s: float | None = None
+    window_m: float = 5.0
+    width_px: int = 800
+    height_px: int = 440
+
+    def __post_init__(self) -> None:
+        for name in ("fps", "speed", "window_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise MobmanInputError(f"{name} must be a positive number, got {v!r}")
+        for name in ("width_px", "height_px"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 64 and v % 2 == 0):
+                raise MobmanInputError(f"{name} must be an even whole number of pixels >= 64, got {v!r}")
+        if self.trail_s is not None and not self.trail_s > 0:
+            raise MobmanInputError(f"trail_s must be > 0 s or None, got {self.trail_s!r}")
+
+
+def _as_flat(result) -> FlatResult | dict:
+    if isinstance(result, (str, os.PathLike)):
+        return read_flat(result)
+    if isinstance(result, FlatResult):
+        return result
+    if isinstance(result, dict):
+        return {k: _as_flat(v) for k, v in result.items()}
+    return flatten(result)
+
+
+def _pick(flat, run: str | None) -> FlatResult:
+    if isinstance(flat, dict):
+        names = {("/".join(k) if isinstance(k, tuple) else k): k for k in flat}
+        if run is None:
+            if len(flat) == 1:
+                return next(iter(flat.values()))
+            raise MobmanInputError(f"the file holds several runs; choose one with run= (--run), one of {sorted(names)}")
+        if run not in names:
+            raise MobmanInputError(f"run must be one of {sorted(names)}, got {run!r}")
+        return flat[names[run]]
+    if run is not None:
+        raise MobmanInputError("run given, but the result holds a single run")
+    return flat
+
+
+def frame_times(t: FloatArray, settings: AnimationSettings) -> FloatArray:
+    """Simulated times (s) of the frames: from ``start`` to ``end`` every ``speed / fps``."""
+    t0 = t[0] if settings.start is None else settings.start
+    t1 = t[-1] if settings.end is None else settings.end
+    if not t[0] <= t0 < t1 <= t[-1] + 1e-12:
+        raise MobmanInputError(f"start/end must satisfy {t[0]:g} <= start < end <= {t[-1]:g} s, got {t0:g}, {t1:g}")
+    step = settings.speed / settings.fps
+    return t0 + step * np.arange(int(math.floor((t1 - t0) / step + 1e-9)) + 1)
+
+
+class _SampleView:
+    """The artists of one sample's column, updated in place frame by frame."""
+
+    def __init__(self, fig, grid_col, flat: FlatResult, sample: int, geom: Geometry, settings: AnimationSettings):
+        from matplotlib.patches import Polygon
+
+        self.flat, self.i, self.g, self.s = flat, sample, geom, settings
+        blocks = {b.name: b.values[sample] for b in flat.blocks}
+        self.x, self.q_vd, self.q_rd = blocks["x"], blocks["q_vd"], blocks["q_rd"]
+        self.t = flat.t
+        finite = np.all(np.isfinite(self.x), axis=1)
+        self.last_ok = int(np.flatnonzero(finite)[-1]) if finite.any() else 0
+        controller = flat.attrs.get("controller", "")
+        color = CONTROLLER_COLORS.get(controller, "tab:green")
+        self.ax_top = fig.add_subplot(grid_col[0])
+        self.ax_side = fig.add_subplot(grid_col[1])
+        ax = self.ax_top
+        ax.set_aspect("equal", adjustable="box")
+        ax.grid(alpha=0.3)
+        ax.set(xlabel="x (m)", ylabel="y (m)")
+        ax.plot(self.q_vd[:, 0], self.q_vd[:, 1], label="reference path", zorder=1, **REF_STYLE)
+        (self.trail,) = ax.plot([], [], color=color, lw=1.6, label="path of C", zorder=2)
+        (self.ref_pt,) = ax.plot([], [], "s", color="k", ms=4, zorder=8, label="reference point")
+        self.ghost_body = Polygon(np.zeros((4, 2)), closed=True, fc="none", ec=ROBOT_COLORS["ghost"],
+                                  lw=1.0, ls="--", alpha=GHOST_ALPHA, zorder=3)
+        ax.add_patch(self.ghost_body)
+        (self.ghost_link,) = ax.plot([], [], color=ROBOT_COLORS["ghost"], lw=3, alpha=GHOST_ALPHA,
+                                     solid_capstyle="round", zorder=3)
+        self.body = Polygon(np.zeros((4, 2)), closed=True, fc=ROBOT_COLORS["chassis"], ec=ROBOT_COLORS["edge"],
+                            lw=1.2, zorder=4)
+        ax.add_patch(self.body)
+        self.wheels = [Polygon(np.zeros((4, 2)), closed=True, fc=ROBOT_COLORS["wheel"], ec="black", lw=0.6,
+                               zorder=5) for _ in range(2)]
+        for w in self.wheels:
+            ax.add_patch(w)
+        (self.link1,) = ax.plot([], [], color=ROBOT_COLORS["link1"], lw=4, solid_capstyle="round", zorder=6)
+        (self.link2,) = ax.plot([], [], color=ROBOT_COLORS["link2"], lw=3, ls=(0, (2, 1)), zorder=6)
+        (self.points,) = ax.plot([], [], "ko", ms=3, zorder=7)
+        ax.legend(fontsize=7, loc="upper left", framealpha=0.85)
+        label = flat.sample_labels[sample] if sample < len(flat.sample_labels) else str(sample)
+        title = CONTROLLER_TITLES.get(controller, controller or "run")
+        ax.set_title(f"{title}\n{'sample ' + label if label.isdigit() else label}", fontsize=10)
+        self.stamp = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", va="bottom", fontsize=9,
+                             family="monospace", bbox=dict(boxstyle="round,pad=0.25", fc="white", ec="0.7", alpha=0.9),
+                             zorder=10)
+        # side view: the arm's vertical plane, horizontal axis along link 1 from the mast
+        ax = self.ax_side
+        ax.set_aspect("equal", adjustable="box")
+        ax.grid(alpha=0.3)
+        h = geom.mast_height
+        reach = geom.l1 + geom.l2 + 0.25
+        ax.set_xlim(-0.6, reach)
+        ax.set_ylim(-0.1, h + geom.l2 + 0.2)
+        ax.set(xlabel="along link 1 (m)", ylabel="z (m)")
+        ax.set_title("arm, side view (plane of link 1)", fontsize=9)
+        ax.axhline(0.0, color="black", lw=1.0)
+        ax.fill_between([-10, 10], -0.1, 0.0, color="#e4e7eb", zorder=0)
+        ax.add_patch(Polygon([(-0.35, geom.r - 0.06), (0.15, geom.r - 0.06), (0.15, geom.r + 0.1),
+                              (-0.35, geom.r + 0.1)], closed=True, fc=ROBOT_COLORS["chassis"],
+                             ec=ROBOT_COLORS["edge"], lw=1.0, zorder=2))
+        ax.plot([0, 0], [geom.r + 0.1, h], color=ROBOT_COLORS["edge"], lw=4, zorder=2, solid_capstyle="butt")
+        ax.plot([0, geom.l1], [h, h], color=ROBOT_COLORS["link1"], lw=4, solid_capstyle="round", zorder=4)
+        ax.plot([geom.l1, geom.l1], [h, h - geom.l2 - 0.08], color="black", lw=0.6, ls=":", zorder=1)
+        (self.side_ghost,) = ax.plot([], [], color=ROBOT_COLORS["ghost"], lw=3, alpha=GHOST_ALPHA,
+                                     solid_capstyle="round", zorder=3, label="reference $\\theta_{2d}$")
+        (self.side_link2,) = ax.plot([], [], color=ROBOT_COLORS["link2"], lw=4, solid_capstyle="round", zorder=5,
+                                     label="link 2 ($\\theta_2$)")
+        ax.plot([0, geom.l1], [h, h], "o", color="white", mec="black", ms=5, zorder=6)
+        ax.legend(fontsize=7, loc="lower right", framealpha=0.85)
+
+    def _platform(self, x: float, y: float, phi: float) -> tuple[FloatArray, list[FloatArray], dict]:
+        """Outline of chassis and wheels (world, m) for C at ``(x, y)``, heading ``phi``."""
+        g = self.g
+        c, s = math.cos(phi), math.sin(phi)
+        rot = np.array([[c, -s], [s, c]])
+        G = np.array([x, y]) - g.d * np.array([c, s])  # axle midpoint, d behind C
+        half_w = g.R - _WHEEL_WIDTH / 2 - 0.012
+        body = np.array([[-_CHASSIS_REAR, -half_w], [g.d + _CHASSIS_FRONT, -half_w],
+                         [g.d + _CHASSIS_FRONT, half_w], [-_CHASSIS_REAR, half_w]])
+        wheels = []
+        for side in (-1.0, 1.0):
+            cy = side * g.R
+            wheels.append(G + np.array([[-g.r, cy - _WHEEL_WIDTH / 2], [g.r, cy - _WHEEL_WIDTH / 2],
+                                        [g.r, cy + _WHEEL_WIDTH / 2], [-g.r, cy + _WHEEL_WIDTH / 2]]) @ rot.T)
+        return G + body @ rot.T, wheels, {"G": G}
+
+    def _arm_top(self, x, y, phi, theta1, theta2) -> tuple[FloatArray, FloatArray]:
+        pts = robot_points(self.g, theta1, theta2)  # platform frame, origin G
+        c, s = math.cos(phi), math.sin(phi)
+        rot = np.array([[c, -s], [s, c]])
+        G = np.array([x, y]) - self.g.d * np.array([c, s])
+        world = {k: G + rot @ v[:2] for k, v in pts.items() if k in ("J1", "J2", "G2")}
+        return np.array([world["J1"], world["J2"]]), np.array([world["J2"], world["G2"]])
+
+    def update(self, tf: float) -> None:
+        k = min(int(np.searchsorted(self.t, tf - 1e-9)), self.t.size - 1)
+        failed = k > self.last_ok
+        kx = min(k, self.last_ok)
+        x, y, phi, th1, th2 = self.x[kx, :5]
+        xr, yr, phir = self.q_vd[k]
+        th1d, th2d = self.q_rd[k]
+        lo = 0 if self.s.trail_s is None else int(np.searchsorted(self.t, self.t[kx] - self.s.trail_s))
+        self.trail.set_data(self.x[lo:kx + 1, 0], self.x[lo:kx + 1, 1])
+        self.ref_pt.set_data([xr], [yr])
+        body, wheels, _ = self._platform(x, y, phi)
+        self.body.set_xy(body)
+        for w, xy in zip(self.wheels, wheels):
+            w.set_xy(xy)
+        l1, l2 = self._arm_top(x, y, phi, th1, th2)
+        self.link1.set_data(l1[:, 0], l1[:, 1])
+        self.link2.set_data(l2[:, 0], l2[:, 1])
+        G = np.array([x, y]) - self.g.d * np.array([math.cos(phi), math.sin(phi)])
+        self.points.set_data([G[0], x], [G[1], y])
+        gbody, _, _ = self._platform(xr, yr, phir)
+        self.ghost_body.set_xy(gbody)
+        gl1, _ = self._arm_top(xr, yr, phir, th1d, th2d)
+        self.ghost_link.set_data(gl1[:, 0], gl1[:, 1])
+        half = self.s.window_m / 2
+        self.ax_top.set_xlim(x - half, x + half)
+        self.ax_top.set_ylim(y - half, y + half)
+        h, l1_len, l2_len = self.g.mast_height, self.g.l1, self.g.l2
+        self.side_link2.set_data([l1_len, l1_len + l2_len * math.sin(th2)], [h, h - l2_len * math.cos(th2)])
+        self.side_ghost.set_data([l1_len, l1_len + l2_len * math.sin(th2d)], [h, h - l2_len * math.cos(th2d)])
+        exy = math.hypot(xr - x, yr - y)
+        text = (f"t = {self.t[k]:6.2f} s\n|C_r - C| = {exy:7.3f} m\n"
+                f"e_link1 = {th1d - th1:+7.3f} rad\ne_link2 = {th2d - th2:+7.3f} rad")
+        if failed:
+            fa = self.flat.failed_at_s[self.i]
+            text += f"\nFAILED at {fa:.2f} s"
+        self.stamp.set_text(text)
+        self.stamp.set_color("tab:red" if failed else "black")
+
+
+def render_frames(result, *, samples: Sequence[int] | None = None, run: str | None = None,
+                  settings: AnimationSettings | None = None, geometry: Geometry | None = None,
+                  title: str | None = None) -> Iterator[npt.NDArray[np.uint8]]:
+    """Frames ``(height_px, len(samples) * width_px, 3)`` uint8 RGB, one per :func:`frame_times`.
+
+    ``result``: a :class:`~mobman.simulation.SimulationResult`, a dict of them, or a file
+    written by :mod:`mobman.export`; ``samples``: indices drawn side by side (default
+    ``[0]``); ``run``: which run of a multi-run file or dict.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    settings = settings or AnimationSettings()
+    flat = _pick(_as_flat(result), run)
+    samples = list(samples) if samples is not None else [0]
+    if not samples:
+        raise MobmanInputError("samples must name at least one sample")
+    bad = [s for s in samples if not (isinstance(s, (int, np.integer)) and 0 <= s < flat.nbatch)]
+    if bad:
+        raise MobmanInputError(f"sample must be in 0..{flat.nbatch - 1}, got {bad[0]}")
+    if flat.t.size < 2:
+        raise MobmanInputError("the result has fewer than 2 recorded instants; nothing to animate")
+    if geometry is None:
+        from mobman.params import TABLE1_NOMINAL
+
+        geometry = Geometry.from_params(TABLE1_NOMINAL)
+    dpi = 80
+    n = len(samples)
+    fig = Figure(figsize=(n * settings.width_px / dpi, settings.height_px / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(1, 2 * n, width_ratios=[1.3, 1.0] * n, left=0.07 / n, right=1 - 0.02 / n,
+                            bottom=0.11, top=0.84, wspace=0.3)
+    views = [_SampleView(fig, [grid[0, 2 * j], grid[0, 2 * j + 1]], flat, s, geometry, settings)
+             for j, s in enumerate(samples)]
+    fig.suptitle(title or f"mobman — plant: {flat.attrs.get('plant', '')}", fontsize=11)
+    w, h = fig.canvas.get_width_height()
+    if (w, h) != (n * settings.width_px, settings.height_px):  # pragma: no cover - rounding guard
+        raise RuntimeError(f"frame size {w}x{h} px differs from the requested size")
+    for tf in frame_times(flat.t, settings):
+        for v in views:
+            v.update(float(tf))
+        fig.canvas.draw()
+        yield np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+def write_frames(frames, path: str | os.PathLike, fps: float) -> Path:
+    """Write RGB frames to ``path`` (``.gif`` with Pillow, ``.mp4`` with imageio-ffmpeg)."""
+    path = Path(path)
+    kind = FORMATS.get(path.suffix.lower())
+    if kind is None:
+        raise MobmanInputError(f"animation file must end in one of {sorted(FORMATS)}, got {str(path)!r}")
+    if kind == "mp4":
+        try:
+            import imageio.v2 as imageio
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError as exc:
+            raise MissingExtraError(getattr(exc, "name", None) or "imageio-ffmpeg", "anim", "writing MP4 animations") from None
+        with atomic_path(path) as tmp:
+            writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                                        quality=7, macro_block_size=2, pixelformat="yuv420p")
+            count = 0
+            try:
+                for f in frames:
+                    writer.append_data(f)
+                    count += 1
+            finally:
+                writer.close()
+            if count == 0:
+                raise MobmanInputError("no frames to write")
+        return path
+    from PIL import Image
+
+    frames_rgb = list(frames)
+    images = [Image.fromarray(f) for f in frames_rgb]
+    if not images:
+        raise MobmanInputError("no frames to write")
+    # one palette for all frames (no flicker), from the first, middle and last frames
+    # stacked, so colours that appear later (the trail, a failure) are in it
+    picks = [frames_rgb[0], frames_rgb[len(frames_rgb) // 2], frames_rgb[-1]]
+    pal = Image.fromarray(np.concatenate(picks, axis=0)).quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+    images = [im.quantize(palette=pal, dither=Image.Dither.NONE) for im in images]
+    with atomic_path(path) as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=int(round(1000 / fps)), loop=0, optimize=True)
+    return path
+
+
+def animate(result, path: str | os.PathLike, *, samples: Sequence[int] | None = None, run: str | None = None,
+            fps: float = 10.0, speed: float = 1.0, start: float | None = None, end: float | None = None,
+            trail_s: float | None = None, window_m: float = 5.0, width_px: int = 800, height_px: int = 440,
+            geometry: Geometry | None = None, title: str | None = None) -> Path:
+    """Animate ``result`` (a result, dict of results or saved file) to ``path`` (.gif / .mp4).
+
+    ``samples`` are drawn side by side (default: sample 0); ``fps`` frames per second;
+    ``speed`` simulated seconds per second of playback; ``start``/``end`` (s) the part
+    of the run; see :class:`AnimationSettings` for the rest. Returns ``path``.
+    """
+    settings = AnimationSettings(fps=fps, speed=speed, start=start, end=end, trail_s=trail_s,
+                                 window_m=window_m, width_px=width_px, height_px=height_px)
+    if Path(path).suffix.lower() not in FORMATS:
+        raise MobmanInputError(f"animation file must end in one of {sorted(FORMATS)}, got {str(path)!r}")
+    frames = render_frames(result, samples=samples, run=run, settings=settings, geometry=geometry, title=title)
+    return write_frames(frames, path, fps)
+
+
+def paper_animation(path: str | os.PathLike = "docs/paper_scenario.gif", *, horizon: float | None = None,
+                    controller: str = "robust_adaptive", fps: float = 10.0, speed: float = 2.0) -> Path:
+    """The paper's scenario (default variant) with ``controller``, animated to ``path``.
+
+    Default: the whole 20 s run at twice real time, 10 frames per second (a 10 s GIF).
+    """
+    from mobman.scenario import paper_scenario
+    from mobman.simulation import simulate
+
+    sc = paper_scenario()
+    v = sc.model.default_variant
+    res = simulate(sc.plant(v), sc.controller(controller), sc.reference(), sc.x0(),
+                   horizon=horizon or sc.model.horizon_s, control_period=sc.control_period(v), mode=sc.mode(v),
+                   labels=[f"variant {v}"])
+    return animate(res, path, fps=fps, speed=speed, width_px=720, height_px=400,
+                   title=f"Peng, Yu & Wang (2014), Section 6 scenario — plant: {res.plant}, {speed:g}× real time")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mobman.animation [PATH]``: regenerate ``docs/paper_scenario.gif``."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    print(paper_animation(args[0] if args else "docs/paper_scenario.gif"))
+    return 0
+
+
+__all__ = ["AnimationSettings", "animate", "frame_times", "paper_animation", "render_frames", "write_frames"]
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

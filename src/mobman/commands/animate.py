@@ -1,0 +1,67 @@
+"""``mobman animate RESULT --out FILE.gif|.mp4``: the robot from above beside the arm's
+side view, from a result file written by mobman (``.parquet``, ``.nc``, ``.mat``,
+``.csv``; see :mod:`mobman.animation`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _positive(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        if not (v > 0 and v != float("inf")):
+            raise argparse.ArgumentTypeError(f"{name} must be a number > 0, got {text!r}")
+        return v
+
+    return parse
+
+
+def _seconds(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = float("nan")
+        if not (v >= 0 and v != float("inf")):
+            raise argparse.ArgumentTypeError(f"{name} must be a number of seconds >= 0, got {text!r}")
+        return v
+
+    return parse
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add ``animate`` to ``subparsers`` (an ``argparse`` sub-parsers action)."""
+    p = subparsers.add_parser(
+        "animate", help="animate a saved result: robot from above beside the arm's side view (.gif, .mp4)",
+        description="Animate a saved result (.parquet, .nc, .mat, .csv) to a GIF or an MP4 (MP4 needs mobman[anim]).",
+    )
+    p.add_argument("result", type=Path, help="result file written by mobman (.parquet, .nc, .mat, .csv)")
+    p.add_argument("--out", type=Path, required=True, help="animation file: .gif or .mp4")
+    p.add_argument("--sample", type=int, action="append", default=None,
+                   help="sample index to draw (repeat to put several side by side; default: 0)")
+    p.add_argument("--run", default=None, help="run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
+    p.add_argument("--fps", type=_positive("--fps"), default=10.0, help="frames per second (default: 10)")
+    p.add_argument("--speed", type=_positive("--speed"), default=1.0,
+                   help="simulated seconds per second of playback (default: 1)")
+    p.add_argument("--start", type=_seconds("--start"), default=None, help="first simulated instant, s (default: 0)")
+    p.add_argument("--end", type=_seconds("--end"), default=None, help="last simulated instant, s (default: the end)")
+    p.add_argument("--trail", type=_positive("--trail"), default=None, help="seconds of C's path to draw (default: all)")
+    p.add_argument("--window", type=_positive("--window"), default=5.0,
+                   help="side of the top view that follows the robot, m (default: 5)")
+    p.add_argument("--title", default=None, help="figure title")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from mobman.animation import animate
+
+    path = animate(args.result, args.out, samples=args.sample, run=args.run, fps=args.fps, speed=args.speed,
+                   start=args.start, end=args.end, trail_s=args.trail, window_m=args.window, title=args.title)
+    print(f"wrote {path}")
+    return 0
