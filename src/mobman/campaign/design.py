@@ -1,0 +1,149 @@
+"""Sampling designs and per-sample seeds.
+
+Every sample ``i`` has a seed ``seed_i``, the first 64-bit word of the ``i``-th child of
+``numpy.random.SeedSequence(root)`` (``SeedSequence(root).spawn(n)[i]``), stored in its row.
+``SeedSequence(seed_i)`` spawns two streams: the first gives the sample's point of the
+``random`` design, the second everything random inside the sample (the phases of
+band-limited noise). A sample can therefore be rebuilt from its row alone.
+
+A design is first a point ``u`` in the open unit cube ``(0, 1)^d`` (one axis per sampled
+target, in spec order), then mapped through each distribution's inverse CDF:
+
+* ``random`` — ``u_i`` from sample ``i``'s own stream (independent of the sample count);
+* ``latin_hypercube`` / ``sobol`` — ``scipy.stats.qmc`` (scrambled, seeded from the root);
+* ``saltelli`` — SALib's Saltelli-Sobol' sequence, ``N (d + 2)`` rows (``N (2 d + 2)`` with
+  ``second_order``), for :func:`mobman.campaign.stats.sobol_indices`.
+
+Values are then made relative where asked: ``factor`` multiplies, ``offset`` adds the
+base (or nominal) value of the target.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy import special, stats
+
+from mobman.campaign.spec import CampaignSpec, LogUniform, Normal, TruncNormal, Uniform
+
+FloatArray = npt.NDArray[np.float64]
+
+#: entropy tag that separates the joint design's stream from the samples' streams
+_DESIGN_TAG = 0x6D6F626D616E  # "mobman"
+#: the unit-cube points are kept this far from 0 and 1 (a normal's ppf is infinite there)
+_EDGE = 1e-15
+
+
+@dataclass(frozen=True)
+class Design:
+    """``sample (n,)`` ids, ``seed (n,)`` uint64 per-sample seeds, ``values (n, d)`` the
+    sampled target values (columns: ``targets``)."""
+
+    sample: npt.NDArray[np.int64]
+    seed: npt.NDArray[np.uint64]
+    values: FloatArray
+    targets: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return self.sample.size
+
+
+def sample_seeds(root: int, n: int) -> npt.NDArray[np.uint64]:
+    """``seed_i = SeedSequence(root).spawn(n)[i].generate_state(1, uint64)[0]``."""
+    children = np.random.SeedSequence(root).spawn(n)
+    return np.array([c.generate_state(1, np.uint64)[0] for c in children], dtype=np.uint64)
+
+
+def sample_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The ``(design, inner)`` generators of one sample from its stored seed."""
+    a, b = np.random.SeedSequence(int(seed)).spawn(2)
+    return np.random.default_rng(a), np.random.default_rng(b)
+
+
+def design_size(spec: CampaignSpec) -> int:
+    """Rows per controller config."""
+    n, d = spec.model.samples, len(spec.targets)
+    if spec.model.design == "saltelli":
+        return n * (2 * d + 2 if spec.model.second_order else d + 2)
+    return n
+
+
+def unit_design(spec: CampaignSpec, seeds: npt.NDArray[np.uint64]) -> FloatArray:
+    """Points in ``(0, 1)^d``, ``(nrows, d)``."""
+    m = spec.model
+    d = len(spec.targets)
+    nrows = seeds.size
+    if m.design == "random":
+        u = np.empty((nrows, d))
+        for i, s in enumerate(seeds):
+            u[i] = sample_streams(s)[0].random(d)
+    else:
+        rng = np.random.default_rng(np.random.SeedSequence([m.seed, _DESIGN_TAG]))
+        if m.design == "latin_hypercube":
+            u = stats.qmc.LatinHypercube(d, rng=rng).random(nrows)
+        elif m.design == "sobol":
+            import warnings
+
+            with warnings.catch_warnings():  # a sample count that is not a power of 2 is allowed
+                warnings.simplefilter("ignore", UserWarning)
+                u = stats.qmc.Sobol(d, scramble=True, rng=rng).random(nrows)
+        else:
+            u = saltelli_unit(d, m.samples, m.second_order, int(rng.integers(2**31)))
+    return np.clip(u, _EDGE, 1.0 - _EDGE)
+
+
+def saltelli_unit(d: int, n: int, second_order: bool, seed: int) -> FloatArray:
+    """SALib's Saltelli design on the unit cube, ``(n (d + 2), d)`` (or ``2 d + 2``)."""
+    import warnings
+
+    from mobman.campaign.stats import _salib
+
+    sobol_sample = _salib().sample.sobol.sample
+    problem = {"num_vars": d, "names": [f"u{i}" for i in range(d)], "bounds": [[0.0, 1.0]] * d}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # SALib warns when n is not a power of 2
+        return np.asarray(sobol_sample(problem, n, calc_second_order=second_order, seed=seed), dtype=float)
+
+
+def ppf(dist, u: FloatArray) -> FloatArray:
+    """Inverse CDF of ``dist`` at ``u`` (before ``relative``)."""
+    if isinstance(dist, Uniform):
+        return dist.low + u * (dist.high - dist.low)
+    if isinstance(dist, Normal):
+        return dist.mean + dist.std * special.ndtri(u)
+    if isinstance(dist, TruncNormal):
+        a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
+        return np.clip(stats.truncnorm.ppf(u, a, b, loc=dist.mean, scale=dist.std), dist.low, dist.high)
+    if isinstance(dist, LogUniform):
+        lo, hi = math.log(dist.low), math.log(dist.high)
+        return np.exp(lo + u * (hi - lo))
+    raise TypeError(f"unknown distribution {dist!r}")  # pragma: no cover
+
+
+def transform(spec: CampaignSpec, u: FloatArray) -> FloatArray:
+    """Target values ``(nrows, d)`` from unit points ``u (nrows, d)``."""
+    out = np.empty_like(u)
+    for j, name in enumerate(spec.targets):
+        dist = spec.model.distributions[name]
+        v = ppf(dist, u[:, j])
+        if dist.relative != "absolute":
+            ref = spec.reference_value(name, dist.about)
+            v = v * ref if dist.relative == "factor" else v + ref
+        out[:, j] = v
+    return out
+
+
+def make_design(spec: CampaignSpec) -> Design:
+    """Every sample of the campaign: ids, seeds and values."""
+    nrows = design_size(spec)
+    seeds = sample_seeds(spec.model.seed, nrows)
+    values = transform(spec, unit_design(spec, seeds))
+    return Design(np.arange(nrows, dtype=np.int64), seeds, values, tuple(spec.targets))
+
+
+def unit_design_for_analysis(spec: CampaignSpec) -> FloatArray:
+    """The unit points again (the Saltelli analysis needs the design order only)."""
+    return unit_design(spec, sample_seeds(spec.model.seed, design_size(spec)))

@@ -1,0 +1,144 @@
+"""Disturbance families for campaigns: steps, impulses, band-limited noise and sums.
+
+Each is a callable with the interface of :class:`mobman.disturbances.SinusoidalDisturbance`::
+
+    dist(t) -> (tau_d1 (nbatch, 3), tau_d2 (nbatch, 2))    (N, N, N m; N m, N m)
+
+on the generalised coordinates ``[x, y, phi, theta1, theta2]``, batch-first, and a pure
+function of ``t`` and its per-sample parameters (fields ``(nbatch, 5)``): evaluating it
+twice at the same time gives the same value, so RK4 stages may call it in any order.
+
+* :class:`StepDisturbance` — ``amplitude * [t >= time]``;
+* :class:`ImpulseDisturbance` — a rectangular pulse of area ``magnitude`` (N s, N m s)
+  on ``[time, time + width)``; a Dirac impulse cannot be integrated by RK4, a pulse one
+  integration step wide is its discrete stand-in;
+* :class:`BandLimitedNoise` — ``sum_k a_k sin(2 pi f_k t + phase_k)`` over ``K`` frequencies
+  evenly spaced in ``[f_lo, f_hi]`` (the centres of ``K`` equal sub-bands) with random
+  phases, ``a_k = std sqrt(2 / K)`` so that its time-average variance is ``std^2`` (flat
+  spectrum over the band). The phases come from the sample's seed, so it is deterministic;
+* :class:`SumDisturbance` — the sum of several of these.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman.errors import MobmanInputError
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def _batch5(name: str, value: object) -> FloatArray:
+    arr = np.array(value, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 5 or arr.shape[0] == 0:
+        raise MobmanInputError(f"{name} must have shape (5,) or (nbatch, 5), got {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
+    arr.setflags(write=False)
+    return arr
+
+
+def _split(tau: FloatArray) -> tuple[FloatArray, FloatArray]:
+    return tau[:, :3], tau[:, 3:]
+
+
+@dataclass(frozen=True)
+class StepDisturbance:
+    """``amplitude * [t >= time]`` per channel; fields ``(nbatch, 5)`` (N or N m; s)."""
+
+    amplitude: FloatArray
+    time: FloatArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "amplitude", _batch5("step.amplitude", self.amplitude))
+        object.__setattr__(self, "time", _batch5("step.time_s", self.time))
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        return _split(np.where(t >= self.time, self.amplitude, 0.0))
+
+
+@dataclass(frozen=True)
+class ImpulseDisturbance:
+    """Pulse of area ``magnitude`` (N s or N m s) on ``[time, time + width)``; ``magnitude``
+    and ``time`` ``(nbatch, 5)``, ``width`` (s) a positive scalar."""
+
+    magnitude: FloatArray
+    time: FloatArray
+    width: float = 0.01
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "magnitude", _batch5("impulse.magnitude", self.magnitude))
+        object.__setattr__(self, "time", _batch5("impulse.time_s", self.time))
+        if not (math.isfinite(self.width) and self.width > 0):
+            raise MobmanInputError(f"impulse.width_s must be > 0 s, got {self.width}")
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        on = (t >= self.time) & (t < self.time + self.width)
+        return _split(np.where(on, self.magnitude / self.width, 0.0))
+
+
+def noise_frequencies(band_hz: tuple[float, float], components: int) -> FloatArray:
+    """``(K,)`` centre frequencies (Hz) of ``K`` equal sub-bands of ``band_hz``."""
+    lo, hi = band_hz
+    return lo + (np.arange(components) + 0.5) * (hi - lo) / components
+
+
+@dataclass(frozen=True)
+class BandLimitedNoise:
+    """``sum_k std sqrt(2/K) sin(2 pi f_k t + phase_k)`` per channel.
+
+    ``std (nbatch, 5)`` standard deviation (N or N m); ``frequencies (K,)`` (Hz);
+    ``phases (nbatch, K, 5)`` (rad), drawn per sample by :meth:`draw`.
+    """
+
+    std: FloatArray
+    frequencies: FloatArray
+    phases: FloatArray
+    _amp: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        std = _batch5("noise.std", self.std)
+        if np.any(std < 0):
+            raise MobmanInputError(f"noise.std must be >= 0, got {std.tolist()}")
+        f = np.array(self.frequencies, dtype=float)
+        ph = np.array(self.phases, dtype=float)
+        if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)):
+            raise MobmanInputError(f"noise.frequencies must be a non-empty 1-D array of Hz, got shape {f.shape}")
+        if ph.shape != (std.shape[0], f.size, 5):
+            raise MobmanInputError(f"noise.phases must have shape {(std.shape[0], f.size, 5)}, got {ph.shape}")
+        object.__setattr__(self, "std", std)
+        object.__setattr__(self, "frequencies", f)
+        object.__setattr__(self, "phases", ph)
+        object.__setattr__(self, "_amp", std * math.sqrt(2.0 / f.size))
+
+    @staticmethod
+    def draw_phases(rng: np.random.Generator, components: int) -> FloatArray:
+        """``(components, 5)`` phases uniform on ``[0, 2 pi)`` for one sample."""
+        return rng.uniform(0.0, 2.0 * math.pi, size=(components, 5))
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        # (nbatch, K, 5): the sum runs over the K frequencies in a fixed order
+        s = np.sin((2.0 * math.pi * t) * self.frequencies[None, :, None] + self.phases)
+        return _split(self._amp * s.sum(axis=1))
+
+
+@dataclass(frozen=True)
+class SumDisturbance:
+    """The sum of disturbances (each ``dist(t) -> (tau_d1, tau_d2)``), in order."""
+
+    parts: tuple
+
+    def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
+        d1, d2 = self.parts[0](t)
+        d1, d2 = np.array(d1, dtype=float), np.array(d2, dtype=float)
+        for p in self.parts[1:]:
+            a, b = p(t)
+            d1 = d1 + a
+            d2 = d2 + b
+        return d1, d2

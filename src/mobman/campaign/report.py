@@ -1,0 +1,433 @@
+"""``mobman campaign report DIR``: statistics, figures and ``report.md`` of a campaign.
+
+Metric statistics are over the samples that completed (a failed sample's metrics are
+NaN and it counts in the failure rate instead). Figures are written first, then
+``summary.csv`` and ``paired.csv``, and ``report.md`` last, atomically.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mobman.campaign import stats, storage
+from mobman.campaign.engine import open_campaign
+from mobman.errors import MobmanInputError
+
+#: the metrics a report discusses (all metrics go to summary.csv)
+KEY_METRICS = (
+    "ss_xy_rms_m", "ss_heading_rms_rad", "ss_link1_rms_rad", "ss_link2_rms_rad",
+    "rms_xy_m", "max_xy_m", "rms_torque_wheels_Nm", "rms_torque_arm_Nm", "tv_torque_arm",
+)
+UNITS = {"m": "m", "rad": "rad", "Nm": "N m"}
+NON_METRICS = {"sample", "seed", "config", "controller", "config_label", "success", "failed_at_s", "failure",
+               "failure_code", "message", "wall_s", "backend"}
+ALPHA = 0.05  # CVaR tail
+
+
+def _fmt(v: float, digits: int = 3) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    if v == 0:
+        return "0"
+    a = abs(v)
+    if a >= 1e4 or a < 1e-3:
+        return f"{v:.{digits - 1}e}"
+    return f"{v:.{digits}g}"
+
+
+def _pct(p: float) -> str:
+    return "–" if not math.isfinite(p) else f"{100 * p:.1f} %"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return out
+
+
+def metric_columns(df, spec) -> list[str]:
+    return [c for c in df.columns if c not in NON_METRICS and c not in spec.targets]
+
+
+def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0) -> Path:
+    """Write ``report.md`` (and ``figures/``, ``summary.csv``, ``paired.csv``) for the
+    campaign in ``root``; returns the report's path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    root = Path(root)
+    spec, meta = open_campaign(root)
+    out = Path(out) if out is not None else root
+    figdir = out / "figures"
+    figdir.mkdir(parents=True, exist_ok=True)
+    complete = (root / storage.MANIFEST_FILE).is_file()
+    df = storage.read_rows(root)
+    configs = spec.configs
+    metrics = metric_columns(df, spec)
+    key = [m for m in KEY_METRICS if m in metrics]
+    primary = spec.model.report.primary_metric
+    if primary not in metrics:
+        raise MobmanInputError(f"report.primary_metric must be one of {metrics}, got {primary!r}")
+    by_cfg = {k: g.sort_values("sample").reset_index(drop=True) for k, g in df.groupby("config")}
+    cmd_dir = str(root)
+    lines: list[str] = []
+    add = lines.append
+
+    # -- header -----------------------------------------------------------------------------
+    add(f"# Campaign `{spec.model.name}`")
+    add("")
+    if spec.model.description:
+        add(spec.model.description)
+        add("")
+    nrows = meta["rows_per_config"]
+    if not complete:
+        done = len(df) / max(len(configs), 1)
+        add(f"**Partial campaign**: no manifest yet, {len(df)} of {nrows * len(configs)} rows "
+            f"(about {done:.0f} samples per config); `mobman campaign resume {cmd_dir}` completes it.")
+        add("")
+    add(f"Base scenario `{spec.model.base}` variant `{spec.variant}`, horizon {spec.horizon:g} s, control period "
+        f"{spec.control_period:g} s; design `{spec.model.design}` with {nrows} samples per controller config "
+        f"(root seed {spec.model.seed}); {len(configs)} controller configs on the same samples (paired); "
+        f"backend {', '.join(sorted(df['backend'].dropna().unique()))}.")
+    add("")
+    lines += _inputs_section(spec)
+
+    # -- failures -----------------------------------------------------------------------------
+    add("## Failures")
+    add("")
+    add("Failure rate with its 95 % Wilson score interval; a failed sample stopped at the time and "
+        "for the cause recorded in its row.")
+    add("")
+    rows = []
+    for c in configs:
+        g = by_cfg.get(c.index)
+        if g is None:
+            continue
+        n, k = len(g), int((~g["success"]).sum())
+        lo, hi = stats.wilson_interval(k, n)
+        causes = g.loc[~g["success"], "failure"].value_counts()
+        cause = ", ".join(f"{name} {cnt}" for name, cnt in causes.items()) or "–"
+        ft = g.loc[~g["success"], "failed_at_s"]
+        rows.append([f"`{c.label}`", f"{k}/{n}", _pct(k / n), f"{_pct(lo)} – {_pct(hi)}", cause,
+                     _fmt(float(ft.median())) if len(ft) else "–"])
+    lines += _table(["config", "failed", "rate", "95 % Wilson", "causes", "median failure time (s)"], rows)
+    add("")
+
+    # -- per-metric statistics ----------------------------------------------------------------
+    add("## Metrics per controller config")
+    add("")
+    add(f"Over the samples that completed: mean, standard deviation, median, 95th percentile, worst case and "
+        f"CVaR {int(ALPHA * 100)} % (mean of the worst 5 %). Every metric is in `summary.csv`.")
+    add("")
+    summary_rows = []
+    for m in metrics:
+        table_rows = []
+        for c in configs:
+            g = by_cfg.get(c.index)
+            if g is None or m not in g:
+                continue
+            d = stats.describe(g[m].to_numpy(dtype=float), ALPHA)
+            summary_rows.append({"config": c.index, "label": c.label, "metric": m, **d})
+            table_rows.append([f"`{c.label}`", str(d["n"])] + [_fmt(d[s]) for s in
+                                                             ("mean", "std", "median", "p95", "worst", "cvar")])
+        if m in key and table_rows:
+            add(f"### `{m}`")
+            add("")
+            lines += _table(["config", "n", "mean", "std", "median", "p95", "worst", "CVaR 5 %"], table_rows)
+            add("")
+    _write_csv(out / "summary.csv", summary_rows)
+    ecdf_path = _ecdf_figure(figdir, by_cfg, configs, key)
+    add(f"![ECDFs]({ecdf_path.relative_to(out)})")
+    add("")
+
+    # -- paired differences ---------------------------------------------------------------------
+    lines += _paired_section(out, figdir, by_cfg, configs, key)
+
+    # -- ranking --------------------------------------------------------------------------------
+    lines += _ranking_section(by_cfg, configs, key)
+
+    # -- sensitivity ----------------------------------------------------------------------------
+    lines += _sensitivity_section(spec, out, figdir, by_cfg, configs, key, bootstrap_seed)
+
+    # -- worst samples --------------------------------------------------------------------------
+    add("## Worst samples")
+    add("")
+    add(f"Per config, the failed samples first (earliest failure first), then the largest `{primary}`; "
+        "each line replays the sample alone, bit for bit, with its full time series and figure.")
+    add("")
+    for c in configs:
+        g = by_cfg.get(c.index)
+        if g is None:
+            continue
+        failed = g[~g["success"]].sort_values("failed_at_s")
+        ok = g[g["success"]].sort_values(primary, ascending=False)
+        worst = list(failed.itertuples()) + list(ok.itertuples())
+        add(f"**`{c.label}`**")
+        add("")
+        for r in worst[: spec.model.report.worst]:
+            what = (f"failed at {r.failed_at_s:.3f} s ({r.failure}: {r.message})" if not r.success
+                    else f"{primary} = {_fmt(getattr(r, primary))}")
+            add(f"- sample {r.sample}: {what} — `mobman campaign replay {cmd_dir} {r.sample} --config {c.index}`")
+        add("")
+    add("---")
+    add(f"Rows: `{storage.ROWS_DIR}/` (Parquet, one row per sample and config); written by `mobman campaign report`.")
+    report = out / "report.md"
+    storage.atomic_write_text(report, "\n".join(lines) + "\n")
+    return report
+
+
+def _inputs_section(spec) -> list[str]:
+    out = ["## Sampled inputs", ""]
+    if not spec.targets:
+        out += ["None (the samples differ only in their seed-driven parts).", ""]
+    rows = []
+    for name in spec.targets:
+        d = spec.model.distributions[name]
+        params = {k: v for k, v in d.model_dump().items() if k not in ("dist", "relative", "about")}
+        desc = f"{d.dist}(" + ", ".join(f"{k}={_fmt(v, 4)}" for k, v in params.items()) + ")"
+        if d.relative != "absolute":
+            desc += f" {'×' if d.relative == 'factor' else '+'} {d.about} value {_fmt(spec.reference_value(name, d.about), 4)}"
+        lo, hi = spec.value_bounds(name)
+        rows.append([f"`{name}`", desc, f"[{_fmt(lo, 4)}, {_fmt(hi, 4)}]"])
+    if rows:
+        out += _table(["target", "distribution", "range"], rows) + [""]
+    if spec.fixed:
+        out += ["Fixed: " + ", ".join(f"`{k}` = {_fmt(v, 4)}" for k, v in spec.fixed.items()), ""]
+    fam = spec.model.disturbance
+    extra = [n for n in ("step", "impulse", "noise") if getattr(fam, n) is not None]
+    if extra:
+        out += ["Disturbance families added to the scenario's sinusoids: " + ", ".join(extra) + ".", ""]
+    if spec.model.reference.family != "base":
+        out += [f"Platform reference family: {spec.model.reference.family}.", ""]
+    return out
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    import pandas as pd
+
+    storage.atomic_write(path, lambda p: pd.DataFrame(rows).to_csv(p, index=False))
+
+
+def _ecdf_figure(figdir: Path, by_cfg, configs, metrics) -> Path:
+    import matplotlib.pyplot as plt
+
+    n = len(metrics)
+    ncol = 3
+    nrow = max(1, math.ceil(n / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
+    for ax, m in zip(axes.ravel(), metrics):
+        positive = True
+        for c in configs:
+            g = by_cfg.get(c.index)
+            if g is None:
+                continue
+            x, f = stats.ecdf(g[m].to_numpy(dtype=float))
+            if x.size:
+                positive &= bool(x[0] > 0)
+                ax.step(x, f, where="post", label=c.label, lw=1.3)
+        if positive and ax.has_data():
+            lo, hi = ax.get_xlim()
+            if lo > 0 and hi / lo > 20:
+                ax.set_xscale("log")
+        ax.set_title(m, fontsize=9)
+        ax.set_ylabel("ECDF", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    handles, labs = axes.ravel()[0].get_legend_handles_labels()
+    fig.legend(handles, labs, loc="lower center", ncol=min(len(labs), 4), fontsize=8, frameon=False)
+    fig.suptitle("Empirical CDF per metric (completed samples)", fontsize=11)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    path = figdir / "ecdf.png"
+    storage.atomic_write(path, lambda p: fig.savefig(p, dpi=110))
+    plt.close(fig)
+    return path
+
+
+def _paired_section(out, figdir, by_cfg, configs, key) -> list[str]:
+    lines = ["## Paired differences", ""]
+    if len(configs) < 2:
+        return lines + ["One controller config: nothing to pair.", ""]
+    lines += ["Every pair of configs on the same samples (both completed): mean of `A - B` with its 95 % "
+              "Student-t interval, median, the share of samples where A is lower (95 % Wilson) and Wilcoxon's "
+              "signed-rank p-value; then how the failures pair up. All pairs and metrics are in `paired.csv`.", ""]
+    csv_rows, table_rows = [], []
+    pairs = list(itertools.combinations(configs, 2))
+    for a, b in pairs:
+        ga, gb = by_cfg.get(a.index), by_cfg.get(b.index)
+        if ga is None or gb is None:
+            continue
+        j = ga.merge(gb, on="sample", suffixes=("_a", "_b"))
+        fa, fb = ~j["success_a"], ~j["success_b"]
+        for m in key:
+            pdm = stats.paired_difference(j[f"{m}_a"].to_numpy(float), j[f"{m}_b"].to_numpy(float))
+            csv_rows.append({"A": a.label, "B": b.label, "metric": m, **pdm.__dict__})
+            table_rows.append([f"`{a.label}` − `{b.label}`", f"`{m}`", str(pdm.n),
+                               f"{_fmt(pdm.mean)} [{_fmt(pdm.lo)}, {_fmt(pdm.hi)}]", _fmt(pdm.median),
+                               f"{_pct(pdm.share_a_lower)} [{_pct(pdm.share_lo)}, {_pct(pdm.share_hi)}]",
+                               _fmt(pdm.wilcoxon_p, 2)])
+        csv_rows.append({"A": a.label, "B": b.label, "metric": "failures", "n": len(j),
+                         "both_failed": int((fa & fb).sum()), "only_A_failed": int((fa & ~fb).sum()),
+                         "only_B_failed": int((~fa & fb).sum())})
+    main = [r for r in table_rows if r[1] in ("`ss_xy_rms_m`", "`ss_link2_rms_rad`", "`rms_torque_arm_Nm`")]
+    lines += _table(["A − B", "metric", "n", "mean [95 %]", "median", "A lower [95 %]", "Wilcoxon p"], main)
+    lines.append("")
+    fail_rows = [[f"`{r['A']}` / `{r['B']}`", str(r["n"]), str(r["both_failed"]), str(r["only_A_failed"]),
+                  str(r["only_B_failed"])] for r in csv_rows if r["metric"] == "failures"]
+    lines += _table(["A / B", "samples", "both failed", "only A failed", "only B failed"], fail_rows) + [""]
+    _write_csv(out / "paired.csv", csv_rows)
+    path = _paired_figure(figdir, by_cfg, pairs, key)
+    lines += [f"![paired differences]({path.relative_to(out)})", ""]
+    return lines
+
+
+def _paired_figure(figdir, by_cfg, pairs, key) -> Path:
+    import matplotlib.pyplot as plt
+
+    metrics = [m for m in ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link2_rms_rad", "rms_torque_arm_Nm") if m in key]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.6 + 0.12 * len(pairs)), squeeze=False)
+    for ax, m in zip(axes.ravel(), metrics):
+        data, names = [], []
+        for a, b in pairs:
+            ga, gb = by_cfg.get(a.index), by_cfg.get(b.index)
+            if ga is None or gb is None:
+                continue
+            j = ga.merge(gb, on="sample", suffixes=("_a", "_b"))
+            x, y = j[f"{m}_a"].to_numpy(float), j[f"{m}_b"].to_numpy(float)
+            ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+            data.append(np.log10(x[ok] / y[ok]))
+            names.append(f"{a.label}\n/ {b.label}")
+        ax.boxplot(data, vert=False, showfliers=False) if data and any(d.size for d in data) else None
+        ax.set_yticks(range(1, len(names) + 1), names, fontsize=6)
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_title(m, fontsize=9)
+        ax.set_xlabel("log10(A / B), paired", fontsize=8)
+        ax.tick_params(axis="x", labelsize=7)
+        ax.grid(alpha=0.3, axis="x")
+    fig.suptitle("Paired ratios between configs (< 0: A lower)", fontsize=10)
+    fig.tight_layout()
+    path = figdir / "paired.png"
+    storage.atomic_write(path, lambda p: fig.savefig(p, dpi=110))
+    plt.close(fig)
+    return path
+
+
+def _ranking_section(by_cfg, configs, key) -> list[str]:
+    lines = ["## Ranking", "", "Configs ordered by the median over completed samples (lowest first); the share of "
+             "samples a config beats every other one on, both completed, in brackets.", ""]
+    rows = []
+    for m in key:
+        med = []
+        for c in configs:
+            g = by_cfg.get(c.index)
+            if g is not None:
+                med.append((float(np.nanmedian(g[m].to_numpy(float))) if g[m].notna().any() else math.inf, c))
+        med.sort(key=lambda t: t[0])
+        # the share of samples where a config is the lowest of all configs
+        table = np.column_stack([by_cfg[c.index].set_index("sample")[m].reindex(by_cfg[configs[0].index]["sample"])
+                                 .to_numpy(float) for _, c in med]) if med else np.empty((0, 0))
+        ok = np.all(np.isfinite(table), axis=1) if table.size else np.zeros(0, bool)
+        best = np.argmin(table[ok], axis=1) if ok.any() else np.zeros(0, int)
+        parts = []
+        for pos, (v, c) in enumerate(med):
+            share = float(np.mean(best == pos)) if best.size else math.nan
+            parts.append(f"`{c.label}` {_fmt(v)} ({_pct(share)})")
+        rows.append([f"`{m}`", " < ".join(parts)])
+    return lines + _table(["metric", "order by median (share of samples best)"], rows) + [""]
+
+
+def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[str]:
+    lines = ["## Sensitivity", ""]
+    names = list(spec.targets)
+    if not names:
+        return lines + ["No sampled inputs.", ""]
+    outputs = [m for m in ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link2_rms_rad", "rms_torque_arm_Nm") if m in key]
+    heat: dict[str, np.ndarray] = {}
+    if spec.model.design == "saltelli":
+        lines += ["Sobol' indices (SALib, Saltelli design): first order S1 and total ST with 95 % bootstrap "
+                  "intervals. An output with failed samples (NaN) cannot enter the estimator; the failure "
+                  "indicator (1 = failed) is analysed instead when there are failures.", ""]
+        for c in configs:
+            g = by_cfg.get(c.index)
+            if g is None or len(g) != spec.nrows_per_config:
+                lines += [f"`{c.label}`: incomplete, no indices.", ""]
+                continue
+            cols = list(outputs)
+            failed = (~g["success"]).to_numpy(float)
+            if failed.any():
+                cols.append("failed")
+            rows, mat = [], np.full((len(names), len(cols)), np.nan)
+            for jcol, m in enumerate(cols):
+                y = failed if m == "failed" else g[m].to_numpy(float)
+                if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
+                    continue
+                si = stats.sobol_indices(names, y, second_order=spec.model.second_order, seed=seed)
+                mat[:, jcol] = si.ST
+                for i, nm in enumerate(names):
+                    rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(si.S1[i])} ± {_fmt(si.S1_conf[i])}",
+                                 f"{_fmt(si.ST[i])} ± {_fmt(si.ST_conf[i])}"])
+            heat[c.label] = mat
+            lines += [f"**`{c.label}`**", ""] + _table(["output", "input", "S1", "ST"], rows) + [""]
+        what = "total Sobol' index ST"
+        outputs_plot = outputs + ["failed"]
+    else:
+        lines += ["Spearman rank correlation of each output with each sampled input over the completed "
+                  "samples, with 95 % Fisher-z intervals (variance 1.06/(n-3)); for the failure indicator "
+                  "(1 = failed) over all samples. Largest |rho| first.", ""]
+        for c in configs:
+            g = by_cfg.get(c.index)
+            if g is None:
+                continue
+            failed = (~g["success"]).to_numpy(float)
+            cols = outputs + (["failed"] if failed.any() else [])
+            mat = np.full((len(names), len(cols)), np.nan)
+            rows = []
+            for jcol, m in enumerate(cols):
+                y = failed if m == "failed" else g[m].to_numpy(float)
+                found = []
+                for i, nm in enumerate(names):
+                    r = stats.spearman_ci(g[nm].to_numpy(float), y)
+                    mat[i, jcol] = r.rho
+                    found.append((abs(r.rho) if math.isfinite(r.rho) else -1, nm, r))
+                found.sort(key=lambda t: -t[0])
+                for _, nm, r in found[:3]:
+                    rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(r.rho)} [{_fmt(r.lo)}, {_fmt(r.hi)}]", str(r.n)])
+            heat[c.label] = mat
+            lines += [f"**`{c.label}`** (three strongest inputs per output)", ""]
+            lines += _table(["output", "input", "rho [95 %]", "n"], rows) + [""]
+        what = "Spearman rho"
+        outputs_plot = outputs + ["failed"]
+    if heat:
+        path = _heat_figure(figdir, heat, names, outputs_plot, what)
+        lines += [f"![sensitivity]({path.relative_to(out)})", ""]
+    return lines
+
+
+def _heat_figure(figdir, heat, names, outputs, what) -> Path:
+    import matplotlib.pyplot as plt
+
+    n = len(heat)
+    fig, axes = plt.subplots(1, n, figsize=(1.2 + 0.9 * len(outputs) * n + 1.5 * n, 1.2 + 0.32 * len(names)),
+                             squeeze=False)
+    signed = what.startswith("Spearman")
+    for ax, (label, mat) in zip(axes.ravel(), heat.items()):
+        cols = outputs[: mat.shape[1]]
+        im = ax.imshow(mat, cmap="RdBu_r" if signed else "viridis", vmin=-1 if signed else 0, vmax=1, aspect="auto")
+        ax.set_xticks(range(len(cols)), cols, rotation=40, ha="right", fontsize=7)
+        ax.set_yticks(range(len(names)), names if ax is axes.ravel()[0] else [""] * len(names), fontsize=7)
+        for i in range(mat.shape[0]):
+            for j in range(mat.shape[1]):
+                if np.isfinite(mat[i, j]):
+                    ax.text(j, i, f"{mat[i, j]:.2f}", ha="center", va="center", fontsize=6,
+                            color="w" if (abs(mat[i, j]) > 0.6) else "k")
+        ax.set_title(label, fontsize=8)
+    fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label=what)
+    path = figdir / "sensitivity.png"
+    storage.atomic_write(path, lambda p: fig.savefig(p, dpi=110, bbox_inches="tight"))
+    plt.close(fig)
+    return path
