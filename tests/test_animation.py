@@ -27,12 +27,20 @@ def result():
 SMALL = dict(fps=5.0, speed=1.0, width_px=320, height_px=176)
 
 
-def test_colours_match_the_paper_figures():
-    """Oracle: the paper-style figures' constants (copied, since that module sets a backend)."""
+def test_style_is_the_paper_figures(result):
+    """Oracle: the paper-style figures' controller colour and reference style."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.figure import Figure
+
     from mobman.reporting import figures
 
-    assert animation.CONTROLLER_COLORS == figures.COLORS
-    assert animation.REF_STYLE == figures.REF_STYLE
+    fig = Figure()
+    grid = fig.add_gridspec(1, 2)
+    view = animation._SampleView(fig, [grid[0, 0], grid[0, 1]], export.flatten(result), 0,
+                                 mm.plants.geometry.Geometry.from_params(mm.TABLE1_NOMINAL), animation.AnimationSettings())
+    assert to_rgba(view.trail.get_color()) == to_rgba(figures.COLORS["robust_adaptive"])
+    ref_line = view.ax_top.get_lines()[0]
+    assert ref_line.get_linestyle() == "--" and to_rgba(ref_line.get_color()) == to_rgba(figures.REF_STYLE["color"])
 
 
 def test_frame_times_closed_form():

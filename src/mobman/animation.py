@@ -40,16 +40,8 @@ from mobman.plants.geometry import Geometry
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The paper-style figures' controller colours and reference style
-#: (:data:`mobman.reporting.figures.COLORS`, ``REF_STYLE``; a test keeps them equal —
-#: that module switches matplotlib's backend on import, which a library must not do).
-CONTROLLER_COLORS = {"computed_torque": "tab:blue", "robust": "tab:orange", "robust_adaptive": "tab:green"}
-CONTROLLER_TITLES = {
-    "computed_torque": "Computed torque control",
-    "robust": "Robust control (constant Θ)",
-    "robust_adaptive": "Robust adaptive control",
-}
-REF_STYLE = dict(color="k", ls="--", lw=1.2)
+# Controller colours, titles and the reference style are those of the paper-style
+# figures (mobman.reporting.figures: COLORS, CONTROLLER_TITLES, REF_STYLE), read there.
 #: Robot colours of the geometry drawing (:mod:`mobman.plants.drawing`).
 ROBOT_COLORS = {"chassis": "#d9e2ec", "edge": "#243b53", "wheel": "#334e68", "link1": "#2f80ed",
                 "link2": "#eb5757", "ghost": "0.6"}
@@ -139,8 +131,10 @@ class _SampleView:
         self.t = flat.t
         finite = np.all(np.isfinite(self.x), axis=1)
         self.last_ok = int(np.flatnonzero(finite)[-1]) if finite.any() else 0
+        from mobman.reporting.figures import COLORS, CONTROLLER_TITLES, REF_STYLE
+
         controller = flat.attrs.get("controller", "")
-        color = CONTROLLER_COLORS.get(controller, "tab:green")
+        color = COLORS.get(controller, "C0")
         self.ax_top = fig.add_subplot(grid_col[0])
         self.ax_side = fig.add_subplot(grid_col[1])
         ax = self.ax_top
@@ -167,7 +161,7 @@ class _SampleView:
         (self.points,) = ax.plot([], [], "ko", ms=3, zorder=7)
         ax.legend(fontsize=7, loc="upper left", framealpha=0.85)
         label = flat.sample_labels[sample] if sample < len(flat.sample_labels) else str(sample)
-        title = CONTROLLER_TITLES.get(controller, controller or "run")
+        title = CONTROLLER_TITLES.get(controller, controller) or "run"
         ax.set_title(f"{title}\n{'sample ' + label if label.isdigit() else label}", fontsize=10)
         self.stamp = ax.text(0.98, 0.02, "", transform=ax.transAxes, ha="right", va="bottom", fontsize=9,
                              family="monospace", bbox=dict(boxstyle="round,pad=0.25", fc="white", ec="0.7", alpha=0.9),

@@ -134,6 +134,7 @@ class Block:
     labels: tuple[str, ...]
     units: tuple[str, ...]
     columns: tuple[str, ...]
+    description: str = ""
 
 
 @dataclass
@@ -175,7 +176,7 @@ class FlatResult:
             "nbatch": self.nbatch,
             "blocks": [
                 {"name": b.name, "kind": b.kind, "labels": list(b.labels), "units": list(b.units),
-                 "columns": list(b.columns)}
+                 "columns": list(b.columns), "description": b.description}
                 for b in self.blocks
             ],
             "attrs": self.attrs,
@@ -207,9 +208,9 @@ def _controller_spec(controller: str):
         return None
 
 
-def _signal_specs(spec) -> dict[str, tuple[tuple[str, ...], tuple[str, ...]]]:
-    """Labels and units of the signals the registry entry declares."""
-    return {s.name: (tuple(s.labels), tuple(s.units)) for s in (getattr(spec, "signals", ()) or ())}
+def _signal_specs(specs) -> dict[str, tuple[tuple[str, ...], tuple[str, ...], str]]:
+    """Labels, units and description of each ``SignalSpec`` in ``specs``."""
+    return {s.name: (tuple(s.labels), tuple(s.units), getattr(s, "description", "")) for s in (specs or ())}
 
 
 def _default_state_labels(ns: int) -> tuple[str, ...]:
@@ -254,17 +255,19 @@ def flatten(result) -> FlatResult:
     if not isinstance(signals, Mapping):
         signals = {k: getattr(result, k) for k in _LEGACY_SIGNALS if getattr(result, k, None) is not None}
     spec = _controller_spec(controller)
-    specs = {**KNOWN_SIGNALS, **_signal_specs(spec)}
+    # labels and units: what the result says, else the registry, else the paper's signals
+    specs = {**{k: (*v, "") for k, v in KNOWN_SIGNALS.items()}, **_signal_specs(getattr(spec, "signals", ())),
+             **_signal_specs(getattr(result, "signal_specs", ()))}
     for name, arr in signals.items():
         arr = np.asarray(arr, float)
         if arr.ndim != 3 or arr.shape[:2] != (nb, nt):
             raise MobmanInputError(f"result.signals[{name!r}] must have shape ({nb}, {nt}, k), got {arr.shape}")
         k = arr.shape[2]
-        labels, units = specs.get(name, (tuple(f"{j}" for j in range(k)), ("",) * k))
+        labels, units, description = specs.get(name, (tuple(f"{j}" for j in range(k)), ("",) * k, ""))
         if len(labels) != k:
             labels, units = tuple(f"{j}" for j in range(k)), ("",) * k
         blocks.append(Block(name, "signal", arr, tuple(labels), tuple(units),
-                            tuple(f"{name}.{lab}" for lab in labels)))
+                            tuple(f"{name}.{lab}" for lab in labels), description))
 
     cs = getattr(result, "controller_state", None)
     if cs is None:
@@ -290,6 +293,7 @@ def flatten(result) -> FlatResult:
         "has_signals_dict": isinstance(getattr(result, "signals", None), Mapping),
         "labels_given": bool(getattr(result, "labels", None)),
         "mobman_version": _version(),
+        "extra": _extra_fields(result),
     }
     labels = list(getattr(result, "labels", None) or [str(i) for i in range(nb)])
     return FlatResult(
@@ -299,6 +303,24 @@ def flatten(result) -> FlatResult:
         last_state=np.asarray(result.last_state, float),
         metrics={k: np.asarray(v, float) for k, v in metrics.items()}, attrs=attrs,
     )
+
+
+_HANDLED_FIELDS = {"t", "x", "tau", "signals", "controller_state", "q_vd", "nu_r", "q_rd", "success", "failed_at_s",
+                   "failure", "message", "last_state", "metrics", "controller", "plant", "labels", "control_period",
+                   "mode", "signal_specs", "state_labels", "theta_hat", *_LEGACY_SIGNALS}
+
+
+def _extra_fields(result) -> dict[str, Any]:
+    """Scalar dataclass fields this module does not know by name (``backend``, ``horizon``...),
+    kept so a round trip returns them."""
+    if not dataclasses.is_dataclass(result):
+        return {}
+    out = {}
+    for f in dataclasses.fields(result):
+        v = getattr(result, f.name)
+        if f.name not in _HANDLED_FIELDS and isinstance(v, (str, int, float, bool)) and not isinstance(v, np.generic):
+            out[f.name] = v
+    return out
 
 
 def _check_columns(blocks: list[Block]) -> None:
@@ -365,6 +387,13 @@ def _unflatten(flat: FlatResult):
     )
     if "metrics" in fields:
         kw["metrics"] = dict(flat.metrics)
+    if "signal_specs" in fields:
+        from mobman.registry import SignalSpec
+
+        kw["signal_specs"] = tuple(SignalSpec(b.name, tuple(b.labels), tuple(b.units), b.description)
+                                   for b in flat.blocks if b.kind == "signal")
+    for name, value in (a.get("extra") or {}).items():
+        kw.setdefault(name, value)
     kw = {k: v for k, v in kw.items() if k in fields}
     missing = [n for n, f in fields.items() if n not in kw and f.default is dataclasses.MISSING
                and f.default_factory is dataclasses.MISSING and f.init]
@@ -496,8 +525,13 @@ def _from_table(df, layout: dict, per_sample: dict) -> FlatResult:
         values = np.empty((nb, nt, k))
         for j, c in enumerate(b["columns"]):
             values[..., j] = df[c].to_numpy(dtype=float).reshape(nb, nt)
-        blocks.append(Block(b["name"], b["kind"], values, tuple(b["labels"]), tuple(b["units"]), tuple(b["columns"])))
+        blocks.append(_block_from_layout(b, values))
     return _flat_from_parts(t, blocks, per_sample, layout["attrs"])
+
+
+def _block_from_layout(b: dict, values: FloatArray) -> Block:
+    return Block(b["name"], b["kind"], values, tuple(b["labels"]), tuple(b["units"]), tuple(b["columns"]),
+                 b.get("description", ""))
 
 
 def _flat_from_parts(t, blocks, ps: dict, attrs: dict) -> FlatResult:
@@ -625,7 +659,7 @@ def from_xarray(ds) -> FlatResult:
         values = np.empty((nb, nt, len(b["columns"])))
         for j, c in enumerate(b["columns"]):
             values[..., j] = ds[c].values
-        blocks.append(Block(b["name"], b["kind"], values, tuple(b["labels"]), tuple(b["units"]), tuple(b["columns"])))
+        blocks.append(_block_from_layout(b, values))
     ps = {
         "success": ds["success"].values.astype(bool), "failed_at_s": ds["failed_at_s"].values,
         "failure": ds["failure"].values, "message": [str(m) for m in ds["message"].values],
@@ -758,8 +792,7 @@ def _from_mat_struct(m: dict) -> FlatResult:
         k = len(b["columns"])
         raw = m["signals"][b["name"]] if b["kind"] == "signal" else m[b["name"]]
         values = np.transpose(np.asarray(raw, float).reshape(nt, k, nb), (2, 0, 1))
-        blocks.append(Block(b["name"], b["kind"], np.ascontiguousarray(values), tuple(b["labels"]),
-                            tuple(b["units"]), tuple(b["columns"])))
+        blocks.append(_block_from_layout(b, np.ascontiguousarray(values)))
     # the numbers come from the MATLAB variables, the JSON only carries strings and flags
     ps = dict(per_sample)
     ps["failed_at_s"] = np.asarray(m["failed_at_s"], float).reshape(nb)
