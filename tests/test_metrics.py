@@ -15,10 +15,11 @@ def _result(t, e_arm1, tau_arm1, x_offset=0.0, fail_at=None):
     e_arm[0, :, 0] = e_arm1
     tau = np.zeros((1, nt, 4))
     tau[0, :, 2] = tau_arm1
+    x[0, :, 3] = -e_arm1  # q_rd = 0, so the link-1 error q_rd - theta1 is e_arm1
     res = SimulationResult(
-        t=t, x=x, q_vd=np.zeros((nt, 3)), nu_r=np.zeros((nt, 2)), q_rd=np.zeros((nt, 2)), nu_d=z.copy(),
-        e_platform=np.zeros((1, nt, 3)), e_arm=e_arm, z=z.copy(), r=z.copy(), tau=tau, tau_bar_v=z.copy(),
-        theta_hat=np.zeros((1, nt, 0)), success=np.array([fail_at is None]),
+        t=t, x=x, tau=tau, signals={"nu_d": z.copy(), "e_platform": np.zeros((1, nt, 3)), "e_arm": e_arm},
+        controller_state=np.zeros((1, nt, 0)), q_vd=np.zeros((1, nt, 3)), nu_r=np.zeros((1, nt, 2)),
+        q_rd=np.zeros((1, nt, 2)), success=np.array([fail_at is None]),
         failed_at_s=np.array([np.nan if fail_at is None else fail_at]), failure=np.zeros(1, np.int8),
         message=[""], last_state=np.zeros((1, 9)),
     )

@@ -53,7 +53,7 @@ def test_paper_scenario_is_table1():
         ("controller.gains.Gamma2", [5.0, 5.0], "controller.gains.Gamma2: must be a 4x4 matrix or its 4 diagonal entries, got shape (2,)"),
         ("plant.actual.varying.mass", {"mean": 1.0}, "unknown parameter 'mass'"),
         ("plant.colour", "red", "unknown key 'plant.colour'"),
-        ("plant.model", "gazebo", "plant.model: Input should be 'paper', 'symbolic' or 'mujoco', got 'gazebo'"),
+        ("plant.model", "gazebo", "plant.model: must be one of ['paper', 'symbolic', 'mujoco'], got 'gazebo'"),
         ("initial.q", [1.0, 2.0], "initial.q: List should have at least 5 items"),
         ("default_variant", "nope", "default_variant must name one of the variants"),
     ],

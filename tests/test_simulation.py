@@ -28,7 +28,7 @@ def _zero_controller() -> Controller:
     def law(t, x, ref, state, nominal, gains):
         n = x.shape[0]
         sig = {k: np.zeros((n, m)) for k, m in (("nu_d", 2), ("e_platform", 3), ("e_arm", 2), ("z", 2), ("r", 2))}
-        return ControlOutput(np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 0)), sig)
+        return ControlOutput(np.zeros((n, 4)), np.zeros((n, 0)), sig)
 
     return Controller("zero", law, TABLE1_NOMINAL, ControllerGains())
 
@@ -177,7 +177,7 @@ def test_regression_nonfinite_torque_is_not_called_singular():
     u[1, 2] = np.inf
     X1, report = plant.advance(0.0, X, u, 0.01, np.ones(2, bool))
     assert report.code[0] == Failure.OK and report.code[1] == Failure.NON_FINITE
-    assert "non-finite generalised force" in report.detail[1]
+    assert "non-finite generalised force" in report.messages()[1]
     np.testing.assert_array_equal(X1[1], X[1])
 
 

@@ -41,8 +41,15 @@ def _positive_int(text: str) -> int:
     return v
 
 
+#: Modules that add subcommands: each has ``register(subparsers)`` and sets ``func``.
+COMMAND_MODULES = ("mobman.commands.campaign", "mobman.commands.export", "mobman.commands.animate",
+                   "mobman.commands.tune")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    from mobman.plants import PLANTS
+    from mobman.registry import plant_names
+
+    PLANTS = plant_names()
 
     p = _Parser(prog="mobman", description="Simulate and control nonholonomic mobile manipulators (Peng, Yu & Wang 2014).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -72,6 +79,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("scenario", help="print the packaged paper scenario (a starting point for your own)")
     s.add_argument("--check", type=Path, default=None, help="validate this scenario file instead and exit")
+    for parser in (r, u, c):
+        parser.add_argument("--backend", choices=("auto", "numpy", "numba"), default="auto",
+                            help="simulation backend (default auto: numba when installed)")
+    u.add_argument("--format", choices=("parquet", "nc", "mat", "csv"), default="parquet",
+                   help="time-series format (default parquet: compact, typed, one file per run)")
+    import importlib
+
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ImportError:
+            continue  # an optional part that is not installed
+        module.register(sub)
     return p
 
 
@@ -80,20 +100,33 @@ def _run(args) -> int:
     from mobman.reproduce import run_with_progress, metrics_table
     from mobman.scenario import load_scenario
 
+    from mobman.io import atomic_path, check_output_dir
+
+    out = check_output_dir(args.out)
     scenario = load_scenario(args.scenario)
     variants = args.variant or scenario.variants
     for v in variants:
         scenario.variant(v)
     runs = [(c, v) for c in scenario.model.controller.names for v in variants]
     plant = args.plant or scenario.model.plant.model
-    results = run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs, show=not args.quiet)
-    out = args.out
+    if args.format != "csv":
+        from mobman.export import _require
+
+        _require({"parquet": "pyarrow", "nc": "xarray", "mat": "scipy.io"}[args.format], f"--format {args.format}")
+    results = run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs, show=not args.quiet,
+                                backend=args.backend)
     out.mkdir(parents=True, exist_ok=True)
     df = metrics_table(results)
-    df.to_csv(out / "metrics.csv", index=False)
     for (c, v), res in results.items():
-        res.to_csv(out / f"timeseries_{c}_{v}.csv")
+        if args.format == "csv":
+            res.to_csv(out / f"timeseries_{c}_{v}.csv")
+        else:
+            from mobman.export import write
+
+            write(res, out / f"timeseries_{c}_{v}.{args.format}", args.format)
         figures.controller_figure(res, out / f"fig_{c}_{v}.png", title=f"{figures.CONTROLLER_TITLES.get(c, c)} — {scenario.name}")
+    with atomic_path(out / "metrics.csv") as tmp:  # the summary last: its presence means the rest is complete
+        df.to_csv(tmp, index=False)
     for v in variants:
         figures.comparison_figure({c: results[(c, v)] for c in scenario.model.controller.names},
                                   out / f"comparison_{v}.png", title=f"{scenario.name}, variant {v}, plant {plant}")
@@ -102,17 +135,16 @@ def _run(args) -> int:
     return 0
 
 
-PLANTS_ALL = ("paper", "symbolic", "mujoco")
-
-
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.command == "reproduce":
             from mobman.reproduce import reproduce
 
-            rep = reproduce(args.out, horizon=args.horizon, plant=args.plant, jobs=args.jobs,
-                            progress=not args.quiet, timeseries=not args.no_timeseries)
+            from mobman.io import check_output_dir
+
+            rep = reproduce(check_output_dir(args.out), horizon=args.horizon, plant=args.plant, jobs=args.jobs,
+                            progress=not args.quiet, timeseries=not args.no_timeseries, backend=args.backend)
             print(f"wrote {len(rep.files)} files to {rep.out_dir}/ in {rep.elapsed_s:.1f} s (report: {rep.out_dir / 'report.md'})")
             return 0
         if args.command == "run":
@@ -120,7 +152,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "plants":
             from mobman.plant_comparison import compare_plants
 
-            df = compare_plants(args.out, plants=tuple(args.plant or PLANTS_ALL), horizon=args.horizon, jobs=args.jobs)
+            from mobman.io import check_output_dir
+            from mobman.registry import plant_names
+
+            df = compare_plants(check_output_dir(args.out), plants=tuple(args.plant or plant_names()),
+                                horizon=args.horizon, jobs=args.jobs, backend=args.backend)
             print(f"wrote {args.out}/plants_metrics.csv, plants_overlay.png, plants.md ({len(df)} runs)")
             return 0
         if args.command == "scenario":
@@ -134,6 +170,8 @@ def main(argv: list[str] | None = None) -> int:
 
             print(resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text(), end="")
             return 0
+        if getattr(args, "func", None) is not None:
+            return int(args.func(args) or 0)
     except (MobmanInputError, MissingExtraError) as exc:
         sys.stderr.write(f"mobman: error: {exc}\n")
         return 2

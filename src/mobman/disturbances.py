@@ -20,11 +20,16 @@ FloatArray = npt.NDArray[np.float64]
 
 
 def _vector(name: str, value: object, size: int) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (size,):
-        raise MobmanInputError(f"{name} must have shape ({size},), got {arr.shape}")
+    """``(size,)`` or ``(nbatch, size)`` finite float array, read-only copy."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise MobmanInputError(f"{name} must be {size} numbers, got {value!r}") from None
+    if arr.dtype != float or not (arr.shape == (size,) or (arr.ndim == 2 and arr.shape[1] == size and arr.shape[0] > 0)):
+        raise MobmanInputError(f"{name} must have shape ({size},) or (nbatch, {size}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
+    arr.setflags(write=False)
     return arr
 
 
@@ -32,6 +37,9 @@ def _vector(name: str, value: object, size: int) -> FloatArray:
 class SinusoidalDisturbance:
     """``tau_d = offset + amplitude * sin(omega t + phase)`` element-wise on the
     5 generalised coordinates ``[x, y, phi, theta1, theta2]`` (N, N, N m, N m, N m).
+
+    Each field has shape ``(5,)`` (shared by the batch) or ``(nbatch, 5)`` (per sample);
+    ``disturbance(t)`` returns ``tau_d1 (3,)|(nbatch, 3)`` and ``tau_d2 (2,)|(nbatch, 2)``.
     """
 
     amplitude: FloatArray = field(default_factory=lambda: np.zeros(5))
@@ -45,7 +53,15 @@ class SinusoidalDisturbance:
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
         tau = self.offset + self.amplitude * np.sin(self.omega * t + self.phase)
-        return tau[:3], tau[3:]
+        return tau[..., :3], tau[..., 3:]
+
+    @property
+    def nbatch(self) -> int | None:
+        """Batch size of the per-sample fields (``None`` when all are shared)."""
+        sizes = {getattr(self, k).shape[0] for k in ("amplitude", "omega", "phase", "offset") if getattr(self, k).ndim == 2}
+        if len(sizes) > 1:
+            raise MobmanInputError(f"disturbance fields have different batch sizes {sorted(sizes)}")
+        return sizes.pop() if sizes else None
 
 
 def zero_disturbance() -> SinusoidalDisturbance:

@@ -12,12 +12,11 @@ import warnings
 import numpy as np
 import numpy.typing as npt
 
-from mobman.simulation import SimulationResult
+from mobman.simulation import THETA_CHANGE_WINDOW_S, SimulationResult, wrap_angle
 
 FloatArray = npt.NDArray[np.float64]
 
 STEADY_STATE_WINDOW_S = 5.0  # s, final window for the ss_* metrics
-THETA_CHANGE_WINDOW_S = 2.0  # s, window for the change of Theta_hat at the end
 
 
 def _rms(a: FloatArray, axis: int = -1) -> FloatArray:
@@ -40,11 +39,18 @@ def _window_complete(a: FloatArray, mask) -> FloatArray:
 
 def xy_distance(res: SimulationResult) -> FloatArray:
     """Distance (m) of C to the reference point, ``(nbatch, nt)``."""
-    return np.hypot(res.q_vd[None, :, 0] - res.x[..., 0], res.q_vd[None, :, 1] - res.x[..., 1])
+    return np.hypot(res.q_vd[..., 0] - res.x[..., 0], res.q_vd[..., 1] - res.x[..., 1])
 
 
-def wrap_angle(a: FloatArray) -> FloatArray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
+def heading_error(res: SimulationResult) -> FloatArray:
+    """``phi_r - phi`` wrapped to ``[-pi, pi)`` (rad), ``(nbatch, nt)`` (from the state and
+    the reference, whatever the controller emits)."""
+    return wrap_angle(res.q_vd[..., 2] - res.x[..., 2])
+
+
+def link_error(res: SimulationResult, joint: int) -> FloatArray:
+    """``q_rd - q_r`` of link ``joint`` (0 or 1), rad, ``(nbatch, nt)``."""
+    return res.q_rd[..., joint] - res.x[..., 3 + joint]
 
 
 def _stat(res: SimulationResult, series: FloatArray, window_s: float | None, kind: str) -> FloatArray:
@@ -69,17 +75,17 @@ def max_xy(res: SimulationResult, window_s: float | None = None) -> FloatArray:
 
 
 def rms_heading(res: SimulationResult, window_s: float | None = None) -> FloatArray:
-    """RMS heading error ``e3 = phi_r - phi`` wrapped to (-pi, pi] (rad)."""
-    return _stat(res, wrap_angle(res.e_platform[..., 2]), window_s, "rms")
+    """RMS heading error ``e3 = phi_r - phi`` wrapped to [-pi, pi) (rad)."""
+    return _stat(res, heading_error(res), window_s, "rms")
 
 
 def rms_link(res: SimulationResult, joint: int, window_s: float | None = None) -> FloatArray:
     """RMS error of link ``joint`` (0 or 1), ``q_rd - q_r`` (rad)."""
-    return _stat(res, res.e_arm[..., joint], window_s, "rms")
+    return _stat(res, link_error(res, joint), window_s, "rms")
 
 
 def max_link(res: SimulationResult, joint: int, window_s: float | None = None) -> FloatArray:
-    return _stat(res, res.e_arm[..., joint], window_s, "max")
+    return _stat(res, link_error(res, joint), window_s, "max")
 
 
 def _applied_tau(res: SimulationResult) -> FloatArray:
@@ -102,27 +108,44 @@ WHEELS = slice(0, 2)
 ARM = slice(2, 4)
 
 
-def final_theta_hat(res: SimulationResult) -> FloatArray:
-    """Last finite ``Theta_hat`` per sample, ``(nbatch, ns)``."""
-    out = np.full((res.nbatch, res.theta_hat.shape[-1]), np.nan)
+def final_state(res: SimulationResult) -> FloatArray:
+    """Last finite controller state per sample, ``(nbatch, ns)``."""
+    cs = res.controller_state
+    out = np.full((res.nbatch, cs.shape[-1]), np.nan)
     for i in range(res.nbatch):
-        finite = np.flatnonzero(np.all(np.isfinite(res.theta_hat[i]), axis=-1))
-        if finite.size and res.theta_hat.shape[-1]:
-            out[i] = res.theta_hat[i, finite[-1]]
+        finite = np.flatnonzero(np.all(np.isfinite(cs[i]), axis=-1))
+        if finite.size and cs.shape[-1]:
+            out[i] = cs[i, finite[-1]]
     return out
 
 
-def theta_hat_change(res: SimulationResult, window_s: float = THETA_CHANGE_WINDOW_S) -> FloatArray:
-    """``|Theta_hat(T) - Theta_hat(T - window)|`` (Euclidean, all entries), NaN if failed
-    before the end or no adaptive state."""
-    if res.theta_hat.shape[-1] == 0:
+final_theta_hat = final_state  # the robust adaptive law's state is Theta_hat
+
+
+def state_change(res: SimulationResult, window_s: float = THETA_CHANGE_WINDOW_S) -> FloatArray:
+    """``|c(T) - c(T - window)|`` of the controller state (Euclidean, all entries; for the
+    robust adaptive law Theta_hat, Fig. 5), NaN if failed before the end or no state."""
+    cs = res.controller_state
+    if cs.shape[-1] == 0:
         return np.full(res.nbatch, np.nan)
     k0 = int(np.searchsorted(res.t, res.t[-1] - window_s - 1e-12))
-    return np.linalg.norm(res.theta_hat[:, -1] - res.theta_hat[:, k0], axis=-1)
+    return np.linalg.norm(cs[:, -1] - cs[:, k0], axis=-1)
 
 
-def summary_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW_S) -> list[dict]:
-    """One dict per sample with every metric (the columns of ``metrics.csv``)."""
+theta_hat_change = state_change
+
+#: Every metric of :func:`summary_metrics` with its unit.
+METRIC_UNITS = {
+    "ss_xy_rms_m": "m", "ss_xy_max_m": "m", "ss_heading_rms_rad": "rad", "ss_link1_rms_rad": "rad",
+    "ss_link2_rms_rad": "rad", "rms_xy_m": "m", "max_xy_m": "m", "rms_heading_rad": "rad",
+    "rms_link1_rad": "rad", "rms_link2_rad": "rad", "rms_torque_wheels_Nm": "N m", "rms_torque_arm_Nm": "N m",
+    "tv_torque_wheels": "N m", "tv_torque_arm": "N m", "state_change_last2s": "",
+}
+
+
+def series_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW_S) -> dict[str, FloatArray]:
+    """Every metric computed from the recorded time series (the oracle of the in-loop
+    accumulation, which ``res.metrics`` holds); needs ``record="full"``."""
     cols = {
         "ss_xy_rms_m": rms_xy(res, window_s),
         "ss_xy_max_m": max_xy(res, window_s),
@@ -138,9 +161,18 @@ def summary_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW
         "rms_torque_arm_Nm": rms_torque(res, ARM),
         "tv_torque_wheels": total_variation(res, WHEELS),
         "tv_torque_arm": total_variation(res, ARM),
-        "theta_hat_change_last2s": theta_hat_change(res),
+        "state_change_last2s": state_change(res),
     }
-    final = final_theta_hat(res)
+    final = final_state(res)
+    for j, lab in enumerate(res.state_labels):
+        cols[f"final_{lab}"] = final[:, j]
+    return cols
+
+
+def summary_metrics(res: SimulationResult, window_s: float | None = None) -> list[dict]:
+    """One dict per sample with every metric (the columns of ``metrics.csv``): the in-loop
+    metrics of ``res.metrics`` (or, with ``window_s`` given, recomputed from the series)."""
+    cols = res.metrics if window_s is None and res.metrics else series_metrics(res, window_s or STEADY_STATE_WINDOW_S)
     rows = []
     for i in range(res.nbatch):
         row = {
@@ -152,8 +184,5 @@ def summary_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW
             "failure": res.message[i],
         }
         row.update({k: float(v[i]) for k, v in cols.items()})
-        for j in range(final.shape[1]):
-            block, idx = divmod(j, 4)
-            row[f"Theta{block + 1}_hat_final_{idx}"] = float(final[i, j])
         rows.append(row)
     return rows

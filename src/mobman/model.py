@@ -226,6 +226,20 @@ def reduced_mass_matrix(q: FloatArray, p: RobotParams) -> FloatArray:
     return out
 
 
+def reduced_mass_matrix_of(p: RobotParams, nbatch: int = 1) -> FloatArray:
+    """:func:`reduced_mass_matrix` from the parameters alone (it does not depend on ``q``),
+    ``(nbatch, 4, 4)``; ``nbatch = 1`` when the parameters are shared."""
+    return reduced_mass_matrix(np.empty((nbatch, 0)), p)
+
+
+def reduced_forcing(
+    q: FloatArray, nu: FloatArray, qr_dot: FloatArray, u: FloatArray,
+    tau_d1: FloatArray, tau_d2: FloatArray, p: RobotParams,
+) -> FloatArray:
+    """Right-hand side ``f`` of ``Mbar [nu_dot; qr_ddot] = f`` (Eqs. 8, 10), ``(nbatch, 4)``."""
+    return generalized_inputs(q, u, tau_d1, tau_d2, p) - reduced_bias(q, nu, qr_dot, p)
+
+
 def reduced_bias(q: FloatArray, nu: FloatArray, qr_dot: FloatArray, p: RobotParams) -> FloatArray:
     """Velocity and gravity terms ``h`` of ``Mbar [nu_dot; qr_ddot] + h = tau``, ``(nbatch, 4)``:
 
@@ -278,9 +292,7 @@ def reduced_dynamics(
 
     This is the function every ODE plant implements (see :mod:`mobman.plants.base`).
     """
-    Mbar = reduced_mass_matrix(q, p)
-    f = generalized_inputs(q, u, tau_d1, tau_d2, p) - reduced_bias(q, nu, qr_dot, p)
-    return Mbar, f
+    return reduced_mass_matrix(q, p), reduced_forcing(q, nu, qr_dot, u, tau_d1, tau_d2, p)
 
 
 def forward_dynamics(

@@ -17,6 +17,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Union
 
 import numpy as np
@@ -45,6 +46,9 @@ PARAMETER_FIELDS: dict[str, tuple[str, str]] = {
     "g": ("m/s^2", "gravity"),
 }
 _STRICTLY_POSITIVE = {"m0", "r", "R", "g"}
+#: Smallest admissible value of the strictly positive fields: below it the model's
+#: ``1 / r^2`` terms overflow or lose all precision (a wheel radius of 1e-300 m).
+_MINIMUM = {"m0": 1e-6, "r": 1e-6, "R": 1e-6, "g": 1e-6}
 
 
 @dataclass(frozen=True)
@@ -72,17 +76,29 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         for name in PARAMETER_FIELDS:
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.ndim > 1:
+            raw = getattr(self, name)
+            if isinstance(raw, (bool, np.bool_, str, bytes)):
+                raise MobmanInputError(f"params.{name} must be a number ({PARAMETER_FIELDS[name][0]}), got {raw!r}")
+            try:
+                value = np.asarray(raw, dtype=float)
+            except (TypeError, ValueError):
+                raise MobmanInputError(f"params.{name} must be a number ({PARAMETER_FIELDS[name][0]}), got {raw!r}") from None
+            if value.ndim > 1 or (value.ndim == 1 and value.size == 0):
                 raise MobmanInputError(
-                    f"params.{name} must be a scalar or a 1-D batch array, got shape {value.shape}"
+                    f"params.{name} must be a scalar or a non-empty 1-D batch array, got shape {value.shape}"
                 )
             if not np.all(np.isfinite(value)):
                 raise MobmanInputError(f"params.{name} must be finite, got {value.tolist()}")
-            if name in _STRICTLY_POSITIVE:
+            lowest = _MINIMUM.get(name)
+            if lowest is not None:
                 if np.any(value <= 0):
                     raise MobmanInputError(
                         f"params.{name} ({PARAMETER_FIELDS[name][1]}) must be > 0 "
+                        f"{PARAMETER_FIELDS[name][0]}, got {value.tolist()}"
+                    )
+                if np.any(value < lowest):
+                    raise MobmanInputError(
+                        f"params.{name} ({PARAMETER_FIELDS[name][1]}) must be >= {lowest:g} "
                         f"{PARAMETER_FIELDS[name][0]}, got {value.tolist()}"
                     )
             elif np.any(value < 0):
@@ -90,6 +106,12 @@ class RobotParams:
                     f"params.{name} ({PARAMETER_FIELDS[name][1]}) must be >= 0 "
                     f"{PARAMETER_FIELDS[name][0]}, got {value.tolist()}"
                 )
+            if value.ndim == 0:
+                object.__setattr__(self, name, float(value))
+            else:
+                value = value.copy()
+                value.setflags(write=False)
+                object.__setattr__(self, name, value)
 
     def replace(self, **changes: Scalar) -> RobotParams:
         """A copy with some fields changed (validated again)."""
@@ -107,20 +129,54 @@ TABLE1_NOMINAL = RobotParams()
 _TABLE1_ACTUAL_CONST = RobotParams(m0=50.0, m1=8.0, m2=2.0, l1=1.2, l2=1.2, I0=2.0, I2=1.0)
 
 
+def _batch_field(name: str, value: object) -> Scalar:
+    """A finite float, or a read-only ``(nbatch,)`` float array (validated)."""
+    if isinstance(value, (bool, np.bool_)) or isinstance(value, str):
+        raise MobmanInputError(f"{name} must be a number or a 1-D batch array, got {value!r}")
+    arr = np.asarray(value, dtype=float) if not isinstance(value, float) else None
+    if arr is None:
+        if not math.isfinite(value):
+            raise MobmanInputError(f"{name} must be finite, got {value}")
+        return value
+    if arr.ndim > 1 or arr.size == 0 and arr.ndim == 1:
+        raise MobmanInputError(f"{name} must be a scalar or a non-empty 1-D batch array, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
+    if arr.ndim == 0:
+        return float(arr)
+    arr = arr.copy()
+    arr.setflags(write=False)
+    return arr
+
+
 @dataclass(frozen=True)
 class Sinusoid:
     """``mean + amplitude * sin(omega t + phase)``; a parameter that varies in time.
 
     Units are those of the parameter it replaces; ``omega`` in rad/s, ``phase`` in rad.
+    Every field is a float or a ``(nbatch,)`` array (one value per sample).
     """
 
-    mean: float
-    amplitude: float
-    omega: float  # rad/s
-    phase: float = 0.0  # rad; pi/2 turns sin into cos
+    mean: Scalar
+    amplitude: Scalar
+    omega: Scalar  # rad/s
+    phase: Scalar = 0.0  # rad; pi/2 turns sin into cos
 
-    def __call__(self, t: float) -> float:
-        return self.mean + self.amplitude * math.sin(self.omega * t + self.phase)
+    def __post_init__(self) -> None:
+        for name in ("mean", "amplitude", "omega", "phase"):
+            object.__setattr__(self, name, _batch_field(f"sinusoid.{name}", getattr(self, name)))
+
+    def __call__(self, t: float) -> Scalar:
+        if isinstance(self.omega, float) and isinstance(self.phase, float) and isinstance(self.mean, float) \
+                and isinstance(self.amplitude, float):
+            return self.mean + self.amplitude * math.sin(self.omega * t + self.phase)
+        return self.mean + self.amplitude * np.sin(self.omega * t + self.phase)
+
+    def minimum(self) -> Scalar:
+        """Lowest value over all times ``t >= 0`` bound: ``mean - |amplitude|`` where
+        ``omega != 0``, the constant ``mean + amplitude sin(phase)`` where ``omega == 0``."""
+        return np.where(np.asarray(self.omega) != 0, np.asarray(self.mean) - np.abs(self.amplitude),
+                        np.asarray(self.mean) + np.asarray(self.amplitude) * np.sin(self.phase))
 
 
 @dataclass(frozen=True)
@@ -138,18 +194,42 @@ class ParameterSchedule:
     floors: Mapping[str, Scalar] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.base, RobotParams):
+            raise MobmanInputError(f"base must be a RobotParams, got {type(self.base).__name__}")
         for group, mapping in (("varying", self.varying), ("floors", self.floors)):
+            if not isinstance(mapping, Mapping):
+                raise MobmanInputError(f"{group} must be a mapping of parameter name to value, got {type(mapping).__name__}")
             for name in mapping:
                 if name not in PARAMETER_FIELDS:
                     raise MobmanInputError(
                         f"{group}.{name} is not a parameter; expected one of {sorted(PARAMETER_FIELDS)}"
                     )
-        for name, floor in self.floors.items():
-            arr = np.asarray(floor, dtype=float)
-            # -inf is "no floor" (used for the samples of a batch that have none)
-            if arr.ndim > 1 or np.any(np.isnan(arr)) or np.any(arr == np.inf) or np.any(np.isfinite(arr) & (arr < 0)):
+        for name, fn in self.varying.items():
+            if not isinstance(fn, Sinusoid):
+                raise MobmanInputError(f"varying.{name} must be a Sinusoid, got {type(fn).__name__}")
+        # read-only copies: the caller's dicts cannot change the schedule later
+        object.__setattr__(self, "varying", MappingProxyType(dict(self.varying)))
+        object.__setattr__(self, "floors", MappingProxyType({k: _floor_value(k, v) for k, v in self.floors.items()}))
+        self._check_lower_bounds()
+
+    def _check_lower_bounds(self) -> None:
+        """A mass, length or inertia whose schedule goes below zero (``m0, r, R, g``:
+        reaches zero) is rejected, naming the field; reaching exactly zero (Table 1's
+        ``I2``, ``m2`` at ``t = 3 pi``) is allowed and caught at run time."""
+        for name, fn in self.varying.items():
+            lowest = fn.minimum()
+            floor = self.floors.get(name)
+            if floor is not None:
+                lowest = np.maximum(lowest, floor)
+            strict = name in _STRICTLY_POSITIVE
+            bad = np.asarray(lowest <= 0 if strict else lowest < 0)
+            if np.any(bad):
+                worst = float(np.min(lowest))
                 raise MobmanInputError(
-                    f"floors.{name} must be a finite value >= 0 (or a 1-D batch of them, -inf for none), got {floor}"
+                    f"varying.{name} ({PARAMETER_FIELDS[name][1]}) goes {'to or ' if strict else ''}below zero: "
+                    f"lowest value mean - |amplitude| = {worst:.6g} {PARAMETER_FIELDS[name][0]}"
+                    + (f" with floor {floor}" if floor is not None else "")
+                    + f"; expected {'> 0' if strict else '>= 0'}"
                 )
 
     @property
@@ -175,6 +255,22 @@ class ParameterSchedule:
 
     def with_floors(self, **floors: float) -> ParameterSchedule:
         return dataclasses.replace(self, floors={**self.floors, **floors})
+
+
+def _floor_value(name: str, floor: object) -> Scalar:
+    if isinstance(floor, (bool, np.bool_, str)):
+        raise MobmanInputError(f"floors.{name} must be a number >= 0, got {floor!r}")
+    arr = np.asarray(floor, dtype=float)
+    # -inf is "no floor" (used for the samples of a batch that have none)
+    if arr.ndim > 1 or np.any(np.isnan(arr)) or np.any(arr == np.inf) or np.any(np.isfinite(arr) & (arr < 0)):
+        raise MobmanInputError(
+            f"floors.{name} must be a finite value >= 0 (or a 1-D batch of them, -inf for none), got {floor}"
+        )
+    if arr.ndim == 0:
+        return float(arr)
+    arr = arr.copy()
+    arr.setflags(write=False)
+    return arr
 
 
 def constant_schedule(params: RobotParams) -> ParameterSchedule:

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from mobman.metrics import summary_metrics
-from mobman.plants import PLANTS, make_plant
+from mobman.plants import make_plant
 from mobman.reporting import figures
 from mobman.reporting.report import markdown_table
 from mobman.scenario import Scenario, paper_scenario
@@ -30,7 +30,8 @@ PLANT_COLUMNS = [
 ]
 
 
-def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: str, horizon: float | None = None):
+def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: str, horizon: float | None = None,
+                 backend: str = "auto"):
     """One run; returns ``(result, slip (nt,), tilt (nt,))`` (slip/tilt NaN for ODE plants,
     whose constraint holds by construction)."""
     plant = make_plant(plant_name, scenario.schedule(variant), scenario.disturbance(),
@@ -46,17 +47,17 @@ def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: 
             tilt[k] = float(np.asarray(st.tilt).ravel()[0])
     res = simulate(plant, scenario.controller(controller), scenario.reference(), scenario.x0(), horizon=horizon,
                    control_period=scenario.control_period(variant), mode=scenario.mode(variant),
-                   labels=[variant], observer=observer)
+                   labels=[variant], observer=observer, backend="numpy" if observer else backend)
     return res, slip, tilt
 
 
 def _task(args):
-    scenario, plant, ctrl, variant, horizon = args
-    return (plant, ctrl), run_on_plant(scenario, plant, ctrl, variant, horizon)
+    scenario, plant, ctrl, variant, horizon, backend = args
+    return (plant, ctrl), run_on_plant(scenario, plant, ctrl, variant, horizon, backend)
 
 
-def compare_plants(out_dir: str | Path, *, plants=PLANTS, horizon: float | None = None, variant: str | None = None,
-                   jobs: int | None = None) -> pd.DataFrame:
+def compare_plants(out_dir: str | Path, *, plants=("paper", "symbolic", "mujoco"), horizon: float | None = None,
+                   variant: str | None = None, jobs: int | None = None, backend: str = "auto") -> pd.DataFrame:
     """Run the three controllers on every plant (default variant) and write the artefacts."""
     from concurrent.futures import ProcessPoolExecutor
 
@@ -65,7 +66,7 @@ def compare_plants(out_dir: str | Path, *, plants=PLANTS, horizon: float | None 
     out.mkdir(parents=True, exist_ok=True)
     sc = paper_scenario()
     variant = variant or sc.model.default_variant
-    tasks = [(sc, p, c, variant, horizon) for p in plants for c in sc.model.controller.names]
+    tasks = [(sc, p, c, variant, horizon, backend) for p in plants for c in sc.model.controller.names]
     with ProcessPoolExecutor(max_workers=jobs or 2) as pool:
         done = dict(pool.map(_task, tasks))
     rows = []

@@ -1,13 +1,17 @@
 """Reference trajectories with analytic derivatives.
 
-Platform (Section 6, spec section 4): a unicycle reference for point C::
+Platform (Section 6, spec section 4): a unicycle reference::
 
-    x_r_dot = v_r cos phi_r,   y_r_dot = v_r sin phi_r,   phi_r_dot = omega_r
+    x_A_dot = v_r cos phi_r,   y_A_dot = v_r sin phi_r,   phi_r_dot = omega_r
 
-driven by ``v_r(t)`` and ``omega_r(t)``, each ``mean + amplitude sin(rate t + phase)``.
-``phi_r``, ``v_r``, ``omega_r`` and their derivatives are closed forms; ``x_r, y_r`` are
-closed forms when both inputs are constant (a line or a circle) and otherwise come from
-a DOP853 integration of the two quadratures (rtol 1e-12), done once and cached.
+driven by ``v_r(t)`` and ``omega_r(t)``, each ``mean + amplitude sin(rate t + phase)``,
+with the reference of the arm base C ``d`` ahead of A (``d = 0``, as printed: A = C).
+``phi_r``, ``v_r``, ``omega_r`` and their derivatives are closed forms; ``x_A, y_A`` are
+closed forms when both inputs are constant (a line or a circle) and otherwise an 8-node
+Gauss-Legendre quadrature on 0.01 s panels, accumulated once per object and cached
+outside it.
+
+Every parameter may be a float or a ``(nbatch,)`` array (one reference per sample).
 
 Arm (Section 6): ``q_rd = offset + amplitude sin(rate t + phase)`` per joint; the paper
 uses ``q_rd = [sin t, cos t]``.
@@ -16,11 +20,11 @@ uses ``q_rd = [sin t, cos t]``.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
-from scipy.integrate import solve_ivp
 
 from mobman.errors import MobmanInputError
 
@@ -32,102 +36,220 @@ FloatArray = npt.NDArray[np.float64]
 J0_ZERO = 2.404825557695773
 
 
+def _field(name: str, value: object, shape: tuple[int, ...] = ()) -> float | FloatArray:
+    """A finite number (``shape == ()``: float or ``(nbatch,)``; otherwise ``shape`` or
+    ``(nbatch, *shape)``), stored as a float or a read-only array."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise MobmanInputError(f"{name} must be a number, got {value!r}")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise MobmanInputError(f"{name} must be a number, got {value!r}") from None
+    ok = arr.shape == shape or (arr.ndim == len(shape) + 1 and arr.shape[1:] == shape and arr.shape[0] > 0)
+    if not ok:
+        want = f"{shape} or (nbatch, {', '.join(map(str, shape))})" if shape else "a number or an (nbatch,) array"
+        raise MobmanInputError(f"{name} must have shape {want}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
+    if arr.ndim == 0:
+        return float(arr)
+    arr.setflags(write=False)
+    return arr
+
+
+def _col(p: float | FloatArray, t: float | FloatArray) -> float | FloatArray:
+    """A per-sample parameter ready to broadcast against ``t``: ``(nbatch, 1)`` when ``t`` is a
+    grid ``(nt,)``, unchanged when ``t`` is a scalar."""
+    if np.ndim(t) and np.ndim(p):
+        return np.asarray(p)[:, None]
+    return p
+
+
 @dataclass(frozen=True)
 class Signal:
-    """``mean + amplitude * sin(rate t + phase)`` with its analytic derivative and integral."""
+    """``mean + amplitude * sin(rate t + phase)`` with its analytic derivative and integral.
 
-    mean: float = 0.0
-    amplitude: float = 0.0
-    rate: float = 0.0  # rad/s
-    phase: float = 0.0  # rad
+    Fields are floats or ``(nbatch,)`` arrays. Evaluated at a scalar ``t`` a method returns a
+    float or ``(nbatch,)``; at a grid ``t (nt,)`` it returns ``(nt,)`` or ``(nbatch, nt)``.
+    """
+
+    mean: float | FloatArray = 0.0
+    amplitude: float | FloatArray = 0.0
+    rate: float | FloatArray = 0.0  # rad/s
+    phase: float | FloatArray = 0.0  # rad
 
     def __post_init__(self) -> None:
         for name in ("mean", "amplitude", "rate", "phase"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise MobmanInputError(f"signal.{name} must be a finite number, got {v!r}")
-        if self.amplitude != 0.0 and self.rate == 0.0:
+            object.__setattr__(self, name, _field(f"signal.{name}", getattr(self, name)))
+        if np.any((np.asarray(self.amplitude) != 0.0) & (np.asarray(self.rate) == 0.0)):
             raise MobmanInputError("signal.rate must be non-zero when signal.amplitude is non-zero")
 
     @property
     def is_constant(self) -> bool:
-        return self.amplitude == 0.0
+        """Constant in time for every sample."""
+        return not np.any(np.asarray(self.amplitude) != 0.0)
 
-    def value(self, t: float) -> float:
-        return self.mean + self.amplitude * math.sin(self.rate * t + self.phase)
+    def _arg(self, t):
+        return _col(self.rate, t) * t + _col(self.phase, t)
 
-    def derivative(self, t: float) -> float:
-        return self.amplitude * self.rate * math.cos(self.rate * t + self.phase)
+    def value(self, t):
+        return _col(self.mean, t) + _col(self.amplitude, t) * np.sin(self._arg(t))
 
-    def integral(self, t: float) -> float:
-        """``int_0^t value``."""
-        if self.amplitude == 0.0:
-            return self.mean * t
-        a, w, p = self.amplitude, self.rate, self.phase
-        return self.mean * t - a / w * (math.cos(w * t + p) - math.cos(p))
+    def derivative(self, t):
+        return _col(self.amplitude, t) * _col(self.rate, t) * np.cos(self._arg(t))
+
+    def integral(self, t):
+        """``int_0^t value`` (closed form)."""
+        a, w, p = _col(self.amplitude, t), _col(self.rate, t), _col(self.phase, t)
+        ws = np.where(np.asarray(w) == 0.0, 1.0, w)
+        osc = np.where(np.asarray(a) == 0.0, 0.0, -a / ws * (np.cos(w * t + p) - np.cos(p)))
+        out = _col(self.mean, t) * t + osc
+        return float(out) if np.ndim(out) == 0 else out
 
 
 @dataclass(frozen=True)
 class PlatformReferenceSample:
-    """Reference for point C at one time: ``q_vd (3,)`` [m, m, rad], ``nu_r (2,)``
-    [m/s, rad/s], ``nu_r_dot (2,)`` [m/s^2, rad/s^2]."""
+    """Reference for point C at one time: ``q_vd (3,)|(nbatch, 3)`` [m, m, rad],
+    ``nu_r (2,)|(nbatch, 2)`` [m/s, rad/s], ``nu_r_dot (2,)|(nbatch, 2)`` [m/s^2, rad/s^2]."""
 
     q_vd: FloatArray
     nu_r: FloatArray
     nu_r_dot: FloatArray
 
 
+#: Quadrature of the reference positions when ``v_r`` or ``omega_r`` vary: Gauss-Legendre
+#: with ``_GL_NODES`` nodes on every ``_QUAD_STEP`` s interval (error ~1e-16 m for the
+#: families here), accumulated sequentially, so a value depends only on ``t`` and the
+#: sample's own parameters (a sample gives the same numbers inside a batch and alone).
+_QUAD_STEP = 0.01  # s
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
+#: Per-object tables of the accumulated quadrature, kept outside the frozen objects
+#: (id -> (t_end, x table, y table)); an entry is dropped when its object is collected.
+_QUADRATURE_TABLES: dict[int, tuple[int, FloatArray, FloatArray]] = {}
+
+
 @dataclass(frozen=True)
 class UnicycleReference:
-    """Unicycle reference driven by ``v_r(t)`` (m/s) and ``omega_r(t)`` (rad/s) from
-    ``q_vd(0) = [x0, y0, phi0]`` (m, m, rad). Paper: ``v_r = 0.5``, ``omega_r = 0``,
-    ``q_vd(0) = [2, 2, pi/4]``."""
+    """Unicycle reference driven by ``v_r(t)`` (m/s) and ``omega_r(t)`` (rad/s).
 
-    x0: float = 2.0
-    y0: float = 2.0
-    phi0: float = math.pi / 4
+    The unicycle ``x_A_dot = v_r cos phi_r, y_A_dot = v_r sin phi_r, phi_r_dot = omega_r``
+    drives a point A; the reference of the arm base C is ``d`` (m) ahead of it,
+    ``q_vd = [x_A + d cos phi_r, y_A + d sin phi_r, phi_r]``, starting at
+    ``q_vd(0) = [x0, y0, phi0]`` (m, m, rad). ``d = 0`` (default) is the paper's
+    printed reference (the unicycle drives C itself; Paper: ``v_r = 0.5``,
+    ``omega_r = 0``, ``q_vd(0) = [2, 2, pi/4]``); ``d = nominal d`` makes the reference
+    a trajectory of a virtual copy of the robot (A its axle midpoint), the consistent
+    choice for curved paths (``ControllerGains(tracking="axle")``).
+
+    ``x0, y0, phi0, d`` and the signals' fields are floats or ``(nbatch,)`` arrays.
+    """
+
+    x0: float | FloatArray = 2.0
+    y0: float | FloatArray = 2.0
+    phi0: float | FloatArray = math.pi / 4
     v: Signal = field(default_factory=lambda: Signal(0.5))
     omega: Signal = field(default_factory=lambda: Signal(0.0))
-    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    d: float | FloatArray = 0.0  # m, C ahead of the unicycle point A
 
-    def phi(self, t: float) -> float:
-        return self.phi0 + self.omega.integral(t)
+    def __post_init__(self) -> None:
+        for name in ("x0", "y0", "phi0", "d"):
+            object.__setattr__(self, name, _field(f"reference.platform.{name}", getattr(self, name)))
+        for name in ("v", "omega"):
+            if not isinstance(getattr(self, name), Signal):
+                raise MobmanInputError(f"reference.platform.{name} must be a Signal, got {type(getattr(self, name)).__name__}")
 
-    def _position(self, t: float) -> tuple[float, float]:
-        if self.v.is_constant and self.omega.is_constant:
-            v, w, p0 = self.v.mean, self.omega.mean, self.phi0
-            if abs(w * t) < 1e-9:  # straight line (and the limit of the arc)
-                return self.x0 + v * t * math.cos(p0), self.y0 + v * t * math.sin(p0)
-            p = p0 + w * t
-            return (
-                self.x0 + v / w * (math.sin(p) - math.sin(p0)),
-                self.y0 - v / w * (math.cos(p) - math.cos(p0)),
-            )
-        if t < 0:
-            raise MobmanInputError(f"reference time must be >= 0 s, got {t}")
-        sol = self._cache.get("sol")
-        if sol is None or t > sol.t_max:
-            t_max = max(2.0 * t, 60.0)
+    @property
+    def closed_form(self) -> bool:
+        """Positions in closed form (``v_r`` and ``omega_r`` constant for every sample)."""
+        return self.v.is_constant and self.omega.is_constant
 
-            def rhs(tt: float, y: FloatArray) -> list[float]:
-                vv, ph = self.v.value(tt), self.phi(tt)
-                return [vv * math.cos(ph), vv * math.sin(ph)]
+    def phi(self, t):
+        return _col(self.phi0, t) + self.omega.integral(t)
 
-            res = solve_ivp(rhs, (0.0, t_max), [self.x0, self.y0], method="DOP853",
-                            rtol=1e-12, atol=1e-12, dense_output=True)
-            sol = res.sol
-            sol.t_max = t_max
-            self._cache["sol"] = sol
-        x, y = sol(t)
-        return float(x), float(y)
+    def _start_A(self, t):
+        x0, y0, p0, d = (_col(getattr(self, k), t) for k in ("x0", "y0", "phi0", "d"))
+        return x0 - d * np.cos(p0), y0 - d * np.sin(p0)
+
+    def positions(self, t) -> tuple[FloatArray, FloatArray]:
+        """Position of the unicycle point A (m): ``t`` scalar -> floats or ``(nbatch,)``;
+        ``t (nt,)`` -> ``(nt,)`` or ``(nbatch, nt)`` each."""
+        t = np.asarray(t, dtype=float)
+        if np.any(t < 0):
+            raise MobmanInputError(f"reference time must be >= 0 s, got {t.min()}")
+        xa0, ya0 = self._start_A(t)
+        if self.closed_form:
+            v, w, p0 = _col(self.v.mean, t), _col(self.omega.mean, t), _col(self.phi0, t)
+            wt = w * t
+            line = np.abs(wt) < 1e-9  # straight line (and the limit of the arc)
+            ws = np.where(line, 1.0, w)
+            p = p0 + wt
+            dx = np.where(line, v * t * np.cos(p0), v / ws * (np.sin(p) - np.sin(p0)))
+            dy = np.where(line, v * t * np.sin(p0), -v / ws * (np.cos(p) - np.cos(p0)))
+            return xa0 + dx, ya0 + dy
+        k = np.floor(t / _QUAD_STEP + 1e-9).astype(int)
+        xt, yt = self._table(int(np.max(k)) + 1)
+        t_k = k * _QUAD_STEP
+        ix, iy = self._integrate(t_k, t)
+        if xt.ndim == 2:  # (nbatch, ntable)
+            bx, by = xt[:, k], yt[:, k]
+        else:
+            bx, by = xt[k], yt[k]
+        return xa0 + bx + ix, ya0 + by + iy
+
+    def _integrate(self, a, b):
+        """``int_a^b v_r [cos phi_r, sin phi_r]`` by one Gauss-Legendre panel (``b - a <= 0.01 s``)."""
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        half, mid = 0.5 * (b - a), 0.5 * (b + a)
+        sx = sy = 0.0
+        for node, weight in zip(_GL_NODES, _GL_WEIGHTS):
+            s = mid + half * node
+            vv, ph = self.v.value(s), self.phi(s)
+            sx = sx + weight * vv * np.cos(ph)
+            sy = sy + weight * vv * np.sin(ph)
+        return half * sx, half * sy
+
+    def _table(self, n: int) -> tuple[FloatArray, FloatArray]:
+        """Accumulated quadrature at ``t_j = j * 0.01 s``, ``j < n`` (cached per object)."""
+        key = id(self)
+        have = _QUADRATURE_TABLES.get(key)
+        if have is not None and have[0] >= n:
+            return have[1], have[2]
+        if have is None:
+            weakref.finalize(self, _QUADRATURE_TABLES.pop, key, None)
+        n = max(n, 2001)
+        grid = np.arange(n) * _QUAD_STEP
+        ix, iy = self._integrate(grid[:-1], grid[1:])
+        ix, iy = np.atleast_1d(ix), np.atleast_1d(iy)
+        zero = np.zeros(ix.shape[:-1] + (1,))
+        xt = np.concatenate([zero, np.cumsum(ix, axis=-1)], axis=-1)
+        yt = np.concatenate([zero, np.cumsum(iy, axis=-1)], axis=-1)
+        _QUADRATURE_TABLES[key] = (n, xt, yt)
+        return xt, yt
+
+    def _c_point(self, t):
+        xa, ya = self.positions(t)
+        ph = self.phi(t)
+        d = _col(self.d, t)
+        return xa + d * np.cos(ph), ya + d * np.sin(ph), ph
 
     def __call__(self, t: float) -> PlatformReferenceSample:
-        x, y = self._position(t)
+        x, y, ph = self._c_point(t)
         return PlatformReferenceSample(
-            q_vd=np.array([x, y, self.phi(t)]),
-            nu_r=np.array([self.v.value(t), self.omega.value(t)]),
-            nu_r_dot=np.array([self.v.derivative(t), self.omega.derivative(t)]),
+            q_vd=np.stack(np.broadcast_arrays(x, y, ph), axis=-1),
+            nu_r=np.stack(np.broadcast_arrays(self.v.value(t), self.omega.value(t)), axis=-1),
+            nu_r_dot=np.stack(np.broadcast_arrays(self.v.derivative(t), self.omega.derivative(t)), axis=-1),
         )
+
+    def table(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``q_vd (b, nt, 3)``, ``nu_r (b, nt, 2)``, ``nu_r_dot (b, nt, 2)`` on the grid ``t (nt,)``,
+        ``b`` = 1 when every field is shared by the batch, else nbatch."""
+        t = np.asarray(t, dtype=float)
+        x, y, ph = self._c_point(t)
+        parts = [x, y, ph, self.v.value(t), self.omega.value(t), self.v.derivative(t), self.omega.derivative(t)]
+        parts = np.broadcast_arrays(*[np.atleast_2d(np.asarray(p, dtype=float)) for p in parts])
+        out = np.stack(parts, axis=-1)  # (b, nt, 7)
+        return out[..., :3], out[..., 3:5], out[..., 5:7]
 
 
 def straight_line(v_r: float = 0.5, x0: float = 2.0, y0: float = 2.0, phi0: float = math.pi / 4) -> UnicycleReference:
@@ -163,25 +285,55 @@ class ArmReferenceSample:
 
 @dataclass(frozen=True)
 class SinusoidArmReference:
-    """``q_rd = offset + amplitude sin(rate t + phase)`` per joint (all ``(2,)``).
-    Default: the paper's ``q_rd = [sin t, cos t]``."""
+    """``q_rd = offset + amplitude sin(rate t + phase)`` per joint; each field ``(2,)`` or
+    ``(nbatch, 2)`` (rad, rad/s, rad, rad). Default: the paper's ``q_rd = [sin t, cos t]``."""
 
-    amplitude: tuple[float, float] = (1.0, 1.0)  # rad
-    rate: tuple[float, float] = (1.0, 1.0)  # rad/s
-    phase: tuple[float, float] = (0.0, math.pi / 2)  # rad
-    offset: tuple[float, float] = (0.0, 0.0)  # rad
+    amplitude: FloatArray = (1.0, 1.0)  # rad
+    rate: FloatArray = (1.0, 1.0)  # rad/s
+    phase: FloatArray = (0.0, math.pi / 2)  # rad
+    offset: FloatArray = (0.0, 0.0)  # rad
 
     def __post_init__(self) -> None:
         for name in ("amplitude", "rate", "phase", "offset"):
-            v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (2,) or not np.all(np.isfinite(v)):
-                raise MobmanInputError(f"arm_reference.{name} must be 2 finite numbers, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, _field(f"reference.arm.{name}", getattr(self, name), (2,)))
+
+    def _parts(self, t):
+        if np.ndim(t):  # grid (nt,) -> (b, nt, 2)
+            f = lambda a: np.atleast_2d(a)[:, None, :]  # noqa: E731
+            tt = np.asarray(t)[None, :, None]
+        else:
+            f = lambda a: a  # noqa: E731
+            tt = t
+        a, w = f(self.amplitude), f(self.rate)
+        arg = w * tt + f(self.phase)
+        s, c = np.sin(arg), np.cos(arg)
+        return f(self.offset) + a * s, a * w * c, -a * w * w * s
 
     def __call__(self, t: float) -> ArmReferenceSample:
-        a, w = np.asarray(self.amplitude), np.asarray(self.rate)
-        arg = w * t + np.asarray(self.phase)
-        s, c = np.sin(arg), np.cos(arg)
-        return ArmReferenceSample(np.asarray(self.offset) + a * s, a * w * c, -a * w * w * s)
+        return ArmReferenceSample(*self._parts(t))
+
+    def table(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``q_rd, q_rd_dot, q_rd_ddot`` each ``(b, nt, 2)`` on the grid ``t (nt,)``."""
+        return self._parts(np.asarray(t, dtype=float))
+
+
+@dataclass(frozen=True)
+class ReferenceTable:
+    """A reference tabulated on a time grid ``t (nt,)``: every array ``(b, nt, k)`` with
+    ``b = 1`` (shared by the batch) or nbatch. :meth:`sample` gives the pair of samples a
+    controller takes at grid index ``k`` (arrays ``(b, k)``)."""
+
+    t: FloatArray
+    q_vd: FloatArray
+    nu_r: FloatArray
+    nu_r_dot: FloatArray
+    q_rd: FloatArray
+    q_rd_dot: FloatArray
+    q_rd_ddot: FloatArray
+
+    def sample(self, k: int) -> tuple[PlatformReferenceSample, ArmReferenceSample]:
+        return (PlatformReferenceSample(self.q_vd[:, k], self.nu_r[:, k], self.nu_r_dot[:, k]),
+                ArmReferenceSample(self.q_rd[:, k], self.q_rd_dot[:, k], self.q_rd_ddot[:, k]))
 
 
 @dataclass(frozen=True)
@@ -191,5 +343,33 @@ class Reference:
     platform: UnicycleReference = field(default_factory=straight_line)
     arm: SinusoidArmReference = field(default_factory=SinusoidArmReference)
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.platform, UnicycleReference):
+            raise MobmanInputError(f"reference.platform must be a UnicycleReference, got {type(self.platform).__name__}")
+        if not isinstance(self.arm, SinusoidArmReference):
+            raise MobmanInputError(f"reference.arm must be a SinusoidArmReference, got {type(self.arm).__name__}")
+
     def __call__(self, t: float) -> tuple[PlatformReferenceSample, ArmReferenceSample]:
         return self.platform(t), self.arm(t)
+
+    def table(self, t: FloatArray) -> ReferenceTable:
+        """Both references on the grid ``t (nt,)`` (see :class:`ReferenceTable`)."""
+        t = np.asarray(t, dtype=float)
+        return ReferenceTable(t, *self.platform.table(t), *self.arm.table(t))
+
+    @property
+    def nbatch(self) -> int | None:
+        """Batch size of the per-sample fields (``None`` when all are shared)."""
+        sizes = set()
+        p = self.platform
+        for v in (p.x0, p.y0, p.phi0, p.d, *(getattr(sig, k) for sig in (p.v, p.omega)
+                                             for k in ("mean", "amplitude", "rate", "phase"))):
+            if np.ndim(v):
+                sizes.add(np.shape(v)[0])
+        for k in ("amplitude", "rate", "phase", "offset"):
+            v = getattr(self.arm, k)
+            if np.ndim(v) == 2:
+                sizes.add(v.shape[0])
+        if len(sizes) > 1:
+            raise MobmanInputError(f"reference fields have different batch sizes {sorted(sizes)}")
+        return sizes.pop() if sizes else None

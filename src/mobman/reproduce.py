@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from mobman.io import atomic_path
 from mobman.metrics import summary_metrics
 from mobman.reporting import figures
 from mobman.reporting.report import write_report
@@ -66,6 +67,7 @@ def reproduce(
     jobs: int | None = None,
     progress: bool = True,
     timeseries: bool = True,
+    backend: str = "auto",
 ) -> Reproduction:
     """Run the reproduction and write every artefact to ``out_dir``."""
     t0 = time.perf_counter()
@@ -73,11 +75,12 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     scenario = paper_scenario()
     runs = default_runs(scenario)
-    results = run_with_progress(scenario, runs, plant=plant, horizon=horizon, jobs=jobs, show=progress)
+    results = run_with_progress(scenario, runs, plant=plant, horizon=horizon, jobs=jobs, show=progress, backend=backend)
     default = scenario.model.default_variant
     df = metrics_table(results)
     files = [out / "metrics.csv"]
-    df.to_csv(files[0], index=False)
+    with atomic_path(files[0]) as tmp:
+        df.to_csv(tmp, index=False)
     for ctrl in CONTROLLERS:
         files.append(figures.controller_figure(
             results[(ctrl, default)], out / FIGURE_NAMES[ctrl],
@@ -100,9 +103,9 @@ def reproduce(
     return Reproduction(out, results, df, files, elapsed)
 
 
-def run_with_progress(scenario, runs, *, plant, horizon, jobs, show):
+def run_with_progress(scenario, runs, *, plant, horizon, jobs, show, backend="auto"):
     if not show:
-        return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs)
+        return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs, backend=backend)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total} runs"),
@@ -114,4 +117,4 @@ def run_with_progress(scenario, runs, *, plant, horizon, jobs, show):
             for line in res.summary():
                 bar.console.print(f"  {t.controller:>16s} / {line}")
 
-        return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs, on_done=done)
+        return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs, on_done=done, backend=backend)

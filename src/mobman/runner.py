@@ -27,6 +27,7 @@ class RunTask:
     variants: tuple[str, ...]
     plant: str
     horizon: float
+    backend: str = "auto"
 
 
 def _group_variants(scenario: Scenario, variants: list[str]) -> list[tuple[str, ...]]:
@@ -53,16 +54,15 @@ def _batched_schedule(scenario: Scenario, variants: tuple[str, ...]) -> Paramete
 def run_task(scenario: Scenario, task: RunTask, progress: Callable[[int, int], None] | None = None) -> SimulationResult:
     """Simulate one controller on a group of variants (one batch sample each)."""
     v0 = task.variants[0]
-    vm = scenario.variant(v0)
     from mobman.plants import make_plant
 
     plant = make_plant(task.plant, _batched_schedule(scenario, task.variants), scenario.disturbance(),
-                       dt=vm.dt_s or scenario.model.plant.dt_s)
+                       dt=scenario.dt(v0))
     x0 = np.tile(scenario.x0(), (len(task.variants), 1))
     return simulate(
         plant, scenario.controller(task.controller), scenario.reference(), x0,
         horizon=task.horizon, control_period=scenario.control_period(v0), mode=scenario.mode(v0),
-        labels=list(task.variants), progress=progress,
+        labels=list(task.variants), progress=progress, backend=task.backend,
     )
 
 
@@ -81,6 +81,7 @@ def run_scenario(
     horizon: float | None = None,
     jobs: int | None = None,
     on_done: Callable[[RunTask, SimulationResult], None] | None = None,
+    backend: str = "auto",
 ) -> dict[tuple[str, str], SimulationResult]:
     """All requested runs; returns ``{(controller, variant): result}`` (batches of one).
 
@@ -101,7 +102,7 @@ def run_scenario(
     by_controller: dict[str, list[str]] = {}
     for c, v in runs:
         by_controller.setdefault(c, []).append(v)
-    tasks = [RunTask(c, g, plant, horizon) for c, vs in by_controller.items() for g in _group_variants(scenario, vs)]
+    tasks = [RunTask(c, g, plant, horizon, backend) for c, vs in by_controller.items() for g in _group_variants(scenario, vs)]
     # the longest tasks (smallest control period) first
     tasks.sort(key=lambda t: scenario.control_period(t.variants[0]))
     jobs = jobs or min(len(tasks), os.cpu_count() or 1)

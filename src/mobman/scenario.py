@@ -8,7 +8,9 @@ The paper's scenario ships as ``mobman/scenarios/peng2014.toml`` (:func:`paper_s
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -17,8 +19,10 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from mobman.controllers import CONTROLLERS, Controller
+from mobman.controllers import Controller
 from mobman.controllers.gains import ControllerGains, check_positive_definite
+from mobman.plants.base import check_substeps
+from mobman.registry import CONTROLLERS, controller_names, plant_names
 from mobman.disturbances import SinusoidalDisturbance
 from mobman.errors import MobmanInputError
 from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, Sinusoid
@@ -34,7 +38,8 @@ Matrix = list[Finite] | list[list[Finite]]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: no silent coercion (a boolean or a string where a number belongs is an error)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class ParamsModel(_Strict):
@@ -91,9 +96,17 @@ class ActualParamsModel(ParamsModel):
 
 
 class PlantModel(_Strict):
-    model: Literal["paper", "symbolic", "mujoco"] = "paper"
+    model: str = "paper"
     dt_s: Positive = 0.005
     actual: ActualParamsModel = Field(default_factory=ActualParamsModel)
+
+    @field_validator("model")
+    @classmethod
+    def _registered(cls, v: str) -> str:
+        names = plant_names()
+        if v not in names:
+            raise ValueError(f"must be one of {names}, got {v!r}")
+        return v
 
 
 class DisturbanceModel(_Strict):
@@ -188,10 +201,48 @@ class GainsModel(_Strict):
 
 
 class ControllerModel(_Strict):
-    names: list[Literal["computed_torque", "robust", "robust_adaptive"]] = Field(
-        default_factory=lambda: ["computed_torque", "robust", "robust_adaptive"], min_length=1
-    )
+    """Controllers to run (names from :data:`mobman.registry.CONTROLLERS`), the gains of the
+    paper's three (``gains``), the parameters of any other registered controller
+    (``params.<name>``, fields of its own parameter dataclass) and the way to track the
+    platform reference (``tracking``: ``printed`` as in the paper, ``axle`` for curved paths)."""
+
+    names: list[str] = Field(default_factory=lambda: ["computed_torque", "robust", "robust_adaptive"], min_length=1)
+    tracking: Literal["printed", "axle"] = "printed"
     gains: GainsModel = Field(default_factory=GainsModel)
+    params: dict[str, dict] = Field(default_factory=dict)
+
+    @field_validator("names")
+    @classmethod
+    def _registered(cls, v: list[str]) -> list[str]:
+        known = controller_names()
+        for name in v:
+            if name not in known:
+                raise ValueError(f"unknown controller {name!r}; expected one of {known}")
+        dup = sorted({n for n in v if v.count(n) > 1})
+        if dup:
+            raise ValueError(f"duplicate controller names {dup}")
+        return v
+
+    @field_validator("params")
+    @classmethod
+    def _params_known(cls, v: dict) -> dict:
+        known = controller_names()
+        for name in v:
+            if name not in known:
+                raise ValueError(f"unknown controller {name!r}; expected one of {known}")
+        return v
+
+
+_FILE_SAFE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+
+
+def _variant_name(name: str) -> str:
+    if not _FILE_SAFE.match(name) or name.endswith("."):
+        raise ValueError(
+            f"variant name {name!r} cannot be used in file names; expected letters, digits, '_', '-', '.' "
+            "(starting with a letter or digit, at most 64 characters)"
+        )
+    return name
 
 
 class VariantModel(_Strict):
@@ -215,6 +266,7 @@ class VariantModel(_Strict):
 class ScenarioModel(_Strict):
     name: str = "scenario"
     description: str = ""
+    imports: list[str] = Field(default_factory=list)
     horizon_s: Positive = 20.0
     control_period_s: Positive = 0.01
     mode: Literal["zoh", "continuous"] = "zoh"
@@ -227,11 +279,32 @@ class ScenarioModel(_Strict):
     controller: ControllerModel = Field(default_factory=ControllerModel)
     variants: dict[str, VariantModel] = Field(default_factory=lambda: {"baseline": VariantModel()})
 
+    @field_validator("variants")
+    @classmethod
+    def _variant_names(cls, v: dict) -> dict:
+        if not v:
+            raise ValueError("at least one variant is needed")
+        for name in v:
+            _variant_name(name)
+        return v
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("must not be empty")
+        return v
+
+
+#: Sections a scenario file must have (an empty file or a missing section is an error, not
+#: a silent default).
+REQUIRED_SECTIONS = ("plant", "nominal", "reference", "initial", "controller")
+
 
 class Scenario:
     """A validated scenario with builders for every object of the closed loop."""
 
-    def __init__(self, model: ScenarioModel, source: str = "<scenario>") -> None:
+    def __init__(self, model: ScenarioModel, source: str = "<scenario>", base_dir: Path | None = None) -> None:
         if model.default_variant not in model.variants:
             raise MobmanInputError(
                 f"{source}: default_variant must name one of the variants {sorted(model.variants)}, "
@@ -239,9 +312,58 @@ class Scenario:
             )
         self.model = model
         self.source = source
-        self.gains = model.controller.gains.build()
-        self.nominal = model.nominal.build()
-        model.plant.actual.build()  # validate the schedule now, not mid-run
+        self.base_dir = base_dir
+        try:
+            self.gains = model.controller.gains.build().replace(tracking=model.controller.tracking)
+            self.nominal = model.nominal.build()
+            model.plant.actual.build()  # validate the schedule now, not mid-run
+            self._params = {name: self._build_params(name) for name in model.controller.names}
+            for v in model.variants:  # every cross-field check at load time
+                self._check_variant(v)
+        except MobmanInputError as exc:
+            raise MobmanInputError(f"{source}: {exc}") from None
+
+    def _check_variant(self, name: str) -> None:
+        vm = self.model.variants[name]
+        period = self.control_period(name)
+        dt = vm.dt_s or self.model.plant.dt_s
+        if self.mode(name) == "continuous" and self.model.plant.model == "mujoco":
+            raise MobmanInputError(f"variants.{name}.mode: 'continuous' needs an ODE plant, plant.model is 'mujoco'")
+        try:
+            check_substeps(period, dt)
+        except MobmanInputError:
+            raise MobmanInputError(
+                f"variants.{name}: control period {period} s must be a whole multiple of the plant step "
+                f"dt_s = {dt} s (ratio {period / dt:.6g})"
+            ) from None
+        try:
+            check_substeps(self.model.horizon_s, period, name="control period")
+        except MobmanInputError:
+            raise MobmanInputError(
+                f"variants.{name}: horizon_s {self.model.horizon_s} s must be a whole multiple of the "
+                f"control period {period} s"
+            ) from None
+        self.model.plant.actual.build(vm.floors)
+
+    def _build_params(self, name: str):
+        spec = CONTROLLERS[name]
+        given = self.model.controller.params.get(name)
+        if spec.params_type is ControllerGains:
+            if given:
+                try:
+                    gm = GainsModel.model_validate({**self.model.controller.gains.model_dump(), **given})
+                except ValidationError as exc:
+                    raise MobmanInputError(_format_error(f"controller.params.{name}", exc)) from None
+                return gm.build().replace(tracking=self.model.controller.tracking)
+            return self.gains
+        return _build_dataclass(f"controller.params.{name}", spec.params_type, given or {})
+
+    def __getstate__(self) -> dict:
+        return self.__dict__
+
+    def __setstate__(self, state: dict) -> None:  # in a worker process: register plugins again
+        self.__dict__.update(state)
+        import_plugins(self.model.imports, self.base_dir)
 
     @property
     def name(self) -> str:
@@ -251,6 +373,10 @@ class Scenario:
     def variants(self) -> list[str]:
         return list(self.model.variants)
 
+    @property
+    def controllers(self) -> list[str]:
+        return list(self.model.controller.names)
+
     def variant(self, name: str) -> VariantModel:
         try:
             return self.model.variants[name]
@@ -259,6 +385,9 @@ class Scenario:
 
     def control_period(self, variant: str) -> float:
         return self.variant(variant).control_period_s or self.model.control_period_s
+
+    def dt(self, variant: str) -> float:
+        return self.variant(variant).dt_s or self.model.plant.dt_s
 
     def mode(self, variant: str) -> str:
         return self.variant(variant).mode or self.model.mode
@@ -270,25 +399,66 @@ class Scenario:
         return self.model.disturbance.build()
 
     def reference(self) -> Reference:
-        return self.model.reference.build()
+        ref = self.model.reference.build()
+        if self.model.controller.tracking == "axle":  # a virtual robot's trajectory (same d)
+            ref = dataclasses.replace(ref, platform=dataclasses.replace(ref.platform, d=self.nominal.d))
+        return ref
 
     def x0(self) -> np.ndarray:
         return self.model.initial.build()
 
-    def controller(self, name: str, gains: ControllerGains | None = None) -> Controller:
-        if name not in CONTROLLERS:
-            raise MobmanInputError(f"controller must be one of {sorted(CONTROLLERS)}, got {name!r}")
-        return CONTROLLERS[name](self.nominal, gains or self.gains)
+    def controller(self, name: str, gains=None) -> Controller:
+        """The registered controller ``name`` with the scenario's nominal parameters and its
+        parameters (``gains`` overrides them)."""
+        spec = CONTROLLERS[name]
+        params = gains if gains is not None else self._params.get(name) or self._build_params(name)
+        return spec.build(self.nominal, params)
 
     def plant(self, variant: str, model: str | None = None):
         """The plant of ``model`` (default: the scenario's) for ``variant``."""
         from mobman.plants import make_plant
 
-        v = self.variant(variant)
-        return make_plant(
-            model or self.model.plant.model, self.schedule(variant), self.disturbance(),
-            dt=v.dt_s or self.model.plant.dt_s,
-        )
+        return make_plant(model or self.model.plant.model, self.schedule(variant), self.disturbance(), dt=self.dt(variant))
+
+
+def _build_dataclass(where: str, cls: type, values: dict):
+    """A parameter dataclass from a TOML table, strictly validated (pydantic, no coercion;
+    TOML arrays become tuples)."""
+    import typing
+
+    from pydantic import create_model
+
+    hints = typing.get_type_hints(cls)
+    fields_ = {}
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not dataclasses.MISSING else (
+            f.default_factory() if f.default_factory is not dataclasses.MISSING else ...)
+        fields_[f.name] = (hints.get(f.name, typing.Any), default)
+    model = create_model(f"{cls.__name__}Model", __config__=ConfigDict(extra="forbid", strict=True,
+                                                                        arbitrary_types_allowed=True), **fields_)
+    tupled = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
+    try:
+        checked = model.model_validate(tupled)
+        return cls(**{k: getattr(checked, k) for k in fields_})
+    except ValidationError as exc:
+        raise MobmanInputError(_format_error(where, exc)) from None
+    except (TypeError, ValueError) as exc:
+        raise MobmanInputError(f"{where}: {exc}") from None
+
+
+def import_plugins(modules: list[str], base_dir: Path | None = None) -> None:
+    """Import the scenario's ``imports`` (modules that register controllers or plants);
+    ``base_dir`` (the scenario's folder) is searched first."""
+    import importlib
+    import sys
+
+    for name in modules:
+        if base_dir is not None and str(base_dir) not in sys.path:
+            sys.path.insert(0, str(base_dir))
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise MobmanInputError(f"imports: module {name!r} cannot be imported: {exc}") from None
 
 
 def _format_error(source: str, exc: ValidationError) -> str:
@@ -304,27 +474,43 @@ def _format_error(source: str, exc: ValidationError) -> str:
     return f"{source}: {loc}: {msg}, got {shown}"
 
 
-def parse_scenario(data: dict, source: str = "<scenario>") -> Scenario:
+def parse_scenario(data: dict, source: str = "<scenario>", base_dir: Path | None = None) -> Scenario:
     """Validate a scenario given as a dict (e.g. parsed TOML)."""
+    if not isinstance(data, dict) or not data:
+        raise MobmanInputError(f"{source}: the scenario is empty; expected the sections {list(REQUIRED_SECTIONS)}")
+    missing = [k for k in REQUIRED_SECTIONS if k not in data]
+    if missing:
+        raise MobmanInputError(f"{source}: missing section [{missing[0]}] (a scenario needs {list(REQUIRED_SECTIONS)})")
+    imports = data.get("imports", [])
+    if isinstance(imports, list) and all(isinstance(m, str) for m in imports):
+        import_plugins(imports, base_dir)
     try:
         model = ScenarioModel.model_validate(data)
     except ValidationError as exc:
         raise MobmanInputError(_format_error(source, exc)) from None
-    return Scenario(model, source)
+    return Scenario(model, source, base_dir)
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario TOML file."""
+    if isinstance(path, str) and not path.strip():
+        raise MobmanInputError("scenario path must not be empty")
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
+    except IsADirectoryError:
+        raise MobmanInputError(f"scenario file {str(path)!r} is a directory, expected a TOML file") from None
     except OSError as exc:
         raise MobmanInputError(f"scenario file {str(path)!r} cannot be read: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MobmanInputError(f"{path}: not a UTF-8 text file (byte {exc.start}); expected a TOML scenario") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MobmanInputError(f"{path}: not valid TOML: {exc}") from None
-    return parse_scenario(data, str(path))
+    return parse_scenario(data, str(path), path.resolve().parent)
 
 
 PAPER_SCENARIO = "peng2014.toml"

@@ -1,6 +1,9 @@
-"""Control laws: kinematic (Eq. 14), robust adaptive (Eqs. 41-48) and the two baselines."""
+"""Control laws: kinematic (Eq. 14), robust adaptive (Eqs. 41-48) and the two baselines.
 
-from mobman.controllers.base import ControlOutput, Controller
+Each controller module registers itself in :data:`mobman.registry.CONTROLLERS`
+(``CONTROLLERS[name].build(nominal, gains)``)."""
+
+from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
 from mobman.controllers.computed_torque import computed_torque_controller, computed_torque_law
 from mobman.controllers.gains import PAPER_GAINS, ControllerGains
 from mobman.controllers.kinematic import arm_errors, kinematic_control, platform_errors
@@ -11,15 +14,12 @@ from mobman.controllers.robust_adaptive import (
     robust_law,
 )
 
-CONTROLLERS = {
-    "computed_torque": computed_torque_controller,
-    "robust": robust_controller,
-    "robust_adaptive": robust_adaptive_controller,
-}
+from mobman.registry import CONTROLLERS  # noqa: E402  (filled by the imports above)
 
 __all__ = [
     "CONTROLLERS",
     "ControlOutput",
+    "PAPER_SIGNALS",
     "Controller",
     "ControllerGains",
     "PAPER_GAINS",

@@ -22,41 +22,103 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from mobman.controllers.gains import ControllerGains
 from mobman.params import RobotParams
+from mobman.registry import SignalSpec
 
 FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)
 class ControlOutput:
-    """``tau (n,4)`` = [tau_right, tau_left, tau_1, tau_2] (N m); ``tau_bar_v (n,2)``
-    reduced platform input [N, N m]; ``state_dot (n,ns)``; ``signals``: named
-    ``(n, k)`` arrays for logging (``nu_d``, ``e_platform``, ``e_arm``, ``z``, ``r``)."""
+    """``tau (n,4)`` = [tau_right, tau_left, tau_1, tau_2] (N m); ``state_dot (n,ns)`` the
+    rate of the controller state (``None``: a static law); ``signals``: named ``(n, k)``
+    arrays, those the controller declares are recorded (the paper's three: ``nu_d``,
+    ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``)."""
 
     tau: FloatArray
-    tau_bar_v: FloatArray
-    state_dot: FloatArray
+    state_dot: FloatArray | None = None
     signals: dict[str, FloatArray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.state_dot is None:
+            object.__setattr__(self, "state_dot", np.zeros((np.shape(self.tau)[0], 0)))
+
+    @property
+    def tau_bar_v(self) -> FloatArray:
+        """Reduced platform input (N, N m) where the controller emits it."""
+        return self.signals["tau_bar_v"]
 
 
 Law = Callable[..., ControlOutput]
 
+#: What the paper's three controllers emit besides the torques.
+PAPER_SIGNALS = (
+    SignalSpec("nu_d", ("v_d", "omega_d"), ("m/s", "rad/s"), "desired platform velocity, Eq. (14)"),
+    SignalSpec("e_platform", ("e1", "e2", "e3"), ("m", "m", "rad"), "platform errors, Eq. (13)"),
+    SignalSpec("e_arm", ("e_link1", "e_link2"), ("rad", "rad"), "arm errors q_rd - q_r, Eq. (20)"),
+    SignalSpec("z", ("z_v", "z_omega"), ("m/s", "rad/s"), "velocity error nu - nu_d, Eq. (16)"),
+    SignalSpec("r", ("r1", "r2"), ("rad/s", "rad/s"), "arm filtered error e_dot + k e, Eq. (21)"),
+    SignalSpec("tau_bar_v", ("force", "moment"), ("N", "N m"), "reduced platform input"),
+)
+
 
 @dataclass(frozen=True)
 class Controller:
-    """A control law with its nominal parameters, gains and initial state."""
+    """A control law with its nominal parameters, its own parameters (``gains``), its
+    initial state and what it emits.
+
+    ``signals``: the :class:`~mobman.registry.SignalSpec` of every entry of
+    ``ControlOutput.signals`` the simulator records; ``state_labels``: labels of the
+    ``state_size`` entries of the controller state. ``initial``: ``(state_size,)`` shared
+    or ``(nbatch, state_size)`` per sample.
+    """
 
     name: str
     law: Law
     nominal: RobotParams
-    gains: ControllerGains
+    gains: object
     state_size: int = 0
     initial: FloatArray = field(default_factory=lambda: np.zeros(0))
+    signals: tuple = ()
+    state_labels: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        from mobman.errors import MobmanInputError
+
+        if not callable(self.law):
+            raise MobmanInputError(f"controller {self.name!r}: law must be callable, got {type(self.law).__name__}")
+        if not isinstance(self.nominal, RobotParams):
+            raise MobmanInputError(
+                f"controller {self.name!r}: nominal must be a RobotParams, got {type(self.nominal).__name__}"
+            )
+        init = np.array(self.initial, dtype=float)
+        if init.shape[-1:] != (self.state_size,) or init.ndim > 2:
+            raise MobmanInputError(
+                f"controller {self.name!r}: initial state must have shape ({self.state_size},) or "
+                f"(nbatch, {self.state_size}), got {init.shape}"
+            )
+        init.setflags(write=False)
+        object.__setattr__(self, "initial", init)
+        labels = tuple(self.state_labels) or tuple(f"state_{i}" for i in range(self.state_size))
+        if len(labels) != self.state_size:
+            raise MobmanInputError(
+                f"controller {self.name!r}: {len(labels)} state labels for a state of size {self.state_size}"
+            )
+        object.__setattr__(self, "state_labels", labels)
+        object.__setattr__(self, "signals", tuple(self.signals))
 
     def initial_state(self, nbatch: int) -> FloatArray:
         """``(nbatch, state_size)`` copy of the initial controller state."""
-        return np.tile(np.asarray(self.initial, dtype=float), (nbatch, 1)).reshape(nbatch, self.state_size)
+        init = self.initial
+        if init.ndim == 2:
+            if init.shape[0] != nbatch:
+                from mobman.errors import MobmanInputError
+
+                raise MobmanInputError(
+                    f"controller {self.name!r}: per-sample initial state has {init.shape[0]} rows, batch has {nbatch}"
+                )
+            return init.copy()
+        return np.tile(init, (nbatch, 1)).reshape(nbatch, self.state_size)
 
     def __call__(self, t: float, x: FloatArray, ref: tuple, state: FloatArray) -> ControlOutput:
         return self.law(t, x, ref, state, self.nominal, self.gains)

@@ -17,28 +17,36 @@ from __future__ import annotations
 import numpy as np
 
 from mobman import model
-from mobman.controllers.base import ControlOutput, Controller
-from mobman.controllers.gains import PAPER_GAINS, ControllerGains
+from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
+from mobman.controllers.gains import PAPER_GAINS, ControllerGains, matvec
 from mobman.controllers.kinematic import arm_errors, kinematic_control
 from mobman.params import TABLE1_NOMINAL, RobotParams
+from mobman.registry import ControllerSpec, register_controller
 
 
 def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
-    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d))
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d), gains.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
     z = nu - kin.nu_d
     acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)
     tau_red = np.einsum("nij,nj->ni", model.reduced_mass_matrix(q, nominal), acc) + model.reduced_bias(
         q, nu, qr_dot, nominal
     )
-    tau_bar_v = tau_red[:, :2] - z @ gains.kappa1.T
-    tau_r = tau_red[:, 2:] + arm.r @ gains.kappa2.T
+    tau_bar_v = tau_red[:, :2] - matvec(gains.kappa1, z)
+    tau_r = tau_red[:, 2:] + matvec(gains.kappa2, arm.r)
     tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
-    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r}
-    return ControlOutput(tau, tau_bar_v, np.zeros((x.shape[0], 0)), signals)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r, "tau_bar_v": tau_bar_v}
+    return ControlOutput(tau, np.zeros((x.shape[0], 0)), signals)
 
 
 def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
-    return Controller("computed_torque", computed_torque_law, nominal, gains, 0, np.zeros(0))
+    return Controller("computed_torque", computed_torque_law, nominal, gains, 0, np.zeros(0), signals=PAPER_SIGNALS)
+
+
+register_controller(ControllerSpec(
+    name="computed_torque", factory=computed_torque_controller, params_type=ControllerGains,
+    signals=PAPER_SIGNALS, title="Computed torque control",
+    description="the paper's ref. [17] (law not printed): nominal coupled inverse dynamics plus PD",
+))

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from mobman.controllers.gains import matvec
 from mobman.references import ArmReferenceSample, PlatformReferenceSample
 
 FloatArray = npt.NDArray[np.float64]
@@ -41,7 +42,7 @@ class KinematicOutput:
 
 
 def platform_errors(q_v: FloatArray, q_vd: FloatArray) -> FloatArray:
-    """Eq. (13): ``q_v (n,3)``, ``q_vd (3,)`` or ``(n,3)`` -> ``e (n,3)``."""
+    """Eq. (13): ``q_v (n,3)``, ``q_vd (3,)``, ``(1,3)`` or ``(n,3)`` -> ``e (n,3)``."""
     phi = q_v[:, 2]
     s, c = np.sin(phi), np.cos(phi)
     dx = q_vd[..., 0] - q_v[:, 0]
@@ -49,15 +50,35 @@ def platform_errors(q_v: FloatArray, q_vd: FloatArray) -> FloatArray:
     return np.stack([c * dx + s * dy, -s * dx + c * dy, q_vd[..., 2] - phi], axis=-1)
 
 
+def axle_points(q_v: FloatArray, d: float | FloatArray) -> FloatArray:
+    """Pose of the axle midpoint ``A = C - d [cos phi, sin phi]`` from the pose of C,
+    ``(..., 3) -> (..., 3)`` (heading unchanged)."""
+    phi = q_v[..., 2]
+    return np.stack([q_v[..., 0] - d * np.cos(phi), q_v[..., 1] - d * np.sin(phi), phi], axis=-1)
+
+
 def kinematic_control(
-    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1: float, k2: float, k3: float, d: float | FloatArray
+    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1, k2, k3, d: float | FloatArray,
+    tracking: str = "printed",
 ) -> KinematicOutput:
-    """Eq. (14) and its analytic derivative. ``q_v (n,3)``, ``nu (n,2)``, ``d`` (m)."""
-    e = platform_errors(q_v, ref.q_vd)
+    """Eq. (14) and its analytic derivative. ``q_v (n,3)``, ``nu (n,2)``, ``d`` (m); gains
+    ``k1, k2, k3`` floats or ``(n,)``; reference arrays ``(k,)``, ``(1,k)`` or ``(n,k)``.
+
+    ``tracking="printed"``: errors of C (Eq. 13) with the error dynamics of C, ``d`` ahead
+    of the axle (``e2_dot`` has the ``- d omega`` term). ``tracking="axle"``: the same law on
+    the axle points ``A = C - d [cos phi, sin phi]`` of the robot and of the reference (a
+    virtual robot with the same ``d``), whose error dynamics are the unicycle's
+    (no ``- d omega`` term): the equilibrium ``e = 0`` then exists on curved paths too.
+    """
+    q_vd = ref.q_vd
+    if tracking == "axle":
+        q_v, q_vd = axle_points(q_v, d), axle_points(q_vd, d)
+        d = 0.0
+    e = platform_errors(q_v, q_vd)
     e1, e2, e3 = e[:, 0], e[:, 1], e[:, 2]
     v, w = nu[:, 0], nu[:, 1]
-    v_r, w_r = ref.nu_r
-    v_r_dot, w_r_dot = ref.nu_r_dot
+    v_r, w_r = ref.nu_r[..., 0], ref.nu_r[..., 1]
+    v_r_dot, w_r_dot = ref.nu_r_dot[..., 0], ref.nu_r_dot[..., 1]
     se3, ce3 = np.sin(e3), np.cos(e3)
     nu_d = np.stack([v_r * ce3 + k1 * e1, w_r + k2 * v_r * e2 + k3 * v_r * se3], axis=-1)  # Eq. (14)
     e1_dot = w * e2 - v + v_r * ce3
@@ -84,9 +105,10 @@ class ArmErrors:
 
 
 def arm_errors(q_r: FloatArray, qr_dot: FloatArray, ref: ArmReferenceSample, k: FloatArray) -> ArmErrors:
-    """Eqs. (20)-(21) [reading]: ``e = q_rd - q_r``, ``r = e_dot + k e``."""
+    """Eqs. (20)-(21) [reading]: ``e = q_rd - q_r``, ``r = e_dot + k e``; ``k (2,2)`` or
+    ``(n,2,2)``; ``q_r, qr_dot (n,2)``."""
     e = ref.q_rd - q_r
     e_dot = ref.q_rd_dot - qr_dot
-    r = e_dot + e @ k.T
-    a_r = ref.q_rd_ddot + e_dot @ k.T
+    r = e_dot + matvec(k, e)
+    a_r = ref.q_rd_ddot + matvec(k, e_dot)
     return ArmErrors(e, e_dot, r, a_r)

@@ -24,16 +24,22 @@ import numpy as np
 import numpy.typing as npt
 
 from mobman import model
-from mobman.controllers.base import ControlOutput, Controller
-from mobman.controllers.gains import PAPER_GAINS, ControllerGains
+from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
+from mobman.controllers.gains import PAPER_GAINS, ControllerGains, col, matvec
 from mobman.controllers.kinematic import arm_errors, kinematic_control
 from mobman.params import TABLE1_NOMINAL, RobotParams
+from mobman.registry import ControllerSpec, register_controller
 
 FloatArray = npt.NDArray[np.float64]
 
 
-def sign_or_sat(x: FloatArray, boundary_layer: float) -> FloatArray:
-    """``sign(x)`` (``boundary_layer == 0``, as printed) or ``clip(x / eps, -1, 1)``."""
+def sign_or_sat(x: FloatArray, boundary_layer: float | FloatArray) -> FloatArray:
+    """``sign(x)`` (``boundary_layer == 0``, as printed) or ``clip(x / eps, -1, 1)``;
+    ``x (n, k)``, ``boundary_layer`` a float or ``(n,)`` (per sample)."""
+    if np.ndim(boundary_layer):
+        eps = col(np.asarray(boundary_layer))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(eps > 0, np.clip(x / np.where(eps > 0, eps, 1.0), -1.0, 1.0), np.sign(x))
     if boundary_layer > 0:
         return np.clip(x / boundary_layer, -1.0, 1.0)
     return np.sign(x)
@@ -44,7 +50,7 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
     n = x.shape[0]
-    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d))
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d), gains.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
     phi, omega = q[:, 2], nu[:, 1]
     Sm = model.S(phi, nominal)
@@ -61,7 +67,7 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     )  # Eq. (44)
     qdot_norm = np.linalg.norm(model.q_dot(q, nu, qr_dot, nominal), axis=1)
     nud_norm = np.linalg.norm(kin.nu_d, axis=1)
-    ke_qrd = np.linalg.norm(arm.e @ gains.k.T + ref_a.q_rd_dot, axis=1)
+    ke_qrd = np.linalg.norm(matvec(gains.k, arm.e) + ref_a.q_rd_dot, axis=1)
     one = np.ones(n)
     Psi1 = np.stack([qdot_norm * nud_norm, qdot_norm * ke_qrd, qdot_norm, one], axis=-1)  # Eq. (36)
     Psi2 = np.stack([qdot_norm * ke_qrd, qdot_norm * nud_norm, qdot_norm, one], axis=-1)  # Eq. (39)
@@ -72,11 +78,11 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
 def _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains, state_dot):
     phi1 = -np.sum(Theta1 * Psi1, axis=1)[:, None] * sign_or_sat(z, gains.boundary_layer)  # Eq. (45)
     phi2 = -np.sum(Theta2 * Psi2, axis=1)[:, None] * sign_or_sat(arm.r, gains.boundary_layer)  # Eq. (46)
-    tau_bar_v = tau_v0 - z @ gains.kappa1.T + phi1  # Eq. (41)
-    tau_r = tau_r0 + arm.r @ gains.kappa2.T - phi2  # Eq. (42)
+    tau_bar_v = tau_v0 - matvec(gains.kappa1, z) + phi1  # Eq. (41)
+    tau_r = tau_r0 + matvec(gains.kappa2, arm.r) - phi2  # Eq. (42)
     tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
-    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r}
-    return ControlOutput(tau, tau_bar_v, state_dot, signals)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r, "tau_bar_v": tau_bar_v}
+    return ControlOutput(tau, state_dot, signals)
 
 
 def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
@@ -85,8 +91,8 @@ def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: Controlle
     Theta1, Theta2 = state[:, :4], state[:, 4:]
     z_norm = np.linalg.norm(z, axis=1)[:, None]
     r_norm = np.linalg.norm(arm.r, axis=1)[:, None]
-    Theta1_dot = (Psi1 * z_norm - Theta1 @ gains.mu1.T) @ gains._Gamma1_inv.T  # Eq. (47)
-    Theta2_dot = (Psi2 * r_norm - Theta2 @ gains.mu2.T) @ gains._Gamma2_inv.T  # Eq. (48)
+    Theta1_dot = matvec(gains.Gamma1_inv, Psi1 * z_norm - matvec(gains.mu1, Theta1))  # Eq. (47)
+    Theta2_dot = matvec(gains.Gamma2_inv, Psi2 * r_norm - matvec(gains.mu2, Theta2))  # Eq. (48)
     state_dot = np.concatenate([Theta1_dot, Theta2_dot], axis=1)
     return _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains, state_dot)
 
@@ -102,14 +108,31 @@ def robust_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -
     )
 
 
+THETA_LABELS = tuple(f"Theta{b}_hat_{i}" for b in (1, 2) for i in range(4))
+
+
 def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
     """The paper's controller; state ``[Theta1_hat, Theta2_hat]`` from ``gains.Theta*_0``."""
     return Controller(
         "robust_adaptive", robust_adaptive_law, nominal, gains, 8,
-        np.concatenate([gains.Theta1_0, gains.Theta2_0]),
+        np.concatenate(np.broadcast_arrays(gains.Theta1_0, gains.Theta2_0), axis=-1),
+        signals=PAPER_SIGNALS, state_labels=THETA_LABELS,
     )
 
 
 def robust_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
     """Robust control without adaptation (constant ``Theta``)."""
-    return Controller("robust", robust_law, nominal, gains, 0, np.zeros(0))
+    return Controller("robust", robust_law, nominal, gains, 0, np.zeros(0), signals=PAPER_SIGNALS)
+
+
+register_controller(ControllerSpec(
+    name="robust", factory=robust_controller, params_type=ControllerGains, signals=PAPER_SIGNALS,
+    title="Robust control (constant $\\Theta$)",
+    description="the paper's ref. [20]: Eqs. (41)-(46) with constant Theta = gains.Theta*_const",
+))
+register_controller(ControllerSpec(
+    name="robust_adaptive", factory=robust_adaptive_controller, params_type=ControllerGains,
+    signals=PAPER_SIGNALS, state_labels=THETA_LABELS, state_units=("",) * 8,
+    title="Robust adaptive control",
+    description="Theorem 2: Eqs. (41)-(48), adaptive bounds Theta1_hat, Theta2_hat",
+))

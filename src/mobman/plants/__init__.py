@@ -1,37 +1,52 @@
-"""Plants: models of the robot behind one interface (:class:`mobman.plants.base.Plant`).
+"""Plants: models of the robot behind one interface (:class:`mobman.plants.base.Plant`),
+registered in :data:`mobman.registry.PLANTS`:
 
 * ``"paper"`` — :func:`mobman.plants.paper.paper_plant`, the paper's Section 6 model;
 * ``"symbolic"`` — :mod:`mobman.plants.symbolic`, a rigid-body model derived with SymPy;
 * ``"mujoco"`` — :mod:`mobman.plants.mujoco_plant`, MuJoCo (extra ``mobman[mujoco]``).
+
+A new plant is one module plus one :func:`mobman.registry.register_plant` call.
 """
 
 from __future__ import annotations
 
-from mobman.errors import MobmanInputError
 from mobman.plants.base import Failure, ODEChecks, Plant, ReducedODEPlant, StepReport
+from mobman.registry import PLANTS, PlantSpec, register_plant
 
-PLANTS = ("paper", "symbolic", "mujoco")
+
+def _paper(params, disturbance=None, **kw):
+    from mobman.plants.paper import paper_plant
+
+    return paper_plant(params, disturbance, **kw)
+
+
+def _symbolic(params, disturbance=None, **kw):
+    from mobman.plants.symbolic import symbolic_plant
+
+    return symbolic_plant(params, disturbance, **kw)
+
+
+def _mujoco(params, disturbance=None, **kw):
+    from mobman.plants.mujoco_plant import MujocoPlant
+
+    return MujocoPlant(params, disturbance)
+
+
+register_plant(PlantSpec("paper", _paper, title="paper model (Section 6)",
+                         description="the paper's coupled reduced model, RK4"))
+register_plant(PlantSpec("symbolic", _symbolic, title="rigid body (SymPy, Kane)",
+                         description="the physical robot derived with Kane's method, RK4"))
+register_plant(PlantSpec("mujoco", _mujoco, title="MuJoCo", extra="mujoco", has_dt=False,
+                         description="the physical robot in MuJoCo, wheels rolling by friction (1 ms step)"))
 
 
 def make_plant(name: str, params, disturbance=None, *, dt: float | None = None) -> Plant:
-    """A plant by name with actual ``params`` (RobotParams or ParameterSchedule).
+    """A registered plant by name with actual ``params`` (RobotParams or ParameterSchedule).
 
     ``dt`` (s) is the integration step of the ODE plants; MuJoCo keeps its own
     physics timestep.
     """
-    if name == "paper":
-        from mobman.plants.paper import paper_plant
-
-        return paper_plant(params, disturbance, **({"dt": dt} if dt else {}))
-    if name == "symbolic":
-        from mobman.plants.symbolic import symbolic_plant
-
-        return symbolic_plant(params, disturbance, **({"dt": dt} if dt else {}))
-    if name == "mujoco":
-        from mobman.plants.mujoco_plant import MujocoPlant
-
-        return MujocoPlant(params, disturbance)
-    raise MobmanInputError(f"plant must be one of {list(PLANTS)}, got {name!r}")
+    return PLANTS[name].build(params, disturbance, dt=dt)
 
 
 __all__ = ["PLANTS", "Failure", "ODEChecks", "Plant", "ReducedODEPlant", "StepReport", "make_plant"]

@@ -34,7 +34,7 @@ import numpy.typing as npt
 
 from mobman.disturbances import SinusoidalDisturbance, zero_disturbance
 from mobman.errors import MobmanInputError
-from mobman.params import ParameterSchedule, RobotParams, as_schedule
+from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, as_schedule
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -54,30 +54,83 @@ class Failure(enum.IntEnum):
     PLANT_ERROR = 4
 
 
+#: Width of the per-sample failure information that numerical code returns instead of
+#: strings (messages are built afterwards by :func:`failure_message`):
+#: SINGULAR_MASS_MATRIX ``[eig_lo, eig_hi, 0, 0, 0]``; NON_FINITE ``[0, ...]`` for the state,
+#: ``[1, u0, u1, u2, u3]`` for the generalised force; DIVERGED ``[component, value, 0, 0, 0]``.
+INFO_WIDTH = 5
+
+
 @dataclass
 class StepReport:
     """Per-sample outcome of one :meth:`Plant.advance` call.
 
     ``code (nbatch,)`` :class:`Failure` values, ``time (nbatch,)`` the time (s) at which
-    the failure was detected (NaN where OK), ``detail`` a message per sample ("" where OK).
+    the failure was detected (NaN where OK), ``info (nbatch, 5)`` the numbers a message
+    needs (see ``INFO_WIDTH``), ``detail`` a ready message per sample where a plant gives
+    one as text ("" otherwise; :func:`failure_message` builds the rest).
     """
 
     code: npt.NDArray[np.int8]
     time: FloatArray
     detail: list[str]
+    info: FloatArray = field(default_factory=lambda: np.zeros((0, INFO_WIDTH)))
+
+    def __post_init__(self) -> None:
+        if self.info.shape[0] != self.code.shape[0]:
+            self.info = np.zeros((self.code.shape[0], INFO_WIDTH))
+
+    def messages(self, checks: ODEChecks | None = None) -> list[str]:
+        """One message per sample ("" where OK), built from the codes and ``info``."""
+        return _messages(self, checks)
 
     @classmethod
     def ok(cls, nbatch: int) -> StepReport:
-        return cls(np.zeros(nbatch, np.int8), np.full(nbatch, np.nan), [""] * nbatch)
+        return cls(np.zeros(nbatch, np.int8), np.full(nbatch, np.nan), [""] * nbatch, np.zeros((nbatch, INFO_WIDTH)))
 
-    def flag(self, mask: npt.NDArray[np.bool_], code: Failure, t: float, details: list[str]) -> None:
-        """Record ``code`` at time ``t`` for the samples in ``mask`` not already failed."""
+    def flag(self, mask: npt.NDArray[np.bool_], code: Failure, t: float | FloatArray,
+             details: list[str] | None = None, info: FloatArray | None = None) -> None:
+        """Record ``code`` at time ``t`` for the samples in ``mask`` not already failed;
+        ``details``: one message per sample of ``mask`` (optional); ``info``: ``(nbatch, k)``
+        numbers for the message (optional)."""
         new = mask & (self.code == Failure.OK)
-        for i, msg in zip(np.flatnonzero(mask), details):
-            if new[i]:
-                self.detail[i] = msg
-        self.time[new] = t
+        if not np.any(new):
+            return
+        if details is not None:
+            for i, msg in zip(np.flatnonzero(mask), details):
+                if new[i]:
+                    self.detail[i] = msg
+        if info is not None:
+            k = info.shape[1]
+            self.info[new, :k] = info[new]
+        self.time[new] = t if np.ndim(t) == 0 else np.asarray(t)[new]
         self.code[new] = code
+
+
+def _messages(report: StepReport, checks: ODEChecks | None = None) -> list[str]:
+    return [report.detail[i] or failure_message(int(report.code[i]), float(report.time[i]), report.info[i], checks)
+            for i in range(report.code.size)]
+
+
+def failure_message(code: int, t: float, info: FloatArray, checks: ODEChecks | None = None) -> str:
+    """The one-line message of a failure from its code, time (s) and ``info`` row."""
+    checks = checks or ODEChecks()
+    if code == Failure.SINGULAR_MASS_MATRIX:
+        return (f"reduced mass matrix singular or ill-conditioned at t = {t:.4f} s "
+                f"(eigenvalues {info[0]:.3g} .. {info[1]:.3g}, condition limit {checks.max_condition:.0e})")
+    if code == Failure.NON_FINITE:
+        if info[0] == 1:
+            return (f"non-finite generalised force at t = {t:.4f} s (input torques "
+                    f"{np.round(info[1:5], 6).tolist()}, or a disturbance)")
+        return f"non-finite state at t = {t:.4f} s"
+    if code == Failure.DIVERGED:
+        j = int(info[0])
+        limit = checks.max_speed if j >= 5 else checks.max_position
+        return (f"diverged at t = {t:.4f} s: |{_STATE_NAMES[j]}| = {abs(info[1]):.3g} {_STATE_UNITS[j]} "
+                f"exceeds {limit:g}")
+    if code == Failure.PLANT_ERROR:
+        return f"plant error at t = {t:.4f} s"
+    return ""
 
 
 @runtime_checkable
@@ -140,6 +193,12 @@ class ReducedODEPlant:
     ``params`` are the *actual* parameters (a :class:`ParameterSchedule`, evaluated at
     every RK4 stage), ``disturbance(t) -> (tau_d1, tau_d2)`` is evaluated likewise.
     ``dt`` (s) is the integration step; the control period must be a whole multiple.
+
+    A plant whose reduced mass matrix does not depend on the state (the paper model)
+    also gives ``mass_matrix(p, nbatch) -> Mbar`` and ``forcing(q, nu, qr_dot, u, tau_d1,
+    tau_d2, p) -> f``: then the matrix, its conditioning check and its inverse are
+    computed once per distinct stage time (and once for the whole batch when the
+    parameters are shared), not at every derivative evaluation.
     """
 
     dynamics: ReducedDynamicsFn
@@ -148,11 +207,15 @@ class ReducedODEPlant:
     dt: float = 0.005
     name: str = "ode"
     checks: ODEChecks = field(default_factory=ODEChecks)
+    mass_matrix: Callable[..., FloatArray] | None = None
+    forcing: Callable[..., FloatArray] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "params", as_schedule(self.params))
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise MobmanInputError(f"plant dt must be a positive number of seconds, got {self.dt}")
+        if not (isinstance(self.dt, (int, float)) and np.isfinite(self.dt) and self.dt > 0):
+            raise MobmanInputError(f"plant dt must be a positive number of seconds, got {self.dt!r}")
+        if not callable(self.disturbance):
+            raise MobmanInputError(f"disturbance must be callable as disturbance(t), got {type(self.disturbance).__name__}")
 
     def initial_state(self, x0: FloatArray) -> FloatArray:
         return np.array(x0, dtype=float, copy=True)
@@ -160,58 +223,69 @@ class ReducedODEPlant:
     def measure(self, X: FloatArray) -> FloatArray:
         return X
 
-    def derivative(
-        self, t: float, x: FloatArray, u: FloatArray, report: StepReport | None = None
-    ) -> FloatArray:
-        """``x_dot (nbatch, 9)``; a sample whose mass matrix is singular or ill-conditioned
-        gets a zero derivative and is flagged in ``report``."""
+    def _stage(self, t: float, cache: dict | None):
+        """Time-only terms at ``t``: ``(p, tau_d1, tau_d2, Minv or None, bad or None, eig)``."""
+        if cache is not None and t in cache:
+            return cache[t]
         p = self.params(t)
         tau_d1, tau_d2 = self.disturbance(t)
+        Minv = bad = eig = None
+        if self.mass_matrix is not None:
+            Mbar = self.mass_matrix(p, _param_batch(p))
+            eig, bad = _mass_check(Mbar, self.checks)
+            M_ok = np.where(bad[:, None, None], np.eye(4), Mbar)
+            Minv = np.linalg.inv(M_ok)
+        out = (p, tau_d1, tau_d2, Minv, bad, eig)
+        if cache is not None:
+            cache[t] = out
+        return out
+
+    def derivative(
+        self, t: float, x: FloatArray, u: FloatArray, report: StepReport | None = None,
+        cache: dict | None = None,
+    ) -> FloatArray:
+        """``x_dot (nbatch, 9)``; a sample whose mass matrix is singular or ill-conditioned
+        (or whose generalised force is not finite) gets a zero derivative and is flagged in
+        ``report``. ``cache``: a dict reused across the stages of one control period."""
+        p, tau_d1, tau_d2, Minv, bad, eig = self._stage(t, cache)
+        n = x.shape[0]
         q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
-        Mbar, f = self.dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p)
-        eig = np.linalg.eigvalsh(Mbar)  # ascending, (nbatch, 4)
-        lo, hi = eig[:, 0], eig[:, -1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            singular = ~(np.isfinite(lo) & (lo > 0) & (hi <= self.checks.max_condition * lo))
+        if Minv is None:
+            Mbar, f = self.dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p)
+            eig, bad = _mass_check(Mbar, self.checks)
+            Minv = None
+        else:
+            f = self.forcing(q, nu, qr_dot, u, tau_d1, tau_d2, p)
+        singular = np.broadcast_to(bad, (n,))
         nonfinite = ~np.all(np.isfinite(f), axis=1) & ~singular
-        bad = singular | nonfinite
-        if np.any(bad):
-            Mbar = Mbar.copy()
-            Mbar[bad] = np.eye(4)
-            f = np.where(bad[:, None], 0.0, f)
+        failed = singular | nonfinite
+        any_failed = bool(np.any(failed))
+        if any_failed:
+            f = np.where(failed[:, None], 0.0, f)
             if report is not None:
-                report.flag(
-                    singular,
-                    Failure.SINGULAR_MASS_MATRIX,
-                    t,
-                    [
-                        f"reduced mass matrix singular or ill-conditioned at t = {t:.4f} s "
-                        f"(eigenvalues {lo[i]:.3g} .. {hi[i]:.3g}, condition limit "
-                        f"{self.checks.max_condition:.0e})"
-                        for i in np.flatnonzero(singular)
-                    ],
-                )
-                report.flag(
-                    nonfinite,
-                    Failure.NON_FINITE,
-                    t,
-                    [
-                        f"non-finite generalised force at t = {t:.4f} s (input torques "
-                        f"{np.round(u[i], 6).tolist()}, or a disturbance)"
-                        for i in np.flatnonzero(nonfinite)
-                    ],
-                )
-        acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
+                e = np.broadcast_to(eig, (n, 4))
+                report.flag(singular, Failure.SINGULAR_MASS_MATRIX, t,
+                            info=np.stack([e[:, 0], e[:, -1]], axis=1))
+                report.flag(nonfinite, Failure.NON_FINITE, t,
+                            info=np.concatenate([np.ones((n, 1)), u], axis=1))
+        if Minv is None:
+            if np.any(singular):
+                Mbar = np.where(singular[:, None, None], np.eye(4), Mbar)
+            acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
+        else:  # element-wise (no BLAS): a sample's numbers do not depend on the batch
+            acc = Minv[:, :, 0] * f[:, 0:1] + Minv[:, :, 1] * f[:, 1:2] + Minv[:, :, 2] * f[:, 2:3] \
+                + Minv[:, :, 3] * f[:, 3:4]
         xdot = np.empty_like(x)
         phi = q[:, 2]
-        d = np.asarray(p.d)
-        xdot[:, 0] = np.cos(phi) * nu[:, 0] - d * np.sin(phi) * nu[:, 1]  # Eq. (12)
-        xdot[:, 1] = np.sin(phi) * nu[:, 0] + d * np.cos(phi) * nu[:, 1]
+        d = p.d
+        c, s = np.cos(phi), np.sin(phi)
+        xdot[:, 0] = c * nu[:, 0] - d * s * nu[:, 1]  # Eq. (12)
+        xdot[:, 1] = s * nu[:, 0] + d * c * nu[:, 1]
         xdot[:, 2] = nu[:, 1]
         xdot[:, 3:5] = qr_dot
         xdot[:, 5:9] = acc
-        if np.any(bad):
-            xdot[bad] = 0.0
+        if any_failed:
+            xdot[failed] = 0.0
         return xdot
 
     def advance(
@@ -221,15 +295,40 @@ class ReducedODEPlant:
         h = period / n
         report = StepReport.ok(X.shape[0])
         x = X.copy()
+        cache: dict = {}
         for i in range(n):
             t = t0 + i * h
-            x_new = rk4_step(lambda tt, xx: self.derivative(tt, xx, u, report), t, x, h)
+            x_new = rk4_step(lambda tt, xx: self.derivative(tt, xx, u, report, cache), t, x, h)
             check_state(x_new, t + h, report, self.checks)
             ok = active & (report.code == Failure.OK)
-            x[ok] = x_new[ok]
-            if not np.any(ok):
-                break
+            if ok.all():
+                x = x_new
+            else:
+                x[ok] = x_new[ok]
+                if not np.any(ok):
+                    break
         return x, report
+
+
+def _param_batch(p: RobotParams) -> int:
+    """1 when every parameter is shared by the batch, else the batch size."""
+    for f in PARAMETER_FIELDS:
+        v = getattr(p, f)
+        if np.ndim(v):
+            return int(np.shape(v)[0])
+    return 1
+
+
+def _mass_check(Mbar: FloatArray, checks: ODEChecks) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """Eigenvalues ``(n, 4)`` and the samples whose matrix is not positive definite or whose
+    condition number exceeds ``checks.max_condition``."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = np.all(np.isfinite(Mbar.reshape(Mbar.shape[0], -1)), axis=1)
+        eig = np.linalg.eigvalsh(np.where(finite[:, None, None], Mbar, np.eye(4)))
+        eig[~finite] = np.nan
+        lo, hi = eig[:, 0], eig[:, -1]
+        bad = ~(np.isfinite(lo) & (lo > 0) & (hi <= checks.max_condition * lo))
+    return eig, bad
 
 
 def rk4_step(
@@ -245,28 +344,19 @@ def rk4_step(
 
 def check_state(x: FloatArray, t: float, report: StepReport, checks: ODEChecks) -> None:
     """Flag non-finite or diverging samples of the canonical state ``x (nbatch, 9)``."""
+    with np.errstate(invalid="ignore"):
+        scaled = np.abs(x) / _LIMIT_SCALE(checks)
+        worst = np.max(scaled, axis=1)
+    if np.all(worst <= 1.0):  # the common case: one reduction, nothing to report
+        return
     finite = np.all(np.isfinite(x), axis=1)
     if not np.all(finite):
-        bad = ~finite
-        report.flag(
-            bad, Failure.NON_FINITE, t,
-            [f"non-finite state at t = {t:.4f} s" for _ in np.flatnonzero(bad)],
-        )
-    with np.errstate(invalid="ignore"):
-        speed = np.max(np.abs(x[:, 5:9]), axis=1)
-        pos = np.max(np.abs(x[:, 0:5]), axis=1)
-    div = finite & ((speed > checks.max_speed) | (pos > checks.max_position))
+        report.flag(~finite, Failure.NON_FINITE, t, info=np.zeros((x.shape[0], 1)))
+    div = finite & (worst > 1.0)
     if np.any(div):
-        idx = np.flatnonzero(div)
-        which = np.argmax(np.abs(x[idx]) / _LIMIT_SCALE(checks), axis=1)
-        report.flag(
-            div, Failure.DIVERGED, t,
-            [
-                f"diverged at t = {t:.4f} s: |{_STATE_NAMES[j]}| = {abs(x[i, j]):.3g} {_STATE_UNITS[j]} "
-                f"exceeds {(checks.max_speed if j >= 5 else checks.max_position):g}"
-                for i, j in zip(idx, which)
-            ],
-        )
+        which = np.argmax(np.where(np.isfinite(scaled), scaled, -1.0), axis=1)
+        value = x[np.arange(x.shape[0]), which]
+        report.flag(div, Failure.DIVERGED, t, info=np.stack([which.astype(float), value], axis=1))
 
 
 _STATE_NAMES = ("x", "y", "phi", "theta1", "theta2", "v", "omega", "theta1_dot", "theta2_dot")
@@ -275,6 +365,7 @@ _STATE_UNITS = ("m", "m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s")
 
 def _LIMIT_SCALE(checks: ODEChecks) -> FloatArray:  # noqa: N802
     return np.array([checks.max_position] * 5 + [checks.max_speed] * 4)
+
 
 
 __all__ = [
@@ -287,5 +378,6 @@ __all__ = [
     "StepReport",
     "check_substeps",
     "check_state",
+    "failure_message",
     "rk4_step",
 ]

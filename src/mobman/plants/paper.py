@@ -30,4 +30,6 @@ def paper_plant(
         dt=dt,
         name="paper",
         checks=checks or ODEChecks(),
+        mass_matrix=model.reduced_mass_matrix_of,
+        forcing=model.reduced_forcing,
     )

@@ -8,21 +8,58 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from mobman.metrics import heading_error, link_error, xy_distance
+from mobman.registry import CONTROLLERS, controller_names
+from mobman.simulation import SimulationResult, register_plotter
 
-from mobman.metrics import wrap_angle, xy_distance  # noqa: E402
-from mobman.simulation import SimulationResult  # noqa: E402
+_PALETTE = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
+            "tab:olive", "tab:cyan", "tab:gray")
 
-CONTROLLER_TITLES = {
-    "computed_torque": "Computed torque control",
-    "robust": "Robust control (constant $\\Theta$)",
-    "robust_adaptive": "Robust adaptive control",
-}
-COLORS = {"computed_torque": "tab:blue", "robust": "tab:orange", "robust_adaptive": "tab:green"}
+
+class _Titles(dict):
+    """Controller titles from the registry (the name itself for unknown ones)."""
+
+    def __missing__(self, name: str) -> str:
+        return CONTROLLERS[name].title if name in CONTROLLERS else name
+
+    def get(self, name, default=None):  # noqa: D102
+        return self[name]
+
+
+class _Colors(dict):
+    """A fixed colour per registered controller, in registration order."""
+
+    def __missing__(self, name: str) -> str:
+        names = controller_names()
+        return _PALETTE[names.index(name) % len(_PALETTE)] if name in names else "C0"
+
+    def get(self, name, default=None):  # noqa: D102
+        return self[name]
+
+
+CONTROLLER_TITLES = _Titles()
+COLORS = _Colors()
+
+
+def _subplots(nrows: int, ncols: int, **kw):
+    """A figure and its axes without pyplot (the user's backend and state are untouched)."""
+    figsize = kw.pop("figsize", None)
+    layout = "constrained" if kw.pop("constrained_layout", False) else None
+    fig = Figure(figsize=figsize, layout=layout)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, ncols, **kw)
+
+
+def _save(fig: Figure, path: Path) -> None:
+    from mobman.io import atomic_path
+
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")
 REF_STYLE = dict(color="k", ls="--", lw=1.2)
 
 
@@ -49,34 +86,35 @@ def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful
     (e) link errors, (f) wheel torques, (g) joint torques, (h) heading error."""
     t = res.t
     x = res.x[0]
-    fig, axes = plt.subplots(4, 2, figsize=(11, 13), constrained_layout=True)
+    q_vd, q_rd = res.reference_of(0)
+    fig, axes = _subplots(4, 2, figsize=(11, 13), constrained_layout=True)
     ax = axes[0, 0]
-    ax.plot(res.q_vd[:, 0], res.q_vd[:, 1], label="reference", **REF_STYLE)
+    ax.plot(q_vd[:, 0], q_vd[:, 1], label="reference", **REF_STYLE)
     ax.plot(x[:, 0], x[:, 1], color=COLORS.get(res.controller, "C0"), label="platform (point C)")
     ax.plot(x[0, 0], x[0, 1], "o", color="tab:gray", label="start")
-    ax.plot(res.q_vd[0, 0], res.q_vd[0, 1], "s", color="k", ms=4, label="reference start")
+    ax.plot(q_vd[0, 0], q_vd[0, 1], "s", color="k", ms=4, label="reference start")
     ax.set(xlabel="x (m)", ylabel="y (m)", title="(a) path on the x-y plane")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(fontsize=8)
     ax = axes[0, 1]
-    ax.plot(t, res.q_vd[:, 0] - x[:, 0], label="$x_r - x$")
-    ax.plot(t, res.q_vd[:, 1] - x[:, 1], label="$y_r - y$")
+    ax.plot(t, q_vd[:, 0] - x[:, 0], label="$x_r - x$")
+    ax.plot(t, q_vd[:, 1] - x[:, 1], label="$y_r - y$")
     ax.axhline(0, color="k", lw=0.5)
     ax.set(xlabel="t (s)", ylabel="error (m)", title="(b) platform tracking errors")
     ax.legend(fontsize=8)
     for j, ax in ((0, axes[1, 0]), (1, axes[1, 1])):
-        ax.plot(t, res.q_rd[:, j], label=f"$\\theta_{{{j + 1}d}}$ reference", **REF_STYLE)
+        ax.plot(t, q_rd[:, j], label=f"$\\theta_{{{j + 1}d}}$ reference", **REF_STYLE)
         ax.plot(t, x[:, 3 + j], color=COLORS.get(res.controller, "C0"), label=f"$\\theta_{j + 1}$")
         ax.set(xlabel="t (s)", ylabel="angle (rad)", title=f"({'cd'[j]}) link {j + 1} tracking")
         ax.legend(fontsize=8, loc="upper right")
     ax = axes[2, 0]
-    ax.plot(t, res.e_arm[0, :, 0], label="$e_1 = \\theta_{1d} - \\theta_1$")
-    ax.plot(t, res.e_arm[0, :, 1], label="$e_2 = \\theta_{2d} - \\theta_2$")
+    ax.plot(t, link_error(res, 0)[0], label="$e_1 = \\theta_{1d} - \\theta_1$")
+    ax.plot(t, link_error(res, 1)[0], label="$e_2 = \\theta_{2d} - \\theta_2$")
     ax.axhline(0, color="k", lw=0.5)
     ax.set(xlabel="t (s)", ylabel="error (rad)", title="(e) link tracking errors")
     ax.legend(fontsize=8)
     ax = axes[2, 1]
-    ax.plot(t, wrap_angle(res.e_platform[0, :, 2]), color="tab:purple")
+    ax.plot(t, heading_error(res)[0], color="tab:purple")
     ax.axhline(0, color="k", lw=0.5)
     ax.set(xlabel="t (s)", ylabel="$e_3 = \\varphi_r - \\varphi$ (rad)", title="(f) heading error")
     ax = axes[3, 0]
@@ -104,36 +142,34 @@ def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful
     if not res.success[0]:
         sub += f"; this run FAILED at t = {res.failed_at_s[0]:.2f} s"
     fig.suptitle(f"{title}\n{sub}", fontsize=12)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
 def adaptive_coefficients_figure(res: SimulationResult, path: Path) -> Path:
     """Fig. 5: ``Theta1_hat`` and ``Theta2_hat`` against time."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    fig, axes = _subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     for b, ax in enumerate(axes):
         for j in range(4):
-            ax.plot(res.t, res.theta_hat[0, :, 4 * b + j], label=f"$\\hat\\Theta_{{{b + 1},{j + 1}}}$")
+            ax.plot(res.t, res.controller_state[0, :, 4 * b + j], label=f"$\\hat\\Theta_{{{b + 1},{j + 1}}}$")
         ax.set(xlabel="t (s)", ylabel="estimate", title=f"({'ab'[b]}) $\\hat\\Theta_{b + 1}$")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         ax.set_xlim(res.t[0], res.t[-1])
     fig.suptitle(f"Adaptive coefficients (plant: {res.plant}, variant: {res.labels[0] if res.labels else ''})")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
 def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
                       faithful: dict[str, SimulationResult] | None = None, title: str = "") -> Path:
     """Errors of the controllers on log axes: x-y distance, |e3|, |e_link1|, |e_link2|."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True, sharex=True)
+    fig, axes = _subplots(2, 2, figsize=(11, 7.5), constrained_layout=True, sharex=True)
     panels = [
         ("x-y distance to reference (m)", lambda r: xy_distance(r)[0]),
-        ("|heading error| (rad)", lambda r: np.abs(wrap_angle(r.e_platform[0, :, 2]))),
-        ("|link 1 error| (rad)", lambda r: np.abs(r.e_arm[0, :, 0])),
-        ("|link 2 error| (rad)", lambda r: np.abs(r.e_arm[0, :, 1])),
+        ("|heading error| (rad)", lambda r: np.abs(heading_error(r)[0])),
+        ("|link 1 error| (rad)", lambda r: np.abs(link_error(r, 0)[0])),
+        ("|link 2 error| (rad)", lambda r: np.abs(link_error(r, 1)[0])),
     ]
     for ax, (label, fn) in zip(axes.flat, panels):
         for name, res in results.items():
@@ -150,14 +186,13 @@ def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
     axes[0, 0].legend(fontsize=8, loc="lower left")
     note = "solid: default variant; dotted: faithful Table 1 until it fails" if faithful else ""
     fig.suptitle(f"{title}\n{note}".strip())
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
 def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path: Path, *, title: str = "") -> Path:
     """x-y paths, x-y distance and link errors of every (plant, controller) pair."""
-    fig, axes = plt.subplots(2, 2, figsize=(12, 9), constrained_layout=True)
+    fig, axes = _subplots(2, 2, figsize=(12, 9), constrained_layout=True)
     ax_path, ax_xy, ax_l1, ax_l2 = axes.flat
     styles = {"paper": "-", "symbolic": "--", "mujoco": ":"}
     ref_drawn = False
@@ -165,12 +200,12 @@ def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path:
         ls = styles.get(plant, "-.")
         col = COLORS.get(ctrl, None)
         if not ref_drawn:
-            ax_path.plot(res.q_vd[:, 0], res.q_vd[:, 1], color="k", lw=2.5, alpha=0.25, label="reference")
+            ax_path.plot(res.q_vd[0, :, 0], res.q_vd[0, :, 1], color="k", lw=2.5, alpha=0.25, label="reference")
             ref_drawn = True
         ax_path.plot(res.x[0, :, 0], res.x[0, :, 1], ls=ls, color=col, lw=1, label=f"{plant} / {ctrl}")
         ax_xy.semilogy(res.t, np.maximum(xy_distance(res)[0], 1e-8), ls=ls, color=col, lw=0.9)
         for j, ax in ((0, ax_l1), (1, ax_l2)):
-            ax.semilogy(res.t, np.maximum(np.abs(res.e_arm[0, :, j]), 1e-8), ls=ls, color=col, lw=0.9)
+            ax.semilogy(res.t, np.maximum(np.abs(link_error(res, j)[0]), 1e-8), ls=ls, color=col, lw=0.9)
     ax_path.set(xlabel="x (m)", ylabel="y (m)", title="(a) x-y path of C")
     ax_path.set_xlim(1.5, 6.5)
     ax_path.set_ylim(0.5, 6.0)
@@ -185,6 +220,13 @@ def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path:
         a.grid(alpha=0.3)
     fig.suptitle((title or "The paper's controllers on three plants")
                  + "\nline style: plant (solid paper, dashed symbolic, dotted MuJoCo); colour: controller")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
+
+
+def _plot_result(res: SimulationResult, path, sample: int, title: str | None) -> Path:
+    """``SimulationResult.plot``: the paper's panels for one sample."""
+    return controller_figure(res.select(sample), Path(path), title=title or CONTROLLER_TITLES[res.controller])
+
+
+register_plotter(_plot_result)

@@ -200,5 +200,7 @@ def write_report(path: Path, scenario: Scenario, results, df: pd.DataFrame, *, p
         "- `comparison_errors.png`: the three controllers' errors on log axes.",
         "",
     ]
-    path.write_text("\n".join(lines))
+    from mobman.io import write_text
+
+    write_text(path, "\n".join(lines))
     return path
