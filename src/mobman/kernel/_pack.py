@@ -1,0 +1,272 @@
+"""Packing of the Python objects of a closed loop into the kernel's flat arrays.
+
+Every per-sample quantity becomes a C-contiguous float64 array whose leading axis is 1
+(shared by the batch) or ``nbatch``. Packed arrays and the shared time tables are
+cached per object (by identity, through weak references), so calling the kernel again
+with the same plant, controller and reference costs no Python work per sample or step.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from typing import Any
+
+import numpy as np
+
+from mobman.errors import MobmanInputError
+from mobman.kernel import common as C
+from mobman.params import PARAMETER_FIELDS
+
+FIELDS = tuple(PARAMETER_FIELDS)
+
+#: Metric columns written by the kernel (then ``final_state_<label>`` per state entry).
+METRIC_NAMES = (
+    "ss_xy_rms_m", "ss_xy_max_m", "ss_heading_rms_rad", "ss_link1_rms_rad", "ss_link2_rms_rad",
+    "rms_xy_m", "max_xy_m", "rms_heading_rad", "rms_link1_rad", "rms_link2_rad",
+    "rms_torque_wheels_Nm", "rms_torque_arm_Nm", "tv_torque_wheels", "tv_torque_arm",
+    "state_change_last2s",
+)
+
+PAPER_SIGNALS = (("nu_d", 2), ("e_platform", 3), ("e_arm", 2), ("z", 2), ("r", 2), ("tau_bar_v", 2))
+
+#: Shared tables larger than this are not built (the kernel then evaluates per sample).
+MAX_TABLE_BYTES = 256 * 2**20
+
+
+class IdentityCache:
+    """A small cache keyed by the identity of one object plus a hashable key; an entry
+    dies with its object (weak reference), and the oldest entries go beyond ``size``."""
+
+    def __init__(self, size: int = 16) -> None:
+        self._data: dict[tuple[int, Any], tuple[weakref.ref, Any]] = {}
+        self._size = size
+
+    def get(self, obj: object, key: Any) -> Any:
+        hit = self._data.get((id(obj), key))
+        if hit is not None and hit[0]() is obj:
+            return hit[1]
+        return None
+
+    def put(self, obj: object, key: Any, value: Any) -> Any:
+        try:
+            ref = weakref.ref(obj)
+        except TypeError:
+            return value
+        if len(self._data) >= self._size:
+            self._data.pop(next(iter(self._data)))
+        self._data[(id(obj), key)] = (ref, value)
+        return value
+
+
+def batch(name: str, value: object, tail: tuple[int, ...], nbatch: int) -> np.ndarray:
+    """``value`` of shape ``tail`` or ``(n, *tail)`` (n = 1 or nbatch) as ``(n, *tail)``."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape == tail:
+        return arr[None]
+    if arr.ndim == len(tail) + 1 and arr.shape[1:] == tail and arr.shape[0] in (1, nbatch):
+        return arr
+    raise MobmanInputError(f"{name} must have shape {tail} or ({nbatch}, *{tail}), got {arr.shape}")
+
+
+def _rows(parts: list[np.ndarray]) -> int:
+    return max(p.shape[0] for p in parts)
+
+
+def _fill(out: np.ndarray, col: int, arr: np.ndarray) -> None:
+    n = out.shape[0]
+    flat = arr.reshape(arr.shape[0], -1)
+    out[:, col:col + flat.shape[1]] = np.broadcast_to(flat, (n, flat.shape[1]))
+
+
+# -------------------------------------------------------------------------------------
+# controllers
+# -------------------------------------------------------------------------------------
+
+
+def paper_controller_params(controller, nbatch: int) -> tuple[np.ndarray, np.ndarray]:
+    """``par (1|nbatch, N_PAPER_PARAMS)`` of the three paper controllers (layout of
+    :mod:`mobman.kernel.common`) and the initial state ``c0 (nbatch, ns)``."""
+    g = controller.gains
+    p = controller.nominal
+    nb = nbatch
+    scal = {n: batch(f"gains.{n}", getattr(g, n), (), nb) for n in ("k1", "k2", "k3", "boundary_layer")}
+    mats = {n: batch(f"gains.{n}", getattr(g, n), (2, 2), nb) for n in ("k", "kappa1", "kappa2")}
+    g1 = getattr(g, "Gamma1_inv", None)
+    g2 = getattr(g, "Gamma2_inv", None)
+    if g1 is None:
+        g1 = getattr(g, "_Gamma1_inv", None)
+        g2 = getattr(g, "_Gamma2_inv", None)
+    if g1 is None:
+        g1, g2 = np.linalg.inv(g.Gamma1), np.linalg.inv(g.Gamma2)
+    mat4 = {"mu1": batch("gains.mu1", g.mu1, (4, 4), nb), "mu2": batch("gains.mu2", g.mu2, (4, 4), nb),
+            "G1": batch("gains.Gamma1", g1, (4, 4), nb), "G2": batch("gains.Gamma2", g2, (4, 4), nb)}
+    vecs = {n: batch(f"gains.{n}", getattr(g, n), (4,), nb) for n in ("Theta1_const", "Theta2_const")}
+    nom = {n: batch(f"nominal.{n}", getattr(p, n), (), nb) for n in FIELDS}
+    parts = [*scal.values(), *mats.values(), *mat4.values(), *vecs.values(), *nom.values()]
+    n = _rows(parts)
+    par = np.zeros((n, C.N_PAPER_PARAMS))
+    _fill(par, C.P_K1, scal["k1"])
+    _fill(par, C.P_K2, scal["k2"])
+    _fill(par, C.P_K3, scal["k3"])
+    _fill(par, C.P_BL, scal["boundary_layer"])
+    par[:, C.P_AXLE] = 1.0 if getattr(g, "tracking", "printed") == "axle" else 0.0
+    _fill(par, C.P_K, mats["k"])
+    _fill(par, C.P_KAPPA1, mats["kappa1"])
+    _fill(par, C.P_KAPPA2, mats["kappa2"])
+    _fill(par, C.P_THETA1C, vecs["Theta1_const"])
+    _fill(par, C.P_THETA2C, vecs["Theta2_const"])
+    _fill(par, C.P_MU1, mat4["mu1"])
+    _fill(par, C.P_MU2, mat4["mu2"])
+    _fill(par, C.P_G1INV, mat4["G1"])
+    _fill(par, C.P_G2INV, mat4["G2"])
+    # nominal model terms, the closed forms of model.reduced_mass_matrix / reduced_bias
+    q = {k: np.broadcast_to(v, (n,)) for k, v in nom.items()}
+    b = 2.0 * q["Iw"] / q["r"] ** 2
+    m012 = q["m0"] + q["m1"] + q["m2"]
+    m12 = q["m1"] + q["m2"]
+    I12 = q["I1"] + q["I2"]
+    mat33 = q["I0"] + I12 + m12 * q["d"] ** 2 + 2.0 * q["Iw"] * q["R"] ** 2 / q["r"] ** 2
+    par[:, C.P_D] = q["d"]
+    par[:, C.P_M012] = m012
+    par[:, C.P_J33] = q["d"] ** 2 * (b + m012 + 2.0 * m12) + mat33
+    par[:, C.P_I12] = I12
+    par[:, C.P_I2] = q["I2"]
+    par[:, C.P_GAMMA] = q["d"] * (0.5 * b + q["m0"] + 2.0 * (q["m1"] + q["m2"]))
+    par[:, C.P_M2GL2] = q["m2"] * q["g"] * q["l2"]
+    par[:, C.P_HALF_R] = 0.5 * q["r"]
+    par[:, C.P_R] = q["R"]
+    ns = int(controller.state_size)
+    init = np.asarray(controller.initial, dtype=float)
+    if ns == 0:
+        c0 = np.zeros((nb, 0))  # writable, C: one kernel signature
+    else:
+        c0 = np.array(np.broadcast_to(init.reshape(-1, ns), (nb, ns)), dtype=float, order="C")
+    return np.ascontiguousarray(par), c0
+
+
+# -------------------------------------------------------------------------------------
+# plants
+# -------------------------------------------------------------------------------------
+
+
+def pack_schedule(schedule, nbatch: int) -> dict[str, np.ndarray]:
+    """Arrays of a :class:`~mobman.params.ParameterSchedule`: ``sbase, smean, samp, somega,
+    sphase, sfloor (1|nbatch, 13)``, ``svary (13,) bool``."""
+    nb = nbatch
+    base = [batch(f"params.{f}", getattr(schedule.base, f), (), nb) for f in FIELDS]
+    vary = np.array([f in schedule.varying for f in FIELDS])
+    sin_parts: dict[str, list[np.ndarray]] = {k: [] for k in ("mean", "amplitude", "omega", "phase")}
+    for f in FIELDS:
+        s = schedule.varying.get(f)
+        for k in sin_parts:
+            sin_parts[k].append(batch(f"varying.{f}.{k}", getattr(s, k), (), nb) if s is not None else np.zeros(1))
+    floors = [batch(f"floors.{f}", schedule.floors[f], (), nb) if f in schedule.floors else np.full(1, -np.inf)
+              for f in FIELDS]
+
+    def stack(parts: list[np.ndarray]) -> np.ndarray:
+        n = _rows(parts)
+        return np.ascontiguousarray(np.stack([np.broadcast_to(p, (n,)) for p in parts], axis=1))
+
+    return {
+        "sbase": stack(base), "smean": stack(sin_parts["mean"]), "samp": stack(sin_parts["amplitude"]),
+        "somega": stack(sin_parts["omega"]), "sphase": stack(sin_parts["phase"]), "svary": vary,
+        "sfloor": stack(floors),
+    }
+
+
+def pack_disturbance(dist, nbatch: int) -> np.ndarray:
+    """``(1|nbatch, 4, 5)``: amplitude, omega, phase, offset of a SinusoidalDisturbance."""
+    parts = [batch(f"disturbance.{k}", getattr(dist, k), (5,), nbatch) for k in ("amplitude", "omega", "phase", "offset")]
+    n = _rows(parts)
+    return np.ascontiguousarray(np.stack([np.broadcast_to(p, (n, 5)) for p in parts], axis=1))
+
+
+# -------------------------------------------------------------------------------------
+# references
+# -------------------------------------------------------------------------------------
+
+
+def _signal_parts(name: str, sig, nb: int) -> list[np.ndarray]:
+    return [batch(f"{name}.{k}", getattr(sig, k), (), nb) for k in ("mean", "amplitude", "rate", "phase")]
+
+
+def pack_reference(reference, nbatch: int, t_grid: np.ndarray) -> dict[str, np.ndarray]:
+    """``rpar (1|nbatch, N_RP)``, ``rpos (1|nbatch, nt, 2)`` (point A; empty when the
+    positions are closed forms), ``apar (1|nbatch, 4, 2)``."""
+    from mobman.kernel import _time as T
+
+    nb = nbatch
+    pl = reference.platform
+    d = getattr(pl, "d", 0.0)
+    parts = [batch("reference.x0", pl.x0, (), nb), batch("reference.y0", pl.y0, (), nb),
+             batch("reference.phi0", pl.phi0, (), nb), batch("reference.d", d, (), nb),
+             *_signal_parts("reference.v", pl.v, nb), *_signal_parts("reference.omega", pl.omega, nb)]
+    n = _rows(parts)
+    const = bool(np.all(np.asarray(pl.v.amplitude) == 0.0) and np.all(np.asarray(pl.omega.amplitude) == 0.0))
+    rpar = np.empty((n, T.N_RP))
+    for j, p in enumerate(parts):
+        rpar[:, j] = np.broadcast_to(p, (n,))
+    rpar[:, T.RP_CONST] = 1.0 if const else 0.0
+    if const:
+        rpos = np.zeros((1, 0, 2))
+    else:
+        rpos = axle_positions(reference, t_grid, nb)
+    ar = reference.arm
+    aparts = [batch(f"arm_reference.{k}", getattr(ar, k), (2,), nb) for k in ("amplitude", "rate", "phase", "offset")]
+    na = _rows(aparts)
+    apar = np.stack([np.broadcast_to(p, (na, 2)) for p in aparts], axis=1)
+    return {"rpar": np.ascontiguousarray(rpar), "rpos": np.ascontiguousarray(rpos), "apar": np.ascontiguousarray(apar)}
+
+
+def axle_positions(reference, t_grid: np.ndarray, nbatch: int) -> np.ndarray:
+    """x-y of the reference's axle point A at ``t_grid``, ``(1|nbatch, nt, 2)``: from
+    ``reference.platform.positions(t_grid)`` when the reference offers it, else from
+    ``reference.platform(t)`` (``A = C_r - d [cos phi_r, sin phi_r]``)."""
+    pl = reference.platform
+    fn = getattr(pl, "positions", None)
+    if fn is not None:
+        pos = fn(t_grid)
+        if isinstance(pos, tuple):  # (x (nt,)|(n, nt), y)
+            xa, ya = np.broadcast_arrays(*(np.atleast_2d(np.asarray(p, dtype=float)) for p in pos))
+            pos = np.stack([xa, ya], axis=-1)
+        pos = np.asarray(pos, dtype=float)
+        return pos[None] if pos.ndim == 2 else pos
+    d = np.asarray(getattr(pl, "d", 0.0), dtype=float)
+    rows = []
+    for t in t_grid:
+        q = np.asarray(pl(float(t)).q_vd, dtype=float)
+        q = q.reshape(-1, 3)
+        rows.append(np.stack([q[:, 0] - d * np.cos(q[:, 2]), q[:, 1] - d * np.sin(q[:, 2])], axis=-1))
+    pos = np.stack(rows, axis=1)  # (n, nt, 2)
+    if pos.shape[0] not in (1, nbatch):
+        raise MobmanInputError(f"reference positions must have 1 or {nbatch} samples, got {pos.shape[0]}")
+    return pos
+
+
+def window_indices(nsteps: int, period: float, window_s: float, change_s: float = 2.0) -> tuple[int, int]:
+    """``kw``: first control instant of the steady-state window (``t >= T - window - 1e-12``);
+    ``k0``: ``searchsorted(t, T - change_s - 1e-12)`` as in :func:`mobman.metrics.theta_hat_change`."""
+    t = np.arange(nsteps + 1) * period
+    kw = int(np.flatnonzero(t >= t[-1] - window_s - 1e-12)[0])
+    k0 = int(np.searchsorted(t, t[-1] - change_s - 1e-12))
+    return kw, k0
+
+
+def record_rows(record, nsteps: int) -> np.ndarray:
+    """Control-step indices recorded: ``"full"`` (or 1) all, ``int N`` every N (and the
+    last), ``"metrics"`` (or 0) none."""
+    if isinstance(record, str) and record == "full":
+        record = 1
+    if (isinstance(record, str) and record == "metrics") or (isinstance(record, (int, np.integer)) and record == 0):
+        return np.zeros(0, dtype=np.int64)
+    if isinstance(record, (int, np.integer)) and not isinstance(record, bool) and record >= 1:
+        idx = np.arange(0, nsteps + 1, int(record))
+        if idx[-1] != nsteps:
+            idx = np.append(idx, nsteps)
+        return idx
+    raise MobmanInputError(f"record must be 'full', 'metrics' or an int >= 1, got {record!r}")
+
+
+def table_fits(*shape: int) -> bool:
+    return math.prod(shape) * 8 <= MAX_TABLE_BYTES

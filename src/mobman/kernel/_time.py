@@ -1,0 +1,119 @@
+"""Time-only inputs of the closed loop as scalar code: parameter schedules,
+disturbances, platform and arm references (closed forms of :mod:`mobman.params`,
+:mod:`mobman.disturbances`, :mod:`mobman.references`).
+
+Per-sample arrays have a leading axis of 1 (shared) or ``nbatch``; :func:`row` picks
+the row of sample ``i``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+# platform reference parameter row (see mobman.kernel._pack.pack_reference)
+RP_X0, RP_Y0, RP_PHI0, RP_D = 0, 1, 2, 3
+RP_V = 4  # v: mean, amplitude, rate, phase
+RP_W = 8  # omega: mean, amplitude, rate, phase
+RP_CONST = 12  # 1: v and omega constant (closed-form positions)
+N_RP = 13
+
+
+@njit
+def row(n, i):
+    """Row of sample ``i`` in an array whose leading axis has ``n`` entries (1 or nbatch)."""
+    return i if n > 1 else i - i  # (i - i keeps the integer type of the prange index)
+
+
+@njit
+def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
+    """Actual parameters at ``t``: ``max(mean + amplitude sin(omega t + phase), floor)`` for
+    the varying fields, ``max(base, floor)`` for the others (``floor = -inf``: none)."""
+    ib = row(base.shape[0], i)
+    iv = row(smean.shape[0], i)
+    i_f = row(sfloor.shape[0], i)
+    for j in range(base.shape[1]):
+        if svary[j]:
+            v = smean[iv, j] + samp[iv, j] * math.sin(somega[iv, j] * t + sphase[iv, j])
+        else:
+            v = base[ib, j]
+        fl = sfloor[i_f, j]
+        out[j] = v if not (fl > v) else fl
+
+
+@njit
+def disturbance(t, i, dist, out):
+    """``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]``;
+    ``dist (1|nbatch, 4, 5)`` = amplitude, omega, phase, offset."""
+    r = row(dist.shape[0], i)
+    for j in range(5):
+        out[j] = dist[r, 3, j] + dist[r, 0, j] * math.sin(dist[r, 1, j] * t + dist[r, 2, j])
+
+
+@njit
+def _signal(t, p, o):
+    """value, derivative and integral from 0 of ``mean + amplitude sin(rate t + phase)``."""
+    mean, a, w, ph = p[o], p[o + 1], p[o + 2], p[o + 3]
+    arg = w * t + ph
+    value = mean + a * math.sin(arg)
+    deriv = a * w * math.cos(arg)
+    if a == 0.0:
+        integral = mean * t
+    else:
+        integral = mean * t - a / w * (math.cos(arg) - math.cos(ph))
+    return value, deriv, integral
+
+
+@njit
+def platform_reference(t, k, i, rpar, rpos, out):
+    """``[x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot]`` of point C at ``t = t_k``.
+
+    The unicycle drives the axle point A; ``C_r = A + d [cos phi_r, sin phi_r]``. A's
+    position is a closed form when ``v`` and ``omega`` are constant (line, circle), else
+    row ``k`` of the table ``rpos (1|nbatch, nt, 2)`` passed in from Python.
+    """
+    p = rpar[row(rpar.shape[0], i)]
+    v, v_dot, _ = _signal(t, p, RP_V)
+    w, w_dot, w_int = _signal(t, p, RP_W)
+    phi0, d = p[RP_PHI0], p[RP_D]
+    phi = phi0 + w_int
+    if p[RP_CONST] != 0.0:
+        vm, wm = p[RP_V], p[RP_W]
+        xa0 = p[RP_X0] - d * math.cos(phi0)
+        ya0 = p[RP_Y0] - d * math.sin(phi0)
+        if abs(wm * t) < 1e-9:  # straight line (and the limit of the arc)
+            xa = xa0 + vm * t * math.cos(phi0)
+            ya = ya0 + vm * t * math.sin(phi0)
+        else:
+            pp = phi0 + wm * t
+            xa = xa0 + vm / wm * (math.sin(pp) - math.sin(phi0))
+            ya = ya0 - vm / wm * (math.cos(pp) - math.cos(phi0))
+    else:
+        q = rpos[row(rpos.shape[0], i), k]
+        xa, ya = q[0], q[1]
+    if d != 0.0:
+        out[0] = xa + d * math.cos(phi)
+        out[1] = ya + d * math.sin(phi)
+    else:
+        out[0] = xa
+        out[1] = ya
+    out[2] = phi
+    out[3] = v
+    out[4] = w
+    out[5] = v_dot
+    out[6] = w_dot
+
+
+@njit
+def arm_reference(t, i, apar, out):
+    """``[q_rd (2), q_rd_dot (2), q_rd_ddot (2)]`` of ``offset + amplitude sin(rate t + phase)``;
+    ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
+    p = apar[row(apar.shape[0], i)]
+    for j in range(2):
+        a, w = p[0, j], p[1, j]
+        arg = w * t + p[2, j]
+        s, c = math.sin(arg), math.cos(arg)
+        out[j] = p[3, j] + a * s
+        out[2 + j] = a * w * c
+        out[4 + j] = -a * w * w * s

@@ -1,0 +1,211 @@
+"""Scalar building blocks shared by the compiled controllers and plants.
+
+Everything here is plain scalar code for numba (``math.sin`` etc., no NumPy
+temporaries), written in the order of operations of the NumPy path
+(:mod:`mobman.controllers.kinematic`, :mod:`mobman.controllers.robust_adaptive`,
+:mod:`mobman.model`) so that both agree to rounding.
+
+The functions are ``@njit`` without ``cache=True`` on purpose: they are compiled into
+the generated kernel (:mod:`mobman.kernel._build`), whose on-disk cache is keyed by
+the hash of every kernel source file, so an edit here recompiles the kernel instead
+of reusing a stale callee from numba's per-file cache.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+# Layout of the controller parameter vector of the paper's three controllers (one row
+# per sample, or one shared row); built by mobman.kernel._pack.paper_controller_params.
+P_K1, P_K2, P_K3, P_BL, P_AXLE = 0, 1, 2, 3, 4
+P_K = 5  # k (2x2 row-major)
+P_KAPPA1 = 9
+P_KAPPA2 = 13
+P_THETA1C = 17  # Theta1_const (4)
+P_THETA2C = 21
+P_MU1 = 25  # mu1 (4x4)
+P_MU2 = 41
+P_G1INV = 57  # Gamma1^-1 (4x4)
+P_G2INV = 73
+P_D = 89  # nominal d (m)
+P_M012 = 90  # nominal m0 + m1 + m2 (kg)
+P_J33 = 91  # nominal Mbar[omega, omega] (kg m^2)
+P_I12 = 92  # nominal I1 + I2
+P_I2 = 93
+P_GAMMA = 94  # nominal d (b/2 + m0 + 2 m12)
+P_M2GL2 = 95  # nominal m2 g l2
+P_HALF_R = 96  # nominal r / 2
+P_R = 97  # nominal R
+N_PAPER_PARAMS = 98
+
+# Signals of the paper's controllers, in this order: nu_d (2), e_platform (3),
+# e_arm (2), z (2), r (2), tau_bar_v (2).
+N_PAPER_SIGNALS = 13
+
+# Platform reference vector: [x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot];
+# arm reference vector: [q_rd (2), q_rd_dot (2), q_rd_ddot (2)].
+
+
+@njit
+def sign_or_sat(x, eps):
+    """``sign(x)`` (``eps == 0``, as printed; ``sign(0) = 0``) or ``clip(x / eps, -1, 1)``."""
+    if eps > 0.0:
+        y = x / eps
+        if y > 1.0:
+            return 1.0
+        if y < -1.0:
+            return -1.0
+        return y
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x  # 0.0 (or NaN, as np.sign)
+
+
+@njit
+def kinematic(x, rp, par):
+    """Eq. (13), Eq. (14) and the analytic ``nu_d_dot``.
+
+    ``x (9,)`` canonical state, ``rp (7,)`` platform reference, ``par`` controller
+    parameters. Returns ``(e1, e2, e3, nu_d_v, nu_d_w, nu_d_dot_v, nu_d_dot_w)``.
+    """
+    k1, k2, k3 = par[P_K1], par[P_K2], par[P_K3]
+    phi = x[2]
+    px, py = x[0], x[1]
+    xr, yr, phr = rp[0], rp[1], rp[2]
+    d = par[P_D]
+    if par[P_AXLE] != 0.0:  # tracking = "axle": errors between the axle points
+        px = px - d * math.cos(phi)
+        py = py - d * math.sin(phi)
+        xr = xr - d * math.cos(phr)
+        yr = yr - d * math.sin(phr)
+        d = 0.0
+    s, c = math.sin(phi), math.cos(phi)
+    dx = xr - px
+    dy = yr - py
+    e1 = c * dx + s * dy  # Eq. (13)
+    e2 = -s * dx + c * dy
+    e3 = phr - phi
+    v, w = x[5], x[6]
+    v_r, w_r, v_r_dot, w_r_dot = rp[3], rp[4], rp[5], rp[6]
+    se3, ce3 = math.sin(e3), math.cos(e3)
+    nud_v = v_r * ce3 + k1 * e1  # Eq. (14)
+    nud_w = w_r + k2 * v_r * e2 + k3 * v_r * se3
+    e1_dot = w * e2 - v + v_r * ce3
+    e2_dot = -w * e1 + v_r * se3 - d * w
+    e3_dot = w_r - w
+    nudd_v = v_r_dot * ce3 - v_r * se3 * e3_dot + k1 * e1_dot
+    nudd_w = w_r_dot + k2 * (v_r_dot * e2 + v_r * e2_dot) + k3 * (v_r_dot * se3 + v_r * ce3 * e3_dot)
+    return e1, e2, e3, nud_v, nud_w, nudd_v, nudd_w
+
+
+@njit
+def arm(x, ra, par):
+    """Eqs. (20)-(21) [reading]: ``e = q_rd - q_r``, ``r = e_dot + k e``,
+    ``a_r = q_rd_ddot + k e_dot``; also ``|k e + q_rd_dot|`` (Eqs. 36, 39).
+
+    Returns ``(ea0, ea1, r0, r1, ar0, ar1, ke_qrd_norm)``.
+    """
+    ea0 = ra[0] - x[3]
+    ea1 = ra[1] - x[4]
+    ed0 = ra[2] - x[7]
+    ed1 = ra[3] - x[8]
+    k00, k01, k10, k11 = par[P_K], par[P_K + 1], par[P_K + 2], par[P_K + 3]
+    ke0 = k00 * ea0 + k01 * ea1
+    ke1 = k10 * ea0 + k11 * ea1
+    r0 = ed0 + ke0
+    r1 = ed1 + ke1
+    ar0 = ra[4] + (k00 * ed0 + k01 * ed1)
+    ar1 = ra[5] + (k10 * ed0 + k11 * ed1)
+    a0 = ke0 + ra[2]
+    a1 = ke1 + ra[3]
+    return ea0, ea1, r0, r1, ar0, ar1, math.sqrt(a0 * a0 + a1 * a1)
+
+
+@njit
+def wheel_torques(tbv0, tbv1, par):
+    """``tau_v = (S^T B)^-1 tau_bar_v`` with nominal ``r``, ``R``: ``(tau_right, tau_left)``."""
+    half_r = par[P_HALF_R]
+    R = par[P_R]
+    return half_r * (tbv0 + tbv1 / R), half_r * (tbv0 - tbv1 / R)
+
+
+@njit
+def write_paper_signals(sig, kin, ar, z0, z1, tbv0, tbv1):
+    """The 13 paper signals in the order of :data:`N_PAPER_SIGNALS`."""
+    sig[0] = kin[3]
+    sig[1] = kin[4]
+    sig[2] = kin[0]
+    sig[3] = kin[1]
+    sig[4] = kin[2]
+    sig[5] = ar[0]
+    sig[6] = ar[1]
+    sig[7] = z0
+    sig[8] = z1
+    sig[9] = ar[2]
+    sig[10] = ar[3]
+    sig[11] = tbv0
+    sig[12] = tbv1
+
+
+@njit
+def robust_terms(x, rp, ra, par):
+    """Shared pieces of the robust laws: Eqs. (14), (20)-(21), (36), (39), (43), (44).
+
+    Returns ``(kin, ar, z0, z1, tau_v0_0, tau_v0_1, tau_r0_0, tau_r0_1, qdot_norm,
+    nud_norm, ke_qrd)``; the nominal ``Mbar`` has the closed form of
+    :func:`mobman.model.reduced_mass_matrix` (``M11bar = diag(m012, J33)``,
+    ``S^T M12 = [[0, 0], [I12, 0]]``, ``M12^T (S nu_d_dot + S_dot nu_d) = [I12 nu_d_dot_w, 0]``).
+    """
+    kin = kinematic(x, rp, par)
+    ar = arm(x, ra, par)
+    nudd_v, nudd_w = kin[5], kin[6]
+    m012, J33, I12, I2 = par[P_M012], par[P_J33], par[P_I12], par[P_I2]
+    tau_v0_0 = m012 * nudd_v  # Eq. (43)
+    tau_v0_1 = J33 * nudd_w + I12 * ar[4]
+    tau_r0_0 = I12 * ar[4] + I12 * nudd_w  # Eq. (44)
+    tau_r0_1 = I2 * ar[5]
+    phi = x[2]
+    d = par[P_D]
+    s, c = math.sin(phi), math.cos(phi)
+    v, w = x[5], x[6]
+    qd0 = c * v - d * s * w  # q_dot = [S nu; q_r_dot]
+    qd1 = s * v + d * c * w
+    qdot_norm = math.sqrt(qd0 * qd0 + qd1 * qd1 + w * w + x[7] * x[7] + x[8] * x[8])
+    nud_norm = math.sqrt(kin[3] * kin[3] + kin[4] * kin[4])
+    z0 = v - kin[3]  # Eq. (16)
+    z1 = w - kin[4]
+    return kin, ar, z0, z1, tau_v0_0, tau_v0_1, tau_r0_0, tau_r0_1, qdot_norm, nud_norm, ar[6]
+
+
+@njit
+def robust_output(x, par, terms, th1, th2, tau, sig):
+    """Eqs. (41), (42), (45), (46) given the bounds ``th1 = Theta1 (4)``, ``th2 = Theta2``
+    (arrays or tuples); writes ``tau (4)`` and the 13 signals."""
+    kin, ar, z0, z1, tv00, tv01, tr00, tr01, qn, nudn, keq = terms
+    eps = par[P_BL]
+    s1 = th1[0] * (qn * nudn) + th1[1] * (qn * keq) + th1[2] * qn + th1[3]  # Theta1^T Psi1, Eq. (36)
+    s2 = th2[0] * (qn * keq) + th2[1] * (qn * nudn) + th2[2] * qn + th2[3]  # Theta2^T Psi2, Eq. (39)
+    phi1_0 = -s1 * sign_or_sat(z0, eps)  # Eq. (45)
+    phi1_1 = -s1 * sign_or_sat(z1, eps)
+    r0, r1 = ar[2], ar[3]
+    phi2_0 = -s2 * sign_or_sat(r0, eps)  # Eq. (46)
+    phi2_1 = -s2 * sign_or_sat(r1, eps)
+    a = P_KAPPA1
+    tbv0 = tv00 - (par[a] * z0 + par[a + 1] * z1) + phi1_0  # Eq. (41)
+    tbv1 = tv01 - (par[a + 2] * z0 + par[a + 3] * z1) + phi1_1
+    b = P_KAPPA2
+    tau[2] = tr00 + (par[b] * r0 + par[b + 1] * r1) - phi2_0  # Eq. (42)
+    tau[3] = tr01 + (par[b + 2] * r0 + par[b + 3] * r1) - phi2_1
+    tau[0], tau[1] = wheel_torques(tbv0, tbv1, par)
+    write_paper_signals(sig, kin, ar, z0, z1, tbv0, tbv1)
+
+
+@njit
+def wrap_angle(a):
+    """``(a + pi) % (2 pi) - pi`` (numba's float ``%`` has Python's and NumPy's
+    floor-modulo semantics)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi

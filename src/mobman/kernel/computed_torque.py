@@ -1,0 +1,45 @@
+"""Compiled form of the computed-torque baseline (:mod:`mobman.controllers.computed_torque`).
+
+``[tau_bar_v; tau_r] = Mbar_nom [nu_d_dot; q_rd_ddot + k e_dot] + h_nom + [-kappa1 z; kappa2 r]``
+with the closed forms of :func:`mobman.model.reduced_mass_matrix` and
+:func:`mobman.model.reduced_bias` (nominal parameters). No controller state.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from mobman.kernel.common import (
+    P_GAMMA, P_I2, P_I12, P_J33, P_KAPPA1, P_KAPPA2, P_M2GL2, P_M012, arm, kinematic, wheel_torques,
+    write_paper_signals,
+)
+
+NAME = "computed_torque"
+STATE_SIZE = 0
+
+
+@njit
+def control(t, x, rp, ra, c, par, tau, sig, cdot):
+    """``tau (4)``, ``sig (13)`` from ``x (9)``, references ``rp (7)``, ``ra (6)``."""
+    kin = kinematic(x, rp, par)
+    ar = arm(x, ra, par)
+    nudd_v, nudd_w = kin[5], kin[6]
+    v, w = x[5], x[6]
+    m012, J33, I12, I2, gamma = par[P_M012], par[P_J33], par[P_I12], par[P_I2], par[P_GAMMA]
+    tr0 = m012 * nudd_v + -gamma * w * w  # Mbar acc + h, h = [-gamma w^2, gamma w v, 0, F2]
+    tr1 = J33 * nudd_w + I12 * ar[4] + gamma * w * v
+    tr2 = I12 * nudd_w + I12 * ar[4]
+    tr3 = I2 * ar[5] + par[P_M2GL2] * math.sin(x[4])
+    z0 = v - kin[3]
+    z1 = w - kin[4]
+    a = P_KAPPA1
+    tbv0 = tr0 - (par[a] * z0 + par[a + 1] * z1)
+    tbv1 = tr1 - (par[a + 2] * z0 + par[a + 3] * z1)
+    r0, r1 = ar[2], ar[3]
+    b = P_KAPPA2
+    tau[2] = tr2 + (par[b] * r0 + par[b + 1] * r1)
+    tau[3] = tr3 + (par[b + 2] * r0 + par[b + 3] * r1)
+    tau[0], tau[1] = wheel_torques(tbv0, tbv1, par)
+    write_paper_signals(sig, kin, ar, z0, z1, tbv0, tbv1)

@@ -1,0 +1,106 @@
+"""Compiled form of the paper plant (:func:`mobman.plants.paper.paper_plant`,
+:func:`mobman.model.reduced_dynamics`).
+
+The reduced mass matrix depends on the parameters only (time), with the block
+structure of :func:`mobman.model.reduced_mass_matrix`::
+
+    Mbar = [[m012, 0, 0, 0], [0, J33, I12, 0], [0, I12, I12, 0], [0, 0, 0, I2]]
+
+so its eigenvalues (for the condition check of :class:`~mobman.plants.base.ReducedODEPlant`)
+and its inverse are closed forms, computed once per stage time by :func:`coeffs`
+(tabulated once per batch when the parameters are shared by all samples).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+NAME = "paper"
+NCOEF = 13
+NAUX = 0
+
+# PARAMETER_FIELDS order: m0 m1 m2 l1 l2 r R d Iw I0 I1 I2 g
+_M0, _M1, _M2, _L1, _L2, _R_WHEEL, _R_TRACK, _D, _IW, _I0, _I1, _I2, _G = range(13)
+
+
+@njit
+def sym2_eig(a, b, c):
+    """Eigenvalues ``(lo, hi)`` of ``[[a, b], [b, c]]``; ``lo = det / hi`` keeps the small
+    one accurate."""
+    hi = 0.5 * (a + c) + math.hypot(0.5 * (a - c), b)
+    lo = (a * c - b * b) / hi
+    return lo, hi
+
+
+@njit
+def coeffs(p, aux, maxc, out):
+    """Stage coefficients from the actual parameters ``p (13,)`` (``PARAMETER_FIELDS`` order):
+    ``[singular, eig_lo, eig_hi, 1/m012, Minv_11, Minv_12, Minv_22, 1/I2, gamma,
+    m2 g l2, 1/r, R/r, d]``."""
+    m0, m1, m2 = p[_M0], p[_M1], p[_M2]
+    r, R, d, Iw = p[_R_WHEEL], p[_R_TRACK], p[_D], p[_IW]
+    I0, I1, I2 = p[_I0], p[_I1], p[_I2]
+    b = 2.0 * Iw / r**2
+    m012 = m0 + m1 + m2
+    m12 = m1 + m2
+    I12 = I1 + I2
+    mat33 = I0 + I12 + m12 * d**2 + 2.0 * Iw * R**2 / r**2
+    J33 = d**2 * (b + m012 + 2.0 * m12) + mat33
+    lo2, hi2 = sym2_eig(J33, I12, I12)
+    lo = min(m012, lo2, I2)
+    hi = max(m012, hi2, I2)
+    ok = math.isfinite(lo) and lo > 0.0 and hi <= maxc * lo
+    out[0] = 0.0 if ok else 1.0
+    out[1] = lo
+    out[2] = hi
+    det = J33 * I12 - I12 * I12
+    out[3] = 1.0 / m012
+    out[4] = I12 / det
+    out[5] = -I12 / det
+    out[6] = J33 / det
+    out[7] = 1.0 / I2
+    out[8] = d * (0.5 * b + m0 + 2.0 * (m1 + m2))  # gamma of model.reduced_bias
+    out[9] = m2 * p[_G] * p[_L2]
+    out[10] = 1.0 / r
+    out[11] = 1.0 / r * R
+    out[12] = d
+
+
+@njit
+def derivative(cf, x, u, td, xdot, info, work):
+    """``xdot (9)`` of the canonical state ``x (9)`` under ``u (4)`` and disturbance
+    ``td (5)``; returns 0, or 1 (singular mass matrix, ``info[:2] = eig lo, hi``) or 2
+    (non-finite generalised force, ``info = [1, u]``)."""
+    if cf[0] != 0.0:
+        info[0] = cf[1]
+        info[1] = cf[2]
+        return 1
+    phi = x[2]
+    s, c = math.sin(phi), math.cos(phi)
+    v, w = x[5], x[6]
+    gamma = cf[8]
+    d = cf[12]
+    # generalised inputs [S^T B tau_v - S^T tau_d1; tau_r - tau_d2] minus the bias h
+    f0 = cf[10] * (u[0] + u[1]) - (c * td[0] + s * td[1]) - (-gamma * w * w)
+    f1 = cf[11] * (u[0] - u[1]) - (d * (c * td[1] - s * td[0]) + td[2]) - gamma * w * v
+    f2 = u[2] - td[3]
+    f3 = u[3] - td[4] - cf[9] * math.sin(x[4])
+    if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2) and math.isfinite(f3)):
+        info[0] = 1.0
+        info[1] = u[0]
+        info[2] = u[1]
+        info[3] = u[2]
+        info[4] = u[3]
+        return 2
+    xdot[0] = c * v - d * s * w  # Eq. (12)
+    xdot[1] = s * v + d * c * w
+    xdot[2] = w
+    xdot[3] = x[7]
+    xdot[4] = x[8]
+    xdot[5] = f0 * cf[3]
+    xdot[6] = cf[4] * f1 + cf[5] * f2
+    xdot[7] = cf[5] * f1 + cf[6] * f2
+    xdot[8] = f3 * cf[7]
+    return 0
