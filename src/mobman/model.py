@@ -226,9 +226,12 @@ def reduced_mass_matrix(q: FloatArray, p: RobotParams) -> FloatArray:
     return out
 
 
-def reduced_mass_matrix_of(p: RobotParams, nbatch: int = 1) -> FloatArray:
+def reduced_mass_matrix_of(p: RobotParams, nbatch: int | None = None) -> FloatArray:
     """:func:`reduced_mass_matrix` from the parameters alone (it does not depend on ``q``),
-    ``(nbatch, 4, 4)``; ``nbatch = 1`` when the parameters are shared."""
+    ``(b, 4, 4)``; ``b`` = 1 when the parameters are shared, else their batch size."""
+    if nbatch is None:
+        nbatch = max([np.shape(getattr(p, f))[0] for f in ("m0", "m1", "m2", "d", "Iw", "r", "R", "I0", "I1", "I2")
+                      if np.ndim(getattr(p, f))] or [1])
     return reduced_mass_matrix(np.empty((nbatch, 0)), p)
 
 
@@ -236,8 +239,25 @@ def reduced_forcing(
     q: FloatArray, nu: FloatArray, qr_dot: FloatArray, u: FloatArray,
     tau_d1: FloatArray, tau_d2: FloatArray, p: RobotParams,
 ) -> FloatArray:
-    """Right-hand side ``f`` of ``Mbar [nu_dot; qr_ddot] = f`` (Eqs. 8, 10), ``(nbatch, 4)``."""
-    return generalized_inputs(q, u, tau_d1, tau_d2, p) - reduced_bias(q, nu, qr_dot, p)
+    """Right-hand side ``f`` of ``Mbar [nu_dot; qr_ddot] = f`` (Eqs. 8, 10), ``(nbatch, 4)``:
+    :func:`generalized_inputs` minus :func:`reduced_bias`, written out column by column
+    (the plant's hot loop; a test checks it against the two definitions)."""
+    n = q.shape[0]
+    phi = q[:, 2]
+    s, c = np.sin(phi), np.cos(phi)
+    inv_r = 1.0 / (p.r)
+    b = 2.0 * (p.Iw) / (p.r) ** 2
+    gamma = p.d * (0.5 * b + p.m0 + 2.0 * (p.m1 + p.m2))
+    v, w = nu[:, 0], nu[:, 1]
+    td1 = np.asarray(tau_d1)
+    td2 = np.asarray(tau_d2)
+    d1x, d1y, d1p = td1[..., 0], td1[..., 1], td1[..., 2]
+    f = np.empty((n, 4))
+    f[:, 0] = (inv_r * (u[:, 0] + u[:, 1]) - (c * d1x + s * d1y)) - (-gamma * w * w)  # S^T (B tau_v - tau_d1) - C11bar nu
+    f[:, 1] = (inv_r * p.R * (u[:, 0] - u[:, 1]) - (p.d * (c * d1y - s * d1x) + d1p)) - gamma * w * v
+    f[:, 2] = u[:, 2] - td2[..., 0]  # tau_r - tau_d2
+    f[:, 3] = (u[:, 3] - td2[..., 1]) - p.m2 * p.g * p.l2 * np.sin(q[:, 4])  # - F2
+    return f
 
 
 def reduced_bias(q: FloatArray, nu: FloatArray, qr_dot: FloatArray, p: RobotParams) -> FloatArray:

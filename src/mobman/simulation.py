@@ -472,10 +472,12 @@ def _run_numpy(plant, controller, reference, x0, t, nsteps, period, mode, every,
     slot = np.full(nsteps + 1, -1, dtype=np.intp)
     slot[rec_idx] = np.arange(rec_idx.size)
     nrec = rec_idx.size
-    xs = np.full((nb, nrec, 9), np.nan)
-    taus = np.full((nb, nrec, 4), np.nan)
-    sig = {sp.name: np.full((nb, nrec, sp.size), np.nan) for sp in specs}
-    cst = np.full((nb, nrec, ns), np.nan)
+    # np.empty: only a failed sample's tail is written with NaN, at the end
+    xs = np.empty((nb, nrec, 9))
+    taus = np.empty((nb, nrec, 4))
+    sig = {sp.name: np.empty((nb, nrec, sp.size)) for sp in specs}
+    cst = np.empty((nb, nrec, ns))
+    filled = np.zeros(nb, dtype=np.intp)  # recorded rows per sample
     table = reference.table(t)
     acc = MetricsAccumulator(nb, t, window_s, ns)
 
@@ -494,12 +496,13 @@ def _run_numpy(plant, controller, reference, x0, t, nsteps, period, mode, every,
         j = slot[k]
         if j < 0:
             return
-        a = active
+        a = slice(None) if active.all() else active
         xs[a, j] = x[a]
         taus[a, j] = out.tau[a]
         for sp in specs:
             sig[sp.name][a, j] = out.signals[sp.name][a]
         cst[a, j] = c_now[a]
+        filled[a] = j + 1
 
     def absorb(report: StepReport, X_now: FloatArray) -> None:
         newly = active & (report.code != Failure.OK)
@@ -539,6 +542,9 @@ def _run_numpy(plant, controller, reference, x0, t, nsteps, period, mode, every,
             ref_k = table.sample(nsteps)
             out = controller(t[-1], x, ref_k, c)
             record(nsteps, x, out, c, ref_k)
+    for i in np.flatnonzero(filled < nrec):  # NaN from the first instant a sample did not reach
+        for arr in (xs, taus, cst, *sig.values()):
+            arr[i, filled[i]:] = np.nan
     return {
         "x": xs, "tau": taus, "signals": sig, "controller_state": cst, "rec_index": rec_idx,
         "code": report_all.code, "fail_time": report_all.time, "fail_info": report_all.info,
@@ -593,7 +599,7 @@ class MetricsAccumulator:
         self.c_final = np.full((nb, ns), np.nan)
 
     def update(self, k: int, x: FloatArray, ref_k, tau: FloatArray, c: FloatArray, active) -> None:
-        a = active
+        a = slice(None) if active.all() else active
         rp, ra = ref_k
         q_vd = np.broadcast_to(rp.q_vd, x[:, :3].shape)
         q_rd = np.broadcast_to(ra.q_rd, x[:, 3:5].shape)

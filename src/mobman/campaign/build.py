@@ -107,8 +107,8 @@ def base_value(spec: CampaignSpec, name: str, about: str = "base") -> float:
             return float(getattr(arm, parts[2])[JOINTS.index(parts[3])])
         v = _reference_base(spec)[parts[1]]
         if v is None:
-            raise MobmanInputError(f"{spec.source}: {name}: relative to what? the base has no {parts[1]}; "
-                                   f"set reference.{parts[1]} or sample it with relative = 'absolute'")
+            raise MobmanInputError(f"{spec.source}: distributions.{name}.relative: the base has no {parts[1]} to be "
+                                   f"relative to; set [reference] {parts[1]} or use relative = 'absolute'")
         return float(v)
     raise MobmanInputError(f"{spec.source}: {name}: unknown target")  # pragma: no cover
 
@@ -207,7 +207,9 @@ def build_reference(spec: CampaignSpec, vals: dict):
                     raise MobmanInputError(f"{spec.source}: reference.period_s: required by the figure_eight family")
                 rate = 2.0 * math.pi / np.asarray(period, dtype=float)
                 changes["v"], changes["omega"] = Signal(speed), Signal(0.0, J0_ZERO * rate, rate)
-        platform = dataclasses.replace(platform, **{k: (float(v) if np.ndim(v) == 0 else v) for k, v in changes.items()})
+        scalar = lambda v: float(v) if isinstance(v, (int, float, np.floating)) or (  # noqa: E731
+            isinstance(v, np.ndarray) and v.ndim == 0) else v
+        platform = dataclasses.replace(platform, **{k: scalar(v) for k, v in changes.items()})
     arm = base.arm
     arm_changes = {}
     for f in ("amplitude", "rate", "phase", "offset"):

@@ -477,6 +477,8 @@ class CampaignSpec:
         """Range of the sampled value of target ``name`` (after ``relative``)."""
         dist = self.model.distributions[name]
         lo, hi = dist.support()
+        if dist.relative == "absolute":
+            return lo, hi
         ref = self.reference_value(name, dist.about)
         if dist.relative == "factor":
             a, b = lo * ref, hi * ref
@@ -530,7 +532,9 @@ def _check_gain_value(name: str, value: Any) -> None:
 
 
 def _format_error(source: str, exc: ValidationError) -> str:
-    err = exc.errors()[0]
+    errors = exc.errors()
+    # an unknown key (a typo) explains the other errors of its table: report it first
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = [str(p) for p in err["loc"]]
     # drop the discriminator tag pydantic inserts for a tagged union (e.g. '...uniform.low')
     if len(loc) >= 3 and loc[0] == "distributions" and loc[2] in ("uniform", "normal", "truncnormal", "loguniform"):

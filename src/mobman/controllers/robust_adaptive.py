@@ -52,20 +52,20 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     n = x.shape[0]
     kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d), gains.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
-    phi, omega = q[:, 2], nu[:, 1]
-    Sm = model.S(phi, nominal)
-    m12 = model.M12(nominal, n)
-    STM12 = np.einsum("nji,njk->nik", Sm, m12)  # S^T M12 (n,2,2)
-    tau_v0 = np.einsum("nij,nj->ni", model.M11bar(phi, nominal), kin.nu_d_dot) + np.einsum(
-        "nij,nj->ni", STM12, arm.a_r
-    )  # Eq. (43)
-    qv_dd_d = np.einsum("nij,nj->ni", Sm, kin.nu_d_dot) + np.einsum(
-        "nij,nj->ni", model.S_dot(phi, omega, nominal), kin.nu_d
-    )
-    tau_r0 = np.einsum("nij,nj->ni", model.M22(nominal, n), arm.a_r) + np.einsum(
-        "nji,nj->ni", m12, qv_dd_d
-    )  # Eq. (44)
-    qdot_norm = np.linalg.norm(model.q_dot(q, nu, qr_dot, nominal), axis=1)
+    # Section 6's matrices in closed form (tests/test_controllers.py checks them against the
+    # products): M11bar = S^T M11 S = diag(m012, J33), S^T M12 = [[0, 0], [I12, 0]],
+    # M22 = diag(I12, I2), and the phi row of S nu_d_dot + S_dot nu_d is nu_d_dot[1].
+    M = model.reduced_mass_matrix_of(nominal)
+    I12, I2 = M[:, 2, 2], M[:, 3, 3]
+    nd_dot, a_r = kin.nu_d_dot, arm.a_r
+    tau_v0 = np.stack([M[:, 0, 0] * nd_dot[:, 0], M[:, 1, 1] * nd_dot[:, 1] + I12 * a_r[:, 0]], axis=-1)  # Eq. (43)
+    tau_r0 = np.stack([I12 * a_r[:, 0] + I12 * nd_dot[:, 1], I2 * a_r[:, 1]], axis=-1)  # Eq. (44)
+    v, omega = nu[:, 0], nu[:, 1]
+    s, c = np.sin(q[:, 2]), np.cos(q[:, 2])
+    d = nominal.d
+    x_dot, y_dot = c * v - d * s * omega, s * v + d * c * omega  # Eq. (12)
+    qdot_norm = np.sqrt(x_dot * x_dot + y_dot * y_dot + omega * omega
+                        + qr_dot[:, 0] * qr_dot[:, 0] + qr_dot[:, 1] * qr_dot[:, 1])  # |q_dot|
     nud_norm = np.linalg.norm(kin.nu_d, axis=1)
     ke_qrd = np.linalg.norm(matvec(gains.k, arm.e) + ref_a.q_rd_dot, axis=1)
     one = np.ones(n)

@@ -112,9 +112,18 @@ def _register_builtin() -> None:
 _register_builtin()
 
 
+def _importable(module: str) -> bool:
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ImportError:
+        return False
+
+
 def _find(plant, controller):
-    ctrl = next((c for m, c in _CONTROLLERS.values() if m(controller)), None)
-    pl = next((p for m, p in _PLANTS.values() if m(plant)), None)
+    ctrl = next((c for m, c in _CONTROLLERS.values() if m(controller) and _importable(c.module)), None)
+    pl = next((p for m, p in _PLANTS.values() if m(plant) and _importable(p.module)), None)
     return ctrl, pl
 
 
@@ -201,16 +210,41 @@ def _reference_arrays(reference, module, nb: int, nsteps: int, period: float):
     if ref["apar"].shape[0] == 1:
         ra_tab = np.empty((nsteps + 1, 6))
     if rp_tab.shape[0] or ra_tab.shape[0]:
-        module.tabulate_references(nsteps, period, ref["rpar"], ref["rpos"], ref["apar"], rp_tab, ra_tab)
+        from mobman.kernel._time import tabulate_references
+
+        tabulate_references(nsteps, period, ref["rpar"], ref["rpos"], ref["apar"], rp_tab, ra_tab)
     out = dict(rp_tab=rp_tab, ra_tab=ra_tab, **ref)
     return _REF_CACHE.put(reference, key, out)
+
+
+_POOLS: dict[int, Any] = {}
+
+
+def _launch(kernel, nb: int, args: tuple, threads: int) -> None:
+    """``kernel(i0, i1, args)`` over ``0 .. nb`` on ``threads`` threads (the kernel releases
+    the GIL); small batches and ``threads == 1`` run on the calling thread."""
+    threads = max(1, min(threads, nb))
+    if threads == 1:
+        kernel(0, nb, args)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = _POOLS.get(threads)
+    if pool is None:
+        pool = _POOLS[threads] = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="mobman-kernel")
+    nchunk = min(nb, 8 * threads)
+    edges = np.linspace(0, nb, nchunk + 1).astype(np.int64)
+    futures = [pool.submit(kernel, int(a), int(b), args) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    for f in futures:
+        f.result()
 
 
 def run(plant, controller, reference, x0, *, nsteps: int, control_period: float, record="full",
         metrics_window_s: float = 5.0, threads: int | None = None) -> dict[str, Any]:
     """Run the closed loop compiled. ``x0 (nbatch, 9)``; ``nsteps`` control steps of
     ``control_period`` (s); ``record``: ``"full"`` (= 1), an int N (every N control steps
-    and the last) or ``"metrics"`` (= 0); ``threads``: numba threads (default: numba's setting).
+    and the last) or ``"metrics"`` (= 0); ``threads``: threads over the batch (default
+    ``numba.get_num_threads()``, i.e. ``NUMBA_NUM_THREADS`` / ``numba.set_num_threads``).
 
     Returns ``x (nb, nrec, 9)``, ``tau (nb, nrec, 4)``, ``signals {name: (nb, nrec, k)}``,
     ``controller_state (nb, nrec, ns)``, ``rec_index (nrec,)``, ``code (nb,) int8``
@@ -262,11 +296,7 @@ def run(plant, controller, reference, x0, *, nsteps: int, control_period: float,
     last = np.empty((nb, 9))
     MET = np.empty((nb, len(_pack.METRIC_NAMES) + ns))
     checks = P["checks"]
-    old_threads = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(int(threads))
-    try:
-        module.kernel(
+    args = (
             nsteps, P["nsub"], float(control_period), P["h"], float(checks.max_condition),
             float(checks.max_speed), float(checks.max_position), nsig,
             x0, c0, cpar,
@@ -275,10 +305,8 @@ def run(plant, controller, reference, x0, *, nsteps: int, control_period: float,
             P["coef_tab"], P["dist_tab"], R["rp_tab"], R["ra_tab"],
             rec_map, rec_index, kw, k0,
             X, TAU, SIG, CS, code, ftime, finfo, last, MET,
-        )
-    finally:
-        if threads is not None:
-            numba.set_num_threads(old_threads)
+    )
+    _launch(module.kernel, nb, args, int(threads) if threads is not None else numba.get_num_threads())
     signals = {}
     col = 0
     for name, width in ctrl_form.signals:

@@ -19,7 +19,7 @@ sources. The loop is that of :func:`mobman.simulation.simulate` (``mode="zoh"``)
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from mobman.kernel._time import arm_reference, disturbance, platform_reference, row, schedule
 from mobman.kernel.common import wrap_angle as _wrap
@@ -66,43 +66,28 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
                     disturbance(ts, 0, dist, dist_tab[k, 3 * j + a])
 
 
-@njit(cache=True)
-def tabulate_references(nsteps, period, rpar, rpos, apar, rp_tab, ra_tab):
-    """Shared reference tables ``rp_tab (nt, 7)``, ``ra_tab (nt, 6)`` (if non-empty)."""
-    for k in range(nsteps + 1):
-        tk = k * period
-        if rp_tab.shape[0] > 0:
-            platform_reference(tk, k, 0, rpar, rpos, rp_tab[k])
-        if ra_tab.shape[0] > 0:
-            arm_reference(tk, 0, apar, ra_tab[k])
+@njit(nogil=True, cache=True)
+def kernel(i0, i1, args):
+    """Samples ``i0 .. i1 - 1`` (``args``: the tuple built by :func:`mobman.kernel.run`).
 
-
-@njit(parallel=True, cache=True)
-def kernel(nsteps, nsub, period, h, maxc, max_speed, max_pos, nsig,
-           x0, c0, cpar,
-           sbase, smean, samp, somega, sphase, svary, sfloor, paux, dist,
-           rpar, rpos, apar,
-           coef_tab, dist_tab, rp_tab, ra_tab,
-           rec_map, rec_index, kw, k0,
-           X, TAU, SIG, CS, code, ftime, finfo, last, MET):
-    """All samples, ``prange`` over the batch (the loop body is :func:`_sample`, kept out
-    of the parallel function so that numba's parfor passes stay cheap)."""
-    for i in prange(x0.shape[0]):
-        _sample(np.int64(i), nsteps, nsub, period, h, maxc, max_speed, max_pos, nsig,
-                x0, c0, cpar, sbase, smean, samp, somega, sphase, svary, sfloor, paux, dist,
-                rpar, rpos, apar, coef_tab, dist_tab, rp_tab, ra_tab, rec_map, rec_index, kw, k0,
-                X, TAU, SIG, CS, code, ftime, finfo, last, MET)
+    The GIL is released, and :func:`mobman.kernel.run` runs disjoint sample ranges on
+    ``threads`` threads. (A ``parallel=True`` / ``prange`` wrapper computes the same, but
+    numba's parfor lowering of this 40-argument signature adds about 3 s to the first
+    compilation, which would put the first call over its 10 s budget.)"""
+    for i in range(i0, i1):
+        _sample(i, args)
 
 
 @njit(cache=True)
-def _sample(i, nsteps, nsub, period, h, maxc, max_speed, max_pos, nsig,
-            x0, c0, cpar,
-            sbase, smean, samp, somega, sphase, svary, sfloor, paux, dist,
-            rpar, rpos, apar,
-            coef_tab, dist_tab, rp_tab, ra_tab,
-            rec_map, rec_index, kw, k0,
-            X, TAU, SIG, CS, code, ftime, finfo, last, MET):
+def _sample(i, args):
     """One sample of the closed loop (see the module docstring)."""
+    (nsteps, nsub, period, h, maxc, max_speed, max_pos, nsig,
+     x0, c0, cpar,
+     sbase, smean, samp, somega, sphase, svary, sfloor, paux, dist,
+     rpar, rpos, apar,
+     coef_tab, dist_tab, rp_tab, ra_tab,
+     rec_map, rec_index, kw, k0,
+     X, TAU, SIG, CS, code, ftime, finfo, last, MET) = args
     ns = c0.shape[1]
     nrec = rec_index.shape[0]
     hh = 0.5 * h

@@ -117,3 +117,16 @@ def arm_reference(t, i, apar, out):
         out[j] = p[3, j] + a * s
         out[2 + j] = a * w * c
         out[4 + j] = -a * w * w * s
+
+
+@njit(cache=True)
+def tabulate_references(nsteps, period, rpar, rpos, apar, rp_tab, ra_tab):
+    """Shared reference tables ``rp_tab (nt, 7)``, ``ra_tab (nt, 6)`` (each if non-empty)
+    at ``t_k = k * period``. Cached in this file together with everything it calls, so
+    numba's per-file cache check covers it."""
+    for k in range(nsteps + 1):
+        tk = k * period
+        if rp_tab.shape[0] > 0:
+            platform_reference(tk, k, 0, rpar, rpos, rp_tab[k])
+        if ra_tab.shape[0] > 0:
+            arm_reference(tk, 0, apar, ra_tab[k])

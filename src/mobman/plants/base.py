@@ -256,10 +256,13 @@ class ReducedODEPlant:
             Minv = None
         else:
             f = self.forcing(q, nu, qr_dot, u, tau_d1, tau_d2, p)
-        singular = np.broadcast_to(bad, (n,))
-        nonfinite = ~np.all(np.isfinite(f), axis=1) & ~singular
-        failed = singular | nonfinite
-        any_failed = bool(np.any(failed))
+        if not bad.any() and np.isfinite(np.add.reduce(f, axis=None)):  # the common case
+            any_failed = False
+        else:
+            singular = np.broadcast_to(bad, (n,))
+            nonfinite = ~np.all(np.isfinite(f), axis=1) & ~singular
+            failed = singular | nonfinite
+            any_failed = bool(np.any(failed))
         if any_failed:
             f = np.where(failed[:, None], 0.0, f)
             if report is not None:
@@ -269,7 +272,7 @@ class ReducedODEPlant:
                 report.flag(nonfinite, Failure.NON_FINITE, t,
                             info=np.concatenate([np.ones((n, 1)), u], axis=1))
         if Minv is None:
-            if np.any(singular):
+            if any_failed and np.any(singular):
                 Mbar = np.where(singular[:, None, None], np.eye(4), Mbar)
             acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
         else:  # element-wise (no BLAS): a sample's numbers do not depend on the batch
