@@ -1,0 +1,52 @@
+"""Gymnasium environments (extra ``mobman[gym]``).
+
+Importing this package registers:
+
+=============================  =================================================================
+``mobman/PaperTracking-v0``    the paper's tracking task (:class:`~mobman.envs.tracking.PaperTrackingEnv`)
+=============================  =================================================================
+
+::
+
+    import gymnasium as gym
+    import mobman.envs  # registers the ids
+
+    env = gym.make("mobman/PaperTracking-v0", randomize={
+        "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"}})
+    obs, info = env.reset(seed=1)
+
+A mobman controller is a ready-made baseline policy: :func:`controller_policy`.
+The version suffix changes whenever an episode's numbers would change (dynamics,
+observation, reward, termination).
+"""
+
+from __future__ import annotations
+
+from mobman.errors import MissingExtraError
+
+try:
+    import gymnasium
+except ImportError:
+    raise MissingExtraError("gymnasium", "gym", "mobman.envs (Gymnasium environments)") from None
+
+from mobman.envs.tracking import (
+    ACTION_LABELS, DEFAULT_TORQUE_LIMIT, OBS_LABELS, OBS_UNITS, ControllerPolicy, PaperTrackingEnv, RewardWeights,
+    controller_policy, observation_parts,
+)
+
+ENV_IDS = ("mobman/PaperTracking-v0",)
+
+
+def register_envs() -> None:
+    """Register mobman's environments with Gymnasium (idempotent; also the target of a
+    ``gymnasium.envs`` entry point)."""
+    if "mobman/PaperTracking-v0" not in gymnasium.registry:
+        gymnasium.register(id="mobman/PaperTracking-v0", entry_point="mobman.envs.tracking:PaperTrackingEnv")
+
+
+register_envs()
+
+__all__ = [
+    "ACTION_LABELS", "DEFAULT_TORQUE_LIMIT", "ENV_IDS", "OBS_LABELS", "OBS_UNITS", "ControllerPolicy",
+    "PaperTrackingEnv", "RewardWeights", "controller_policy", "observation_parts", "register_envs",
+]

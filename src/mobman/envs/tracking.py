@@ -1,0 +1,345 @@
+"""The paper's tracking task as a Gymnasium environment (``mobman/PaperTracking-v0``).
+
+One episode is one run of the closed loop of :func:`mobman.simulate` with the agent in
+the controller's place, stepped exactly as the simulator steps it (zero-order hold)::
+
+    t_k   = k * control_period                        (0.01 s, the paper's)
+    obs_k = [x_k, reference(t_k), errors_k]           x_k = plant.measure(X_k)
+    X_k+1 = plant.advance(t_k, X_k, clip(action_k), control_period)
+
+so a policy that returns what a mobman controller returns reproduces the simulator's
+trajectory (:func:`controller_policy`; tested bit for bit against ``simulate(...,
+backend="numpy")``).
+
+Action ``(4,)`` float64: ``[tau_right, tau_left, tau_1, tau_2]`` (N m), bounded by
+``torque_limit`` (default ``[200, 200, 500, 500]`` N m: about twice the robust adaptive
+controller's peaks on the paper scenario); actions outside are clipped
+(``info["clipped"]``).
+
+Observation ``(27,)`` float64 (:data:`OBS_LABELS`, :data:`OBS_UNITS`):
+
+====  ======================================================================  ============
+0-8   state ``x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot``    m, rad, m/s, rad/s
+9-11  reference of C ``x_r, y_r, phi_r``                                       m, m, rad
+12-15 ``v_r, omega_r, v_r_dot, omega_r_dot``                                  m/s, rad/s, /s
+16-21 arm reference ``theta1_d, theta2_d`` and its first and second derivatives rad, rad/s, rad/s^2
+22-24 Eq. (13) errors in the platform frame ``e1, e2, e3``                     m, m, rad
+25-26 link errors ``theta1_d - theta1, theta2_d - theta2``                    rad
+====  ======================================================================  ============
+
+Reward per step (dimensionless, weights :class:`RewardWeights`)::
+
+    r = -(w_xy |C_r - C|^2 / 1 m^2 + w_heading e3^2 + w_arm |e_link|^2
+          + w_effort sum((tau / torque_limit)^2))
+
+and ``-failure_penalty`` on the step that fails. ``terminated``: the plant reports a
+failure (singular mass matrix, non-finite state, divergence) or ``|C_r - C|`` exceeds
+``max_xy_error_m``. ``truncated``: ``t`` reaches ``time_limit_s`` (default: the
+scenario's 20 s horizon).
+
+Randomisation (:mod:`mobman.envs.randomization`): ``randomize`` is a dict in the
+campaign spec's ``[distributions]`` syntax or a :class:`mobman.campaign.spec.CampaignSpec`;
+each :meth:`reset` draws one sample from the environment's seeded generator, and
+``info["sample_values"]`` records it (``info["sample_seed"]`` replays a campaign sample).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman.errors import MissingExtraError, MobmanInputError
+
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ImportError:  # pragma: no cover - exercised by the install-hint test
+    raise MissingExtraError("gymnasium", "gym", "mobman.envs") from None
+
+from mobman.envs import randomization as rnd
+
+FloatArray = npt.NDArray[np.float64]
+
+OBS_LABELS = (
+    "x", "y", "phi", "theta1", "theta2", "v", "omega", "theta1_dot", "theta2_dot",
+    "x_r", "y_r", "phi_r", "v_r", "omega_r", "v_r_dot", "omega_r_dot",
+    "theta1_d", "theta2_d", "theta1_d_dot", "theta2_d_dot", "theta1_d_ddot", "theta2_d_ddot",
+    "e1", "e2", "e3", "e_link1", "e_link2",
+)
+OBS_UNITS = (
+    "m", "m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s",
+    "m", "m", "rad", "m/s", "rad/s", "m/s^2", "rad/s^2",
+    "rad", "rad", "rad/s", "rad/s", "rad/s^2", "rad/s^2",
+    "m", "m", "rad", "rad", "rad",
+)
+ACTION_LABELS = ("tau_right", "tau_left", "tau_1", "tau_2")
+DEFAULT_TORQUE_LIMIT = (200.0, 200.0, 500.0, 500.0)  # N m
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the per-step reward (see the module docstring); all >= 0."""
+
+    xy: float = 1.0  # per m^2 of |C_r - C|^2
+    heading: float = 0.1  # per rad^2
+    arm: float = 1.0  # per rad^2 of |e_link|^2
+    effort: float = 1e-3  # per unit of sum((tau / torque_limit)^2)
+    failure_penalty: float = 100.0  # once, on the failing step
+
+    def __post_init__(self) -> None:
+        for name in ("xy", "heading", "arm", "effort", "failure_penalty"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise MobmanInputError(f"reward.{name} must be a finite number >= 0, got {v!r}")
+
+
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+class PaperTrackingEnv(gym.Env):
+    """Tracking of the paper's reference by torque commands (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or Path, optional
+        The scenario (default :func:`mobman.paper_scenario`) or a scenario TOML file.
+    variant : str, optional
+        Variant of the scenario (default: its ``default_variant``).
+    plant : str, optional
+        Plant model (default: the scenario's; ``"paper"`` for the paper's model).
+    time_limit_s : float, optional
+        Episode length in s (default: the scenario's horizon); a whole number of periods.
+    torque_limit : sequence of 4 floats
+        Bounds of the action, N m.
+    reward : RewardWeights or dict, optional
+    max_xy_error_m : float
+        Termination when C is farther than this from its reference (m).
+    randomize : dict or CampaignSpec, optional
+        Per-episode randomisation (see :mod:`mobman.envs.randomization`).
+    render_mode : {None, "rgb_array"}
+        ``"rgb_array"`` draws the animation's frame of the episode so far.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, scenario=None, *, variant: str | None = None, plant: str | None = None,
+                 time_limit_s: float | None = None, torque_limit=DEFAULT_TORQUE_LIMIT,
+                 reward: RewardWeights | Mapping[str, float] | None = None, max_xy_error_m: float = 10.0,
+                 randomize=None, render_mode: str | None = None) -> None:
+        from mobman.scenario import Scenario, load_scenario, paper_scenario
+
+        if scenario is None:
+            scenario = paper_scenario()
+        elif not isinstance(scenario, Scenario):
+            scenario = load_scenario(scenario)
+        self.scenario = scenario
+        self.variant = variant or scenario.model.default_variant
+        scenario.variant(self.variant)  # validates the name
+        if scenario.mode(self.variant) != "zoh":
+            raise MobmanInputError(f"variant {self.variant!r} runs mode='continuous'; the environment is a sampled "
+                                   "(zero-order-hold) loop, choose a 'zoh' variant")
+        self.plant_name = plant or scenario.model.plant.model
+        self.control_period = float(scenario.control_period(self.variant))
+        self.time_limit_s = float(time_limit_s or scenario.model.horizon_s)
+        ratio = self.time_limit_s / self.control_period
+        self.max_steps = int(round(ratio))
+        if self.max_steps < 1 or abs(ratio - self.max_steps) > 1e-9 * max(1.0, ratio):
+            raise MobmanInputError(f"time_limit_s must be a whole multiple of the control period "
+                                   f"{self.control_period} s, got {self.time_limit_s}")
+        limit = np.asarray(torque_limit, dtype=float)
+        if limit.shape != (4,) or not np.all(np.isfinite(limit) & (limit > 0)):
+            raise MobmanInputError(f"torque_limit must be 4 finite numbers > 0 (N m), got {torque_limit!r}")
+        self.torque_limit = limit
+        self.reward_weights = reward if isinstance(reward, RewardWeights) else RewardWeights(**(reward or {}))
+        if not (math.isfinite(max_xy_error_m) and max_xy_error_m > 0):
+            raise MobmanInputError(f"max_xy_error_m must be > 0 m, got {max_xy_error_m!r}")
+        self.max_xy_error_m = float(max_xy_error_m)
+        self._campaign = None
+        self._randomization = None
+        if randomize is not None:
+            if hasattr(randomize, "targets") and hasattr(randomize, "model") and hasattr(randomize, "scenario"):
+                self._campaign = randomize  # a mobman.campaign.spec.CampaignSpec
+            else:
+                self._randomization = rnd.Randomization.parse(randomize, scenario)
+        if render_mode not in (None, "rgb_array"):
+            raise MobmanInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.action_space = spaces.Box(-limit, limit, dtype=np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(OBS_LABELS),), dtype=np.float64)
+        self._t = np.arange(self.max_steps + 1) * self.control_period  # the simulator's grid
+        self._history: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+
+    # -- episode set-up -------------------------------------------------------------------
+    def _sample(self) -> tuple[Any, Any, FloatArray, dict]:
+        """Plant, reference, ``x0 (9,)`` and the sampled values of one episode."""
+        from mobman.plants import make_plant
+
+        sc, v = self.scenario, self.variant
+        dt = sc.variant(v).dt_s or sc.model.plant.dt_s
+        if self._campaign is not None:
+            from mobman.campaign.build import build_chunk
+            from mobman.campaign.design import sample_streams, transform
+
+            spec = self._campaign
+            seed = np.array([self.np_random.integers(0, 2**63, dtype=np.uint64)], dtype=np.uint64)
+            u = sample_streams(int(seed[0]))[0].random(len(spec.targets))[None]  # the 'random' design
+            values = transform(spec, u)
+            inputs = build_chunk(spec, values, seed)
+            info = {"sample_seed": int(seed[0]), "sample_values": dict(zip(spec.targets, values[0].tolist()))}
+            return inputs.plant, inputs.reference, inputs.x0[0], info
+        vals: dict[str, float] = {}
+        if self._randomization is not None:
+            r = self._randomization
+            u = self.np_random.random(len(r.targets))
+            vals = r.values(u, rnd.base_values(sc, v, r.targets))
+        schedule, disturbance, x0 = rnd.apply(sc, v, vals)
+        plant = make_plant(self.plant_name, schedule, disturbance, dt=dt)
+        return plant, sc.reference(), x0, {"sample_values": vals}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode: ``options={"x0": (9,)}`` overrides the initial state."""
+        super().reset(seed=seed)
+        self._plant, reference, x0, self._sample_info = self._sample()
+        if options and "x0" in options:
+            x0 = np.asarray(options["x0"], dtype=float)
+            if x0.shape != (9,) or not np.all(np.isfinite(x0)):
+                raise MobmanInputError(f"options['x0'] must be 9 finite numbers, got shape {x0.shape}")
+        unknown = sorted(set(options or {}) - {"x0"})
+        if unknown:
+            raise MobmanInputError(f"unknown reset option {unknown[0]!r}; expected 'x0'")
+        self._reference = reference
+        self._table = reference.table(self._t) if hasattr(reference, "table") else None
+        self._X = self._plant.initial_state(np.asarray(x0, dtype=float)[None])
+        self._k = 0
+        self._done = False
+        self._history = []
+        obs, info = self._observe()
+        info.update(self._sample_info)
+        return obs, info
+
+    # -- stepping ---------------------------------------------------------------------
+    def _ref(self, k: int):
+        return self._table.sample(k) if self._table is not None else self._reference(self._t[k])
+
+    def _observe(self) -> tuple[FloatArray, dict]:
+        k = self._k
+        x = self._plant.measure(self._X)  # (1, 9)
+        rp, ra = self._ref(k)
+
+        def row(a, n):
+            return np.asarray(a, dtype=float).reshape(-1, n)[0]
+
+        q_vd, nu_r, nu_r_dot = row(rp.q_vd, 3), row(rp.nu_r, 2), row(rp.nu_r_dot, 2)
+        q_rd, q_rd_dot, q_rd_ddot = row(ra.q_rd, 2), row(ra.q_rd_dot, 2), row(ra.q_rd_ddot, 2)
+        s = x[0]
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        dx, dy = q_vd[0] - s[0], q_vd[1] - s[1]
+        e = np.array([c * dx + sn * dy, -sn * dx + c * dy, q_vd[2] - s[2]])  # Eq. (13)
+        e_arm = q_rd - s[3:5]
+        obs = np.concatenate([s, q_vd, nu_r, nu_r_dot, q_rd, q_rd_dot, q_rd_ddot, e, e_arm])
+        self._history.append((s.copy(), q_vd, q_rd))
+        info = {"t": float(self._t[k]), "step": k}
+        return obs, info
+
+    def step(self, action):
+        if self._done:
+            raise MobmanInputError("step() called after the episode ended; call reset()")
+        a = np.asarray(action, dtype=float).reshape(4)
+        tau = np.clip(a, -self.torque_limit, self.torque_limit)
+        clipped = bool(np.any(tau != a))
+        k = self._k
+        active = np.ones(1, dtype=bool)
+        self._X, report = self._plant.advance(float(self._t[k]), self._X, tau[None], self.control_period, active)
+        self._k = k + 1
+        failed = int(report.code[0]) != 0
+        obs, info = self._observe()
+        w = self.reward_weights
+        exy2 = obs[22] ** 2 + obs[23] ** 2  # |C_r - C|^2 (a rotation keeps the length)
+        e3 = _wrap(obs[24])
+        reward = -(w.xy * exy2 + w.heading * e3 * e3 + w.arm * float(obs[25] ** 2 + obs[26] ** 2)
+                   + w.effort * float(np.sum((tau / self.torque_limit) ** 2)))
+        lost = not math.sqrt(exy2) <= self.max_xy_error_m
+        terminated = failed or lost
+        if failed:
+            reward -= w.failure_penalty
+            info["failure"] = int(report.code[0])
+            info["message"] = report.detail[0]
+            obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        elif lost:
+            info["message"] = f"|C_r - C| = {math.sqrt(exy2):.3g} m exceeds max_xy_error_m = {self.max_xy_error_m:g}"
+        truncated = (not terminated) and self._k >= self.max_steps
+        self._done = terminated or truncated
+        info["clipped"] = clipped
+        return obs, float(reward), bool(terminated), bool(truncated), info
+
+    # -- rendering ----------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from mobman.animation import AnimationSettings, render_frames
+        from mobman.export import Block, FlatResult
+
+        xs = np.array([h[0] for h in self._history])[None]
+        q_vd = np.array([h[1] for h in self._history])[None]
+        q_rd = np.array([h[2] for h in self._history])[None]
+        n = xs.shape[1]
+        if n < 2:  # the animation needs two instants: repeat the first
+            xs, q_vd, q_rd = (np.concatenate([a, a], axis=1) for a in (xs, q_vd, q_rd))
+            n = 2
+        t = np.arange(n) * self.control_period
+        blocks = [Block("x", "state", xs, (), (), ()), Block("q_vd", "reference", q_vd, (), (), ()),
+                  Block("q_rd", "reference", q_rd, (), (), ())]
+        flat = FlatResult(t=t, blocks=blocks, success=np.ones(1, bool), failed_at_s=np.array([np.nan]),
+                          failure=np.zeros(1, np.int8), message=[""], sample_labels=["episode"],
+                          last_state=xs[0, -1][None], metrics={},
+                          attrs={"controller": "agent", "plant": self.plant_name})
+        # the last instant only: a two-frame window ending now
+        settings = AnimationSettings(start=float(t[-2]), end=float(t[-1]), fps=1.0 / self.control_period,
+                                     width_px=480, height_px=320)
+        return list(render_frames(flat, settings=settings, title=self.spec.id if self.spec else "mobman PaperTracking"))[-1]
+
+
+class ControllerPolicy:
+    """A mobman controller as a policy: ``policy(obs, info) -> action``.
+
+    Holds the controller's state and advances it as the simulator does (forward Euler
+    at the control period, :meth:`mobman.controllers.base.Controller.step`); call
+    :meth:`reset` at the start of each episode.
+    """
+
+    def __init__(self, controller, control_period: float = 0.01) -> None:
+        self.controller = controller
+        self.control_period = control_period
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = self.controller.initial_state(1)
+
+    def __call__(self, obs: FloatArray, info: dict) -> FloatArray:
+        x, ref = observation_parts(obs)
+        out, self.state = self.controller.step(info["t"], x, ref, self.state, self.control_period)
+        return np.asarray(out.tau, dtype=float)[0]
+
+
+def observation_parts(obs: FloatArray):
+    """The measured state ``(1, 9)`` and the reference samples a mobman controller takes
+    (``(PlatformReferenceSample, ArmReferenceSample)``, arrays ``(1, k)``) from ``obs``."""
+    from mobman.references import ArmReferenceSample, PlatformReferenceSample
+
+    o = np.asarray(obs, dtype=float)
+    if o.shape != (len(OBS_LABELS),):
+        raise MobmanInputError(f"obs must have shape ({len(OBS_LABELS)},), got {o.shape}")
+    part = lambda i, j: o[None, i:j].copy()  # noqa: E731
+    return part(0, 9), (PlatformReferenceSample(part(9, 12), part(12, 14), part(14, 16)),
+                        ArmReferenceSample(part(16, 18), part(18, 20), part(20, 22)))
+
+
+def controller_policy(controller, control_period: float = 0.01) -> ControllerPolicy:
+    """See :class:`ControllerPolicy`."""
+    return ControllerPolicy(controller, control_period)
