@@ -5,6 +5,7 @@ The system of Peng, Yu & Wang (2014), ISA Transactions, doi:10.1016/j.isatra.201
 Architecture (one module per concern, dependencies point down the list):
 
 ============================  ===========================================================
+``mobman.registry``           registries of controllers and plants (names declared once)
 ``mobman.params``             physical parameters (Table 1) and time-varying schedules
 ``mobman.model``              the paper's model: S, A_v, M11, C11, ..., reduced dynamics
 ``mobman.references``         platform (unicycle) and arm references, analytic derivatives
@@ -22,12 +23,23 @@ Architecture (one module per concern, dependencies point down the list):
 
 from mobman import metrics
 from mobman.controllers import (
-    CONTROLLERS,
+    PAPER_GAINS,
+    ControlOutput,
     Controller,
     ControllerGains,
     computed_torque_controller,
     robust_adaptive_controller,
     robust_controller,
+)
+from mobman.registry import (
+    CONTROLLERS,
+    PLANTS,
+    ControllerSpec,
+    PlantSpec,
+    SignalSpec,
+    make_controller,
+    register_controller,
+    register_plant,
 )
 from mobman.disturbances import SinusoidalDisturbance, paper_disturbance, zero_disturbance
 from mobman.errors import MissingExtraError, MobmanInputError
@@ -37,11 +49,13 @@ from mobman.plants.paper import paper_plant
 from mobman.references import Reference, SinusoidArmReference, UnicycleReference, circle, figure_eight, straight_line
 from mobman.scenario import load_scenario, paper_scenario
 from mobman.simulation import SimulationResult, initial_state, simulate
+import mobman.reporting.figures  # noqa: E402,F401  (registers SimulationResult.plot)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "CONTROLLERS", "Controller", "ControllerGains", "MissingExtraError", "MobmanInputError", "ParameterSchedule",
+    "CONTROLLERS", "PLANTS", "PAPER_GAINS", "ControlOutput", "ControllerSpec", "PlantSpec", "SignalSpec",
+    "make_controller", "register_controller", "register_plant", "Controller", "ControllerGains", "MissingExtraError", "MobmanInputError", "ParameterSchedule",
     "Reference", "RobotParams", "SimulationResult", "Sinusoid", "SinusoidArmReference", "SinusoidalDisturbance",
     "TABLE1_NOMINAL", "UnicycleReference", "circle", "computed_torque_controller", "figure_eight", "initial_state",
     "load_scenario", "make_plant", "metrics", "paper_disturbance", "paper_plant", "paper_scenario",

@@ -193,8 +193,8 @@ class SimulationResult:
             raise MobmanInputError(f"sample must be an integer in [0, {self.nbatch}), got {sample!r}")
         if self.t.size == 0:
             raise MobmanInputError("plot needs recorded time series; this result was run with record='metrics'")
-        if _PLOTTER is None:
-            import mobman.reporting.figures  # noqa: F401  (registers the plotter)
+        if _PLOTTER is None:  # pragma: no cover  (``import mobman`` registers it)
+            raise MobmanInputError("no plotter registered: import mobman (mobman.reporting.figures registers it)")
         return _PLOTTER(self, path, int(sample) % self.nbatch, title)
 
     def select(self, index: int | list[int]) -> SimulationResult:

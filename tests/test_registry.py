@@ -1,0 +1,140 @@
+"""Open registries: a user's controller is one module plus one registration, run from a
+scenario file next to the paper's three (docs/own_controller.md)."""
+
+import importlib
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import mobman as mm
+from mobman.cli import main
+from mobman.errors import MobmanInputError
+from mobman.registry import CONTROLLERS, ControllerSpec, register_controller
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
+
+
+@pytest.fixture
+def pd_gravity():
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        yield importlib.import_module("pd_gravity")
+    finally:
+        sys.path.remove(str(EXAMPLES))
+
+
+def test_example_is_short_and_the_doc_shows_it_verbatim():
+    """Oracle: the issue's bound (under 60 lines) and the file itself (no drift in the doc)."""
+    code = (EXAMPLES / "pd_gravity.py").read_text()
+    assert len(code.splitlines()) < 60
+    assert code in (EXAMPLES.parent / "own_controller.md").read_text()
+
+
+def test_pd_gravity_law_against_hand_computation(pd_gravity):
+    """Oracle: tau_r = Kp e + Kd e_dot + [0, m2 g l2 sin theta2] written out by hand."""
+    nominal = mm.TABLE1_NOMINAL
+    gains = pd_gravity.PDGains(kp=(300.0, 200.0), kd=(30.0, 20.0))
+    ctrl = mm.make_controller("pd_gravity", nominal, gains)
+    x = np.array([[3.0, 1.0, 0.2, 0.5, 0.4, 0.1, 0.05, 0.3, -0.2]])
+    ref = mm.Reference()(1.0)
+    out = ctrl(1.0, x, ref, np.zeros((1, 0)))
+    e = ref[1].q_rd - x[0, 3:5]
+    e_dot = ref[1].q_rd_dot - x[0, 7:9]
+    grav = np.array([0.0, 4.0 * 9.81 * 0.8 * np.sin(0.4)])
+    np.testing.assert_allclose(out.tau[0, 2:], np.array([300.0, 200.0]) * e + np.array([30.0, 20.0]) * e_dot + grav,
+                               rtol=1e-13)
+    assert set(out.signals) == {"nu_d", "e_arm"}
+
+
+def test_user_controller_runs_from_a_scenario_file_next_to_the_papers(tmp_path, capsys):
+    """Oracle: mobman run writes one metrics row per declared controller; the user's law
+    tracks (its x-y error at 12 s is below 3 cm, from above 1 m at the start)."""
+    out = tmp_path / "run"
+    rc = main(["run", str(EXAMPLES / "pd_gravity.toml"), "--variant", "inertia_floor", "--horizon", "12",
+               "--out", str(out), "--quiet", "--format", "csv", "--backend", "numpy"])
+    assert rc == 0, capsys.readouterr().err
+    df = pd.read_csv(out / "metrics.csv")
+    assert list(df.controller) == ["computed_torque", "robust", "robust_adaptive", "pd_gravity"]
+    assert df.success.all()
+    ts = pd.read_csv(out / "timeseries_pd_gravity_inertia_floor.csv")
+    assert {"v_d", "omega_d", "e_link1", "e_link2"} <= set(ts.columns)
+    assert not any(c.startswith("Theta") for c in ts.columns)  # only what the controller declares
+    last = ts.iloc[-1]
+    assert np.hypot(last.x_r - last.x, last.y_r - last.y) < 0.03
+    assert (out / "fig_pd_gravity_inertia_floor.png").stat().st_size > 10_000
+
+
+def test_scenario_rejects_unknown_controller_and_bad_params(tmp_path):
+    text = (EXAMPLES / "pd_gravity.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('"robust_adaptive", "pd_gravity"]', '"robust_adaptive", "pd_gravty"]'))
+    with pytest.raises(MobmanInputError, match=r"controller.names: unknown controller 'pd_gravty'; expected one of"):
+        mm.load_scenario(bad)
+    bad.write_text(text.replace("kp = [400.0, 400.0]", 'kp = ["400", 400.0]'))
+    (tmp_path / "pd_gravity.py").write_text((EXAMPLES / "pd_gravity.py").read_text())
+    with pytest.raises(MobmanInputError, match=r"controller.params.pd_gravity: kp.0: Input should be a valid number"):
+        mm.load_scenario(bad)
+    bad.write_text(text.replace("kp = [400.0, 400.0]", "kq = [400.0, 400.0]"))
+    with pytest.raises(MobmanInputError, match=r"controller.params.pd_gravity: unknown key 'kq'"):
+        mm.load_scenario(bad)
+
+
+def test_controller_that_does_not_emit_a_declared_signal_is_stopped_at_once():
+    def law(t, x, ref, state, nominal, gains):
+        return mm.ControlOutput(np.zeros((x.shape[0], 4)))
+
+    spec = mm.SignalSpec("nu_d", ("v_d", "omega_d"), ("m/s", "rad/s"))
+    ctrl = mm.Controller("silent", law, mm.TABLE1_NOMINAL, None, signals=(spec,))
+    with pytest.raises(MobmanInputError, match=r"controller 'silent' declares signal 'nu_d' but did not return it"):
+        mm.simulate(mm.paper_plant(mm.TABLE1_NOMINAL), ctrl, mm.Reference(), mm.paper_scenario().x0(), horizon=0.1)
+
+
+def test_registry_lookup_and_duplicates():
+    with pytest.raises(MobmanInputError, match=r"controller must be one of \['computed_torque', 'robust', 'robust_adaptive'"):
+        CONTROLLERS["nope"]
+    spec = CONTROLLERS["robust"]
+    with pytest.raises(MobmanInputError, match="already registered"):
+        register_controller(ControllerSpec("robust", lambda n, p: None, type(spec.build().gains)))
+    with pytest.raises(MobmanInputError, match="must be a Python identifier"):
+        ControllerSpec("my ctrl", lambda n, p: None, type(spec.build().gains))
+
+
+def test_cli_choices_follow_the_registry():
+    """Oracle: the registry is the one list of plants (argparse choices read it)."""
+    from mobman.cli import build_parser
+
+    parser = build_parser()
+    run = parser._subparsers._group_actions[0].choices["run"]
+    plant = next(a for a in run._actions if a.dest == "plant")
+    assert list(plant.choices) == mm.PLANTS.names()
+
+
+def test_figures_do_not_touch_the_global_backend(tmp_path):
+    """Regression (issue 6): importing the figures switched the user's matplotlib backend."""
+    import subprocess
+
+    code = ("import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt; import mobman as mm;"
+            "sc = mm.paper_scenario(); r = mm.simulate(sc.plant('inertia_floor'), sc.controller('robust'),"
+            f" sc.reference(), sc.x0(), horizon=0.2, backend='numpy'); r.plot(r'{tmp_path / 'f.png'}');"
+            "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend(); assert plt.get_fignums() == []")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+
+
+def test_simulation_layer_does_not_import_reporting():
+    """Oracle: the import statements of the core modules (issue 6: no back-arrow from the
+    simulation layer to reporting/, not even a lazy one)."""
+    import ast
+
+    src = Path(mm.__file__).parent
+    core = [src / f for f in ("simulation.py", "metrics.py", "model.py", "params.py", "references.py",
+                              "disturbances.py", "registry.py")]
+    core += sorted((src / "plants").glob("*.py")) + sorted((src / "controllers").glob("*.py"))
+    for path in core:
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.startswith("mobman.reporting") for n in names), (path.name, names)
