@@ -49,7 +49,7 @@ def test_decimated_and_metrics_only_recordings():
 
 
 @pytest.mark.parametrize("kw, message", [
-    ({"horizon": 1e9}, r"1e\+11 integration steps per sample exceed the limit 1e\+08"),
+    ({"horizon": 1e9}, r"2e\+11 integration steps per sample exceed the limit 1e\+08"),
     ({"record": "some"}, r"record must be 'full', 'metrics' or a whole number of control steps >= 1, got 'some'"),
     ({"record": True}, r"record must be 'full', 'metrics'"),
     ({"record": 0}, r"record must be 'full', 'metrics'"),
