@@ -31,6 +31,12 @@ def _positive_float(name: str):
     return parse
 
 
+def _folder(text: str) -> Path:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, got an empty path")
+    return Path(text)
+
+
 def _positive_int(text: str) -> int:
     try:
         v = int(text)
@@ -55,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("reproduce", help="reproduce the paper's Figs. 2-5 with metrics.csv and report.md")
-    r.add_argument("--out", type=Path, default=Path("reproduction"), help="output folder (default: ./reproduction)")
+    r.add_argument("--out", type=_folder, default=Path("reproduction"), help="output folder (default: ./reproduction)")
     r.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s (default: the scenario's 20 s)")
     r.add_argument("--plant", choices=PLANTS, default="paper", help="plant model (default: paper)")
     r.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: one per core)")
@@ -64,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     u = sub.add_parser("run", help="run every controller and variant of a scenario TOML file")
     u.add_argument("scenario", type=Path, help="scenario file (TOML); `mobman scenario` prints the paper's")
-    u.add_argument("--out", type=Path, required=True, help="output folder")
+    u.add_argument("--out", type=_folder, required=True, help="output folder")
     u.add_argument("--variant", action="append", default=None, help="variant(s) to run (default: all)")
     u.add_argument("--plant", choices=PLANTS, default=None, help="override the scenario's plant model")
     u.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
@@ -72,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--quiet", action="store_true", help="no progress display")
 
     c = sub.add_parser("plants", help="the three controllers on the paper, symbolic and MuJoCo plants")
-    c.add_argument("--out", type=Path, default=Path("plants"), help="output folder (default: ./plants)")
+    c.add_argument("--out", type=_folder, default=Path("plants"), help="output folder (default: ./plants)")
     c.add_argument("--plant", action="append", choices=PLANTS, default=None, help="plant(s) (default: all three)")
     c.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
     c.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: 2)")
@@ -136,7 +142,25 @@ def _run(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line. Exit codes: 0 done, 2 bad input (one line naming the field),
+    130 Ctrl-C, 143 SIGTERM (one line each, no traceback, no worker left running;
+    outputs are complete files or absent)."""
+    from mobman.parallel import Terminated, install_sigterm_handler
+
     args = build_parser().parse_args(argv)
+    if argv is None:  # the real command line: SIGTERM ends the run cleanly
+        install_sigterm_handler()
+    try:
+        return _dispatch(args)
+    except KeyboardInterrupt:
+        sys.stderr.write("mobman: interrupted (Ctrl-C); files written so far are complete, nothing else was kept\n")
+        return 130
+    except Terminated:
+        sys.stderr.write("mobman: terminated (SIGTERM); files written so far are complete, nothing else was kept\n")
+        return 143
+
+
+def _dispatch(args) -> int:
     try:
         if args.command == "reproduce":
             from mobman.reproduce import reproduce

@@ -59,15 +59,15 @@ def _task(args):
 def compare_plants(out_dir: str | Path, *, plants=("paper", "symbolic", "mujoco"), horizon: float | None = None,
                    variant: str | None = None, jobs: int | None = None, backend: str = "auto") -> pd.DataFrame:
     """Run the three controllers on every plant (default variant) and write the artefacts."""
-    from concurrent.futures import ProcessPoolExecutor
-
     t0 = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sc = paper_scenario()
     variant = variant or sc.model.default_variant
     tasks = [(sc, p, c, variant, horizon, backend) for p in plants for c in sc.model.controller.names]
-    with ProcessPoolExecutor(max_workers=jobs or 2) as pool:
+    from mobman.parallel import worker_pool
+
+    with worker_pool(jobs or 2) as pool:
         done = dict(pool.map(_task, tasks))
     rows = []
     results: dict[tuple[str, str], SimulationResult] = {}

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,10 +117,12 @@ def run_scenario(
         for task in tasks:
             collect(task, run_task(scenario, task))
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(_worker, (scenario, t)): t for t in tasks}
-            from concurrent.futures import as_completed
+        from concurrent.futures import as_completed
 
+        from mobman.parallel import worker_pool
+
+        with worker_pool(jobs) as pool:
+            futures = {pool.submit(_worker, (scenario, t)): t for t in tasks}
             for fut in as_completed(futures):
                 collect(futures[fut], fut.result())
     return out

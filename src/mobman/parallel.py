@@ -1,0 +1,59 @@
+"""Worker processes that stop with the command (style pattern 15).
+
+``with worker_pool(jobs) as pool: ...`` gives a :class:`~concurrent.futures.ProcessPoolExecutor`
+whose workers ignore Ctrl-C (the parent decides) and are terminated when the block is left
+by an exception: Ctrl-C (``KeyboardInterrupt``), SIGTERM (:class:`Terminated`, raised by the
+handler :func:`install_sigterm_handler` installs) or an error. No worker is left running.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived (a ``BaseException``, like ``KeyboardInterrupt``, so ``except
+    Exception`` blocks do not swallow it)."""
+
+
+def _raise_terminated(signum, frame):  # noqa: ARG001
+    raise Terminated()
+
+
+def install_sigterm_handler() -> None:
+    """Turn SIGTERM into :class:`Terminated` in this (main) process."""
+    signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and terminate the running workers."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(timeout=5)
+            if p.is_alive():
+                p.kill()
+
+
+@contextlib.contextmanager
+def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    try:
+        yield pool
+    except BaseException:
+        stop_workers(pool)
+        raise
+    else:
+        pool.shutdown(wait=True)
