@@ -111,10 +111,9 @@ def _run(args) -> int:
     out = check_output_dir(args.out)
     scenario = load_scenario(args.scenario)
     variants = args.variant or scenario.variants
-    for v in variants:
-        scenario.variant(v)
-    runs = [(c, v) for c in scenario.model.controller.names for v in variants]
     plant = args.plant or scenario.model.plant.model
+    scenario.check(variants=variants, plant=plant, horizon=args.horizon)
+    runs = [(c, v) for c in scenario.model.controller.names for v in variants]
     if args.format != "csv":
         from mobman.export import _require
 
@@ -188,7 +187,9 @@ def _dispatch(args) -> int:
                 from mobman.scenario import load_scenario
 
                 sc = load_scenario(args.check)
-                print(f"{args.check}: ok ({sc.name}; variants: {', '.join(sc.variants)})")
+                sc.check()  # every check `mobman run` makes before it simulates
+                print(f"{args.check}: ok ({sc.name}; controllers: {', '.join(sc.controllers)}; "
+                      f"variants: {', '.join(sc.variants)})")
                 return 0
             from importlib import resources
 

@@ -414,6 +414,38 @@ class Scenario:
         params = gains if gains is not None else self._params.get(name) or self._build_params(name)
         return spec.build(self.nominal, params)
 
+    def check(self, *, variants: list[str] | None = None, plant: str | None = None,
+              horizon: float | None = None) -> None:
+        """Every check that ``mobman run`` makes before simulating, without simulating:
+        each controller and plant can be built, and no (variant, controller) run has an
+        absurd step count or recording size (:func:`mobman.simulation.check_run_size`)."""
+        from mobman.simulation import check_run_size
+
+        horizon = horizon or self.model.horizon_s
+        for v in variants or self.variants:
+            self.variant(v)
+            period, dt = self.control_period(v), self.dt(v)
+            nsteps = check_substeps(horizon, period, name="control period")
+            substeps = check_substeps(period, dt)
+            for c in self.controllers:
+                ctrl = self.controller(c)
+                width = 13 + sum(sp.size for sp in ctrl.signals) + ctrl.state_size
+                try:
+                    check_run_size(1, nsteps, substeps, width, 1)
+                except MobmanInputError as exc:
+                    raise MobmanInputError(f"{self.source}: variants.{v}: {exc}") from None
+        name = plant or self.model.plant.model
+        from mobman.registry import PLANTS
+
+        spec = PLANTS[name]
+        if spec.extra:  # optional dependency: say so now, not after the other runs
+            import importlib.util
+
+            if importlib.util.find_spec(spec.extra) is None:
+                from mobman.errors import MissingExtraError
+
+                raise MissingExtraError(spec.extra, spec.extra, f"plant {name!r}")
+
     def plant(self, variant: str, model: str | None = None):
         """The plant of ``model`` (default: the scenario's) for ``variant``."""
         from mobman.plants import make_plant

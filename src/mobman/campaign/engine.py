@@ -411,12 +411,10 @@ def _run_local(jobs, payload, spec, todo, seeds, values, traces, backend, collec
             collect(t, run_task(spec, t, seeds[t.start:t.stop], values[t.start:t.stop], traces=traces,
                                 backend=backend))
         return
-    import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     threads = max(1, (os.cpu_count() or 1) // jobs)
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=mp.get_context("spawn"),
-                               initializer=_worker_init)
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=_mp_context(), initializer=_worker_init)
     pending = {}
     try:
         queue = list(todo)
@@ -440,6 +438,21 @@ def _run_local(jobs, payload, spec, todo, seeds, values, traces, backend, collec
         raise
     else:
         pool.shutdown(wait=True)
+
+
+def _mp_context():
+    """Workers are forked from a fork server that has imported the simulator once (no
+    simulation ever ran in it, so no compiled-code thread pool is forked); ``spawn``
+    where there is no fork server."""
+    import multiprocessing as mp
+
+    try:
+        ctx = mp.get_context("forkserver")
+    except ValueError:  # pragma: no cover - platforms without fork
+        return mp.get_context("spawn")
+    ctx.set_forkserver_preload(["mobman.campaign.engine", "mobman.simulation", "mobman.plants.paper",
+                                "pyarrow", "pyarrow.parquet"])
+    return ctx
 
 
 def _kill_pool(pool) -> None:

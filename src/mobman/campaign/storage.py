@@ -129,6 +129,8 @@ def read_rows(root: Path, columns: list[str] | None = None):
     files = sorted((root / ROWS_DIR).glob("part-*.parquet"))
     if not files:
         raise MobmanInputError(f"{root}: no result rows yet")
+    if columns is not None:
+        columns = list(dict.fromkeys(["config", "sample", *columns]))
     tables = [pa.parquet.read_table(f, columns=columns) for f in files]
     table = pa.concat_tables(tables, promote_options="default")  # configs differ in state metrics
     df = table.to_pandas()

@@ -28,23 +28,23 @@ from mobman.kernel.common import wrap_angle as _wrap
 _NMET = 15
 
 
-@njit
+@njit(inline='always')
 def _stage(k, s, i, t, coef_tab, dist_tab, sbase, smean, samp, somega, sphase, svary, sfloor,
-           paux, maxc, dist, p13, coef, td):
-    """Plant coefficients and disturbance at stage ``s`` of control step ``k`` (time ``t``):
-    rows of the shared tables, or computed for sample ``i``."""
+           aux, maxc, dist, p13, coef, td):
+    """Plant coefficients ``coef`` and disturbance ``td`` at stage ``s`` of control step ``k``
+    (time ``t``): copied from the shared tables (no array view in the step loop), or
+    computed for sample ``i``."""
     if coef_tab.shape[0] > 0:
-        cf = coef_tab[k, s]
+        for m in range(coef.shape[0]):
+            coef[m] = coef_tab[k, s, m]
     else:
         schedule(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, p13)
-        _coeffs(p13, paux[row(paux.shape[0], i)], maxc, coef)
-        cf = coef
+        _coeffs(p13, aux, maxc, coef)
     if dist_tab.shape[0] > 0:
-        dd = dist_tab[k, s]
+        for m in range(5):
+            td[m] = dist_tab[k, s, m]
     else:
         disturbance(t, i, dist, td)
-        dd = td
-    return cf, dd
 
 
 @njit(cache=True)
@@ -95,7 +95,10 @@ def _sample(i, args):
     # per-sample scratch, allocated once (nothing is allocated in the step loop)
     x = x0[i].copy()
     xs = np.empty(9)
-    kk = np.empty((4, 9))
+    k1 = np.empty(9)
+    k2 = np.empty(9)
+    k3 = np.empty(9)
+    k4 = np.empty(9)
     tau = np.empty(4)
     sig = np.empty(max(nsig, 1))
     c = c0[i].copy()
@@ -104,11 +107,12 @@ def _sample(i, args):
     p13 = np.empty(sbase.shape[1])
     coef = np.empty(NCOEF)
     td = np.empty(5)
-    rpb = np.empty(7)
-    rab = np.empty(6)
+    rp = np.empty(7)
+    ra = np.empty(6)
     info = np.zeros(5)
     work = np.empty(64)
-    par = cpar[row(cpar.shape[0], i)]
+    par = cpar[row(cpar.shape[0], i)].copy()
+    aux = paux[row(paux.shape[0], i)].copy()
     fail = 0
     tfail = np.nan
     kfail = nsteps
@@ -135,15 +139,15 @@ def _sample(i, args):
     for k in range(nsteps + 1):
         tk = k * period
         if rp_tab.shape[0] > 0:
-            rp = rp_tab[k]
+            for m in range(7):
+                rp[m] = rp_tab[k, m]
         else:
-            platform_reference(tk, k, i, rpar, rpos, rpb)
-            rp = rpb
+            platform_reference(tk, k, i, rpar, rpos, rp)
         if ra_tab.shape[0] > 0:
-            ra = ra_tab[k]
+            for m in range(6):
+                ra[m] = ra_tab[k, m]
         else:
-            arm_reference(tk, i, apar, rab)
-            ra = rab
+            arm_reference(tk, i, apar, ra)
         _control(tk, x, rp, ra, c, par, tau, sig, cdot)
         rrow = rec_map[k]
         if rrow >= 0:
@@ -190,37 +194,37 @@ def _sample(i, args):
             t = tk + j * h
             tm = t + 0.5 * h
             te = t + h
-            cf, dd = _stage(k, 3 * j, i, t, coef_tab, dist_tab, sbase, smean, samp, somega, sphase,
-                            svary, sfloor, paux, maxc, dist, p13, coef, td)
-            st = _derivative(cf, x, tau, dd, kk[0], info, work)
+            _stage(k, 3 * j, i, t, coef_tab, dist_tab, sbase, smean, samp, somega, sphase,
+                            svary, sfloor, aux, maxc, dist, p13, coef, td)
+            st = _derivative(coef, x, tau, td, k1, info, work)
             if st != 0:
                 fail, tfail = st, t
                 break
             for m in range(9):
-                xs[m] = x[m] + hh * kk[0, m]
-            cf, dd = _stage(k, 3 * j + 1, i, tm, coef_tab, dist_tab, sbase, smean, samp, somega,
-                            sphase, svary, sfloor, paux, maxc, dist, p13, coef, td)
-            st = _derivative(cf, xs, tau, dd, kk[1], info, work)
+                xs[m] = x[m] + hh * k1[m]
+            _stage(k, 3 * j + 1, i, tm, coef_tab, dist_tab, sbase, smean, samp, somega,
+                            sphase, svary, sfloor, aux, maxc, dist, p13, coef, td)
+            st = _derivative(coef, xs, tau, td, k2, info, work)
             if st != 0:
                 fail, tfail = st, tm
                 break
             for m in range(9):
-                xs[m] = x[m] + hh * kk[1, m]
-            st = _derivative(cf, xs, tau, dd, kk[2], info, work)
+                xs[m] = x[m] + hh * k2[m]
+            st = _derivative(coef, xs, tau, td, k3, info, work)
             if st != 0:
                 fail, tfail = st, tm
                 break
             for m in range(9):
-                xs[m] = x[m] + h * kk[2, m]
-            cf, dd = _stage(k, 3 * j + 2, i, te, coef_tab, dist_tab, sbase, smean, samp, somega,
-                            sphase, svary, sfloor, paux, maxc, dist, p13, coef, td)
-            st = _derivative(cf, xs, tau, dd, kk[3], info, work)
+                xs[m] = x[m] + h * k3[m]
+            _stage(k, 3 * j + 2, i, te, coef_tab, dist_tab, sbase, smean, samp, somega,
+                            sphase, svary, sfloor, aux, maxc, dist, p13, coef, td)
+            st = _derivative(coef, xs, tau, td, k4, info, work)
             if st != 0:
                 fail, tfail = st, te
                 break
             finite = True
             for m in range(9):
-                xs[m] = x[m] + h6 * (kk[0, m] + 2.0 * kk[1, m] + 2.0 * kk[2, m] + kk[3, m])
+                xs[m] = x[m] + h6 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
                 finite = finite and math.isfinite(xs[m])
             if not finite:  # plants.base.check_state
                 fail, tfail = 2, te

@@ -52,9 +52,10 @@ def disturbance(t, i, dist, out):
 
 
 @njit
-def _signal(t, p, o):
-    """value, derivative and integral from 0 of ``mean + amplitude sin(rate t + phase)``."""
-    mean, a, w, ph = p[o], p[o + 1], p[o + 2], p[o + 3]
+def _signal(t, p, r, o):
+    """value, derivative and integral from 0 of ``mean + amplitude sin(rate t + phase)``
+    with the parameters ``p[r, o:o+4]``."""
+    mean, a, w, ph = p[r, o], p[r, o + 1], p[r, o + 2], p[r, o + 3]
     arg = w * t + ph
     value = mean + a * math.sin(arg)
     deriv = a * w * math.cos(arg)
@@ -73,15 +74,15 @@ def platform_reference(t, k, i, rpar, rpos, out):
     position is a closed form when ``v`` and ``omega`` are constant (line, circle), else
     row ``k`` of the table ``rpos (1|nbatch, nt, 2)`` passed in from Python.
     """
-    p = rpar[row(rpar.shape[0], i)]
-    v, v_dot, _ = _signal(t, p, RP_V)
-    w, w_dot, w_int = _signal(t, p, RP_W)
-    phi0, d = p[RP_PHI0], p[RP_D]
+    r = row(rpar.shape[0], i)
+    v, v_dot, _ = _signal(t, rpar, r, RP_V)
+    w, w_dot, w_int = _signal(t, rpar, r, RP_W)
+    phi0, d = rpar[r, RP_PHI0], rpar[r, RP_D]
     phi = phi0 + w_int
-    if p[RP_CONST] != 0.0:
-        vm, wm = p[RP_V], p[RP_W]
-        xa0 = p[RP_X0] - d * math.cos(phi0)
-        ya0 = p[RP_Y0] - d * math.sin(phi0)
+    if rpar[r, RP_CONST] != 0.0:
+        vm, wm = rpar[r, RP_V], rpar[r, RP_W]
+        xa0 = rpar[r, RP_X0] - d * math.cos(phi0)
+        ya0 = rpar[r, RP_Y0] - d * math.sin(phi0)
         if abs(wm * t) < 1e-9:  # straight line (and the limit of the arc)
             xa = xa0 + vm * t * math.cos(phi0)
             ya = ya0 + vm * t * math.sin(phi0)
@@ -90,8 +91,8 @@ def platform_reference(t, k, i, rpar, rpos, out):
             xa = xa0 + vm / wm * (math.sin(pp) - math.sin(phi0))
             ya = ya0 - vm / wm * (math.cos(pp) - math.cos(phi0))
     else:
-        q = rpos[row(rpos.shape[0], i), k]
-        xa, ya = q[0], q[1]
+        rq = row(rpos.shape[0], i)
+        xa, ya = rpos[rq, k, 0], rpos[rq, k, 1]
     if d != 0.0:
         out[0] = xa + d * math.cos(phi)
         out[1] = ya + d * math.sin(phi)
@@ -109,12 +110,12 @@ def platform_reference(t, k, i, rpar, rpos, out):
 def arm_reference(t, i, apar, out):
     """``[q_rd (2), q_rd_dot (2), q_rd_ddot (2)]`` of ``offset + amplitude sin(rate t + phase)``;
     ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
-    p = apar[row(apar.shape[0], i)]
+    r = row(apar.shape[0], i)
     for j in range(2):
-        a, w = p[0, j], p[1, j]
-        arg = w * t + p[2, j]
+        a, w = apar[r, 0, j], apar[r, 1, j]
+        arg = w * t + apar[r, 2, j]
         s, c = math.sin(arg), math.cos(arg)
-        out[j] = p[3, j] + a * s
+        out[j] = apar[r, 3, j] + a * s
         out[2 + j] = a * w * c
         out[4 + j] = -a * w * w * s
 

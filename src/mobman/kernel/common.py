@@ -182,13 +182,14 @@ def robust_terms(x, rp, ra, par):
 
 
 @njit
-def robust_output(x, par, terms, th1, th2, tau, sig):
-    """Eqs. (41), (42), (45), (46) given the bounds ``th1 = Theta1 (4)``, ``th2 = Theta2``
-    (arrays or tuples); writes ``tau (4)`` and the 13 signals."""
+def robust_output(x, par, terms, th, o1, o2, tau, sig):
+    """Eqs. (41), (42), (45), (46) given the bounds ``Theta1 = th[o1:o1+4]``,
+    ``Theta2 = th[o2:o2+4]`` (offsets, not slices: no array view in the step loop);
+    writes ``tau (4)`` and the 13 signals."""
     kin, ar, z0, z1, tv00, tv01, tr00, tr01, qn, nudn, keq = terms
     eps = par[P_BL]
-    s1 = th1[0] * (qn * nudn) + th1[1] * (qn * keq) + th1[2] * qn + th1[3]  # Theta1^T Psi1, Eq. (36)
-    s2 = th2[0] * (qn * keq) + th2[1] * (qn * nudn) + th2[2] * qn + th2[3]  # Theta2^T Psi2, Eq. (39)
+    s1 = th[o1] * (qn * nudn) + th[o1 + 1] * (qn * keq) + th[o1 + 2] * qn + th[o1 + 3]  # Theta1^T Psi1, Eq. (36)
+    s2 = th[o2] * (qn * keq) + th[o2 + 1] * (qn * nudn) + th[o2 + 2] * qn + th[o2 + 3]  # Theta2^T Psi2, Eq. (39)
     phi1_0 = -s1 * sign_or_sat(z0, eps)  # Eq. (45)
     phi1_1 = -s1 * sign_or_sat(z1, eps)
     r0, r1 = ar[2], ar[3]

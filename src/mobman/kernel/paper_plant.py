@@ -68,39 +68,45 @@ def coeffs(p, aux, maxc, out):
     out[12] = d
 
 
-@njit
+@njit(inline='always')
 def derivative(cf, x, u, td, xdot, info, work):
     """``xdot (9)`` of the canonical state ``x (9)`` under ``u (4)`` and disturbance
     ``td (5)``; returns 0, or 1 (singular mass matrix, ``info[:2] = eig lo, hi``) or 2
-    (non-finite generalised force, ``info = [1, u]``)."""
+    (non-finite generalised force, ``info = [1, u]``).
+
+    (One ``return`` only: numba releases array arguments at every return point, and a
+    second one costs the step loop about 40 ns per call.)"""
+    status = 0
     if cf[0] != 0.0:
         info[0] = cf[1]
         info[1] = cf[2]
-        return 1
-    phi = x[2]
-    s, c = math.sin(phi), math.cos(phi)
-    v, w = x[5], x[6]
-    gamma = cf[8]
-    d = cf[12]
-    # generalised inputs [S^T B tau_v - S^T tau_d1; tau_r - tau_d2] minus the bias h
-    f0 = cf[10] * (u[0] + u[1]) - (c * td[0] + s * td[1]) - (-gamma * w * w)
-    f1 = cf[11] * (u[0] - u[1]) - (d * (c * td[1] - s * td[0]) + td[2]) - gamma * w * v
-    f2 = u[2] - td[3]
-    f3 = u[3] - td[4] - cf[9] * math.sin(x[4])
-    if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2) and math.isfinite(f3)):
-        info[0] = 1.0
-        info[1] = u[0]
-        info[2] = u[1]
-        info[3] = u[2]
-        info[4] = u[3]
-        return 2
-    xdot[0] = c * v - d * s * w  # Eq. (12)
-    xdot[1] = s * v + d * c * w
-    xdot[2] = w
-    xdot[3] = x[7]
-    xdot[4] = x[8]
-    xdot[5] = f0 * cf[3]
-    xdot[6] = cf[4] * f1 + cf[5] * f2
-    xdot[7] = cf[5] * f1 + cf[6] * f2
-    xdot[8] = f3 * cf[7]
-    return 0
+        status = 1
+    else:
+        phi = x[2]
+        s, c = math.sin(phi), math.cos(phi)
+        v, w = x[5], x[6]
+        gamma = cf[8]
+        d = cf[12]
+        # generalised inputs [S^T B tau_v - S^T tau_d1; tau_r - tau_d2] minus the bias h
+        f0 = cf[10] * (u[0] + u[1]) - (c * td[0] + s * td[1]) - (-gamma * w * w)
+        f1 = cf[11] * (u[0] - u[1]) - (d * (c * td[1] - s * td[0]) + td[2]) - gamma * w * v
+        f2 = u[2] - td[3]
+        f3 = u[3] - td[4] - cf[9] * math.sin(x[4])
+        if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2) and math.isfinite(f3)):
+            info[0] = 1.0
+            info[1] = u[0]
+            info[2] = u[1]
+            info[3] = u[2]
+            info[4] = u[3]
+            status = 2
+        else:
+            xdot[0] = c * v - d * s * w  # Eq. (12)
+            xdot[1] = s * v + d * c * w
+            xdot[2] = w
+            xdot[3] = x[7]
+            xdot[4] = x[8]
+            xdot[5] = f0 * cf[3]
+            xdot[6] = cf[4] * f1 + cf[5] * f2
+            xdot[7] = cf[5] * f1 + cf[6] * f2
+            xdot[8] = f3 * cf[7]
+    return status

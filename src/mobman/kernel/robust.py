@@ -15,6 +15,4 @@ STATE_SIZE = 0
 def control(t, x, rp, ra, c, par, tau, sig, cdot):
     """``tau (4)``, ``sig (13)`` from ``x (9)``, references ``rp (7)``, ``ra (6)``."""
     terms = robust_terms(x, rp, ra, par)
-    th1 = par[P_THETA1C:P_THETA1C + 4]
-    th2 = par[P_THETA2C:P_THETA2C + 4]
-    robust_output(x, par, terms, th1, th2, tau, sig)
+    robust_output(x, par, terms, par, P_THETA1C, P_THETA2C, tau, sig)

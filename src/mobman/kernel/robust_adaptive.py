@@ -18,12 +18,14 @@ STATE_SIZE = 8
 
 
 @njit
-def _adapt(par, mu, ginv, psi, norm, th, cdot, off):
-    """``Gamma^-1 (Psi |.| - mu Theta)`` into ``cdot[off:off+4]`` (Eqs. 47-48)."""
-    g0 = psi[0] * norm - (par[mu] * th[0] + par[mu + 1] * th[1] + par[mu + 2] * th[2] + par[mu + 3] * th[3])
-    g1 = psi[1] * norm - (par[mu + 4] * th[0] + par[mu + 5] * th[1] + par[mu + 6] * th[2] + par[mu + 7] * th[3])
-    g2 = psi[2] * norm - (par[mu + 8] * th[0] + par[mu + 9] * th[1] + par[mu + 10] * th[2] + par[mu + 11] * th[3])
-    g3 = psi[3] * norm - (par[mu + 12] * th[0] + par[mu + 13] * th[1] + par[mu + 14] * th[2] + par[mu + 15] * th[3])
+def _adapt(par, mu, ginv, psi, norm, c, off, cdot):
+    """``Gamma^-1 (Psi |.| - mu Theta)`` into ``cdot[off:off+4]`` with ``Theta = c[off:off+4]``
+    (Eqs. 47-48)."""
+    t0, t1, t2, t3 = c[off], c[off + 1], c[off + 2], c[off + 3]
+    g0 = psi[0] * norm - (par[mu] * t0 + par[mu + 1] * t1 + par[mu + 2] * t2 + par[mu + 3] * t3)
+    g1 = psi[1] * norm - (par[mu + 4] * t0 + par[mu + 5] * t1 + par[mu + 6] * t2 + par[mu + 7] * t3)
+    g2 = psi[2] * norm - (par[mu + 8] * t0 + par[mu + 9] * t1 + par[mu + 10] * t2 + par[mu + 11] * t3)
+    g3 = psi[3] * norm - (par[mu + 12] * t0 + par[mu + 13] * t1 + par[mu + 14] * t2 + par[mu + 15] * t3)
     for i in range(4):
         j = ginv + 4 * i
         cdot[off + i] = par[j] * g0 + par[j + 1] * g1 + par[j + 2] * g2 + par[j + 3] * g3
@@ -33,13 +35,11 @@ def _adapt(par, mu, ginv, psi, norm, th, cdot, off):
 def control(t, x, rp, ra, c, par, tau, sig, cdot):
     """``tau (4)``, ``sig (13)``, ``cdot (8)`` from ``x (9)``, ``rp (7)``, ``ra (6)``, ``c (8)``."""
     terms = robust_terms(x, rp, ra, par)
-    th1 = c[0:4]
-    th2 = c[4:8]
-    robust_output(x, par, terms, th1, th2, tau, sig)
+    robust_output(x, par, terms, c, 0, 4, tau, sig)
     qn, nudn, keq = terms[8], terms[9], terms[10]
     z0, z1 = terms[2], terms[3]
     r0, r1 = terms[1][2], terms[1][3]
     psi1 = (qn * nudn, qn * keq, qn, 1.0)  # Eq. (36)
     psi2 = (qn * keq, qn * nudn, qn, 1.0)  # Eq. (39)
-    _adapt(par, P_MU1, P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), th1, cdot, 0)  # Eq. (47)
-    _adapt(par, P_MU2, P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), th2, cdot, 4)  # Eq. (48)
+    _adapt(par, P_MU1, P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), c, 0, cdot)  # Eq. (47)
+    _adapt(par, P_MU2, P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), c, 4, cdot)  # Eq. (48)
