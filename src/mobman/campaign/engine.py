@@ -470,11 +470,28 @@ def _dask_task(payload: SpecPayload, task: Task, seeds, values, traces, backend)
     return run_task(payload.build(), task, seeds, values, threads=1, traces=traces, backend=backend)
 
 
-def _run_dask(address: str, payload, todo, seeds, values, traces, backend, collect) -> None:
+def check_scheduler(address: str) -> None:
+    """Fail fast, with one line, when ``distributed`` is missing or nothing listens at a
+    ``tcp://host:port`` scheduler address (before any folder is created)."""
     try:
-        from distributed import Client, as_completed
+        import distributed  # noqa: F401
     except ImportError:
         raise MissingExtraError("distributed", "dask", "--scheduler (running on a Dask cluster)") from None
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme in ("tcp", "tls") and parts.hostname and parts.port:
+        try:
+            socket.create_connection((parts.hostname, parts.port), timeout=5).close()
+        except OSError as exc:
+            raise MobmanInputError(f"--scheduler: nothing answers at {address!r} ({exc.strerror or exc})") from None
+
+
+def _run_dask(address: str, payload, todo, seeds, values, traces, backend, collect) -> None:
+    check_scheduler(address)
+    from distributed import Client, as_completed
+
     try:
         client = Client(address, timeout=30)
     except OSError as exc:

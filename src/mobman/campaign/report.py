@@ -72,6 +72,9 @@ def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0
     primary = spec.model.report.primary_metric
     if primary not in metrics:
         raise MobmanInputError(f"report.primary_metric must be one of {metrics}, got {primary!r}")
+    # a failed sample's whole-run metrics cover the part before it stopped: they count in
+    # the failure rate, not in the statistics of the metrics
+    df.loc[~df["success"], metrics] = np.nan
     by_cfg = {k: g.sort_values("sample").reset_index(drop=True) for k, g in df.groupby("config")}
     cmd_dir = str(root)
     lines: list[str] = []
@@ -220,19 +223,17 @@ def _ecdf_figure(figdir: Path, by_cfg, configs, metrics) -> Path:
     nrow = max(1, math.ceil(n / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
     for ax, m in zip(axes.ravel(), metrics):
-        positive = True
+        lo, hi = math.inf, -math.inf
         for c in configs:
             g = by_cfg.get(c.index)
             if g is None:
                 continue
             x, f = stats.ecdf(g[m].to_numpy(dtype=float))
             if x.size:
-                positive &= bool(x[0] > 0)
+                lo, hi = min(lo, x[0]), max(hi, x[-1])
                 ax.step(x, f, where="post", label=c.label, lw=1.3)
-        if positive and ax.has_data():
-            lo, hi = ax.get_xlim()
-            if lo > 0 and hi / lo > 20:
-                ax.set_xscale("log")
+        if lo > 0 and hi / lo > 20:  # metrics spanning decades (torques of chattering loops)
+            ax.set_xscale("log")
         ax.set_title(m, fontsize=9)
         ax.set_ylabel("ECDF", fontsize=8)
         ax.tick_params(labelsize=7)
@@ -302,7 +303,7 @@ def _paired_figure(figdir, by_cfg, pairs, key) -> Path:
             ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
             data.append(np.log10(x[ok] / y[ok]))
             names.append(f"{a.label}\n/ {b.label}")
-        ax.boxplot(data, vert=False, showfliers=False) if data and any(d.size for d in data) else None
+        ax.boxplot(data, orientation="horizontal", showfliers=False) if data and any(d.size for d in data) else None
         ax.set_yticks(range(1, len(names) + 1), names, fontsize=6)
         ax.axvline(0.0, color="k", lw=0.8)
         ax.set_title(m, fontsize=9)

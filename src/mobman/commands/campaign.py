@@ -129,6 +129,10 @@ def cmd_run(args) -> int:
     from mobman.campaign import create_campaign, execute, load_campaign, write_report
 
     spec = load_campaign(args.spec)
+    if args.scheduler is not None:
+        from mobman.campaign.engine import check_scheduler
+
+        check_scheduler(args.scheduler)
     create_campaign(spec, spec.data, args.out, chunk_size=args.chunk_size, jobs=args.jobs, traces=args.traces,
                     backend=args.backend)
     summary = execute(args.out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet)
