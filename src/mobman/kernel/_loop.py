@@ -2,18 +2,22 @@
 """Template of the closed-loop kernel (not imported directly).
 
 :mod:`mobman.kernel._build` prepends the lines that bind the compiled controller
-(``_control``) and plant (``_coeffs``, ``_derivative``, ``NCOEF``, ``NAUX``) and writes
-the result as one module per (controller, plant) pair, so that numba's on-disk cache
-(``cache=True``) holds one specialised kernel per pair, keyed by the hash of all kernel
-sources. The loop is that of :func:`mobman.simulation.simulate` (``mode="zoh"``) and
-:class:`mobman.plants.base.ReducedODEPlant`, per sample::
+(``_control``) and plant (``_coeffs``, ``_read_coef``, ``_derivative``, ``NCOEF``,
+``NAUX``) and writes the result as one module per (controller, plant) pair, so that
+numba's on-disk cache (``cache=True``) holds one specialised kernel per pair, keyed by
+the hash of all kernel sources. The loop is that of :func:`mobman.simulation.simulate`
+(``mode="zoh"``) and :class:`mobman.plants.base.ReducedODEPlant`, per sample::
 
     for k in 0 .. N:          t_k = k * control_period
         references at t_k; controller output at t_k       (recorded as row k)
         if k == N: stop       (the last row is the output at T, not applied)
         RK4 sub-steps j of h = period / nsub under the held tau, stage times
-        t_j, t_j + h/2, t_j + h with t_j = t_k + j h; failure checks
+        t_j, t_j + h/2, t_j + h with t_j = t_k + j h; failure checks after each
         c_k+1 = c_k + period * c_dot_k
+
+The step loop keeps its small vectors (state, stages, torques, references) in tuples:
+no array is allocated, sliced or passed to a branching function inside it (each of
+those costs numba a reference-count update, about 40 ns).
 """
 
 import math
@@ -28,23 +32,57 @@ from mobman.kernel.common import wrap_angle as _wrap
 _NMET = 15
 
 
-@njit(inline='always')
-def _stage(k, s, i, t, coef_tab, dist_tab, sbase, smean, samp, somega, sphase, svary, sfloor,
-           aux, maxc, dist, p13, coef, td):
-    """Plant coefficients ``coef`` and disturbance ``td`` at stage ``s`` of control step ``k``
-    (time ``t``): copied from the shared tables (no array view in the step loop), or
-    computed for sample ``i``."""
-    if coef_tab.shape[0] > 0:
-        for m in range(coef.shape[0]):
-            coef[m] = coef_tab[k, s, m]
-    else:
-        schedule(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, p13)
-        _coeffs(p13, aux, maxc, coef)
-    if dist_tab.shape[0] > 0:
-        for m in range(5):
-            td[m] = dist_tab[k, s, m]
-    else:
-        disturbance(t, i, dist, td)
+@njit
+def _axpy(x, a, k):
+    """``x + a k`` for 9-tuples."""
+    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
+            x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8])
+
+
+@njit
+def _rk4(x, h6, k1, k2, k3, k4):
+    """``x + (h/6) (k1 + 2 k2 + 2 k3 + k4)`` for 9-tuples (the order of plants.base.rk4_step)."""
+    return (
+        x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+        x[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+        x[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+        x[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+        x[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+        x[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+        x[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+        x[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
+    )
+
+
+@njit
+def _check_state(x, max_speed, max_pos):
+    """:func:`mobman.plants.base.check_state` for one sample: ``(status, info)`` with status
+    0 ok, 2 non-finite state (``info = [0, ...]``), 3 diverged (``info = [component,
+    value]``; the component of largest ``|x_j| / limit_j``)."""
+    for m in range(9):
+        if not math.isfinite(x[m]):
+            return 2, (0.0, 0.0, 0.0, 0.0, 0.0)
+    big = False
+    for m in range(9):
+        if abs(x[m]) > (max_speed if m >= 5 else max_pos):
+            big = True
+    if not big:
+        return 0, (0.0, 0.0, 0.0, 0.0, 0.0)
+    jmax = 0
+    rmax = -1.0
+    for m in range(9):
+        rr = abs(x[m]) / (max_speed if m >= 5 else max_pos)
+        if rr > rmax:
+            rmax, jmax = rr, m
+    return 3, (float(jmax), x[jmax], 0.0, 0.0, 0.0)
+
+
+@njit
+def _stage_slow(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13):
+    """Plant coefficients at ``t`` for sample ``i`` (per-sample parameters, no table)."""
+    schedule(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, p13)
+    return _coeffs(p13, aux, maxc)
 
 
 @njit(cache=True)
@@ -53,6 +91,7 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
     """Shared stage tables: ``coef_tab (nsteps, 3 nsub, NCOEF)`` (if non-empty) and
     ``dist_tab (nsteps, 3 nsub, 5)`` at ``t_j, t_j + h/2, t_j + h``."""
     p13 = np.empty(sbase.shape[1])
+    aux = paux[0].copy()
     for k in range(nsteps):
         tk = k * period
         for j in range(nsub):
@@ -60,10 +99,13 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
             for a in range(3):
                 ts = t if a == 0 else (t + 0.5 * h if a == 1 else t + h)
                 if coef_tab.shape[0] > 0:
-                    schedule(ts, 0, sbase, smean, samp, somega, sphase, svary, sfloor, p13)
-                    _coeffs(p13, paux[0], maxc, coef_tab[k, 3 * j + a])
+                    cf = _stage_slow(ts, 0, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
+                    for m in range(NCOEF):
+                        coef_tab[k, 3 * j + a, m] = cf[m]
                 if dist_tab.shape[0] > 0:
-                    disturbance(ts, 0, dist, dist_tab[k, 3 * j + a])
+                    dd = disturbance(ts, 0, dist)
+                    for m in range(5):
+                        dist_tab[k, 3 * j + a, m] = dd[m]
 
 
 @njit(nogil=True, cache=True)
@@ -76,6 +118,14 @@ def kernel(i0, i1, args):
     compilation, which would put the first call over its 10 s budget.)"""
     for i in range(i0, i1):
         _sample(i, args)
+
+
+@njit
+def _stage(k, s, i, t, use_ctab, use_dtab, coef_tab, dist_tab, dist):
+    """Shared-table row (coefficients; disturbance) at stage ``s`` of step ``k``."""
+    return _read_coef(coef_tab, k, s), (
+        (dist_tab[k, s, 0], dist_tab[k, s, 1], dist_tab[k, s, 2], dist_tab[k, s, 3], dist_tab[k, s, 4])
+        if use_dtab else disturbance(t, i, dist))
 
 
 @njit(cache=True)
@@ -92,31 +142,23 @@ def _sample(i, args):
     nrec = rec_index.shape[0]
     hh = 0.5 * h
     h6 = h / 6.0
-    # per-sample scratch, allocated once (nothing is allocated in the step loop)
-    x = x0[i].copy()
-    xs = np.empty(9)
-    k1 = np.empty(9)
-    k2 = np.empty(9)
-    k3 = np.empty(9)
-    k4 = np.empty(9)
-    tau = np.empty(4)
-    sig = np.empty(max(nsig, 1))
+    use_ctab = coef_tab.shape[0] > 0
+    use_dtab = dist_tab.shape[0] > 0
+    use_rtab = rp_tab.shape[0] > 0
+    use_atab = ra_tab.shape[0] > 0
+    # per-sample data, copied once (nothing is allocated in the step loop)
+    x = (x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5], x0[i, 6], x0[i, 7], x0[i, 8])
     c = c0[i].copy()
     cdot = np.zeros(max(ns, 1))
     cw0 = np.zeros(max(ns, 1))
     p13 = np.empty(sbase.shape[1])
-    coef = np.empty(NCOEF)
-    td = np.empty(5)
-    rp = np.empty(7)
-    ra = np.empty(6)
-    info = np.zeros(5)
-    work = np.empty(64)
     par = cpar[row(cpar.shape[0], i)].copy()
     aux = paux[row(paux.shape[0], i)].copy()
     fail = 0
     tfail = np.nan
     kfail = nsteps
-    # metric accumulators
+    info = (0.0, 0.0, 0.0, 0.0, 0.0)
+    # metric accumulators (MetricsAccumulator of mobman.simulation)
     s_xy = 0.0
     m_xy = 0.0
     s_hd = 0.0
@@ -132,23 +174,18 @@ def _sample(i, args):
     s_ta = 0.0
     tv_w = 0.0
     tv_a = 0.0
-    p0 = 0.0
-    p1 = 0.0
-    p2 = 0.0
-    p3 = 0.0
+    prev = (0.0, 0.0, 0.0, 0.0)
     for k in range(nsteps + 1):
         tk = k * period
-        if rp_tab.shape[0] > 0:
-            for m in range(7):
-                rp[m] = rp_tab[k, m]
+        if use_rtab:
+            rp = (rp_tab[k, 0], rp_tab[k, 1], rp_tab[k, 2], rp_tab[k, 3], rp_tab[k, 4], rp_tab[k, 5], rp_tab[k, 6])
         else:
-            platform_reference(tk, k, i, rpar, rpos, rp)
-        if ra_tab.shape[0] > 0:
-            for m in range(6):
-                ra[m] = ra_tab[k, m]
+            rp = platform_reference(tk, k, i, rpar, rpos)
+        if use_atab:
+            ra = (ra_tab[k, 0], ra_tab[k, 1], ra_tab[k, 2], ra_tab[k, 3], ra_tab[k, 4], ra_tab[k, 5])
         else:
-            arm_reference(tk, i, apar, ra)
-        _control(tk, x, rp, ra, c, par, tau, sig, cdot)
+            ra = arm_reference(tk, i, apar)
+        tau, sig = _control(tk, x, rp, ra, c, par, cdot)
         rrow = rec_map[k]
         if rrow >= 0:
             for m in range(9):
@@ -165,13 +202,13 @@ def _sample(i, args):
         el1 = ra[0] - x[3]
         el2 = ra[1] - x[4]
         s_xy += exy * exy
-        m_xy = max(m_xy, abs(exy))
+        m_xy = max(m_xy, exy)
         s_hd += ehd * ehd
         s_l1 += el1 * el1
         s_l2 += el2 * el2
         if k >= kw:
             w_xy += exy * exy
-            wm_xy = max(wm_xy, abs(exy))
+            wm_xy = max(wm_xy, exy)
             w_hd += ehd * ehd
             w_l1 += el1 * el1
             w_l2 += el2 * el2
@@ -181,75 +218,55 @@ def _sample(i, args):
                 cw0[m] = c[m]
         if k == nsteps:
             break
-        nw = math.sqrt(tau[0] * tau[0] + tau[1] * tau[1])
-        na = math.sqrt(tau[2] * tau[2] + tau[3] * tau[3])
-        s_tw += nw * nw
-        s_ta += na * na
+        s_tw += tau[0] * tau[0] + tau[1] * tau[1]
+        s_ta += tau[2] * tau[2] + tau[3] * tau[3]
         if k > 0:
-            tv_w += abs(tau[0] - p0) + abs(tau[1] - p1)
-            tv_a += abs(tau[2] - p2) + abs(tau[3] - p3)
-        p0, p1, p2, p3 = tau[0], tau[1], tau[2], tau[3]
+            tv_w += abs(tau[0] - prev[0]) + abs(tau[1] - prev[1])
+            tv_a += abs(tau[2] - prev[2]) + abs(tau[3] - prev[3])
+        prev = tau
         # plant: RK4 sub-steps under the held tau (zero-order hold)
         for j in range(nsub):
             t = tk + j * h
             tm = t + 0.5 * h
             te = t + h
-            _stage(k, 3 * j, i, t, coef_tab, dist_tab, sbase, smean, samp, somega, sphase,
-                            svary, sfloor, aux, maxc, dist, p13, coef, td)
-            st = _derivative(coef, x, tau, td, k1, info, work)
+            s0 = 3 * j
+            if use_ctab:
+                cf, td = _stage(k, s0, i, t, use_ctab, use_dtab, coef_tab, dist_tab, dist)
+            else:
+                cf = _stage_slow(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
+                td = disturbance(t, i, dist)
+            st, k1, info = _derivative(cf, x, tau, td)
             if st != 0:
                 fail, tfail = st, t
                 break
-            for m in range(9):
-                xs[m] = x[m] + hh * k1[m]
-            _stage(k, 3 * j + 1, i, tm, coef_tab, dist_tab, sbase, smean, samp, somega,
-                            sphase, svary, sfloor, aux, maxc, dist, p13, coef, td)
-            st = _derivative(coef, xs, tau, td, k2, info, work)
+            if use_ctab:
+                cf, td = _stage(k, s0 + 1, i, tm, use_ctab, use_dtab, coef_tab, dist_tab, dist)
+            else:
+                cf = _stage_slow(tm, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
+                td = disturbance(tm, i, dist)
+            st, k2, info = _derivative(cf, _axpy(x, hh, k1), tau, td)
             if st != 0:
                 fail, tfail = st, tm
                 break
-            for m in range(9):
-                xs[m] = x[m] + hh * k2[m]
-            st = _derivative(coef, xs, tau, td, k3, info, work)
+            st, k3, info = _derivative(cf, _axpy(x, hh, k2), tau, td)
             if st != 0:
                 fail, tfail = st, tm
                 break
-            for m in range(9):
-                xs[m] = x[m] + h * k3[m]
-            _stage(k, 3 * j + 2, i, te, coef_tab, dist_tab, sbase, smean, samp, somega,
-                            sphase, svary, sfloor, aux, maxc, dist, p13, coef, td)
-            st = _derivative(coef, xs, tau, td, k4, info, work)
+            if use_ctab:
+                cf, td = _stage(k, s0 + 2, i, te, use_ctab, use_dtab, coef_tab, dist_tab, dist)
+            else:
+                cf = _stage_slow(te, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
+                td = disturbance(te, i, dist)
+            st, k4, info = _derivative(cf, _axpy(x, h, k3), tau, td)
             if st != 0:
                 fail, tfail = st, te
                 break
-            finite = True
-            for m in range(9):
-                xs[m] = x[m] + h6 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
-                finite = finite and math.isfinite(xs[m])
-            if not finite:  # plants.base.check_state
-                fail, tfail = 2, te
-                for m in range(5):
-                    info[m] = 0.0
+            xn = _rk4(x, h6, k1, k2, k3, k4)
+            st, info = _check_state(xn, max_speed, max_pos)  # plants.base.check_state
+            if st != 0:
+                fail, tfail = st, te
                 break
-            big = False
-            for m in range(9):
-                if abs(xs[m]) > (max_speed if m >= 5 else max_pos):
-                    big = True
-            if big:
-                jmax = 0
-                rmax = -1.0
-                for m in range(9):
-                    rr = abs(xs[m]) / (max_speed if m >= 5 else max_pos)
-                    if rr > rmax:
-                        rmax, jmax = rr, m
-                fail, tfail = 3, te
-                info[0] = jmax
-                info[1] = xs[jmax]
-                for m in range(2, 5):
-                    info[m] = 0.0
-                break
-            for m in range(9):
-                x[m] = xs[m]
+            x = xn
         if fail != 0:
             kfail = k
             break

@@ -43,12 +43,17 @@ def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
 
 
 @njit
-def disturbance(t, i, dist, out):
-    """``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]``;
-    ``dist (1|nbatch, 4, 5)`` = amplitude, omega, phase, offset."""
+def disturbance(t, i, dist):
+    """``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]`` (a
+    5-tuple); ``dist (1|nbatch, 4, 5)`` = amplitude, omega, phase, offset."""
     r = row(dist.shape[0], i)
-    for j in range(5):
-        out[j] = dist[r, 3, j] + dist[r, 0, j] * math.sin(dist[r, 1, j] * t + dist[r, 2, j])
+    return (
+        dist[r, 3, 0] + dist[r, 0, 0] * math.sin(dist[r, 1, 0] * t + dist[r, 2, 0]),
+        dist[r, 3, 1] + dist[r, 0, 1] * math.sin(dist[r, 1, 1] * t + dist[r, 2, 1]),
+        dist[r, 3, 2] + dist[r, 0, 2] * math.sin(dist[r, 1, 2] * t + dist[r, 2, 2]),
+        dist[r, 3, 3] + dist[r, 0, 3] * math.sin(dist[r, 1, 3] * t + dist[r, 2, 3]),
+        dist[r, 3, 4] + dist[r, 0, 4] * math.sin(dist[r, 1, 4] * t + dist[r, 2, 4]),
+    )
 
 
 @njit
@@ -67,8 +72,8 @@ def _signal(t, p, r, o):
 
 
 @njit
-def platform_reference(t, k, i, rpar, rpos, out):
-    """``[x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot]`` of point C at ``t = t_k``.
+def platform_reference(t, k, i, rpar, rpos):
+    """``(x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot)`` of point C at ``t = t_k``.
 
     The unicycle drives the axle point A; ``C_r = A + d [cos phi_r, sin phi_r]``. A's
     position is a closed form when ``v`` and ``omega`` are constant (line, circle), else
@@ -94,30 +99,27 @@ def platform_reference(t, k, i, rpar, rpos, out):
         rq = row(rpos.shape[0], i)
         xa, ya = rpos[rq, k, 0], rpos[rq, k, 1]
     if d != 0.0:
-        out[0] = xa + d * math.cos(phi)
-        out[1] = ya + d * math.sin(phi)
-    else:
-        out[0] = xa
-        out[1] = ya
-    out[2] = phi
-    out[3] = v
-    out[4] = w
-    out[5] = v_dot
-    out[6] = w_dot
+        xa = xa + d * math.cos(phi)
+        ya = ya + d * math.sin(phi)
+    return (xa, ya, phi, v, w, v_dot, w_dot)
 
 
 @njit
-def arm_reference(t, i, apar, out):
-    """``[q_rd (2), q_rd_dot (2), q_rd_ddot (2)]`` of ``offset + amplitude sin(rate t + phase)``;
-    ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
+def _arm1(t, apar, r, j):
+    a, w = apar[r, 0, j], apar[r, 1, j]
+    arg = w * t + apar[r, 2, j]
+    s, c = math.sin(arg), math.cos(arg)
+    return apar[r, 3, j] + a * s, a * w * c, -a * w * w * s
+
+
+@njit
+def arm_reference(t, i, apar):
+    """``(q_rd (2), q_rd_dot (2), q_rd_ddot (2))`` (a 6-tuple) of ``offset + amplitude
+    sin(rate t + phase)``; ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
     r = row(apar.shape[0], i)
-    for j in range(2):
-        a, w = apar[r, 0, j], apar[r, 1, j]
-        arg = w * t + apar[r, 2, j]
-        s, c = math.sin(arg), math.cos(arg)
-        out[j] = apar[r, 3, j] + a * s
-        out[2 + j] = a * w * c
-        out[4 + j] = -a * w * w * s
+    q0, qd0, qdd0 = _arm1(t, apar, r, 0)
+    q1, qd1, qdd1 = _arm1(t, apar, r, 1)
+    return (q0, q1, qd0, qd1, qdd0, qdd1)
 
 
 @njit(cache=True)
@@ -128,6 +130,10 @@ def tabulate_references(nsteps, period, rpar, rpos, apar, rp_tab, ra_tab):
     for k in range(nsteps + 1):
         tk = k * period
         if rp_tab.shape[0] > 0:
-            platform_reference(tk, k, 0, rpar, rpos, rp_tab[k])
+            rp = platform_reference(tk, k, 0, rpar, rpos)
+            for m in range(7):
+                rp_tab[k, m] = rp[m]
         if ra_tab.shape[0] > 0:
-            arm_reference(tk, 0, apar, ra_tab[k])
+            ra = arm_reference(tk, 0, apar)
+            for m in range(6):
+                ra_tab[k, m] = ra[m]

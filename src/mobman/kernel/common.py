@@ -69,8 +69,8 @@ def sign_or_sat(x, eps):
 def kinematic(x, rp, par):
     """Eq. (13), Eq. (14) and the analytic ``nu_d_dot``.
 
-    ``x (9,)`` canonical state, ``rp (7,)`` platform reference, ``par`` controller
-    parameters. Returns ``(e1, e2, e3, nu_d_v, nu_d_w, nu_d_dot_v, nu_d_dot_w)``.
+    ``x (9)`` canonical state, ``rp (7)`` platform reference (tuples), ``par`` controller
+    parameters (array). Returns ``(e1, e2, e3, nu_d_v, nu_d_w, nu_d_dot_v, nu_d_dot_w)``.
     """
     k1, k2, k3 = par[P_K1], par[P_K2], par[P_K3]
     phi = x[2]
@@ -134,21 +134,9 @@ def wheel_torques(tbv0, tbv1, par):
 
 
 @njit
-def write_paper_signals(sig, kin, ar, z0, z1, tbv0, tbv1):
-    """The 13 paper signals in the order of :data:`N_PAPER_SIGNALS`."""
-    sig[0] = kin[3]
-    sig[1] = kin[4]
-    sig[2] = kin[0]
-    sig[3] = kin[1]
-    sig[4] = kin[2]
-    sig[5] = ar[0]
-    sig[6] = ar[1]
-    sig[7] = z0
-    sig[8] = z1
-    sig[9] = ar[2]
-    sig[10] = ar[3]
-    sig[11] = tbv0
-    sig[12] = tbv1
+def paper_signals(kin, ar, z0, z1, tbv0, tbv1):
+    """The 13 paper signals (a tuple) in the order of :data:`N_PAPER_SIGNALS`."""
+    return (kin[3], kin[4], kin[0], kin[1], kin[2], ar[0], ar[1], z0, z1, ar[2], ar[3], tbv0, tbv1)
 
 
 @njit
@@ -182,10 +170,10 @@ def robust_terms(x, rp, ra, par):
 
 
 @njit
-def robust_output(x, par, terms, th, o1, o2, tau, sig):
+def robust_output(x, par, terms, th, o1, o2):
     """Eqs. (41), (42), (45), (46) given the bounds ``Theta1 = th[o1:o1+4]``,
     ``Theta2 = th[o2:o2+4]`` (offsets, not slices: no array view in the step loop);
-    writes ``tau (4)`` and the 13 signals."""
+    returns ``(tau (4-tuple), signals (13-tuple))``."""
     kin, ar, z0, z1, tv00, tv01, tr00, tr01, qn, nudn, keq = terms
     eps = par[P_BL]
     s1 = th[o1] * (qn * nudn) + th[o1 + 1] * (qn * keq) + th[o1 + 2] * qn + th[o1 + 3]  # Theta1^T Psi1, Eq. (36)
@@ -199,10 +187,10 @@ def robust_output(x, par, terms, th, o1, o2, tau, sig):
     tbv0 = tv00 - (par[a] * z0 + par[a + 1] * z1) + phi1_0  # Eq. (41)
     tbv1 = tv01 - (par[a + 2] * z0 + par[a + 3] * z1) + phi1_1
     b = P_KAPPA2
-    tau[2] = tr00 + (par[b] * r0 + par[b + 1] * r1) - phi2_0  # Eq. (42)
-    tau[3] = tr01 + (par[b + 2] * r0 + par[b + 3] * r1) - phi2_1
-    tau[0], tau[1] = wheel_torques(tbv0, tbv1, par)
-    write_paper_signals(sig, kin, ar, z0, z1, tbv0, tbv1)
+    tau2 = tr00 + (par[b] * r0 + par[b + 1] * r1) - phi2_0  # Eq. (42)
+    tau3 = tr01 + (par[b + 2] * r0 + par[b + 3] * r1) - phi2_1
+    tau0, tau1 = wheel_torques(tbv0, tbv1, par)
+    return (tau0, tau1, tau2, tau3), paper_signals(kin, ar, z0, z1, tbv0, tbv1)
 
 
 @njit

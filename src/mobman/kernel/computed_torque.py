@@ -12,8 +12,8 @@ import math
 from numba import njit
 
 from mobman.kernel.common import (
-    P_GAMMA, P_I2, P_I12, P_J33, P_KAPPA1, P_KAPPA2, P_M2GL2, P_M012, arm, kinematic, wheel_torques,
-    write_paper_signals,
+    P_GAMMA, P_I2, P_I12, P_J33, P_KAPPA1, P_KAPPA2, P_M2GL2, P_M012, arm, kinematic, paper_signals,
+    wheel_torques,
 )
 
 NAME = "computed_torque"
@@ -21,8 +21,9 @@ STATE_SIZE = 0
 
 
 @njit
-def control(t, x, rp, ra, c, par, tau, sig, cdot):
-    """``tau (4)``, ``sig (13)`` from ``x (9)``, references ``rp (7)``, ``ra (6)``."""
+def control(t, x, rp, ra, c, par, cdot):
+    """``(tau (4), signals (13))`` (tuples) from ``x (9)``, references ``rp (7)``, ``ra (6)``
+    (tuples) and the parameters ``par``; no state (``c``, ``cdot`` empty)."""
     kin = kinematic(x, rp, par)
     ar = arm(x, ra, par)
     nudd_v, nudd_w = kin[5], kin[6]
@@ -39,7 +40,7 @@ def control(t, x, rp, ra, c, par, tau, sig, cdot):
     tbv1 = tr1 - (par[a + 2] * z0 + par[a + 3] * z1)
     r0, r1 = ar[2], ar[3]
     b = P_KAPPA2
-    tau[2] = tr2 + (par[b] * r0 + par[b + 1] * r1)
-    tau[3] = tr3 + (par[b + 2] * r0 + par[b + 3] * r1)
-    tau[0], tau[1] = wheel_torques(tbv0, tbv1, par)
-    write_paper_signals(sig, kin, ar, z0, z1, tbv0, tbv1)
+    tau2 = tr2 + (par[b] * r0 + par[b + 1] * r1)
+    tau3 = tr3 + (par[b + 2] * r0 + par[b + 3] * r1)
+    tau0, tau1 = wheel_torques(tbv0, tbv1, par)
+    return (tau0, tau1, tau2, tau3), paper_signals(kin, ar, z0, z1, tbv0, tbv1)

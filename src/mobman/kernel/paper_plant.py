@@ -35,10 +35,10 @@ def sym2_eig(a, b, c):
 
 
 @njit
-def coeffs(p, aux, maxc, out):
-    """Stage coefficients from the actual parameters ``p (13,)`` (``PARAMETER_FIELDS`` order):
-    ``[singular, eig_lo, eig_hi, 1/m012, Minv_11, Minv_12, Minv_22, 1/I2, gamma,
-    m2 g l2, 1/r, R/r, d]``."""
+def coeffs(p, aux, maxc):
+    """Stage coefficients (a tuple) from the actual parameters ``p (13,)``
+    (``PARAMETER_FIELDS`` order): ``[singular, eig_lo, eig_hi, 1/m012, Minv_11, Minv_12,
+    Minv_22, 1/I2, gamma, m2 g l2, 1/r, R/r, d]``."""
     m0, m1, m2 = p[_M0], p[_M1], p[_M2]
     r, R, d, Iw = p[_R_WHEEL], p[_R_TRACK], p[_D], p[_IW]
     I0, I1, I2 = p[_I0], p[_I1], p[_I2]
@@ -52,61 +52,54 @@ def coeffs(p, aux, maxc, out):
     lo = min(m012, lo2, I2)
     hi = max(m012, hi2, I2)
     ok = math.isfinite(lo) and lo > 0.0 and hi <= maxc * lo
-    out[0] = 0.0 if ok else 1.0
-    out[1] = lo
-    out[2] = hi
     det = J33 * I12 - I12 * I12
-    out[3] = 1.0 / m012
-    out[4] = I12 / det
-    out[5] = -I12 / det
-    out[6] = J33 / det
-    out[7] = 1.0 / I2
-    out[8] = d * (0.5 * b + m0 + 2.0 * (m1 + m2))  # gamma of model.reduced_bias
-    out[9] = m2 * p[_G] * p[_L2]
-    out[10] = 1.0 / r
-    out[11] = 1.0 / r * R
-    out[12] = d
+    return (
+        0.0 if ok else 1.0, lo, hi,
+        1.0 / m012, I12 / det, -I12 / det, J33 / det, 1.0 / I2,
+        d * (0.5 * b + m0 + 2.0 * (m1 + m2)),  # gamma of model.reduced_bias
+        m2 * p[_G] * p[_L2],
+        1.0 / r, 1.0 / r * R, d,
+    )
 
 
-@njit(inline='always')
-def derivative(cf, x, u, td, xdot, info, work):
-    """``xdot (9)`` of the canonical state ``x (9)`` under ``u (4)`` and disturbance
-    ``td (5)``; returns 0, or 1 (singular mass matrix, ``info[:2] = eig lo, hi``) or 2
-    (non-finite generalised force, ``info = [1, u]``).
+@njit
+def read_coef(tab, k, s):
+    """Row ``tab[k, s]`` of a shared stage table as a tuple (element reads: no array view,
+    which would cost the step loop a reference count update)."""
+    return (tab[k, s, 0], tab[k, s, 1], tab[k, s, 2], tab[k, s, 3], tab[k, s, 4], tab[k, s, 5], tab[k, s, 6],
+            tab[k, s, 7], tab[k, s, 8], tab[k, s, 9], tab[k, s, 10], tab[k, s, 11], tab[k, s, 12])
 
-    (One ``return`` only: numba releases array arguments at every return point, and a
-    second one costs the step loop about 40 ns per call.)"""
-    status = 0
+
+@njit
+def derivative(cf, x, u, td):
+    """``(status, xdot (9-tuple), info (5-tuple))`` of the canonical state ``x`` under the
+    held input ``u (4)`` and the disturbance ``td (5)`` (all tuples), with the stage
+    coefficients ``cf`` of :func:`coeffs`. ``status``: 0 ok; 1 singular mass matrix
+    (``info[:2]`` = eigenvalues lo, hi); 2 non-finite generalised force (``info = [1, u]``)."""
+    zero9 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if cf[0] != 0.0:
-        info[0] = cf[1]
-        info[1] = cf[2]
-        status = 1
-    else:
-        phi = x[2]
-        s, c = math.sin(phi), math.cos(phi)
-        v, w = x[5], x[6]
-        gamma = cf[8]
-        d = cf[12]
-        # generalised inputs [S^T B tau_v - S^T tau_d1; tau_r - tau_d2] minus the bias h
-        f0 = cf[10] * (u[0] + u[1]) - (c * td[0] + s * td[1]) - (-gamma * w * w)
-        f1 = cf[11] * (u[0] - u[1]) - (d * (c * td[1] - s * td[0]) + td[2]) - gamma * w * v
-        f2 = u[2] - td[3]
-        f3 = u[3] - td[4] - cf[9] * math.sin(x[4])
-        if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2) and math.isfinite(f3)):
-            info[0] = 1.0
-            info[1] = u[0]
-            info[2] = u[1]
-            info[3] = u[2]
-            info[4] = u[3]
-            status = 2
-        else:
-            xdot[0] = c * v - d * s * w  # Eq. (12)
-            xdot[1] = s * v + d * c * w
-            xdot[2] = w
-            xdot[3] = x[7]
-            xdot[4] = x[8]
-            xdot[5] = f0 * cf[3]
-            xdot[6] = cf[4] * f1 + cf[5] * f2
-            xdot[7] = cf[5] * f1 + cf[6] * f2
-            xdot[8] = f3 * cf[7]
-    return status
+        return 1, zero9, (cf[1], cf[2], 0.0, 0.0, 0.0)
+    phi = x[2]
+    s, c = math.sin(phi), math.cos(phi)
+    v, w = x[5], x[6]
+    gamma = cf[8]
+    d = cf[12]
+    # generalised inputs [S^T B tau_v - S^T tau_d1; tau_r - tau_d2] minus the bias h
+    f0 = cf[10] * (u[0] + u[1]) - (c * td[0] + s * td[1]) - (-gamma * w * w)
+    f1 = cf[11] * (u[0] - u[1]) - (d * (c * td[1] - s * td[0]) + td[2]) - gamma * w * v
+    f2 = u[2] - td[3]
+    f3 = u[3] - td[4] - cf[9] * math.sin(x[4])
+    if not (math.isfinite(f0) and math.isfinite(f1) and math.isfinite(f2) and math.isfinite(f3)):
+        return 2, zero9, (1.0, u[0], u[1], u[2], u[3])
+    xdot = (
+        c * v - d * s * w,  # Eq. (12)
+        s * v + d * c * w,
+        w,
+        x[7],
+        x[8],
+        f0 * cf[3],
+        cf[4] * f1 + cf[5] * f2,
+        cf[5] * f1 + cf[6] * f2,
+        f3 * cf[7],
+    )
+    return 0, xdot, (0.0, 0.0, 0.0, 0.0, 0.0)

@@ -12,7 +12,7 @@ STATE_SIZE = 0
 
 
 @njit
-def control(t, x, rp, ra, c, par, tau, sig, cdot):
-    """``tau (4)``, ``sig (13)`` from ``x (9)``, references ``rp (7)``, ``ra (6)``."""
-    terms = robust_terms(x, rp, ra, par)
-    robust_output(x, par, terms, par, P_THETA1C, P_THETA2C, tau, sig)
+def control(t, x, rp, ra, c, par, cdot):
+    """``(tau (4), signals (13))`` (tuples) from ``x (9)``, references ``rp (7)``, ``ra (6)``
+    (tuples) and the parameters ``par``; no state."""
+    return robust_output(x, par, robust_terms(x, rp, ra, par), par, P_THETA1C, P_THETA2C)

@@ -32,10 +32,11 @@ def _adapt(par, mu, ginv, psi, norm, c, off, cdot):
 
 
 @njit
-def control(t, x, rp, ra, c, par, tau, sig, cdot):
-    """``tau (4)``, ``sig (13)``, ``cdot (8)`` from ``x (9)``, ``rp (7)``, ``ra (6)``, ``c (8)``."""
+def control(t, x, rp, ra, c, par, cdot):
+    """``(tau (4), signals (13))`` (tuples) from ``x (9)``, ``rp (7)``, ``ra (6)`` (tuples)
+    and the state ``c (8)``; writes the state rate ``cdot (8)``."""
     terms = robust_terms(x, rp, ra, par)
-    robust_output(x, par, terms, c, 0, 4, tau, sig)
+    out = robust_output(x, par, terms, c, 0, 4)
     qn, nudn, keq = terms[8], terms[9], terms[10]
     z0, z1 = terms[2], terms[3]
     r0, r1 = terms[1][2], terms[1][3]
@@ -43,3 +44,4 @@ def control(t, x, rp, ra, c, par, tau, sig, cdot):
     psi2 = (qn * keq, qn * nudn, qn, 1.0)  # Eq. (39)
     _adapt(par, P_MU1, P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), c, 0, cdot)  # Eq. (47)
     _adapt(par, P_MU2, P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), c, 4, cdot)  # Eq. (48)
+    return out
