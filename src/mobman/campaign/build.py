@@ -144,6 +144,10 @@ def build_schedule(spec: CampaignSpec, vals: dict) -> ParameterSchedule:
             else {f: getattr(s, f) for f in ("mean", "amplitude", "omega", "phase")}
         for f in start:
             start[f] = vals.get(f"plant.actual.varying.{p}.{f}", start[f])
+        n = max((np.size(v) for v in start.values() if np.ndim(v)), default=0)
+        if n:  # one field per sample: give all four per sample (same values; the compiled
+            # path then never mistakes the schedule for a shared one)
+            start = {f: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for f, v in start.items()}
         varying[p] = Sinusoid(**start)
     floors = dict(sched.floors)
     for k, v in vals.items():
