@@ -73,6 +73,19 @@ def test_round_trip_one_result(fmt, result, tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary file left behind"
 
 
+@pytest.mark.parametrize("engine", ["netcdf4", "h5netcdf"])
+def test_round_trip_netcdf_engines(engine, result, tmp_path, monkeypatch):
+    """Oracle: the result in memory, through each NetCDF-4 library (either may be installed)."""
+    import importlib.util
+
+    if importlib.util.find_spec({"netcdf4": "netCDF4", "h5netcdf": "h5py"}[engine]) is None:
+        pytest.skip(f"{engine} not installed")
+    monkeypatch.setattr(export, "_netcdf_engine", lambda: engine)
+    back = export.read(export.write({"a": result, "b": result.select(0)}, tmp_path / "runs.nc"))
+    assert_same_result(result, back["a"])
+    assert_same_result(result.select(0), back["b"])
+
+
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_round_trip_dict_of_results(fmt, tmp_path):
     """Oracle: the dict in memory; runs of different lengths and control periods (the
