@@ -35,11 +35,30 @@ def _vector(name: str, value: object, size: int) -> FloatArray:
 
 @dataclass(frozen=True)
 class SinusoidalDisturbance:
-    """``tau_d = offset + amplitude * sin(omega t + phase)`` element-wise on the
-    5 generalised coordinates ``[x, y, phi, theta1, theta2]`` (N, N, N m, N m, N m).
+    """Sinusoidal disturbance ``tau_d = offset + amplitude * sin(omega t + phase)``.
 
-    Each field has shape ``(5,)`` (shared by the batch) or ``(nbatch, 5)`` (per sample);
-    ``disturbance(t)`` returns ``tau_d1 (3,)|(nbatch, 3)`` and ``tau_d2 (2,)|(nbatch, 2)``.
+    Element-wise on the 5 generalised coordinates ``[x, y, phi, theta1, theta2]``
+    (N, N, N m, N m, N m); it enters Eq. (4) as ``tau_d1 = tau_d[:3]`` and
+    ``tau_d2 = tau_d[3:]``. ``disturbance(t)`` (``t`` in s) returns
+    ``(tau_d1, tau_d2)`` of shapes ``(3,)`` and ``(2,)`` when every field is shared, or
+    ``(nbatch, 3)`` and ``(nbatch, 2)`` when any is per sample. The defaults are no
+    disturbance.
+
+    Parameters
+    ----------
+    amplitude : array_like, shape ``(5,)`` or ``(nbatch, 5)``, optional
+        Amplitudes (N, N, N m, N m, N m); default zeros.
+    omega : array_like, shape ``(5,)`` or ``(nbatch, 5)``, optional
+        Angular frequencies (rad/s); default ones.
+    phase : array_like, shape ``(5,)`` or ``(nbatch, 5)``, optional
+        Phases (rad); default zeros.
+    offset : array_like, shape ``(5,)`` or ``(nbatch, 5)``, optional
+        Constant part (N, N, N m, N m, N m); default zeros.
+
+    Raises
+    ------
+    MobmanInputError
+        A field that is not numbers, of another shape, or not finite.
     """
 
     amplitude: FloatArray = field(default_factory=lambda: np.zeros(5))
@@ -57,7 +76,11 @@ class SinusoidalDisturbance:
 
     @property
     def nbatch(self) -> int | None:
-        """Batch size of the per-sample fields (``None`` when all are shared)."""
+        """int or None: batch size of the per-sample fields (``None`` when all are shared).
+
+        Raises :class:`~mobman.errors.MobmanInputError` when the ``(nbatch, 5)`` fields
+        have different batch sizes.
+        """
         sizes = {getattr(self, k).shape[0] for k in ("amplitude", "omega", "phase", "offset") if getattr(self, k).ndim == 2}
         if len(sizes) > 1:
             raise MobmanInputError(f"disturbance fields have different batch sizes {sorted(sizes)}")
@@ -65,12 +88,27 @@ class SinusoidalDisturbance:
 
 
 def zero_disturbance() -> SinusoidalDisturbance:
-    """No disturbance."""
+    """Return no disturbance (every torque zero).
+
+    Returns
+    -------
+    SinusoidalDisturbance
+        With zero amplitude and offset.
+    """
     return SinusoidalDisturbance()
 
 
 def paper_disturbance() -> SinusoidalDisturbance:
-    """Section 6: ``tau_d1 = [-sin t, 3 cos t, -2 sin t]``, ``tau_d2 = [sin t, -cos t]``."""
+    """Return the paper's disturbance (Section 6).
+
+    ``tau_d1 = [-sin t, 3 cos t, -2 sin t]`` (N, N, N m) on ``(x, y, phi)`` and
+    ``tau_d2 = [sin t, -cos t]`` (N m) on the joints, with ``t`` in s.
+
+    Returns
+    -------
+    SinusoidalDisturbance
+        Shared by the batch: ``(5,)`` fields.
+    """
     h = math.pi / 2
     return SinusoidalDisturbance(
         amplitude=np.array([-1.0, 3.0, -2.0, 1.0, -1.0]),

@@ -29,7 +29,7 @@ Scalar = Union[float, npt.NDArray[np.float64]]
 
 G_EARTH = 9.81  # m/s^2, the paper's gravity (Section 6, F2)
 
-#: (field, unit, lower bound kind) for every physical parameter.
+#: ``field -> (unit, description)`` for every physical parameter of :class:`RobotParams`.
 PARAMETER_FIELDS: dict[str, tuple[str, str]] = {
     "m0": ("kg", "platform mass"),
     "m1": ("kg", "link 1 mass"),
@@ -53,11 +53,51 @@ _MINIMUM = {"m0": 1e-6, "r": 1e-6, "R": 1e-6, "g": 1e-6}
 
 @dataclass(frozen=True)
 class RobotParams:
-    """Constant physical parameters (SI units). Defaults are Table 1's nominal column.
+    """Constant physical parameters of the robot (SI units), Table 1.
+
+    The defaults are Table 1's nominal column (what every controller is given). Every
+    field is a float or a ``(nbatch,)`` array (one value per sample of a batch); arrays
+    are stored as read-only copies, 0-d arrays as floats.
 
     The text of Section 6 swaps the verbal descriptions of ``Iw`` and ``I0``; mobman
     follows the matrices, where ``Iw`` enters as wheel spin inertia (``b = 2 Iw / r^2``)
     and ``I0`` as platform yaw inertia (in ``mat33``) [reading, spec section 2].
+
+    Parameters
+    ----------
+    m0 : float or ndarray, shape ``(nbatch,)``
+        Platform mass (kg), > 0 (at least 1e-6).
+    m1 : float or ndarray, shape ``(nbatch,)``
+        Link 1 mass (kg), >= 0.
+    m2 : float or ndarray, shape ``(nbatch,)``
+        Link 2 mass (kg), >= 0.
+    l1 : float or ndarray, shape ``(nbatch,)``
+        Link 1 length (m), >= 0.
+    l2 : float or ndarray, shape ``(nbatch,)``
+        Link 2 length (m), >= 0: the lever arm of gravity in ``F2 = [0, m2 g l2 sin theta2]``.
+    r : float or ndarray, shape ``(nbatch,)``
+        Drive-wheel radius (m), > 0 (at least 1e-6: the model divides by ``r^2``).
+    R : float or ndarray, shape ``(nbatch,)``
+        Half the track width (m), > 0; Table 1 gives ``2R = 0.3 m``.
+    d : float or ndarray, shape ``(nbatch,)``
+        Distance from the axle midpoint G to the arm base C (m), >= 0.
+    Iw : float or ndarray, shape ``(nbatch,)``
+        Spin inertia of one drive wheel about its axle (kg m^2), >= 0.
+    I0 : float or ndarray, shape ``(nbatch,)``
+        Platform yaw inertia (kg m^2), >= 0.
+    I1 : float or ndarray, shape ``(nbatch,)``
+        Link 1 inertia (kg m^2), >= 0.
+    I2 : float or ndarray, shape ``(nbatch,)``
+        Link 2 inertia (kg m^2), >= 0.
+    g : float or ndarray, shape ``(nbatch,)``
+        Gravity (m/s^2), > 0; default 9.81 (Section 6).
+
+    Raises
+    ------
+    MobmanInputError
+        A field that is a bool or a string, not a number, not finite, of more than one
+        dimension or an empty array, negative, or (``m0``, ``r``, ``R``, ``g``) not
+        above zero or below 1e-6; the message names the field.
     """
 
     m0: Scalar = 40.0  # kg, platform mass
@@ -114,10 +154,34 @@ class RobotParams:
                 object.__setattr__(self, name, value)
 
     def replace(self, **changes: Scalar) -> RobotParams:
-        """A copy with some fields changed (validated again)."""
+        """Return a copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes : float or ndarray, shape ``(nbatch,)``
+            New values by field name, in the field's unit.
+
+        Returns
+        -------
+        RobotParams
+            The new parameters.
+
+        Raises
+        ------
+        MobmanInputError
+            A new value fails the checks of :class:`RobotParams`.
+        """
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, Scalar]:
+        """Return the fields as a dictionary.
+
+        Returns
+        -------
+        dict of str to float or ndarray
+            ``field name -> value`` (SI units, floats or ``(nbatch,)`` arrays), in
+            declaration order.
+        """
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
@@ -151,10 +215,28 @@ def _batch_field(name: str, value: object) -> Scalar:
 
 @dataclass(frozen=True)
 class Sinusoid:
-    """``mean + amplitude * sin(omega t + phase)``; a parameter that varies in time.
+    """A parameter that varies in time as ``mean + amplitude * sin(omega t + phase)``.
 
-    Units are those of the parameter it replaces; ``omega`` in rad/s, ``phase`` in rad.
-    Every field is a float or a ``(nbatch,)`` array (one value per sample).
+    Table 1's actual ``m2``, ``I0`` and ``I2`` are of this form. Calling the object,
+    ``sinusoid(t)``, returns the value at time ``t`` (s): a float when every field is a
+    float, otherwise a ``(nbatch,)`` array.
+
+    Parameters
+    ----------
+    mean : float or ndarray, shape ``(nbatch,)``
+        Mean value, in the unit of the parameter it replaces.
+    amplitude : float or ndarray, shape ``(nbatch,)``
+        Amplitude, same unit (may be negative).
+    omega : float or ndarray, shape ``(nbatch,)``
+        Angular frequency (rad/s).
+    phase : float or ndarray, shape ``(nbatch,)``, optional
+        Phase (rad); ``pi/2`` turns the sine into a cosine. Default 0.
+
+    Raises
+    ------
+    MobmanInputError
+        A field that is a bool or a string, not finite, of more than one dimension or an
+        empty array.
     """
 
     mean: Scalar
@@ -173,8 +255,15 @@ class Sinusoid:
         return self.mean + self.amplitude * np.sin(self.omega * t + self.phase)
 
     def minimum(self) -> Scalar:
-        """Lowest value over all times ``t >= 0`` bound: ``mean - |amplitude|`` where
-        ``omega != 0``, the constant ``mean + amplitude sin(phase)`` where ``omega == 0``."""
+        """Return the lowest value the sinusoid takes over ``t >= 0``.
+
+        Returns
+        -------
+        ndarray, shape ``()`` or ``(nbatch,)``
+            ``mean - |amplitude|`` where ``omega != 0`` (reached within one period), the
+            constant ``mean + amplitude sin(phase)`` where ``omega == 0``; in the unit of
+            the parameter. A 0-d array when every field is a float.
+        """
         return np.where(np.asarray(self.omega) != 0, np.asarray(self.mean) - np.abs(self.amplitude),
                         np.asarray(self.mean) + np.asarray(self.amplitude) * np.sin(self.phase))
 
@@ -183,10 +272,33 @@ class Sinusoid:
 class ParameterSchedule:
     """Actual plant parameters as a function of time, ``schedule(t) -> RobotParams``.
 
-    ``base`` holds the constant entries; ``varying`` maps a field name to a
-    :class:`Sinusoid`; ``floors`` maps a field name to a lower bound applied after the
-    variation (``max(value, floor)``), the named way to keep the paper scenario's
-    mass matrix away from singularity (spec section 3).
+    ``schedule(t)`` (``t`` in s) returns a :class:`RobotParams` whose field ``name`` is
+    ``max(varying[name](t), floors[name])`` (or ``max(base.name, floors[name])`` for a
+    floored constant field) and ``base.name`` otherwise. The values built there are not
+    validated again (hot loop of the integrator). Both mappings are stored as read-only
+    copies.
+
+    Parameters
+    ----------
+    base : RobotParams, optional
+        The constant entries (default: Table 1's nominal values).
+    varying : mapping of str to Sinusoid, optional
+        Field name to its :class:`Sinusoid` in time.
+    floors : mapping of str to float or ndarray, shape ``(nbatch,)``, optional
+        Field name to a lower bound applied after the variation (``max(value, floor)``),
+        in the field's unit; ``-inf`` is "no floor" (for the samples of a batch that have
+        none). The named way to keep the paper scenario's mass matrix away from
+        singularity (spec section 3).
+
+    Raises
+    ------
+    MobmanInputError
+        ``base`` is not a :class:`RobotParams`; ``varying`` or ``floors`` is not a
+        mapping, names a field that is not a parameter, holds a value of ``varying`` that
+        is not a :class:`Sinusoid` or a floor that is not a finite number >= 0 (or
+        ``-inf``); a varying field whose floored minimum goes below zero (``m0``, ``r``,
+        ``R``, ``g``: reaches zero). Reaching exactly zero (Table 1's ``I2``, ``m2`` at
+        ``t = 3 pi``) is allowed and caught at run time.
     """
 
     base: RobotParams = field(default_factory=RobotParams)
@@ -234,6 +346,7 @@ class ParameterSchedule:
 
     @property
     def is_constant(self) -> bool:
+        """bool: True when no field varies in time (``varying`` is empty; floors may apply)."""
         return not self.varying
 
     def __call__(self, t: float) -> RobotParams:
@@ -254,6 +367,23 @@ class ParameterSchedule:
         return new
 
     def with_floors(self, **floors: float) -> ParameterSchedule:
+        """Return a copy with floors added or replaced.
+
+        Parameters
+        ----------
+        **floors : float or ndarray, shape ``(nbatch,)``
+            Lower bound by field name, in the field's unit (``-inf``: none).
+
+        Returns
+        -------
+        ParameterSchedule
+            The schedule with ``{**self.floors, **floors}``.
+
+        Raises
+        ------
+        MobmanInputError
+            As for :class:`ParameterSchedule`.
+        """
         return dataclasses.replace(self, floors={**self.floors, **floors})
 
 
@@ -274,14 +404,45 @@ def _floor_value(name: str, floor: object) -> Scalar:
 
 
 def constant_schedule(params: RobotParams) -> ParameterSchedule:
-    """A schedule that returns ``params`` at every time."""
+    """Return a schedule that returns ``params`` at every time.
+
+    Parameters
+    ----------
+    params : RobotParams
+        The constant parameters.
+
+    Returns
+    -------
+    ParameterSchedule
+        ``ParameterSchedule(base=params)``, no variation and no floor.
+    """
     return ParameterSchedule(base=params)
 
 
 def table1_actual(floors: Mapping[str, float] | None = None) -> ParameterSchedule:
-    """Table 1, actual column: ``m2 = 2 + 2 sin 0.5t``, ``I0 = 2 + cos 0.5t``,
-    ``I2 = 1 + sin 0.5t`` (others constant). ``m2`` and ``I2`` reach 0 at
-    ``t = 3 pi`` (and every ``4 pi`` after); see ``floors``."""
+    """Return Table 1's actual parameters as a schedule in time.
+
+    ``m2 = 2 + 2 sin 0.5t`` (kg), ``I0 = 2 + cos 0.5t`` (kg m^2) and
+    ``I2 = 1 + sin 0.5t`` (kg m^2); the constant entries are ``m0 = 50``, ``m1 = 8`` (kg),
+    ``l1 = 1.2``, ``l2 = 1.2`` (m) and the nominal ``r``, ``R``, ``d``, ``Iw``, ``I1``,
+    ``g``. ``m2`` and ``I2`` reach 0 at ``t = 3 pi`` (and every ``4 pi`` after): the
+    paper model's mass matrix is singular there (spec section 3); see ``floors``.
+
+    Parameters
+    ----------
+    floors : mapping of str to float, optional
+        Lower bounds by field name (for example ``{"I2": 0.5}``); none by default.
+
+    Returns
+    -------
+    ParameterSchedule
+        The actual column of Table 1.
+
+    Raises
+    ------
+    MobmanInputError
+        A floor that :class:`ParameterSchedule` rejects.
+    """
     return ParameterSchedule(
         base=_TABLE1_ACTUAL_CONST,
         varying={
@@ -294,6 +455,24 @@ def table1_actual(floors: Mapping[str, float] | None = None) -> ParameterSchedul
 
 
 def as_schedule(params: RobotParams | ParameterSchedule) -> ParameterSchedule:
+    """Return ``params`` as a :class:`ParameterSchedule`.
+
+    Parameters
+    ----------
+    params : RobotParams or ParameterSchedule
+        Constant parameters (wrapped by :func:`constant_schedule`) or a schedule
+        (returned as is).
+
+    Returns
+    -------
+    ParameterSchedule
+        The schedule.
+
+    Raises
+    ------
+    MobmanInputError
+        ``params`` is neither.
+    """
     if isinstance(params, ParameterSchedule):
         return params
     if isinstance(params, RobotParams):

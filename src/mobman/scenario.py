@@ -208,6 +208,7 @@ class ControllerModel(_Strict):
 
     names: list[str] = Field(default_factory=lambda: ["computed_torque", "robust", "robust_adaptive"], min_length=1)
     tracking: Literal["printed", "axle"] = "printed"
+    coriolis: bool = False
     gains: GainsModel = Field(default_factory=GainsModel)
     params: dict[str, dict] = Field(default_factory=dict)
 
@@ -314,7 +315,8 @@ class Scenario:
         self.source = source
         self.base_dir = base_dir
         try:
-            self.gains = model.controller.gains.build().replace(tracking=model.controller.tracking)
+            self.gains = model.controller.gains.build().replace(tracking=model.controller.tracking,
+                                                                coriolis=model.controller.coriolis)
             self.nominal = model.nominal.build()
             model.plant.actual.build()  # validate the schedule now, not mid-run
             self._params = {name: self._build_params(name) for name in model.controller.names}
@@ -354,7 +356,7 @@ class Scenario:
                     gm = GainsModel.model_validate({**self.model.controller.gains.model_dump(), **given})
                 except ValidationError as exc:
                     raise MobmanInputError(_format_error(f"controller.params.{name}", exc)) from None
-                return gm.build().replace(tracking=self.model.controller.tracking)
+                return gm.build().replace(tracking=self.model.controller.tracking, coriolis=self.model.controller.coriolis)
             return self.gains
         return _build_dataclass(f"controller.params.{name}", spec.params_type, given or {})
 

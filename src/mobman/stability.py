@@ -13,33 +13,180 @@ zero-order hold the error evolves as::
 which is stable only while the spectral radius of ``A`` is below one, i.e. while the
 actual inertia ``J = I2(t)`` stays above a critical value (about ``Kd T / 2``).
 ``I2(t) = 1 + sin 0.5 t`` falls below it long before it reaches 0 at ``t = 3 pi``.
+
+:func:`predict_joint2_loop` puts the pieces together for one run of a scenario
+(controller gains, the variant's control period and mode, the actual ``I2`` schedule
+with its floor): the critical inertia, the time ``I2(t)`` first drops below it and the
+time ``I2(t)`` first reaches zero (singular mass matrix of the paper model).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from scipy.optimize import brentq
+
+if TYPE_CHECKING:  # annotations only: the stability analysis does not need a scenario to run
+    from mobman.scenario import Scenario
+
+Scalar = float | npt.NDArray[np.float64]
 
 
 def joint_loop_matrix(J: float, Kp: float, Kd: float, T: float) -> np.ndarray:
-    """Discrete error map ``A(J)`` of the sampled PD loop on inertia ``J`` (kg m^2)."""
+    """Discrete error map ``A(J)`` (2, 2) of the sampled PD loop on inertia ``J`` (kg m^2);
+    ``Kp`` (N m/rad), ``Kd`` (N m s/rad), ``T`` (s)."""
     return np.array([[1 - Kp * T * T / (2 * J), T - Kd * T * T / (2 * J)], [-Kp * T / J, 1 - Kd * T / J]])
 
 
 def spectral_radius(J: float, Kp: float, Kd: float, T: float) -> float:
+    """Largest eigenvalue modulus of :func:`joint_loop_matrix` (stable below 1)."""
     return float(np.max(np.abs(np.linalg.eigvals(joint_loop_matrix(J, Kp, Kd, T)))))
 
 
-def critical_inertia(kappa2: float = 150.0, k: float = 5.0, I_nom: float = 1.0, T: float = 0.01) -> float:
-    """Smallest inertia (kg m^2) for which the sampled joint loop is stable."""
+def _critical_inertia_one(kappa2: float, k: float, I_nom: float, T: float) -> float:
     Kp, Kd = kappa2 * k, I_nom * k + kappa2
     f = lambda J: spectral_radius(J, Kp, Kd, T) - 1.0  # noqa: E731
-    return float(brentq(f, 1e-6, 100.0, xtol=1e-12))
+    hi = 100.0
+    while f(hi) >= 0.0 and hi < 1e12:  # gains so high that the limit lies above 100 kg m^2
+        hi *= 10.0
+    return float(brentq(f, 1e-9 * min(1.0, hi), hi, xtol=1e-12))
 
 
-def time_inertia_below(J: float, mean: float = 1.0, amplitude: float = 1.0, omega: float = 0.5) -> float:
-    """First time (s) at which ``mean + amplitude sin(omega t)`` drops below ``J``."""
-    # sin(omega t) = (J - mean) / amplitude, on the descending branch after pi/omega
-    return (math.pi + math.asin((mean - J) / amplitude)) / omega
+def critical_inertia(kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.0, T: Scalar = 0.01) -> Scalar:
+    """Smallest inertia (kg m^2) for which the sampled joint loop is stable.
+
+    ``kappa2`` (N m s/rad) and ``k`` (1/s): the joint-2 entries of the paper's gains;
+    ``I_nom`` (kg m^2): the nominal ``I2``; ``T`` (s): the control period. Each a float or
+    a ``(nbatch,)`` array (one value per sample); floats give a float, arrays a
+    ``(nbatch,)`` array (broadcast).
+    """
+    args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (kappa2, k, I_nom, T)))
+    if args[0].ndim == 0:
+        return _critical_inertia_one(*(float(a) for a in args))
+    return np.array([_critical_inertia_one(*(float(a[i]) for a in args)) for i in np.ndindex(args[0].shape)]
+                    ).reshape(args[0].shape)
+
+
+def _first_time_one(J: float, mean: float, amplitude: float, omega: float, phase: float, strict: bool) -> float:
+    """First ``t >= 0`` with ``mean + amplitude sin(omega t + phase)`` below ``J``
+    (``strict``) or at most ``J``; ``inf`` if never."""
+    below = (lambda v: v < J) if strict else (lambda v: v <= J)  # noqa: E731
+    if amplitude == 0.0 or omega == 0.0:  # a constant
+        return 0.0 if below(mean + amplitude * math.sin(phase)) else math.inf
+    if amplitude < 0.0:  # -A sin(x) = A sin(x + pi)
+        amplitude, phase = -amplitude, phase + math.pi
+    if omega < 0.0:  # sin(-|w| t + p) = sin(|w| t + pi - p)
+        omega, phase = -omega, math.pi - phase
+    c = (J - mean) / amplitude  # sin(theta) below c, theta = omega t + phase
+    tol = 1e-12
+    if c > 1.0 + tol or (not strict and c >= 1.0 - tol):
+        return 0.0  # always (or at once) below
+    if c < -1.0 - tol or (strict and c <= -1.0 + tol):
+        return math.inf  # the minimum mean - amplitude never goes below J
+    if below(mean + amplitude * math.sin(phase)):
+        return 0.0
+    a = math.asin(min(1.0, max(-1.0, c)))
+    # sin(theta) = c on its descending branch at theta = pi - a (mod 2 pi): the first one after phase
+    entry = math.pi - a
+    theta = entry + 2.0 * math.pi * math.ceil((phase - entry) / (2.0 * math.pi) - 1e-15)
+    return max(0.0, (theta - phase) / omega)
+
+
+def _first_time(J, mean, amplitude, omega, phase, floor, strict: bool) -> Scalar:
+    args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (J, mean, amplitude, omega, phase, floor)))
+    out = np.empty(args[0].shape)
+    for i in np.ndindex(args[0].shape):
+        j, m, a, w, p, f = (float(x[i]) for x in args)
+        # the floored schedule max(s(t), f) is below j exactly when s(t) is and f is too
+        floored_out = (f >= j) if strict else (f > j)
+        out[i] = math.inf if floored_out else _first_time_one(j, m, a, w, p, strict)
+    return float(out) if out.ndim == 0 else out
+
+
+def time_inertia_below(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, omega: Scalar = 0.5,
+                       phase: Scalar = 0.0, *, floor: Scalar = -math.inf) -> Scalar:
+    """First time ``t >= 0`` (s) at which ``max(mean + amplitude sin(omega t + phase), floor)``
+    is below ``J``; ``math.inf`` if it never is (its minimum, or its floor, stays at or above
+    ``J``); ``0`` if it starts below.
+
+    ``J`` and the schedule in kg m^2, ``omega`` in rad/s, ``phase`` in rad (the
+    :class:`mobman.params.Sinusoid` of ``plant.actual.varying.I2``); ``floor``: the variant's
+    floor (``-inf``: none). Floats give a float, ``(nbatch,)`` arrays an array. The defaults
+    are Table 1's ``I2(t) = 1 + sin 0.5t``: ``time_inertia_below(0.775)`` = 6.74 s.
+    """
+    return _first_time(J, mean, amplitude, omega, phase, floor, strict=True)
+
+
+def time_inertia_reaches(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, omega: Scalar = 0.5,
+                         phase: Scalar = 0.0, *, floor: Scalar = -math.inf) -> Scalar:
+    """First time ``t >= 0`` (s) at which the (floored) schedule is at most ``J`` (``inf``:
+    never). ``time_inertia_reaches(0.0)`` is where the paper model's mass matrix is
+    singular: ``3 pi`` for Table 1's ``I2(t) = 1 + sin 0.5t``."""
+    return _first_time(J, mean, amplitude, omega, phase, floor, strict=False)
+
+
+@dataclass(frozen=True)
+class Joint2Prediction:
+    """The joint-2 loop analysis for one run (one controller on one variant).
+
+    ``period_s``: control period (s); ``mode``: ``"zoh"`` or ``"continuous"``;
+    ``critical_inertia``: kg m^2 (NaN where the analysis does not apply: a continuous loop,
+    or a controller without the paper's gains); ``I2``: the actual schedule
+    (:class:`mobman.params.Sinusoid`, or a constant float) and ``floor`` (kg m^2, ``-inf``:
+    none); ``t_below_s``: first time ``I2(t)`` is below the critical inertia (``inf``:
+    never); ``t_singular_s``: first time ``I2(t)`` reaches 0 (``inf``: never). Every number
+    a float, or a ``(nbatch,)`` array for per-sample gains or schedules.
+    """
+
+    period_s: float
+    mode: str
+    critical_inertia: Scalar
+    I2: object
+    floor: Scalar
+    t_below_s: Scalar
+    t_singular_s: Scalar
+
+    @property
+    def t_expected_failure_s(self) -> Scalar:
+        """The earlier of the two: from then on a failure is what the analysis predicts."""
+        below = np.where(np.isnan(self.t_below_s), np.inf, self.t_below_s)
+        out = np.minimum(below, self.t_singular_s)
+        return float(out) if np.ndim(out) == 0 else out
+
+
+def joint2_gains(gains) -> tuple[Scalar, Scalar]:
+    """``(kappa2, k)`` of joint 2 (entry ``[1, 1]`` of ``(2, 2)`` or ``(nbatch, 2, 2)`` gains)."""
+    kappa2 = np.asarray(gains.kappa2, dtype=float)[..., 1, 1]
+    k = np.asarray(gains.k, dtype=float)[..., 1, 1]
+    return (float(kappa2) if kappa2.ndim == 0 else kappa2), (float(k) if k.ndim == 0 else k)
+
+
+def predict_joint2_loop(scenario: Scenario, controller: str, variant: str) -> Joint2Prediction:
+    """:class:`Joint2Prediction` of ``controller`` on ``variant`` of ``scenario``, from the
+    controller's gains (``kappa2``, ``k``), the nominal ``I2``, the variant's control period
+    and mode and the actual ``I2`` schedule (``plant.actual.varying.I2`` or the constant
+    ``plant.actual.I2``) with the variant's floor."""
+    from mobman.controllers.gains import ControllerGains
+
+    period, mode = scenario.control_period(variant), scenario.mode(variant)
+    sched = scenario.schedule(variant)
+    floor = sched.floors.get("I2", -math.inf)
+    I2 = sched.varying.get("I2")
+    if I2 is None:
+        I2 = sched.base.I2
+        shape = (I2, 0.0, 0.0, 0.0)
+    else:
+        shape = (I2.mean, I2.amplitude, I2.omega, I2.phase)
+    gains = scenario.controller(controller).gains
+    if mode == "zoh" and isinstance(gains, ControllerGains):
+        kappa2, k = joint2_gains(gains)
+        Jc = critical_inertia(kappa2, k, scenario.nominal.I2, period)
+        t_below = time_inertia_below(Jc, *shape, floor=floor)
+    else:  # a continuous PD loop is stable for every J > 0; another law: no analysis
+        Jc, t_below = math.nan, math.nan
+    t_sing = time_inertia_reaches(0.0, *shape, floor=floor)
+    return Joint2Prediction(period, mode, Jc, I2, floor, t_below, t_sing)

@@ -123,6 +123,10 @@ class ControllerGains:
                                     robot and of a virtual robot reference (use a
                                     reference with ``d = nominal d``), the consistent
                                     way to track curved paths
+    coriolis                bool    robust laws only: add the nominal velocity terms
+                                    ``C11bar nu`` to Eq. (43) (the paper leaves them to
+                                    the robust bound; on a curved path they are a
+                                    steady force the bound cannot cancel)
     ======================  ======  =====================================================
 
     Every numeric field may carry a leading batch axis (one gain set per sample):
@@ -146,6 +150,7 @@ class ControllerGains:
     Theta2_const: FloatArray = field(default_factory=lambda: np.ones(4))
     boundary_layer: float | FloatArray = 0.0
     tracking: str = "printed"
+    coriolis: bool = False
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "k3"):
@@ -158,7 +163,9 @@ class ControllerGains:
                            check_scalar("gains.boundary_layer", self.boundary_layer, nonnegative=True))
         if self.tracking not in TRACKING_MODES:
             raise MobmanInputError(f"gains.tracking must be one of {list(TRACKING_MODES)}, got {self.tracking!r}")
-        sizes = {np.shape(getattr(self, f.name))[0] for f in fields(self) if f.name != "tracking"
+        if not isinstance(self.coriolis, (bool, np.bool_)):
+            raise MobmanInputError(f"gains.coriolis must be true or false, got {self.coriolis!r}")
+        sizes = {np.shape(getattr(self, f.name))[0] for f in fields(self) if f.name in _BATCH_NDIM
                  and np.ndim(getattr(self, f.name)) == _BATCH_NDIM[f.name]}
         if len(sizes) > 1:
             raise MobmanInputError(f"gains have different batch sizes {sorted(sizes)}")
@@ -170,7 +177,7 @@ class ControllerGains:
     def nbatch(self) -> int | None:
         """Batch size of the per-sample gains (``None`` when all are shared)."""
         for f in fields(self):
-            if f.name != "tracking" and np.ndim(getattr(self, f.name)) == _BATCH_NDIM[f.name]:
+            if f.name in _BATCH_NDIM and np.ndim(getattr(self, f.name)) == _BATCH_NDIM[f.name]:
                 return int(np.shape(getattr(self, f.name))[0])
         return None
 

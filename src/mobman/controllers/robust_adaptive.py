@@ -59,6 +59,8 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     I12, I2 = M[:, 2, 2], M[:, 3, 3]
     nd_dot, a_r = kin.nu_d_dot, arm.a_r
     tau_v0 = np.stack([M[:, 0, 0] * nd_dot[:, 0], M[:, 1, 1] * nd_dot[:, 1] + I12 * a_r[:, 0]], axis=-1)  # Eq. (43)
+    if gains.coriolis:  # option: the nominal C11bar nu of Eq. (9), gamma omega [[0, -1], [1, 0]] nu
+        tau_v0 = tau_v0 + model.reduced_bias(q, nu, qr_dot, nominal)[:, :2]
     tau_r0 = np.stack([I12 * a_r[:, 0] + I12 * nd_dot[:, 1], I2 * a_r[:, 1]], axis=-1)  # Eq. (44)
     v, omega = nu[:, 0], nu[:, 1]
     s, c = np.sin(q[:, 2]), np.cos(q[:, 2])
