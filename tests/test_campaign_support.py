@@ -140,10 +140,9 @@ def assert_same_rows(a, b) -> None:
 
 
 def cli(*args: str, **kw) -> subprocess.Popen:
-    """``mobman campaign ...`` in a subprocess (through the campaign command module, so
-    it works before and after the lead wires it into ``mobman.cli``)."""
+    """``mobman campaign ...`` in a subprocess (the real command line, ``mobman.cli``)."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.Popen([sys.executable, "-m", "mobman.commands.campaign", "campaign", *args],
+    return subprocess.Popen([sys.executable, "-m", "mobman.cli", "campaign", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
 
 
