@@ -67,10 +67,29 @@ def _col(p: float | FloatArray, t: float | FloatArray) -> float | FloatArray:
 
 @dataclass(frozen=True)
 class Signal:
-    """``mean + amplitude * sin(rate t + phase)`` with its analytic derivative and integral.
+    """A scalar signal ``mean + amplitude * sin(rate t + phase)`` with its derivative and integral.
 
-    Fields are floats or ``(nbatch,)`` arrays. Evaluated at a scalar ``t`` a method returns a
-    float or ``(nbatch,)``; at a grid ``t (nt,)`` it returns ``(nt,)`` or ``(nbatch, nt)``.
+    Used for the reference inputs ``v_r(t)`` (m/s) and ``omega_r(t)`` (rad/s). Fields are
+    floats or ``(nbatch,)`` arrays. Evaluated at a scalar ``t`` (s) a method returns a float
+    or ``(nbatch,)``; at a grid ``t`` of shape ``(nt,)`` it returns ``(nt,)`` (every field a
+    float) or ``(nbatch, nt)``.
+
+    Parameters
+    ----------
+    mean : float or ndarray, shape ``(nbatch,)``, optional
+        Mean value, in the signal's unit. Default 0.
+    amplitude : float or ndarray, shape ``(nbatch,)``, optional
+        Amplitude, same unit. Default 0 (a constant).
+    rate : float or ndarray, shape ``(nbatch,)``, optional
+        Angular frequency (rad/s). Default 0.
+    phase : float or ndarray, shape ``(nbatch,)``, optional
+        Phase (rad). Default 0.
+
+    Raises
+    ------
+    MobmanInputError
+        A field that is not a number (a bool or a string included), not finite, or of
+        another shape; a non-zero ``amplitude`` with a zero ``rate``.
     """
 
     mean: float | FloatArray = 0.0
@@ -86,20 +105,56 @@ class Signal:
 
     @property
     def is_constant(self) -> bool:
-        """Constant in time for every sample."""
+        """bool: True when the signal is constant in time for every sample (zero amplitude)."""
         return not np.any(np.asarray(self.amplitude) != 0.0)
 
     def _arg(self, t):
         return _col(self.rate, t) * t + _col(self.phase, t)
 
     def value(self, t):
+        """Return the signal at ``t``.
+
+        Parameters
+        ----------
+        t : float or ndarray, shape ``(nt,)``
+            Time (s).
+
+        Returns
+        -------
+        float or ndarray, shape ``(nbatch,)``, ``(nt,)`` or ``(nbatch, nt)``
+            ``mean + amplitude sin(rate t + phase)``, in the signal's unit.
+        """
         return _col(self.mean, t) + _col(self.amplitude, t) * np.sin(self._arg(t))
 
     def derivative(self, t):
+        """Return the time derivative of the signal at ``t``.
+
+        Parameters
+        ----------
+        t : float or ndarray, shape ``(nt,)``
+            Time (s).
+
+        Returns
+        -------
+        float or ndarray, shape ``(nbatch,)``, ``(nt,)`` or ``(nbatch, nt)``
+            ``amplitude rate cos(rate t + phase)``, in the signal's unit per second.
+        """
         return _col(self.amplitude, t) * _col(self.rate, t) * np.cos(self._arg(t))
 
     def integral(self, t):
-        """``int_0^t value`` (closed form)."""
+        """Return the integral of the signal from 0 to ``t`` (closed form).
+
+        Parameters
+        ----------
+        t : float or ndarray, shape ``(nt,)``
+            Time (s).
+
+        Returns
+        -------
+        float or ndarray, shape ``(nbatch,)``, ``(nt,)`` or ``(nbatch, nt)``
+            ``mean t - amplitude / rate (cos(rate t + phase) - cos(phase))`` (the second
+            term is zero where ``amplitude == 0``), in the signal's unit times seconds.
+        """
         a, w, p = _col(self.amplitude, t), _col(self.rate, t), _col(self.phase, t)
         ws = np.where(np.asarray(w) == 0.0, 1.0, w)
         osc = np.where(np.asarray(a) == 0.0, 0.0, -a / ws * (np.cos(w * t + p) - np.cos(p)))
@@ -109,8 +164,17 @@ class Signal:
 
 @dataclass(frozen=True)
 class PlatformReferenceSample:
-    """Reference for point C at one time: ``q_vd (3,)|(nbatch, 3)`` [m, m, rad],
-    ``nu_r (2,)|(nbatch, 2)`` [m/s, rad/s], ``nu_r_dot (2,)|(nbatch, 2)`` [m/s^2, rad/s^2]."""
+    """Reference for point C at one time.
+
+    Parameters
+    ----------
+    q_vd : ndarray, shape ``(3,)`` or ``(nbatch, 3)``
+        Reference pose ``[x_r, y_r, phi_r]`` of C (m, m, rad).
+    nu_r : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Reference velocity ``[v_r, omega_r]`` (m/s, rad/s).
+    nu_r_dot : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Its time derivative (m/s^2, rad/s^2).
+    """
 
     q_vd: FloatArray
     nu_r: FloatArray
@@ -130,18 +194,40 @@ _QUADRATURE_TABLES: dict[int, tuple[int, FloatArray, FloatArray]] = {}
 
 @dataclass(frozen=True)
 class UnicycleReference:
-    """Unicycle reference driven by ``v_r(t)`` (m/s) and ``omega_r(t)`` (rad/s).
+    """Unicycle reference for the platform, driven by ``v_r(t)`` (m/s) and ``omega_r(t)`` (rad/s).
 
     The unicycle ``x_A_dot = v_r cos phi_r, y_A_dot = v_r sin phi_r, phi_r_dot = omega_r``
-    drives a point A; the reference of the arm base C is ``d`` (m) ahead of it,
-    ``q_vd = [x_A + d cos phi_r, y_A + d sin phi_r, phi_r]``, starting at
+    (spec section 4) drives a point A; the reference of the arm base C is ``d`` (m) ahead
+    of it, ``q_vd = [x_A + d cos phi_r, y_A + d sin phi_r, phi_r]``, starting at
     ``q_vd(0) = [x0, y0, phi0]`` (m, m, rad). ``d = 0`` (default) is the paper's
     printed reference (the unicycle drives C itself; Paper: ``v_r = 0.5``,
     ``omega_r = 0``, ``q_vd(0) = [2, 2, pi/4]``); ``d = nominal d`` makes the reference
     a trajectory of a virtual copy of the robot (A its axle midpoint), the consistent
     choice for curved paths (``ControllerGains(tracking="axle")``).
 
-    ``x0, y0, phi0, d`` and the signals' fields are floats or ``(nbatch,)`` arrays.
+    ``reference(t)`` (``t`` in s) returns a :class:`PlatformReferenceSample`. Positions
+    are closed forms when ``v_r`` and ``omega_r`` are constant for every sample (a line or
+    a circle), otherwise an 8-node Gauss-Legendre quadrature on 0.01 s panels,
+    accumulated once per object.
+
+    Parameters
+    ----------
+    x0, y0 : float or ndarray, shape ``(nbatch,)``, optional
+        Start of C (m); default 2, 2.
+    phi0 : float or ndarray, shape ``(nbatch,)``, optional
+        Start heading (rad); default ``pi/4``.
+    v : Signal, optional
+        Forward speed ``v_r(t)`` (m/s); default constant 0.5.
+    omega : Signal, optional
+        Yaw rate ``omega_r(t)`` (rad/s); default constant 0.
+    d : float or ndarray, shape ``(nbatch,)``, optional
+        Distance of C ahead of the unicycle point A (m); default 0.
+
+    Raises
+    ------
+    MobmanInputError
+        A position, heading or ``d`` that is not a finite number or ``(nbatch,)`` array;
+        ``v`` or ``omega`` not a :class:`Signal`.
     """
 
     x0: float | FloatArray = 2.0
@@ -160,10 +246,22 @@ class UnicycleReference:
 
     @property
     def closed_form(self) -> bool:
-        """Positions in closed form (``v_r`` and ``omega_r`` constant for every sample)."""
+        """bool: positions in closed form (``v_r`` and ``omega_r`` constant for every sample)."""
         return self.v.is_constant and self.omega.is_constant
 
     def phi(self, t):
+        """Return the reference heading ``phi_r(t) = phi0 + int_0^t omega_r``.
+
+        Parameters
+        ----------
+        t : float or ndarray, shape ``(nt,)``
+            Time (s).
+
+        Returns
+        -------
+        float or ndarray, shape ``(nbatch,)``, ``(nt,)`` or ``(nbatch, nt)``
+            Heading (rad).
+        """
         return _col(self.phi0, t) + self.omega.integral(t)
 
     def _start_A(self, t):
@@ -171,8 +269,23 @@ class UnicycleReference:
         return x0 - d * np.cos(p0), y0 - d * np.sin(p0)
 
     def positions(self, t) -> tuple[FloatArray, FloatArray]:
-        """Position of the unicycle point A (m): ``t`` scalar -> floats or ``(nbatch,)``;
-        ``t (nt,)`` -> ``(nt,)`` or ``(nbatch, nt)`` each."""
+        """Return the position of the unicycle point A.
+
+        Parameters
+        ----------
+        t : float or ndarray, shape ``(nt,)``
+            Time (s), >= 0.
+
+        Returns
+        -------
+        x_A, y_A : float or ndarray, shape ``(nbatch,)``, ``(nt,)`` or ``(nbatch, nt)``
+            Position of A (m); C is ``d`` ahead of it along ``phi_r``.
+
+        Raises
+        ------
+        MobmanInputError
+            A negative time.
+        """
         t = np.asarray(t, dtype=float)
         if np.any(t < 0):
             raise MobmanInputError(f"reference time must be >= 0 s, got {t.min()}")
@@ -242,8 +355,28 @@ class UnicycleReference:
         )
 
     def table(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``q_vd (b, nt, 3)``, ``nu_r (b, nt, 2)``, ``nu_r_dot (b, nt, 2)`` on the grid ``t (nt,)``,
-        ``b`` = 1 when every field is shared by the batch, else nbatch."""
+        """Return the reference of C tabulated on a time grid.
+
+        Parameters
+        ----------
+        t : ndarray, shape ``(nt,)``
+            Time grid (s), >= 0.
+
+        Returns
+        -------
+        q_vd : ndarray, shape ``(b, nt, 3)``
+            ``[x_r, y_r, phi_r]`` of C (m, m, rad); ``b`` is 1 when every field is shared
+            by the batch, else nbatch.
+        nu_r : ndarray, shape ``(b, nt, 2)``
+            ``[v_r, omega_r]`` (m/s, rad/s).
+        nu_r_dot : ndarray, shape ``(b, nt, 2)``
+            Its derivative (m/s^2, rad/s^2).
+
+        Raises
+        ------
+        MobmanInputError
+            A negative time.
+        """
         t = np.asarray(t, dtype=float)
         x, y, ph = self._c_point(t)
         parts = [x, y, ph, self.v.value(t), self.omega.value(t), self.v.derivative(t), self.omega.derivative(t)]
@@ -253,21 +386,82 @@ class UnicycleReference:
 
 
 def straight_line(v_r: float = 0.5, x0: float = 2.0, y0: float = 2.0, phi0: float = math.pi / 4) -> UnicycleReference:
-    """The paper's reference: constant ``v_r``, ``omega_r = 0``."""
+    """Return the paper's reference: a straight line at constant speed (Section 6).
+
+    Parameters
+    ----------
+    v_r : float, optional
+        Forward speed (m/s); the paper's 0.5.
+    x0, y0 : float, optional
+        Start of C (m); the paper's 2, 2.
+    phi0 : float, optional
+        Heading of the line (rad); the paper's 45 degrees.
+
+    Returns
+    -------
+    UnicycleReference
+        Constant ``v_r``, ``omega_r = 0``, ``d = 0``.
+    """
     return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(0.0))
 
 
 def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: float = 0.0) -> UnicycleReference:
-    """Constant speed ``v_r`` (m/s) on a circle of ``radius`` (m, > 0 turns left)."""
+    """Return a circle at constant speed.
+
+    Parameters
+    ----------
+    v_r : float
+        Forward speed (m/s).
+    radius : float
+        Radius (m); with ``v_r > 0`` a positive radius turns left (``omega_r = v_r / radius``).
+    x0, y0 : float, optional
+        Start of C (m); default 0, 0.
+    phi0 : float, optional
+        Start heading (rad); default 0.
+
+    Returns
+    -------
+    UnicycleReference
+        Constant ``v_r`` and ``omega_r = v_r / radius``, ``d = 0``.
+
+    Raises
+    ------
+    MobmanInputError
+        A zero radius.
+    """
     if radius == 0:
         raise MobmanInputError("radius must be non-zero (m)")
     return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(v_r / radius))
 
 
 def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, phi0: float = 0.0) -> UnicycleReference:
-    """Constant speed with ``omega_r = a Omega sin(Omega t)``, ``a = J0_ZERO``: the heading
-    ``phi_r = phi0 + a (1 - cos Omega t)`` swings so that the path closes into a
-    figure-eight every ``period`` (s)."""
+    """Return a figure-eight at constant speed.
+
+    ``omega_r = a Omega sin(Omega t)`` with ``a = J0_ZERO`` and ``Omega = 2 pi / period``:
+    the heading ``phi_r = phi0 + a (1 - cos Omega t)`` swings so that the path closes into
+    a figure-eight every ``period``.
+
+    Parameters
+    ----------
+    v_r : float
+        Forward speed (m/s).
+    period : float
+        Time to run the figure-eight once (s), > 0.
+    x0, y0 : float, optional
+        Start of C (m); default 0, 0.
+    phi0 : float, optional
+        Start heading (rad); default 0.
+
+    Returns
+    -------
+    UnicycleReference
+        Constant ``v_r``, sinusoidal ``omega_r``, ``d = 0``.
+
+    Raises
+    ------
+    MobmanInputError
+        A period that is not positive.
+    """
     if period <= 0:
         raise MobmanInputError(f"period must be > 0 s, got {period}")
     rate = 2 * math.pi / period
@@ -276,7 +470,17 @@ def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, ph
 
 @dataclass(frozen=True)
 class ArmReferenceSample:
-    """``q_rd, q_rd_dot, q_rd_ddot`` each ``(2,)`` (rad, rad/s, rad/s^2)."""
+    """Arm reference at one time (Section 6, Eqs. 20-23 use it).
+
+    Parameters
+    ----------
+    q_rd : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Desired joint angles (rad).
+    q_rd_dot : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Their derivative (rad/s).
+    q_rd_ddot : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Their second derivative (rad/s^2).
+    """
 
     q_rd: FloatArray
     q_rd_dot: FloatArray
@@ -285,8 +489,28 @@ class ArmReferenceSample:
 
 @dataclass(frozen=True)
 class SinusoidArmReference:
-    """``q_rd = offset + amplitude sin(rate t + phase)`` per joint; each field ``(2,)`` or
-    ``(nbatch, 2)`` (rad, rad/s, rad, rad). Default: the paper's ``q_rd = [sin t, cos t]``."""
+    """Arm reference ``q_rd = offset + amplitude sin(rate t + phase)`` per joint.
+
+    The default is the paper's ``q_rd = [sin t, cos t]`` (Section 6). ``reference(t)``
+    (``t`` in s) returns an :class:`ArmReferenceSample` with ``(2,)`` arrays when every
+    field is shared, ``(nbatch, 2)`` otherwise.
+
+    Parameters
+    ----------
+    amplitude : array_like, shape ``(2,)`` or ``(nbatch, 2)``, optional
+        Amplitude per joint (rad); default ``(1, 1)``.
+    rate : array_like, shape ``(2,)`` or ``(nbatch, 2)``, optional
+        Angular frequency (rad/s); default ``(1, 1)``.
+    phase : array_like, shape ``(2,)`` or ``(nbatch, 2)``, optional
+        Phase (rad); default ``(0, pi/2)``.
+    offset : array_like, shape ``(2,)`` or ``(nbatch, 2)``, optional
+        Constant part (rad); default ``(0, 0)``.
+
+    Raises
+    ------
+    MobmanInputError
+        A field that is not finite numbers of one of those shapes.
+    """
 
     amplitude: FloatArray = (1.0, 1.0)  # rad
     rate: FloatArray = (1.0, 1.0)  # rad/s
@@ -313,15 +537,46 @@ class SinusoidArmReference:
         return ArmReferenceSample(*self._parts(t))
 
     def table(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``q_rd, q_rd_dot, q_rd_ddot`` each ``(b, nt, 2)`` on the grid ``t (nt,)``."""
+        """Return the arm reference tabulated on a time grid.
+
+        Parameters
+        ----------
+        t : ndarray, shape ``(nt,)``
+            Time grid (s).
+
+        Returns
+        -------
+        q_rd, q_rd_dot, q_rd_ddot : ndarray, shape ``(b, nt, 2)``
+            Angles (rad), rates (rad/s), accelerations (rad/s^2); ``b`` is 1 when every
+            field is shared by the batch, else nbatch.
+        """
         return self._parts(np.asarray(t, dtype=float))
 
 
 @dataclass(frozen=True)
 class ReferenceTable:
-    """A reference tabulated on a time grid ``t (nt,)``: every array ``(b, nt, k)`` with
-    ``b = 1`` (shared by the batch) or nbatch. :meth:`sample` gives the pair of samples a
-    controller takes at grid index ``k`` (arrays ``(b, k)``)."""
+    """Platform and arm references tabulated on a time grid.
+
+    Every array but ``t`` is ``(b, nt, k)`` with ``b = 1`` (shared by the batch) or
+    nbatch. :meth:`sample` gives the pair of samples a controller takes at one grid index.
+
+    Parameters
+    ----------
+    t : ndarray, shape ``(nt,)``
+        Time grid (s).
+    q_vd : ndarray, shape ``(b, nt, 3)``
+        Reference pose of C (m, m, rad).
+    nu_r : ndarray, shape ``(b, nt, 2)``
+        ``[v_r, omega_r]`` (m/s, rad/s).
+    nu_r_dot : ndarray, shape ``(b, nt, 2)``
+        Its derivative (m/s^2, rad/s^2).
+    q_rd : ndarray, shape ``(b, nt, 2)``
+        Desired joint angles (rad).
+    q_rd_dot : ndarray, shape ``(b, nt, 2)``
+        Their rates (rad/s).
+    q_rd_ddot : ndarray, shape ``(b, nt, 2)``
+        Their accelerations (rad/s^2).
+    """
 
     t: FloatArray
     q_vd: FloatArray
@@ -332,13 +587,42 @@ class ReferenceTable:
     q_rd_ddot: FloatArray
 
     def sample(self, k: int) -> tuple[PlatformReferenceSample, ArmReferenceSample]:
+        """Return the references at grid index ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Index into ``t``.
+
+        Returns
+        -------
+        platform : PlatformReferenceSample
+            Arrays ``(b, 3)`` and ``(b, 2)``.
+        arm : ArmReferenceSample
+            Arrays ``(b, 2)``.
+        """
         return (PlatformReferenceSample(self.q_vd[:, k], self.nu_r[:, k], self.nu_r_dot[:, k]),
                 ArmReferenceSample(self.q_rd[:, k], self.q_rd_dot[:, k], self.q_rd_ddot[:, k]))
 
 
 @dataclass(frozen=True)
 class Reference:
-    """Platform and arm references together; ``reference(t)`` returns both samples."""
+    """Platform and arm references together.
+
+    ``reference(t)`` (``t`` in s) returns ``(platform(t), arm(t))``.
+
+    Parameters
+    ----------
+    platform : UnicycleReference, optional
+        Reference of C; default :func:`straight_line` (the paper's).
+    arm : SinusoidArmReference, optional
+        Joint reference; default the paper's ``[sin t, cos t]``.
+
+    Raises
+    ------
+    MobmanInputError
+        ``platform`` or ``arm`` of another type.
+    """
 
     platform: UnicycleReference = field(default_factory=straight_line)
     arm: SinusoidArmReference = field(default_factory=SinusoidArmReference)
@@ -353,13 +637,33 @@ class Reference:
         return self.platform(t), self.arm(t)
 
     def table(self, t: FloatArray) -> ReferenceTable:
-        """Both references on the grid ``t (nt,)`` (see :class:`ReferenceTable`)."""
+        """Return both references tabulated on a time grid.
+
+        Parameters
+        ----------
+        t : ndarray, shape ``(nt,)``
+            Time grid (s), >= 0.
+
+        Returns
+        -------
+        ReferenceTable
+            Arrays ``(b, nt, k)``, ``b`` 1 or nbatch.
+
+        Raises
+        ------
+        MobmanInputError
+            A negative time.
+        """
         t = np.asarray(t, dtype=float)
         return ReferenceTable(t, *self.platform.table(t), *self.arm.table(t))
 
     @property
     def nbatch(self) -> int | None:
-        """Batch size of the per-sample fields (``None`` when all are shared)."""
+        """int or None: batch size of the per-sample fields (``None`` when all are shared).
+
+        Raises :class:`~mobman.errors.MobmanInputError` when the per-sample fields have
+        different batch sizes.
+        """
         sizes = set()
         p = self.platform
         for v in (p.x0, p.y0, p.phi0, p.d, *(getattr(sig, k) for sig in (p.v, p.omega)
