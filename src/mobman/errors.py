@@ -10,11 +10,27 @@ from __future__ import annotations
 
 
 class MobmanInputError(ValueError):
-    """Bad user input: the message names the field, the expectation and the value."""
+    """Bad user input, rejected before any work is done.
+
+    The one-line message names the field (or argument), the expectation and the value.
+    A subclass of :class:`ValueError`.
+    """
 
 
 class MissingExtraError(ImportError):
-    """An optional dependency is missing; the message says which extra to install."""
+    """An optional dependency is missing; the message says which extra to install.
+
+    A subclass of :class:`ImportError`.
+
+    Parameters
+    ----------
+    package : str
+        The missing package (import name), e.g. ``"mujoco"``.
+    extra : str
+        The mobman extra that installs it (``pip install 'mobman[extra]'``).
+    purpose : str
+        What needs it, starting the message (e.g. ``"The MuJoCo plant"``).
+    """
 
     def __init__(self, package: str, extra: str, purpose: str) -> None:
         super().__init__(

@@ -15,7 +15,24 @@ from pathlib import Path
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
-    """A temporary path beside ``path``, renamed onto it (``os.replace``) on success."""
+    """Give a temporary path beside ``path``, renamed onto it (``os.replace``) on success.
+
+    Used as ``with atomic_path(path) as tmp: write(tmp)``. The temporary file
+    ``.<name>.<pid>.tmp`` in the same folder is flushed to disk (``fsync``) and renamed
+    when the block ends without an exception; it is removed in every case, so a failed
+    or interrupted write leaves the old file (or none), never a partial one. If the
+    block writes nothing, ``os.replace`` raises :class:`FileNotFoundError`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The final file.
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary path to write to.
+    """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -30,17 +47,48 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically."""
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_path`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    text : str
+        Its content.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return Path(path)
 
 
 def check_output_dir(path: str | os.PathLike | None, *, name: str = "--out") -> Path:
-    """An output folder that exists or can be created, checked before any work.
+    """Check, before any work, that an output folder exists or can be created.
 
-    Refuses an empty path, an existing regular file and a folder that cannot be created
-    or written, with one line naming ``name``.
+    Nothing is created: the nearest existing ancestor must be a writable folder.
+
+    Parameters
+    ----------
+    path : str or os.PathLike or None
+        The output folder.
+    name : str, optional
+        How messages name it (the CLI option); default ``"--out"``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    MobmanInputError
+        An empty (or None) path, an existing regular file, or a folder that cannot be
+        created or written (an ancestor that is a file, no write permission); one line
+        naming ``name``.
     """
     from mobman.errors import MobmanInputError
 

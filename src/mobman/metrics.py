@@ -38,18 +38,57 @@ def _window_complete(a: FloatArray, mask) -> FloatArray:
 
 
 def xy_distance(res: SimulationResult) -> FloatArray:
-    """Distance (m) of C to the reference point, ``(nbatch, nt)``."""
+    """Return the distance of C to its reference point at every recorded time.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, nt)``
+        ``|C_r - C|`` (m), from the state and the reference ``q_vd``; NaN after a
+        sample failed.
+    """
     return np.hypot(res.q_vd[..., 0] - res.x[..., 0], res.q_vd[..., 1] - res.x[..., 1])
 
 
 def heading_error(res: SimulationResult) -> FloatArray:
-    """``phi_r - phi`` wrapped to ``[-pi, pi)`` (rad), ``(nbatch, nt)`` (from the state and
-    the reference, whatever the controller emits)."""
+    """Return the heading error ``e3 = phi_r - phi`` (Eq. 13) at every recorded time.
+
+    Computed from the state and the reference, whatever the controller emits.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, nt)``
+        ``phi_r - phi`` wrapped to ``[-pi, pi)`` (rad).
+    """
     return wrap_angle(res.q_vd[..., 2] - res.x[..., 2])
 
 
 def link_error(res: SimulationResult, joint: int) -> FloatArray:
-    """``q_rd - q_r`` of link ``joint`` (0 or 1), rad, ``(nbatch, nt)``."""
+    """Return the tracking error ``e = q_rd - q_r`` of one link at every recorded time.
+
+    The sign is the paper's as read in spec section 5 (Eqs. 20-23).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    joint : int
+        0 (link 1) or 1 (link 2).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, nt)``
+        ``q_rd - q_r`` of that joint (rad).
+    """
     return res.q_rd[..., joint] - res.x[..., 3 + joint]
 
 
@@ -65,26 +104,98 @@ def _stat(res: SimulationResult, series: FloatArray, window_s: float | None, kin
 
 
 def rms_xy(res: SimulationResult, window_s: float | None = None) -> FloatArray:
-    """RMS x-y distance to the reference (m); ``window_s``: only the final window."""
+    """Return the RMS x-y distance of C to its reference.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    window_s : float, optional
+        Only the final ``window_s`` seconds (steady state); a sample with a non-finite
+        value inside the window gives NaN. Default: the whole run (what the sample
+        completed).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        RMS of :func:`xy_distance` (m).
+    """
     return _stat(res, xy_distance(res), window_s, "rms")
 
 
 def max_xy(res: SimulationResult, window_s: float | None = None) -> FloatArray:
-    """Maximum x-y distance to the reference (m)."""
+    """Return the maximum x-y distance of C to its reference.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    window_s : float, optional
+        Only the final ``window_s`` seconds, as in :func:`rms_xy`. Default: the whole run.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        Maximum of :func:`xy_distance` (m).
+    """
     return _stat(res, xy_distance(res), window_s, "max")
 
 
 def rms_heading(res: SimulationResult, window_s: float | None = None) -> FloatArray:
-    """RMS heading error ``e3 = phi_r - phi`` wrapped to [-pi, pi) (rad)."""
+    """Return the RMS heading error ``e3 = phi_r - phi`` (Eq. 13), wrapped to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    window_s : float, optional
+        Only the final ``window_s`` seconds, as in :func:`rms_xy`. Default: the whole run.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        RMS of :func:`heading_error` (rad).
+    """
     return _stat(res, heading_error(res), window_s, "rms")
 
 
 def rms_link(res: SimulationResult, joint: int, window_s: float | None = None) -> FloatArray:
-    """RMS error of link ``joint`` (0 or 1), ``q_rd - q_r`` (rad)."""
+    """Return the RMS tracking error ``q_rd - q_r`` of one link.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    joint : int
+        0 (link 1) or 1 (link 2).
+    window_s : float, optional
+        Only the final ``window_s`` seconds, as in :func:`rms_xy`. Default: the whole run.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        RMS of :func:`link_error` (rad).
+    """
     return _stat(res, link_error(res, joint), window_s, "rms")
 
 
 def max_link(res: SimulationResult, joint: int, window_s: float | None = None) -> FloatArray:
+    """Return the maximum absolute tracking error ``|q_rd - q_r|`` of one link.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    joint : int
+        0 (link 1) or 1 (link 2).
+    window_s : float, optional
+        Only the final ``window_s`` seconds, as in :func:`rms_xy`. Default: the whole run.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        Maximum of ``|link_error|`` (rad).
+    """
     return _stat(res, link_error(res, joint), window_s, "max")
 
 
@@ -93,13 +204,46 @@ def _applied_tau(res: SimulationResult) -> FloatArray:
 
 
 def rms_torque(res: SimulationResult, channels: slice) -> FloatArray:
-    """RMS over time of the Euclidean norm of the torque channels (N m)."""
+    """Return the RMS over time of the Euclidean norm of some torque channels.
+
+    The last recorded torque (computed at the final time, never applied) is left out;
+    non-finite values (after a failure) are skipped.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    channels : slice
+        Columns of ``res.tau`` ``[tau_right, tau_left, tau_1, tau_2]``: :data:`WHEELS`
+        or :data:`ARM`.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        RMS of ``|tau[channels]|`` (N m).
+    """
     tau = _applied_tau(res)[..., channels]
     return _rms(np.sqrt(np.sum(tau * tau, axis=-1)))
 
 
 def total_variation(res: SimulationResult, channels: slice) -> FloatArray:
-    """Total variation ``sum_k sum_i |tau_i(k+1) - tau_i(k)|`` (N m): a chattering measure."""
+    """Return the total variation of some torque channels, a chattering measure.
+
+    ``sum_k sum_i |tau_i(k+1) - tau_i(k)|`` over the applied torques (the last recorded
+    row is left out); NaN differences (after a failure) are skipped.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    channels : slice
+        Columns of ``res.tau``: :data:`WHEELS` or :data:`ARM`.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        Total variation (N m).
+    """
     tau = _applied_tau(res)[..., channels]
     return np.nansum(np.abs(np.diff(tau, axis=1)), axis=(1, 2))
 
@@ -109,7 +253,21 @@ ARM = slice(2, 4)
 
 
 def final_state(res: SimulationResult) -> FloatArray:
-    """Last finite controller state per sample, ``(nbatch, ns)``."""
+    """Return the last finite controller state of every sample.
+
+    For the robust adaptive law this is ``[Theta1_hat, Theta2_hat]`` (Eqs. 47-48, Fig. 5).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, ns)``
+        The last recorded row whose entries are all finite (NaN where none is), in the
+        state's units (``res.state_labels`` names the columns).
+    """
     cs = res.controller_state
     out = np.full((res.nbatch, cs.shape[-1]), np.nan)
     for i in range(res.nbatch):
@@ -123,8 +281,25 @@ final_theta_hat = final_state  # the robust adaptive law's state is Theta_hat
 
 
 def state_change(res: SimulationResult, window_s: float = THETA_CHANGE_WINDOW_S) -> FloatArray:
-    """``|c(T) - c(T - window)|`` of the controller state (Euclidean, all entries; for the
-    robust adaptive law Theta_hat, Fig. 5), NaN if failed before the end or no state."""
+    """Return how much the controller state moved over the final window.
+
+    ``|c(T) - c(T - window_s)|`` (Euclidean norm over all entries; for the robust adaptive
+    law ``Theta_hat``, Fig. 5: small when the coefficients converge); ``c(T - window_s)``
+    is the first recorded row at or after that time.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    window_s : float, optional
+        Window (s); default ``THETA_CHANGE_WINDOW_S`` (2 s).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        The change, NaN for a sample that failed before the end (its state is NaN) and
+        for every sample of a controller without state.
+    """
     cs = res.controller_state
     if cs.shape[-1] == 0:
         return np.full(res.nbatch, np.nan)
@@ -144,8 +319,25 @@ METRIC_UNITS = {
 
 
 def series_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW_S) -> dict[str, FloatArray]:
-    """Every metric computed from the recorded time series (the oracle of the in-loop
-    accumulation, which ``res.metrics`` holds); needs ``record="full"``."""
+    """Return every metric computed from the recorded time series.
+
+    The oracle of the in-loop accumulation that ``res.metrics`` holds (the two agree on a
+    full recording).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A result recorded with ``record="full"``.
+    window_s : float, optional
+        Steady-state window of the ``ss_*`` metrics (s); default
+        ``STEADY_STATE_WINDOW_S`` (5 s).
+
+    Returns
+    -------
+    dict of str to ndarray, shape ``(nbatch,)``
+        The metrics of :data:`METRIC_UNITS` plus ``final_<label>`` for each controller
+        state label.
+    """
     cols = {
         "ss_xy_rms_m": rms_xy(res, window_s),
         "ss_xy_max_m": max_xy(res, window_s),
@@ -170,8 +362,24 @@ def series_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW_
 
 
 def summary_metrics(res: SimulationResult, window_s: float | None = None) -> list[dict]:
-    """One dict per sample with every metric (the columns of ``metrics.csv``): the in-loop
-    metrics of ``res.metrics`` (or, with ``window_s`` given, recomputed from the series)."""
+    """Return one row per sample with every metric (the columns of ``metrics.csv``).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        Any result.
+    window_s : float, optional
+        When given, the metrics are recomputed from the series with this steady-state
+        window (s) (needs ``record="full"``); by default the in-loop metrics of
+        ``res.metrics`` are used (recomputed with the 5 s window if ``res.metrics`` is
+        empty).
+
+    Returns
+    -------
+    list of dict
+        Per sample: ``controller``, ``plant``, ``label``, ``success``, ``failed_at_s``,
+        ``failure`` (the sample's message) and every metric as a float.
+    """
     cols = res.metrics if window_s is None and res.metrics else series_metrics(res, window_s or STEADY_STATE_WINDOW_S)
     rows = []
     for i in range(res.nbatch):

@@ -15,8 +15,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 
 class Terminated(BaseException):
-    """SIGTERM arrived (a ``BaseException``, like ``KeyboardInterrupt``, so ``except
-    Exception`` blocks do not swallow it)."""
+    """SIGTERM arrived (raised by the handler of :func:`install_sigterm_handler`).
+
+    A ``BaseException``, like ``KeyboardInterrupt``, so ``except Exception`` blocks do
+    not swallow it; the CLI turns it into exit status 143.
+    """
 
 
 def _raise_terminated(signum, frame):  # noqa: ARG001
@@ -24,7 +27,10 @@ def _raise_terminated(signum, frame):  # noqa: ARG001
 
 
 def install_sigterm_handler() -> None:
-    """Turn SIGTERM into :class:`Terminated` in this (main) process."""
+    """Turn SIGTERM into :class:`Terminated` in this (main) process.
+
+    Must be called from the main thread (a :mod:`signal` rule).
+    """
     signal.signal(signal.SIGTERM, _raise_terminated)
 
 
@@ -34,7 +40,15 @@ def _worker_init() -> None:
 
 
 def stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and terminate the running workers."""
+    """Cancel what has not started and terminate the running workers.
+
+    Each worker is sent SIGTERM, waited for up to 5 s, then killed.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor
+        The pool to stop.
+    """
     pool.shutdown(wait=False, cancel_futures=True)
     procs = list((getattr(pool, "_processes", None) or {}).values())
     for p in procs:
@@ -49,6 +63,22 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
 
 @contextlib.contextmanager
 def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
+    """Give a process pool whose workers ignore Ctrl-C and stop with the block.
+
+    Left normally, the pool is shut down waiting for its work; left by any exception
+    (``KeyboardInterrupt``, :class:`Terminated`, an error) the pending work is cancelled
+    and the workers terminated (:func:`stop_workers`) before the exception propagates.
+
+    Parameters
+    ----------
+    jobs : int
+        Number of worker processes.
+
+    Yields
+    ------
+    concurrent.futures.ProcessPoolExecutor
+        The pool.
+    """
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
     try:
         yield pool

@@ -27,8 +27,27 @@ from mobman.errors import MobmanInputError
 
 @dataclass(frozen=True)
 class SignalSpec:
-    """A signal a controller emits at every control instant: ``name`` and the labels and
-    units of its ``k`` components (the result stores it as ``(nbatch, nt, k)``)."""
+    """A signal a controller emits at every control instant.
+
+    The result stores it as ``SimulationResult.signals[name]`` of shape
+    ``(nbatch, nt, k)``, ``k = len(labels)``.
+
+    Parameters
+    ----------
+    name : str
+        Key of the signal (for example ``"nu_d"``, Eq. 14).
+    labels : tuple of str
+        Labels of its ``k`` components (CSV column suffixes, figure legends).
+    units : tuple of str
+        Unit of each component (``"m/s"``, ``"rad"``, ...), as long as ``labels``.
+    description : str, optional
+        One line for reports.
+
+    Raises
+    ------
+    MobmanInputError
+        ``labels`` empty or of another length than ``units``.
+    """
 
     name: str
     labels: tuple[str, ...]
@@ -44,17 +63,39 @@ class SignalSpec:
 
     @property
     def size(self) -> int:
+        """int: the number ``k`` of components."""
         return len(self.labels)
 
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A registered controller.
+    """A registered controller: its name, how to build it and what it emits.
 
-    ``factory(nominal: RobotParams, params) -> Controller``; ``params_type`` is its own
-    frozen parameter dataclass (``params_type()`` gives the defaults); ``signals`` what it
-    emits (besides the torques, always recorded); ``state_labels`` the labels of its
-    internal state (e.g. the adaptive estimates), empty for a static law.
+    Parameters
+    ----------
+    name : str
+        Registry key, a Python identifier (scenario files and the CLI use it).
+    factory : callable
+        ``factory(nominal: RobotParams, params) -> Controller``.
+    params_type : type
+        Its own frozen parameter dataclass; ``params_type()`` gives the defaults.
+    signals : tuple of SignalSpec, optional
+        What it emits besides the torques (always recorded).
+    state_labels : tuple of str, optional
+        Labels of its internal state (for example the adaptive estimates
+        ``Theta1_hat_0..3, Theta2_hat_0..3``), empty for a static law.
+    state_units : tuple of str, optional
+        Unit of each state entry; empty, or as long as ``state_labels``.
+    title : str, optional
+        Display name; default ``name`` with ``_`` turned into spaces.
+    description : str, optional
+        One line for reports.
+
+    Raises
+    ------
+    MobmanInputError
+        ``name`` not an identifier, ``params_type`` not a dataclass, ``state_units`` of
+        another length than ``state_labels``.
     """
 
     name: str
@@ -75,8 +116,25 @@ class ControllerSpec:
         object.__setattr__(self, "title", self.title or self.name.replace("_", " "))
 
     def build(self, nominal: Any = None, params: Any = None) -> Any:
-        """The controller with ``nominal`` parameters (default Table 1 nominal) and ``params``
-        (default ``params_type()``)."""
+        """Build the controller.
+
+        Parameters
+        ----------
+        nominal : RobotParams, optional
+            The controller's nominal model; default Table 1's nominal column.
+        params : params_type, optional
+            Its parameters; default ``params_type()``.
+
+        Returns
+        -------
+        Controller
+            What ``factory(nominal, params)`` returns.
+
+        Raises
+        ------
+        MobmanInputError
+            ``params`` not an instance of ``params_type``.
+        """
         from mobman.params import TABLE1_NOMINAL
 
         if params is not None and not isinstance(params, self.params_type):
@@ -90,8 +148,28 @@ class ControllerSpec:
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """A registered plant: ``factory(params, disturbance, *, dt) -> Plant``; ``extra``
-    names the optional dependency group it needs (for the install hint)."""
+    """A registered plant: its name and how to build it.
+
+    Parameters
+    ----------
+    name : str
+        Registry key, a Python identifier.
+    factory : callable
+        ``factory(params, disturbance, *, dt) -> Plant`` (``dt`` only when ``has_dt``).
+    title : str, optional
+        Display name; default ``name``.
+    description : str, optional
+        One line for reports.
+    extra : str or None, optional
+        The optional dependency group it needs (for the install hint), e.g. ``"mujoco"``.
+    has_dt : bool, optional
+        Whether the factory takes the integration step ``dt``; default True.
+
+    Raises
+    ------
+    MobmanInputError
+        ``name`` not an identifier.
+    """
 
     name: str
     factory: Callable[..., Any]
@@ -105,6 +183,22 @@ class PlantSpec:
         object.__setattr__(self, "title", self.title or self.name)
 
     def build(self, params: Any, disturbance: Any = None, *, dt: float | None = None) -> Any:
+        """Build the plant.
+
+        Parameters
+        ----------
+        params : RobotParams or ParameterSchedule
+            The plant's actual parameters.
+        disturbance : callable, optional
+            ``disturbance(t) -> (tau_d1, tau_d2)``; the factory's default when None.
+        dt : float, optional
+            Integration step (s); passed only when given (non-zero) and ``has_dt``.
+
+        Returns
+        -------
+        Plant
+            What the factory returns.
+        """
         kw = {"dt": dt} if (dt and self.has_dt) else {}
         return self.factory(params, disturbance, **kw)
 
@@ -119,7 +213,23 @@ S = TypeVar("S")
 
 @dataclass
 class Registry(Mapping[str, S], Generic[S]):
-    """Name -> spec, in registration order. Lookup errors name the choices."""
+    """Name to spec, in registration order, filled also from an entry-point group.
+
+    The entry points of ``entry_point_group`` are loaded (each imports a module that
+    registers) the first time a name is missing, or the registry is iterated or sized.
+    Lookup errors are :class:`~mobman.errors.MobmanInputError` naming the choices.
+
+    Parameters
+    ----------
+    kind : str
+        ``"controller"`` or ``"plant"``, for messages.
+    entry_point_group : str
+        Group of third-party registrations, e.g. ``"mobman.controllers"``.
+    _specs : dict, optional
+        Internal: the specs by name.
+    _loaded_entry_points : bool, optional
+        Internal: whether the entry points were loaded.
+    """
 
     kind: str
     entry_point_group: str
@@ -127,6 +237,26 @@ class Registry(Mapping[str, S], Generic[S]):
     _loaded_entry_points: bool = False
 
     def register(self, spec: S, *, replace: bool = False) -> S:
+        """Add a spec under its ``name``.
+
+        Parameters
+        ----------
+        spec : ControllerSpec or PlantSpec
+            The spec.
+        replace : bool, optional
+            Allow replacing a different spec of the same name; registering an equal spec
+            again is always allowed.
+
+        Returns
+        -------
+        ControllerSpec or PlantSpec
+            ``spec``.
+
+        Raises
+        ------
+        MobmanInputError
+            The name is taken by a different spec and ``replace`` is False.
+        """
         name = spec.name  # type: ignore[attr-defined]
         if name in self._specs and not replace and self._specs[name] != spec:
             raise MobmanInputError(f"{self.kind} {name!r} is already registered (pass replace=True to override)")
@@ -134,6 +264,13 @@ class Registry(Mapping[str, S], Generic[S]):
         return spec
 
     def unregister(self, name: str) -> None:
+        """Remove a spec (nothing happens if ``name`` is not registered).
+
+        Parameters
+        ----------
+        name : str
+            Registry key.
+        """
         self._specs.pop(name, None)
 
     def _load_entry_points(self) -> None:
@@ -167,6 +304,13 @@ class Registry(Mapping[str, S], Generic[S]):
         return name in self._specs
 
     def names(self) -> list[str]:
+        """Return the registered names, in registration order (entry points loaded).
+
+        Returns
+        -------
+        list of str
+            The names.
+        """
         return list(self)
 
 
@@ -175,21 +319,78 @@ PLANTS: Registry[PlantSpec] = Registry("plant", "mobman.plants")
 
 
 def register_controller(spec: ControllerSpec, *, replace: bool = False) -> ControllerSpec:
-    """Register a controller (see the module docstring)."""
+    """Register a controller in :data:`CONTROLLERS` (see the module docstring).
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The controller.
+    replace : bool, optional
+        Allow replacing a different spec of the same name.
+
+    Returns
+    -------
+    ControllerSpec
+        ``spec``.
+
+    Raises
+    ------
+    MobmanInputError
+        ``spec`` not a :class:`ControllerSpec`, or its name taken.
+    """
     if not isinstance(spec, ControllerSpec):
         raise MobmanInputError(f"register_controller needs a ControllerSpec, got {type(spec).__name__}")
     return CONTROLLERS.register(spec, replace=replace)
 
 
 def register_plant(spec: PlantSpec, *, replace: bool = False) -> PlantSpec:
-    """Register a plant."""
+    """Register a plant in :data:`PLANTS`.
+
+    Parameters
+    ----------
+    spec : PlantSpec
+        The plant.
+    replace : bool, optional
+        Allow replacing a different spec of the same name.
+
+    Returns
+    -------
+    PlantSpec
+        ``spec``.
+
+    Raises
+    ------
+    MobmanInputError
+        ``spec`` not a :class:`PlantSpec`, or its name taken.
+    """
     if not isinstance(spec, PlantSpec):
         raise MobmanInputError(f"register_plant needs a PlantSpec, got {type(spec).__name__}")
     return PLANTS.register(spec, replace=replace)
 
 
 def make_controller(name: str, nominal: Any = None, params: Any = None) -> Any:
-    """A registered controller by name."""
+    """Build a registered controller by name.
+
+    Parameters
+    ----------
+    name : str
+        Registry key (``"computed_torque"``, ``"robust"``, ``"robust_adaptive"``, or one
+        registered by a plugin).
+    nominal : RobotParams, optional
+        The controller's nominal model; default Table 1's nominal column.
+    params : dataclass, optional
+        The controller's parameters (its spec's ``params_type``); default its defaults.
+
+    Returns
+    -------
+    Controller
+        The controller.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown name (the message lists the choices), or ``params`` of another type.
+    """
     _ensure_builtin()
     return CONTROLLERS[name].build(nominal, params)
 
@@ -200,10 +401,24 @@ def _ensure_builtin() -> None:
 
 
 def controller_names() -> list[str]:
+    """Return the names of the registered controllers (built-in ones first).
+
+    Returns
+    -------
+    list of str
+        The names, in registration order.
+    """
     _ensure_builtin()
     return CONTROLLERS.names()
 
 
 def plant_names() -> list[str]:
+    """Return the names of the registered plants (built-in ones first).
+
+    Returns
+    -------
+    list of str
+        The names, in registration order.
+    """
     _ensure_builtin()
     return PLANTS.names()
