@@ -240,3 +240,36 @@ def test_compiled_backend_rows_do_not_depend_on_chunk_size(tmp_path):
     mc.run_campaign(spec, tmp_path / "b", jobs=1, chunk_size=3, backend="numba")
     assert_same_rows(storage.read_rows(tmp_path / "a"), storage.read_rows(tmp_path / "b"))
     assert all(r.matches for r in mc.replay(tmp_path / "a", 6, figure=False, timeseries=False))
+
+
+@pytest.mark.parametrize("family, extra", [
+    ("line", ""),
+    ("circle", '[distributions."reference.radius"]\ndist = "uniform"\nlow = 2.0\nhigh = 5.0\n'),
+    ("figure_eight", '[distributions."reference.period_s"]\ndist = "uniform"\nlow = 10.0\nhigh = 30.0\n'),
+])
+def test_reference_families_equal_the_packaged_constructors_sample_by_sample(tmp_path, family, extra):
+    """Oracle: ``mobman.references.straight_line / circle / figure_eight`` built for each
+    sample alone from its drawn speed, radius or period and start pose; the batch
+    reference must give the same q_vd and nu_r at t = 0.7 s and 3.1 s."""
+    from mobman import references as R
+    from mobman.campaign.build import _values, build_reference
+
+    text = write_spec(tmp_path, samples=5).read_text().replace('family = "line"', f'family = "{family}"')
+    text += '\n[distributions."reference.x0"]\ndist = "uniform"\nlow = -1.0\nhigh = 1.0\n' + extra
+    (tmp_path / "f.toml").write_text(text)
+    spec = mc.load_campaign(tmp_path / "f.toml")
+    d = spec._design
+    batch = build_reference(spec, _values(spec, d.values)).platform
+    col = {t: d.values[:, j] for j, t in enumerate(spec.targets)}
+    for i in range(5):
+        v, x0 = col["reference.speed"][i], col["reference.x0"][i]
+        y0, phi0 = 2.0, np.radians(45.0)  # the paper scenario's start of the reference
+        if family == "line":
+            one = R.straight_line(v, x0, y0, phi0)
+        elif family == "circle":
+            one = R.circle(v, col["reference.radius"][i], x0, y0, phi0)
+        else:
+            one = R.figure_eight(v, col["reference.period_s"][i], x0, y0, phi0)
+        for t in (0.7, 3.1):
+            a, b = batch(t), one(t)
+            assert np.allclose(a.q_vd[i], b.q_vd, rtol=0, atol=1e-9) and np.allclose(a.nu_r[i], b.nu_r, atol=1e-12)

@@ -1,0 +1,93 @@
+"""Campaign throughput benchmark: prints a table (no test asserts a time).
+
+    python -m mobman.campaign.bench [--samples 1000 10000] [--modes local1 local2 cluster2]
+
+Each row is the packaged ``paper_uncertainty`` spec (three controllers, 20 s, 0.01 s
+control: 2,000 scenario-steps per run) with ``--samples`` samples, run in a fresh
+process: ``local1`` one worker process, ``local2`` two, ``cluster2`` a two-worker
+``dask.distributed.LocalCluster``. Columns: wall time of the run (creating the folder,
+design and every chunk through the manifest; the compiled kernel loaded from its cache),
+samples/s, scenario-steps/s (runs x 2,000, the nominal count: a sample that fails stops
+early, so this overstates the work done when many fail) and the peak RSS of the driving process and of the largest worker (``resource.getrusage``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _one(mode: str, samples: int, out: Path) -> dict:
+    import mobman.campaign as mc
+    from mobman.campaign.storage import read_rows
+
+    text = mc.example_spec().read_text().replace("samples = 10000", f"samples = {samples}")
+    spec_path = out.parent / "spec.toml"
+    spec_path.write_text(text)
+    spec = mc.load_campaign(spec_path)
+    cluster = None
+    scheduler = None
+    if mode == "cluster2":
+        from distributed import LocalCluster
+
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        scheduler = cluster.scheduler_address
+    jobs = {"local1": 1, "local2": 2, "cluster2": None}[mode]
+    t0 = time.perf_counter()
+    mc.create_campaign(spec, spec.data, out, jobs=jobs or 2)
+    summary = mc.execute(out, jobs=jobs, scheduler=scheduler, progress=False)
+    wall = time.perf_counter() - t0
+    if cluster is not None:
+        cluster.close()
+    runs = summary.rows
+    steps = int(round(spec.horizon / spec.control_period))
+    return {
+        "mode": mode, "samples": samples, "configs": len(spec.configs), "runs": runs, "failures": summary.failures,
+        "wall_s": wall, "samples_per_s": samples / wall, "steps_per_s": runs * steps / wall,
+        "rss_parent_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_child_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+        "backend": ",".join(sorted(set(read_rows(out, columns=["backend"])["backend"]))),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mobman.campaign.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, nargs="+", default=[1000, 10000])
+    ap.add_argument("--modes", nargs="+", default=["local1", "local2", "cluster2"],
+                    choices=["local1", "local2", "cluster2"])
+    ap.add_argument("--one", nargs=3, metavar=("MODE", "SAMPLES", "OUT"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one:
+        mode, n, out = args.one
+        print(json.dumps(_one(mode, int(n), Path(out))))
+        return 0
+    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                if ln.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() else ""
+    print(f"# campaign benchmark: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    print("| samples | mode | runs | failed | wall (s) | samples/s | scenario-steps/s | peak RSS driver / worker (MiB) | backend |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in args.samples:
+        for mode in args.modes:
+            with tempfile.TemporaryDirectory() as tmp:
+                r = subprocess.run([sys.executable, "-m", "mobman.campaign.bench", "--one", mode, str(n),
+                                    str(Path(tmp) / "run")], capture_output=True, text=True)
+                if r.returncode != 0:
+                    print(f"| {n} | {mode} | failed: {r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode} |")
+                    continue
+                d = json.loads(r.stdout.strip().splitlines()[-1])
+                print(f"| {n} | {mode} | {d['runs']} | {d['failures']} | {d['wall_s']:.1f} | {d['samples_per_s']:,.0f} | "
+                      f"{d['steps_per_s']:.2e} | {d['rss_parent_mib']:.0f} / {d['rss_child_mib']:.0f} | {d['backend']} |",
+                      flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
