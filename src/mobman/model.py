@@ -46,7 +46,22 @@ def _b(p: RobotParams) -> FloatArray:
 
 
 def S(phi: FloatArray, p: RobotParams) -> FloatArray:
-    """Eq. (12): ``q_v_dot = S(phi) nu``. ``phi (nbatch,)`` -> ``(nbatch, 3, 2)``."""
+    """Return the kinematic matrix ``S(phi)`` of Eq. (12), ``q_v_dot = S(phi) nu``.
+
+    ``S = [[cos phi, -d sin phi], [sin phi, d cos phi], [0, 1]]``; ``A_v S = 0``.
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 3, 2)``
+        ``S`` (dimensionless first column, m in the first two rows of the second).
+    """
     phi = np.asarray(phi, dtype=float)
     s, c = np.sin(phi), np.cos(phi)
     d = (p.d)
@@ -60,7 +75,25 @@ def S(phi: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def S_dot(phi: FloatArray, omega: FloatArray, p: RobotParams) -> FloatArray:
-    """Time derivative of ``S`` along ``phi_dot = omega``: ``(nbatch, 3, 2)``."""
+    """Return the time derivative ``S_dot`` of :func:`S` along ``phi_dot = omega``.
+
+    ``S_dot = omega [[-sin phi, -d cos phi], [cos phi, -d sin phi], [0, 0]]``; it enters
+    ``q_v_ddot = S nu_dot + S_dot nu`` and ``C11bar`` (Eq. 9).
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    omega : ndarray, shape ``(nbatch,)``
+        Yaw rate ``phi_dot`` (rad/s).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 3, 2)``
+        ``S_dot`` (1/s; m/s in the first two rows of the second column).
+    """
     phi = np.asarray(phi, dtype=float)
     s, c = np.sin(phi), np.cos(phi)
     d = (p.d)
@@ -73,7 +106,22 @@ def S_dot(phi: FloatArray, omega: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def A_v(phi: FloatArray, p: RobotParams) -> FloatArray:
-    """Eq. (3), Section 6: ``A_v = [-sin phi, cos phi, -d]``, shape ``(nbatch, 1, 3)``."""
+    """Return the nonholonomic constraint matrix of Eq. (3), ``A_v(q_v) q_v_dot = 0``.
+
+    Section 6: ``A_v = [-sin phi, cos phi, -d]`` (no lateral slip of the axle midpoint G).
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 1, 3)``
+        ``A_v`` (dimensionless, m in the last column).
+    """
     phi = np.asarray(phi, dtype=float)
     out = np.empty(phi.shape + (1, 3))
     out[:, 0, 0] = -np.sin(phi)
@@ -83,7 +131,26 @@ def A_v(phi: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def M11(phi: FloatArray, p: RobotParams) -> FloatArray:
-    """Section 6 platform inertia, ``(nbatch, 3, 3)`` [reading: ``m12 d``, ``m12 d^2``]."""
+    """Return the platform inertia matrix ``M11`` of Eq. (7) (Section 6).
+
+    ``M11 = [[m012 + b s^2, -b s c, -m12 d s], [-b s c, m012 + b c^2, m12 d c],
+    [-m12 d s, m12 d c, mat33]]`` with ``b = 2 Iw / r^2``, ``s, c = sin phi, cos phi``
+    and ``mat33 = I0 + I1 + I2 + m12 d^2 + 2 Iw R^2 / r^2``. [reading] The text prints
+    ``2 m12 d`` off the diagonal and ``m12 d`` in ``mat33``; mobman uses ``m12 d`` and
+    ``m12 d^2`` (spec section 2).
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 3, 3)``
+        ``M11`` (kg; kg m in the last row and column, kg m^2 at ``[2, 2]``), symmetric.
+    """
     phi = np.asarray(phi, dtype=float)
     n = phi.shape[0]
     s, c = np.sin(phi), np.cos(phi)
@@ -104,7 +171,25 @@ def M11(phi: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def C11(phi: FloatArray, omega: FloatArray, p: RobotParams) -> FloatArray:
-    """Section 6 platform Coriolis matrix (``phi_dot = omega``), ``(nbatch, 3, 3)``."""
+    """Return the platform Coriolis matrix ``C11`` of Eq. (7) (Section 6), with ``phi_dot = omega``.
+
+    ``C11 = omega [[b s c, -(b/2) cos 2phi, -m12 d c], [-(b/2) cos 2phi, -b s c,
+    -m12 d s], [0, 0, 0]]``, ``b = 2 Iw / r^2``; Christoffel-consistent with :func:`M11`.
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    omega : ndarray, shape ``(nbatch,)``
+        Yaw rate ``phi_dot`` (rad/s).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 3, 3)``
+        ``C11`` (kg/s; kg m/s in the last column).
+    """
     phi = np.asarray(phi, dtype=float)
     n = phi.shape[0]
     s, c = np.sin(phi), np.cos(phi)
@@ -121,14 +206,42 @@ def C11(phi: FloatArray, omega: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def M12(p: RobotParams, nbatch: int) -> FloatArray:
-    """Section 6: only ``M12[phi, theta1] = I12 = I1 + I2``; ``(nbatch, 3, 2)``."""
+    """Return the platform-arm coupling inertia ``M12`` of Eq. (7) (Section 6).
+
+    Only ``M12[phi, theta1] = I12 = I1 + I2`` is non-zero; ``M21 = M12^T``.
+
+    Parameters
+    ----------
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+    nbatch : int
+        Batch size of the output.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 3, 2)``
+        ``M12`` (kg m^2 in its one non-zero entry).
+    """
     out = np.zeros((nbatch, 3, 2))
     out[:, 2, 0] = ((p.I1) + p.I2)
     return out
 
 
 def M22(p: RobotParams, nbatch: int) -> FloatArray:
-    """Section 6: ``M22 = diag(I12, I2)``; ``(nbatch, 2, 2)``."""
+    """Return the arm inertia matrix ``M22 = diag(I1 + I2, I2)`` of Eq. (10) (Section 6).
+
+    Parameters
+    ----------
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+    nbatch : int
+        Batch size of the output.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2, 2)``
+        ``M22`` (kg m^2).
+    """
     out = np.zeros((nbatch, 2, 2))
     out[:, 0, 0] = ((p.I1) + p.I2)
     out[:, 1, 1] = (p.I2)
@@ -136,7 +249,20 @@ def M22(p: RobotParams, nbatch: int) -> FloatArray:
 
 
 def F2(theta2: FloatArray, p: RobotParams) -> FloatArray:
-    """Section 6 gravity on the joints: ``[0, m2 g l2 sin theta2]``, ``(nbatch, 2)``."""
+    """Return the gravity torque on the joints ``F2 = [0, m2 g l2 sin theta2]`` of Eq. (10).
+
+    Parameters
+    ----------
+    theta2 : ndarray, shape ``(nbatch,)``
+        Joint-2 angle (rad).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2)``
+        ``F2`` (N m).
+    """
     theta2 = np.asarray(theta2, dtype=float)
     out = np.zeros(theta2.shape + (2,))
     out[:, 1] = (p.m2) * p.g * p.l2 * np.sin(theta2)
@@ -144,7 +270,23 @@ def F2(theta2: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def B(phi: FloatArray, p: RobotParams) -> FloatArray:
-    """Section 6 input matrix, columns (right, left wheel): ``(nbatch, 3, 2)``."""
+    """Return the wheel input matrix ``B = (1/r) [[c, c], [s, s], [R, -R]]`` of Eq. (7).
+
+    Columns: right and left wheel (Section 6; the printed wheel ordering is the opposite,
+    a relabelling).
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 3, 2)``
+        ``B`` (1/m; dimensionless in the last row).
+    """
     phi = np.asarray(phi, dtype=float)
     n = phi.shape[0]
     s, c = np.sin(phi), np.cos(phi)
@@ -159,7 +301,20 @@ def B(phi: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def STB(p: RobotParams, nbatch: int) -> FloatArray:
-    """``S^T B = (1/r) [[1, 1], [R, -R]]`` (independent of phi), ``(nbatch, 2, 2)``."""
+    """Return ``S^T B = (1/r) [[1, 1], [R, -R]]`` of Eq. (8) (independent of ``phi``).
+
+    Parameters
+    ----------
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+    nbatch : int
+        Batch size of the output.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2, 2)``
+        ``S^T B`` (1/m in the first row, dimensionless in the second).
+    """
     inv_r = (1.0 / (p.r))
     R = (p.R)
     out = np.empty((nbatch, 2, 2))
@@ -170,15 +325,42 @@ def STB(p: RobotParams, nbatch: int) -> FloatArray:
 
 
 def wheel_torques(tau_bar_v: FloatArray, p: RobotParams) -> FloatArray:
-    """``tau_v = (S^T B)^-1 tau_bar_v``: reduced ``[force, yaw moment]`` (N, N m) to
-    wheel torques ``[right, left]`` (N m). ``(nbatch, 2) -> (nbatch, 2)``."""
+    """Return the wheel torques ``tau_v = (S^T B)^-1 tau_bar_v`` (inverse of Eq. 8's input map).
+
+    ``tau_v = (r/2) [f + m/R, f - m/R]`` for ``tau_bar_v = [f, m]``.
+
+    Parameters
+    ----------
+    tau_bar_v : ndarray, shape ``(nbatch, 2)``
+        Reduced input ``[force, yaw moment]`` (N, N m), Eq. (41).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2)``
+        Wheel torques ``[right, left]`` (N m).
+    """
     half_r = 0.5 * (p.r)
     f, m = tau_bar_v[:, 0], tau_bar_v[:, 1]
     return np.stack([half_r * (f + m / p.R), half_r * (f - m / p.R)], axis=-1)
 
 
 def reduced_wheel_torques(tau_v: FloatArray, p: RobotParams) -> FloatArray:
-    """``tau_bar_v = S^T B tau_v``, ``(nbatch, 2) -> (nbatch, 2)``."""
+    """Return the reduced platform input ``tau_bar_v = S^T B tau_v`` of Eq. (8).
+
+    Parameters
+    ----------
+    tau_v : ndarray, shape ``(nbatch, 2)``
+        Wheel torques ``[right, left]`` (N m).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2)``
+        ``[force, yaw moment]`` (N, N m).
+    """
     inv_r = 1.0 / (p.r)
     return np.stack(
         [inv_r * (tau_v[:, 0] + tau_v[:, 1]), inv_r * p.R * (tau_v[:, 0] - tau_v[:, 1])], axis=-1
@@ -186,20 +368,54 @@ def reduced_wheel_torques(tau_v: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def M11bar(phi: FloatArray, p: RobotParams) -> FloatArray:
-    """Eq. (9): ``S^T M11 S``; independent of ``phi`` (a test checks it). ``(nbatch, 2, 2)``."""
+    """Return the reduced platform inertia ``M11bar = S^T M11 S`` of Eq. (9).
+
+    Independent of ``phi`` (a test checks it); computed by matrix products of :func:`S`
+    and :func:`M11`.
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2, 2)``
+        ``M11bar`` (kg; kg m off the diagonal, kg m^2 at ``[1, 1]``).
+    """
     Sm = S(phi, p)
     return np.einsum("nji,njk,nkl->nil", Sm, M11(phi, p), Sm)
 
 
 def C11bar(phi: FloatArray, omega: FloatArray, p: RobotParams) -> FloatArray:
-    """Eq. (9): ``S^T (M11 S_dot + C11 S)``; skew-symmetric (Property 1). ``(nbatch, 2, 2)``."""
+    """Return the reduced platform Coriolis matrix ``C11bar = S^T (M11 S_dot + C11 S)`` of Eq. (9).
+
+    Skew-symmetric (the paper's Property 1, with the [reading] of :func:`M11`); equal to
+    ``gamma omega [[0, -1], [1, 0]]`` (see :func:`reduced_bias`).
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    omega : ndarray, shape ``(nbatch,)``
+        Yaw rate ``phi_dot`` (rad/s).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2, 2)``
+        ``C11bar`` (kg m/s off the diagonal).
+    """
     Sm = S(phi, p)
     inner = M11(phi, p) @ S_dot(phi, omega, p) + C11(phi, omega, p) @ Sm
     return np.einsum("nji,njk->nik", Sm, inner)
 
 
 def reduced_mass_matrix(q: FloatArray, p: RobotParams) -> FloatArray:
-    """The coupled reduced mass matrix ``[[M11bar, S^T M12], [M21 S, M22]]``, ``(nbatch, 4, 4)``.
+    """Return the coupled reduced mass matrix ``Mbar = [[M11bar, S^T M12], [M21 S, M22]]`` (Eqs. 8-10).
 
     Closed form of the products of Eq. (9) with Section 6's matrices (worked out by
     hand; ``tests/test_model.py`` checks it against :func:`M11bar` and the definitions
@@ -210,6 +426,18 @@ def reduced_mass_matrix(q: FloatArray, p: RobotParams) -> FloatArray:
 
     It does not depend on ``q``: symmetric positive definite whenever
     ``I12 J33 > I12^2`` and ``I2 > 0``.
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, k)``
+        Generalised coordinates; only ``q.shape[0]`` is used (any ``k``, 0 included).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 4, 4)``
+        ``Mbar`` on ``[v, omega, theta1, theta2]`` (kg, kg m^2, ...).
     """
     n = q.shape[0]
     b = _b(p)
@@ -227,8 +455,21 @@ def reduced_mass_matrix(q: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def reduced_mass_matrix_of(p: RobotParams, nbatch: int | None = None) -> FloatArray:
-    """:func:`reduced_mass_matrix` from the parameters alone (it does not depend on ``q``),
-    ``(b, 4, 4)``; ``b`` = 1 when the parameters are shared, else their batch size."""
+    """Return :func:`reduced_mass_matrix` from the parameters alone (it does not depend on ``q``).
+
+    Parameters
+    ----------
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+    nbatch : int, optional
+        Batch size of the output; default 1 when the fields entering ``Mbar`` are shared,
+        else their batch size.
+
+    Returns
+    -------
+    ndarray, shape ``(b, 4, 4)``
+        ``Mbar``, ``b = nbatch``.
+    """
     if nbatch is None:
         nbatch = max([np.shape(getattr(p, f))[0] for f in ("m0", "m1", "m2", "d", "Iw", "r", "R", "I0", "I1", "I2")
                       if np.ndim(getattr(p, f))] or [1])
@@ -239,9 +480,35 @@ def reduced_forcing(
     q: FloatArray, nu: FloatArray, qr_dot: FloatArray, u: FloatArray,
     tau_d1: FloatArray, tau_d2: FloatArray, p: RobotParams,
 ) -> FloatArray:
-    """Right-hand side ``f`` of ``Mbar [nu_dot; qr_ddot] = f`` (Eqs. 8, 10), ``(nbatch, 4)``:
+    """Return the right-hand side ``f`` of ``Mbar [nu_dot; qr_ddot] = f`` (Eqs. 8, 10).
+
     :func:`generalized_inputs` minus :func:`reduced_bias`, written out column by column
-    (the plant's hot loop; a test checks it against the two definitions)."""
+    (the plant's hot loop; a test checks it against the two definitions).
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        Generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu : ndarray, shape ``(nbatch, 2)``
+        Platform velocity ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates ``[theta1_dot, theta2_dot]`` (rad/s).
+        Unused: Section 6's ``C12 = C22 = 0``.
+    u : ndarray, shape ``(nbatch, 4)``
+        Inputs ``[tau_right, tau_left, tau_1, tau_2]`` (N m): wheel torques ``tau_v`` and
+        joint torques ``tau_r``.
+    tau_d1 : ndarray, shape ``(3,)`` or ``(nbatch, 3)``
+        Disturbance on ``(x, y, phi)`` (N, N, N m).
+    tau_d2 : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Disturbance on the joints (N m).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 4)``
+        ``f`` (N, N m, N m, N m).
+    """
     n = q.shape[0]
     phi = q[:, 2]
     s, c = np.sin(phi), np.cos(phi)
@@ -261,13 +528,30 @@ def reduced_forcing(
 
 
 def reduced_bias(q: FloatArray, nu: FloatArray, qr_dot: FloatArray, p: RobotParams) -> FloatArray:
-    """Velocity and gravity terms ``h`` of ``Mbar [nu_dot; qr_ddot] + h = tau``, ``(nbatch, 4)``:
+    """Return the velocity and gravity terms ``h`` of ``Mbar [nu_dot; qr_ddot] + h = tau`` (Eqs. 8, 10).
 
     ``h = [C11bar nu + S^T (C12 qr_dot + F1); M21 S_dot nu + C21 S nu + C22 qr_dot + F2]``
     with Section 6's ``C12 = C21 = C22 = 0``, ``F1 = 0``. In closed form (checked
     against :func:`C11bar` by a test): ``C11bar = gamma omega [[0, -1], [1, 0]]``,
     ``gamma = d (b/2 + m012 + m12)``, and ``M21 S_dot = 0`` (the last row of ``S_dot``
     vanishes), so ``h = [-gamma omega^2, gamma omega v, 0, m2 g l2 sin theta2]``.
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        Generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu : ndarray, shape ``(nbatch, 2)``
+        Platform velocity ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates ``[theta1_dot, theta2_dot]`` (rad/s).
+        Unused (``C12 = C22 = 0``).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 4)``
+        ``h`` (N, N m, N m, N m).
     """
     b = _b(p)
     gamma = p.d * (0.5 * b + p.m0 + 2.0 * (p.m1 + p.m2))  # m012 + m12 = m0 + 2 m12
@@ -282,10 +566,26 @@ def reduced_bias(q: FloatArray, nu: FloatArray, qr_dot: FloatArray, p: RobotPara
 def generalized_inputs(
     q: FloatArray, u: FloatArray, tau_d1: FloatArray, tau_d2: FloatArray, p: RobotParams
 ) -> FloatArray:
-    """Reduced input forces ``[S^T B tau_v - S^T tau_d1; tau_r - tau_d2]``, ``(nbatch, 4)``.
+    """Return the reduced input forces ``[S^T B tau_v - S^T tau_d1; tau_r - tau_d2]`` (Eqs. 8, 10).
 
-    ``u = [tau_right, tau_left, tau_1, tau_2]`` (N m), ``(nbatch, 4)``; ``tau_d1`` of
-    shape ``(3,)`` or ``(nbatch, 3)``, ``tau_d2`` of shape ``(2,)`` or ``(nbatch, 2)``.
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        Generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    u : ndarray, shape ``(nbatch, 4)``
+        Inputs ``[tau_right, tau_left, tau_1, tau_2]`` (N m): wheel torques ``tau_v`` and
+        joint torques ``tau_r``.
+    tau_d1 : ndarray, shape ``(3,)`` or ``(nbatch, 3)``
+        Disturbance on ``(x, y, phi)`` (N, N, N m).
+    tau_d2 : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Disturbance on the joints (N m).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 4)``
+        Generalised forces on ``[v, omega, theta1, theta2]`` (N, N m, N m, N m).
     """
     n = q.shape[0]
     phi = q[:, 2]
@@ -308,9 +608,34 @@ def reduced_dynamics(
     tau_d2: FloatArray,
     p: RobotParams,
 ) -> tuple[FloatArray, FloatArray]:
-    """The paper plant as ``Mbar [nu_dot; qr_ddot] = f``: returns ``(Mbar (nbatch,4,4), f (nbatch,4))``.
+    """Return the paper plant as ``Mbar [nu_dot; qr_ddot] = f`` (Eq. 7 times ``S^T``, Eqs. 8 and 10).
 
     This is the function every ODE plant implements (see :mod:`mobman.plants.base`).
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        Generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu : ndarray, shape ``(nbatch, 2)``
+        Platform velocity ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates ``[theta1_dot, theta2_dot]`` (rad/s).
+    u : ndarray, shape ``(nbatch, 4)``
+        Inputs ``[tau_right, tau_left, tau_1, tau_2]`` (N m): wheel torques ``tau_v`` and
+        joint torques ``tau_r``.
+    tau_d1 : ndarray, shape ``(3,)`` or ``(nbatch, 3)``
+        Disturbance on ``(x, y, phi)`` (N, N, N m).
+    tau_d2 : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Disturbance on the joints (N m).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    Mbar : ndarray, shape ``(nbatch, 4, 4)``
+        :func:`reduced_mass_matrix`.
+    f : ndarray, shape ``(nbatch, 4)``
+        :func:`reduced_forcing` (N, N m, N m, N m).
     """
     return reduced_mass_matrix(q, p), reduced_forcing(q, nu, qr_dot, u, tau_d1, tau_d2, p)
 
@@ -324,17 +649,58 @@ def forward_dynamics(
     tau_d2: FloatArray,
     p: RobotParams,
 ) -> FloatArray:
-    """Accelerations ``[nu_dot, qr_ddot]`` (nbatch, 4) of the coupled reduced plant.
+    """Return the accelerations ``[nu_dot, qr_ddot]`` of the coupled reduced plant (Eqs. 8, 10).
 
-    No conditioning check here: the simulator's plant wrapper checks the mass matrix
-    and records a failure instead of returning garbage.
+    Solves ``Mbar x = f`` of :func:`reduced_dynamics`. No conditioning check here: the
+    simulator's plant wrapper checks the mass matrix and records a failure instead of
+    returning garbage.
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        Generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu : ndarray, shape ``(nbatch, 2)``
+        Platform velocity ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates ``[theta1_dot, theta2_dot]`` (rad/s).
+    u : ndarray, shape ``(nbatch, 4)``
+        Inputs ``[tau_right, tau_left, tau_1, tau_2]`` (N m): wheel torques ``tau_v`` and
+        joint torques ``tau_r``.
+    tau_d1 : ndarray, shape ``(3,)`` or ``(nbatch, 3)``
+        Disturbance on ``(x, y, phi)`` (N, N, N m).
+    tau_d2 : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Disturbance on the joints (N m).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 4)``
+        ``[v_dot, omega_dot, theta1_ddot, theta2_ddot]`` (m/s^2, rad/s^2, rad/s^2, rad/s^2).
     """
     Mbar, f = reduced_dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p)
     return np.linalg.solve(Mbar, f[..., None])[..., 0]
 
 
 def q_dot(q: FloatArray, nu: FloatArray, qr_dot: FloatArray, p: RobotParams) -> FloatArray:
-    """Full generalised velocity ``[S nu; qr_dot]``, ``(nbatch, 5)``."""
+    """Return the full generalised velocity ``q_dot = [S nu; qr_dot]`` (Eq. 12 for the platform).
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        Generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu : ndarray, shape ``(nbatch, 2)``
+        Platform velocity ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates ``[theta1_dot, theta2_dot]`` (rad/s).
+    p : RobotParams
+        Parameters (SI units); each field a float or a ``(nbatch,)`` array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 5)``
+        ``[x_dot, y_dot, phi_dot, theta1_dot, theta2_dot]`` (m/s, m/s, rad/s, rad/s, rad/s).
+    """
     out = np.empty((q.shape[0], NQ))
     out[:, :3] = np.einsum("nij,nj->ni", S(q[:, 2], p), nu)
     out[:, 3:] = qr_dot
