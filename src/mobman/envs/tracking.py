@@ -18,14 +18,18 @@ controller's peaks on the paper scenario); actions outside are clipped
 
 Observation ``(27,)`` float64 (:data:`OBS_LABELS`, :data:`OBS_UNITS`):
 
-====  ======================================================================  ============
-0-8   state ``x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot``    m, rad, m/s, rad/s
-9-11  reference of C ``x_r, y_r, phi_r``                                       m, m, rad
-12-15 ``v_r, omega_r, v_r_dot, omega_r_dot``                                  m/s, rad/s, /s
-16-21 arm reference ``theta1_d, theta2_d`` and its first and second derivatives rad, rad/s, rad/s^2
-22-24 Eq. (13) errors in the platform frame ``e1, e2, e3``                     m, m, rad
-25-26 link errors ``theta1_d - theta1, theta2_d - theta2``                    rad
-====  ======================================================================  ============
+=======  ===========================================================================
+index    content (units)
+=======  ===========================================================================
+0-8      state ``x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot``
+         (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s)
+9-11     reference of C ``x_r, y_r, phi_r`` (m, m, rad)
+12-15    ``v_r, omega_r, v_r_dot, omega_r_dot`` (m/s, rad/s, m/s^2, rad/s^2)
+16-21    arm reference ``theta1_d, theta2_d``, their rates and accelerations
+         (rad, rad/s, rad/s^2)
+22-24    Eq. (13) errors in the platform frame ``e1, e2, e3`` (m, m, rad)
+25-26    link errors ``theta1_d - theta1, theta2_d - theta2`` (rad)
+=======  ===========================================================================
 
 Reward per step (dimensionless, weights :class:`RewardWeights`)::
 
@@ -203,7 +207,12 @@ class PaperTrackingEnv(gym.Env):
         return plant, sc.reference(), x0, {"sample_values": vals}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Start an episode: ``options={"x0": (9,)}`` overrides the initial state."""
+        """Start an episode (draws its randomisation from the seeded generator).
+
+        ``options={"x0": (9,)}`` overrides the initial state. Returns ``(obs, info)``;
+        ``info``: ``t`` (s), ``step``, ``sample_values`` (and ``sample_seed`` with a
+        CampaignSpec).
+        """
         super().reset(seed=seed)
         self._plant, reference, x0, self._sample_info = self._sample()
         if options and "x0" in options:
@@ -248,6 +257,12 @@ class PaperTrackingEnv(gym.Env):
         return obs, info
 
     def step(self, action):
+        """Hold ``action`` (torques, N m, clipped to the bounds) for one control period.
+
+        Returns ``(obs, reward, terminated, truncated, info)``; ``info``: ``t`` (s),
+        ``step``, ``clipped``, and ``failure`` (a :class:`mobman.plants.base.Failure` code)
+        and ``message`` when the episode ends on a failure.
+        """
         if self._done:
             raise MobmanInputError("step() called after the episode ended; call reset()")
         a = np.asarray(action, dtype=float).reshape(4)
@@ -280,6 +295,8 @@ class PaperTrackingEnv(gym.Env):
 
     # -- rendering ----------------------------------------------------------------------
     def render(self):
+        """With ``render_mode="rgb_array"``: the animation's frame of the current instant,
+        ``(320, 480, 3)`` uint8."""
         if self.render_mode != "rgb_array":
             return None
         from mobman.animation import AnimationSettings, render_frames
