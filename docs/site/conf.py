@@ -35,7 +35,6 @@ extensions = [
 exclude_patterns = ["_build", "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip",
                     "auto_examples/*.md5", "auto_examples/*.json", "examples/README.rst"]
 templates_path: list[str] = []
-html_static_path = ["_static"]
 html_theme = "alabaster"
 html_theme_options = {"description": "Nonholonomic mobile manipulators: simulation and robust adaptive control",
                       "fixed_sidebar": True}
