@@ -1,9 +1,11 @@
 """``mobman reproduce``: the paper's Figs. 2-5, ``metrics.csv`` and ``report.md``.
 
-Runs the packaged scenario (``mobman/scenarios/peng2014.toml``) with the three
-controllers on the ``faithful`` variant (Table 1 exactly as printed) and on the
+Runs the packaged scenario (``mobman/scenarios/peng2014.toml``, or any scenario given)
+with its controllers on the ``faithful`` variant (Table 1 exactly as printed) and on the
 default resolution of the known problem (``inertia_floor``), plus the robust
-adaptive controller on the second named resolution (``fast_control``).
+adaptive controller on the second named resolution (``fast_control``); a scenario
+without some of these runs what it has, and the report says which claims that leaves
+unjudged.
 """
 
 from __future__ import annotations
@@ -17,9 +19,9 @@ import pandas as pd
 from mobman.io import atomic_path
 from mobman.metrics import summary_metrics
 from mobman.reporting import figures
-from mobman.reporting.report import write_report
+from mobman.reporting.report import FAITHFUL_VARIANT, run_line, write_report
 from mobman.runner import run_scenario
-from mobman.scenario import Scenario, paper_scenario
+from mobman.scenario import Scenario, load_scenario, paper_scenario
 from mobman.simulation import SimulationResult
 
 CONTROLLERS = ("computed_torque", "robust", "robust_adaptive")
@@ -28,6 +30,17 @@ FIGURE_NAMES = {
     "robust": "fig3_robust.png",
     "robust_adaptive": "fig4_robust_adaptive.png",
 }
+
+
+def figure_name(controller: str) -> str:
+    """File name of a controller's figure (Figs. 2-4 for the paper's three)."""
+    return FIGURE_NAMES.get(controller, f"fig_{controller}.png")
+
+
+def ordered_controllers(scenario: Scenario) -> list[str]:
+    """The scenario's controllers, the paper's three first in the paper's order."""
+    names = scenario.controllers
+    return [c for c in CONTROLLERS if c in names] + [c for c in names if c not in CONTROLLERS]
 
 
 @dataclass
@@ -40,9 +53,13 @@ class Reproduction:
 
 
 def default_runs(scenario: Scenario) -> list[tuple[str, str]]:
+    """Every controller of the scenario on the ``faithful`` variant (where the scenario has
+    one) and on the default variant, plus the robust adaptive law on ``fast_control``."""
     default = scenario.model.default_variant
-    runs = [(c, v) for c in CONTROLLERS for v in ("faithful", default)]
-    if "fast_control" in scenario.variants:
+    variants = list(dict.fromkeys(v for v in (FAITHFUL_VARIANT, default) if v in scenario.variants))
+    controllers = ordered_controllers(scenario)
+    runs = [(c, v) for c in controllers for v in variants]
+    if "fast_control" in scenario.variants and "robust_adaptive" in controllers and "fast_control" not in variants:
         runs.append(("robust_adaptive", "fast_control"))
     return runs
 
@@ -54,7 +71,8 @@ def metrics_table(results: dict[tuple[str, str], SimulationResult]) -> pd.DataFr
             row = {"controller": ctrl, "variant": variant, **{k: v for k, v in row.items() if k not in ("controller", "label")}}
             rows.append(row)
     df = pd.DataFrame(rows)
-    order = {c: i for i, c in enumerate(CONTROLLERS)}
+    seen = list(dict.fromkeys(c for c, _ in results))
+    order = {c: i for i, c in enumerate([*CONTROLLERS, *(c for c in seen if c not in CONTROLLERS)])}
     df["_o"] = df["controller"].map(order)
     return df.sort_values(["_o", "variant"]).drop(columns="_o").reset_index(drop=True)
 
@@ -68,30 +86,44 @@ def reproduce(
     progress: bool = True,
     timeseries: bool = True,
     backend: str = "auto",
+    scenario: Scenario | str | Path | None = None,
 ) -> Reproduction:
-    """Run the reproduction and write every artefact to ``out_dir``."""
+    """Run the reproduction and write every artefact to ``out_dir``.
+
+    ``scenario``: a :class:`~mobman.scenario.Scenario` or a TOML file (default: the
+    packaged paper scenario); ``horizon`` (s) overrides its horizon.
+    """
     t0 = time.perf_counter()
     out = Path(out_dir)
+    if scenario is None:
+        scenario = paper_scenario()
+    elif not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
     out.mkdir(parents=True, exist_ok=True)
-    scenario = paper_scenario()
     runs = default_runs(scenario)
     results = run_with_progress(scenario, runs, plant=plant, horizon=horizon, jobs=jobs, show=progress, backend=backend)
     default = scenario.model.default_variant
+    controllers = list(dict.fromkeys(c for c, _ in runs))
+    has_faithful = all((c, FAITHFUL_VARIANT) in results for c in controllers)
     df = metrics_table(results)
     files = [out / "metrics.csv"]
     with atomic_path(files[0]) as tmp:
         df.to_csv(tmp, index=False)
-    for ctrl in CONTROLLERS:
+    for ctrl in controllers:
+        number = f" (cf. paper Fig. {2 + CONTROLLERS.index(ctrl)})" if ctrl in CONTROLLERS else ""
         files.append(figures.controller_figure(
-            results[(ctrl, default)], out / FIGURE_NAMES[ctrl],
-            title=f"{figures.CONTROLLER_TITLES[ctrl]} (cf. paper Fig. {2 + CONTROLLERS.index(ctrl)})",
-            faithful=results[(ctrl, "faithful")],
+            results[(ctrl, default)], out / figure_name(ctrl),
+            title=f"{figures.CONTROLLER_TITLES.get(ctrl, ctrl)}{number}",
+            faithful=results[(ctrl, FAITHFUL_VARIANT)] if has_faithful else None,
         ))
-    files.append(figures.adaptive_coefficients_figure(results[("robust_adaptive", default)], out / "fig5_adaptive_coefficients.png"))
+    ra = results.get(("robust_adaptive", default))
+    if ra is not None and ra.controller_state.shape[-1]:
+        files.append(figures.adaptive_coefficients_figure(ra, out / "fig5_adaptive_coefficients.png"))
     files.append(figures.comparison_figure(
-        {c: results[(c, default)] for c in CONTROLLERS}, out / "comparison_errors.png",
-        faithful={c: results[(c, "faithful")] for c in CONTROLLERS},
-        title=f"Tracking errors of the three controllers (plant: {plant}, variant: {default})",
+        {c: results[(c, default)] for c in controllers}, out / "comparison_errors.png",
+        faithful={c: results[(c, FAITHFUL_VARIANT)] for c in controllers} if has_faithful else None,
+        title=f"Tracking errors of the {'three ' if len(controllers) == 3 else ''}controllers"
+              f" (plant: {plant}, variant: {default})",
     ))
     if timeseries:
         for (ctrl, variant), res in results.items():
@@ -99,11 +131,29 @@ def reproduce(
             res.to_csv(path)
             files.append(path)
     elapsed = time.perf_counter() - t0
-    files.append(write_report(out / "report.md", scenario, results, df, plant=plant, elapsed_s=elapsed))
+    files.append(write_report(out / "report.md", scenario, results, df, plant=plant, elapsed_s=elapsed,
+                              timeseries=timeseries))
     return Reproduction(out, results, df, files, elapsed)
 
 
+def run_lines(scenario: Scenario, variants: list[str], controller: str, res: SimulationResult,
+              horizon: float) -> list[str]:
+    """The console lines of one finished task (a batch of ``variants``): a failure says
+    whether the joint-2 loop analysis expected it, a finished run whether it tracked."""
+    from mobman.controllers.gains import ControllerGains
+    from mobman.stability import predict_joint2_loop
+
+    lines = []
+    gains_known = isinstance(scenario.controller(controller).gains, ControllerGains)
+    for i, variant in enumerate(variants):
+        pred = predict_joint2_loop(scenario, controller, variant) if gains_known else None
+        lines.append(run_line(controller, variant, res.select(i), horizon, pred))
+    return lines
+
+
 def run_with_progress(scenario, runs, *, plant, horizon, jobs, show, backend="auto"):
+    """:func:`mobman.runner.run_scenario` with a progress bar (``show``) and one console
+    line per run (:func:`run_lines`)."""
     if not show:
         return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs, backend=backend)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -112,9 +162,12 @@ def run_with_progress(scenario, runs, *, plant, horizon, jobs, show, backend="au
                   TimeElapsedColumn(), transient=False) as bar:
         task = bar.add_task(f"simulating ({plant} plant)", total=len(runs))
 
+        span = horizon or scenario.model.horizon_s
+
         def done(t, res):
             bar.advance(task, len(t.variants))
-            for line in res.summary():
-                bar.console.print(f"  {t.controller:>16s} / {line}")
+            for line in run_lines(scenario, list(t.variants), t.controller, res, span):
+                # one line each, however narrow the terminal; the messages are not rich markup
+                bar.console.print(f"  {line}", markup=False, highlight=False, soft_wrap=True)
 
         return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs, on_done=done, backend=backend)

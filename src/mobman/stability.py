@@ -37,27 +37,68 @@ Scalar = float | npt.NDArray[np.float64]
 
 
 def joint_loop_matrix(J: float, Kp: float, Kd: float, T: float) -> np.ndarray:
-    """Discrete error map ``A(J)`` (2, 2) of the sampled PD loop on inertia ``J`` (kg m^2);
-    ``Kp`` (N m/rad), ``Kd`` (N m s/rad), ``T`` (s)."""
+    """Return the discrete error map ``A(J)`` of the sampled joint PD loop.
+
+    ``[e; e_dot]_{k+1} = A(J) [e; e_dot]_k`` for ``J e_ddot = -(Kd e_dot + Kp e)`` held
+    over each period ``T`` (zero-order hold), see the module docstring.
+
+    Parameters
+    ----------
+    J : float
+        Actual joint inertia (kg m^2), > 0.
+    Kp : float
+        Proportional gain (N m/rad), ``kappa2 k`` in Eqs. (42)-(44).
+    Kd : float
+        Derivative gain (N m s/rad), ``I2_nom k + kappa2``.
+    T : float
+        Control period (s).
+
+    Returns
+    -------
+    ndarray, shape ``(2, 2)``
+        ``A(J)``.
+    """
     return np.array([[1 - Kp * T * T / (2 * J), T - Kd * T * T / (2 * J)], [-Kp * T / J, 1 - Kd * T / J]])
 
 
 def spectral_radius(J: float, Kp: float, Kd: float, T: float) -> float:
-    """Largest eigenvalue modulus of :func:`joint_loop_matrix` (stable below 1)."""
+    """Return the spectral radius of :func:`joint_loop_matrix` (the loop is stable below 1).
+
+    Parameters
+    ----------
+    J : float
+        Actual joint inertia (kg m^2).
+    Kp : float
+        Proportional gain (N m/rad).
+    Kd : float
+        Derivative gain (N m s/rad).
+    T : float
+        Control period (s).
+
+    Returns
+    -------
+    float
+        Largest eigenvalue modulus of ``A(J)``.
+    """
     return float(np.max(np.abs(np.linalg.eigvals(joint_loop_matrix(J, Kp, Kd, T)))))
 
 
 def _critical_inertia_one(kappa2: float, k: float, I_nom: float, T: float) -> float:
     Kp, Kd = kappa2 * k, I_nom * k + kappa2
-    f = lambda J: spectral_radius(J, Kp, Kd, T) - 1.0  # noqa: E731
+    f = lambda J: spectral_radius(J, Kp, Kd, T) - 1.0
     hi = 100.0
-    while f(hi) >= 0.0 and hi < 1e12:  # gains so high that the limit lies above 100 kg m^2
+    while f(hi) >= 0.0:  # gains so high that the limit lies above 100 kg m^2
+        if hi >= 1e12:
+            # unstable at every inertia: for large J the map acts like the continuous loop
+            # J s^2 + (Kd - Kp T / 2) s + Kp with no damping left once Kp T / 2 >= Kd
+            return math.inf
         hi *= 10.0
-    return float(brentq(f, 1e-9 * min(1.0, hi), hi, xtol=1e-12))
+    return float(brentq(f, 1e-9, hi, xtol=1e-12))
 
 
 def critical_inertia(kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.0, T: Scalar = 0.01) -> Scalar:
-    """Smallest inertia (kg m^2) for which the sampled joint loop is stable.
+    """Smallest inertia (kg m^2) for which the sampled joint loop is stable (``inf`` when
+    it is stable for none: ``Kp T / 2 >= Kd``).
 
     ``kappa2`` (N m s/rad) and ``k`` (1/s): the joint-2 entries of the paper's gains;
     ``I_nom`` (kg m^2): the nominal ``I2``; ``T`` (s): the control period. Each a float or
@@ -74,7 +115,7 @@ def critical_inertia(kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.
 def _first_time_one(J: float, mean: float, amplitude: float, omega: float, phase: float, strict: bool) -> float:
     """First ``t >= 0`` with ``mean + amplitude sin(omega t + phase)`` below ``J``
     (``strict``) or at most ``J``; ``inf`` if never."""
-    below = (lambda v: v < J) if strict else (lambda v: v <= J)  # noqa: E731
+    below = (lambda v: v < J) if strict else (lambda v: v <= J)
     if amplitude == 0.0 or omega == 0.0:  # a constant
         return 0.0 if below(mean + amplitude * math.sin(phase)) else math.inf
     if amplitude < 0.0:  # -A sin(x) = A sin(x + pi)
@@ -109,23 +150,66 @@ def _first_time(J, mean, amplitude, omega, phase, floor, strict: bool) -> Scalar
 
 def time_inertia_below(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, omega: Scalar = 0.5,
                        phase: Scalar = 0.0, *, floor: Scalar = -math.inf) -> Scalar:
-    """First time ``t >= 0`` (s) at which ``max(mean + amplitude sin(omega t + phase), floor)``
-    is below ``J``; ``math.inf`` if it never is (its minimum, or its floor, stays at or above
-    ``J``); ``0`` if it starts below.
+    """Return the first time at which a floored sinusoidal inertia is below ``J``.
 
-    ``J`` and the schedule in kg m^2, ``omega`` in rad/s, ``phase`` in rad (the
-    :class:`mobman.params.Sinusoid` of ``plant.actual.varying.I2``); ``floor``: the variant's
-    floor (``-inf``: none). Floats give a float, ``(nbatch,)`` arrays an array. The defaults
-    are Table 1's ``I2(t) = 1 + sin 0.5t``: ``time_inertia_below(0.775)`` = 6.74 s.
+    The schedule is ``max(mean + amplitude sin(omega t + phase), floor)`` (the
+    :class:`mobman.params.Sinusoid` of ``plant.actual.varying.I2`` with the variant's
+    floor). The defaults are Table 1's ``I2(t) = 1 + sin 0.5t``:
+    ``time_inertia_below(0.775)`` is 6.74 s.
+
+    Parameters
+    ----------
+    J : float or ndarray, shape ``(nbatch,)``
+        Threshold (kg m^2), e.g. :func:`critical_inertia`.
+    mean : float or ndarray, shape ``(nbatch,)``, optional
+        Mean of the schedule (kg m^2); default 1.
+    amplitude : float or ndarray, shape ``(nbatch,)``, optional
+        Its amplitude (kg m^2); default 1.
+    omega : float or ndarray, shape ``(nbatch,)``, optional
+        Its angular frequency (rad/s); default 0.5.
+    phase : float or ndarray, shape ``(nbatch,)``, optional
+        Its phase (rad); default 0.
+    floor : float or ndarray, shape ``(nbatch,)``, optional
+        Lower bound of the schedule (kg m^2); ``-inf`` (default) is none.
+
+    Returns
+    -------
+    float or ndarray, shape ``(nbatch,)``
+        First ``t >= 0`` (s) with the schedule strictly below ``J``; ``math.inf`` if it
+        never is (its minimum, or its floor, stays at or above ``J``); ``0`` if it starts
+        below. A float when every argument is a float.
     """
     return _first_time(J, mean, amplitude, omega, phase, floor, strict=True)
 
 
 def time_inertia_reaches(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, omega: Scalar = 0.5,
                          phase: Scalar = 0.0, *, floor: Scalar = -math.inf) -> Scalar:
-    """First time ``t >= 0`` (s) at which the (floored) schedule is at most ``J`` (``inf``:
-    never). ``time_inertia_reaches(0.0)`` is where the paper model's mass matrix is
-    singular: ``3 pi`` for Table 1's ``I2(t) = 1 + sin 0.5t``."""
+    """Return the first time at which a floored sinusoidal inertia is at most ``J``.
+
+    As :func:`time_inertia_below` with ``<=`` instead of ``<``.
+    ``time_inertia_reaches(0.0)`` is where the paper model's mass matrix is singular:
+    ``3 pi`` s for Table 1's ``I2(t) = 1 + sin 0.5t``.
+
+    Parameters
+    ----------
+    J : float or ndarray, shape ``(nbatch,)``
+        Threshold (kg m^2).
+    mean : float or ndarray, shape ``(nbatch,)``, optional
+        Mean of the schedule (kg m^2); default 1.
+    amplitude : float or ndarray, shape ``(nbatch,)``, optional
+        Its amplitude (kg m^2); default 1.
+    omega : float or ndarray, shape ``(nbatch,)``, optional
+        Its angular frequency (rad/s); default 0.5.
+    phase : float or ndarray, shape ``(nbatch,)``, optional
+        Its phase (rad); default 0.
+    floor : float or ndarray, shape ``(nbatch,)``, optional
+        Lower bound of the schedule (kg m^2); ``-inf`` (default) is none.
+
+    Returns
+    -------
+    float or ndarray, shape ``(nbatch,)``
+        First ``t >= 0`` (s) with the schedule at most ``J``; ``math.inf`` if never.
+    """
     return _first_time(J, mean, amplitude, omega, phase, floor, strict=False)
 
 
@@ -133,13 +217,26 @@ def time_inertia_reaches(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0,
 class Joint2Prediction:
     """The joint-2 loop analysis for one run (one controller on one variant).
 
-    ``period_s``: control period (s); ``mode``: ``"zoh"`` or ``"continuous"``;
-    ``critical_inertia``: kg m^2 (NaN where the analysis does not apply: a continuous loop,
-    or a controller without the paper's gains); ``I2``: the actual schedule
-    (:class:`mobman.params.Sinusoid`, or a constant float) and ``floor`` (kg m^2, ``-inf``:
-    none); ``t_below_s``: first time ``I2(t)`` is below the critical inertia (``inf``:
-    never); ``t_singular_s``: first time ``I2(t)`` reaches 0 (``inf``: never). Every number
-    a float, or a ``(nbatch,)`` array for per-sample gains or schedules.
+    Every number is a float, or a ``(nbatch,)`` array for per-sample gains or schedules.
+
+    Parameters
+    ----------
+    period_s : float
+        Control period (s).
+    mode : str
+        ``"zoh"`` or ``"continuous"``.
+    critical_inertia : float or ndarray, shape ``(nbatch,)``
+        :func:`critical_inertia` (kg m^2); NaN where the analysis does not apply (a
+        continuous loop, or a controller without the paper's gains).
+    I2 : Sinusoid or float
+        The actual ``I2`` schedule (:class:`mobman.params.Sinusoid`), or its constant (kg m^2).
+    floor : float or ndarray, shape ``(nbatch,)``
+        The variant's floor on ``I2`` (kg m^2); ``-inf``: none.
+    t_below_s : float or ndarray, shape ``(nbatch,)``
+        First time ``I2(t)`` is below the critical inertia (s); ``inf``: never; NaN where
+        the analysis does not apply.
+    t_singular_s : float or ndarray, shape ``(nbatch,)``
+        First time ``I2(t)`` reaches 0 (s), the singular mass matrix; ``inf``: never.
     """
 
     period_s: float
@@ -152,24 +249,63 @@ class Joint2Prediction:
 
     @property
     def t_expected_failure_s(self) -> Scalar:
-        """The earlier of the two: from then on a failure is what the analysis predicts."""
+        """float or ndarray: the earlier of ``t_below_s`` (NaN read as never) and ``t_singular_s`` (s).
+
+        From then on a failure is what the analysis predicts.
+        """
         below = np.where(np.isnan(self.t_below_s), np.inf, self.t_below_s)
         out = np.minimum(below, self.t_singular_s)
         return float(out) if np.ndim(out) == 0 else out
 
 
 def joint2_gains(gains) -> tuple[Scalar, Scalar]:
-    """``(kappa2, k)`` of joint 2 (entry ``[1, 1]`` of ``(2, 2)`` or ``(nbatch, 2, 2)`` gains)."""
+    """Return the joint-2 gains ``(kappa2, k)`` of Eqs. (21) and (42).
+
+    Parameters
+    ----------
+    gains : ControllerGains
+        Gains with ``kappa2`` and ``k`` of shape ``(2, 2)`` or ``(nbatch, 2, 2)``.
+
+    Returns
+    -------
+    kappa2 : float or ndarray, shape ``(nbatch,)``
+        Entry ``[1, 1]`` of ``kappa2`` (N m s/rad).
+    k : float or ndarray, shape ``(nbatch,)``
+        Entry ``[1, 1]`` of ``k`` (1/s).
+    """
     kappa2 = np.asarray(gains.kappa2, dtype=float)[..., 1, 1]
     k = np.asarray(gains.k, dtype=float)[..., 1, 1]
     return (float(kappa2) if kappa2.ndim == 0 else kappa2), (float(k) if k.ndim == 0 else k)
 
 
 def predict_joint2_loop(scenario: Scenario, controller: str, variant: str) -> Joint2Prediction:
-    """:class:`Joint2Prediction` of ``controller`` on ``variant`` of ``scenario``, from the
-    controller's gains (``kappa2``, ``k``), the nominal ``I2``, the variant's control period
-    and mode and the actual ``I2`` schedule (``plant.actual.varying.I2`` or the constant
-    ``plant.actual.I2``) with the variant's floor."""
+    """Predict when the sampled joint-2 loop of one run loses stability.
+
+    From the controller's gains (``kappa2``, ``k``), the nominal ``I2``, the variant's
+    control period and mode and the actual ``I2`` schedule (``plant.actual.varying.I2``
+    or the constant ``plant.actual.I2``) with the variant's floor. The critical inertia
+    is computed only for ``mode == "zoh"`` and :class:`ControllerGains`; otherwise it and
+    ``t_below_s`` are NaN.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    controller : str
+        Name of one of its controllers.
+    variant : str
+        Name of one of its variants.
+
+    Returns
+    -------
+    Joint2Prediction
+        The analysis.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown controller or variant (raised by the scenario).
+    """
     from mobman.controllers.gains import ControllerGains
 
     period, mode = scenario.control_period(variant), scenario.mode(variant)
