@@ -30,10 +30,20 @@ FloatArray = npt.NDArray[np.float64]
 
 @dataclass(frozen=True)
 class ControlOutput:
-    """``tau (n,4)`` = [tau_right, tau_left, tau_1, tau_2] (N m); ``state_dot (n,ns)`` the
-    rate of the controller state (``None``: a static law); ``signals``: named ``(n, k)``
-    arrays, those the controller declares are recorded (the paper's three: ``nu_d``,
-    ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``)."""
+    """What a control law returns at one control instant.
+
+    Parameters
+    ----------
+    tau : ndarray, shape ``(nbatch, 4)``
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m): wheel torques ``tau_v`` and joint
+        torques ``tau_r``.
+    state_dot : ndarray, shape ``(nbatch, ns)``, optional
+        Rate of the controller state (Eqs. 47-48 for the robust adaptive law); ``None``
+        (a static law) is stored as an ``(nbatch, 0)`` array.
+    signals : dict of str to ndarray, shape ``(nbatch, k)``, optional
+        Named signals; those the controller declares are recorded (the paper's three
+        emit ``nu_d``, ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``).
+    """
 
     tau: FloatArray
     state_dot: FloatArray | None = None
@@ -45,7 +55,10 @@ class ControlOutput:
 
     @property
     def tau_bar_v(self) -> FloatArray:
-        """Reduced platform input (N, N m) where the controller emits it."""
+        """ndarray, shape ``(nbatch, 2)``: reduced platform input ``tau_bar_v`` (N, N m), Eq. (41).
+
+        Raises :class:`KeyError` when the controller does not emit it.
+        """
         return self.signals["tau_bar_v"]
 
 
@@ -64,13 +77,36 @@ PAPER_SIGNALS = (
 
 @dataclass(frozen=True)
 class Controller:
-    """A control law with its nominal parameters, its own parameters (``gains``), its
-    initial state and what it emits.
+    """A control law with its nominal parameters, its own parameters, its initial state and what it emits.
 
-    ``signals``: the :class:`~mobman.registry.SignalSpec` of every entry of
-    ``ControlOutput.signals`` the simulator records; ``state_labels``: labels of the
-    ``state_size`` entries of the controller state. ``initial``: ``(state_size,)`` shared
-    or ``(nbatch, state_size)`` per sample.
+    ``controller(t, x, ref, state)`` evaluates ``law(t, x, ref, state, nominal, gains)``
+    (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Name (the registry key for the built-in ones).
+    law : callable
+        ``law(t, x, ref, state, nominal, gains) -> ControlOutput``, pure.
+    nominal : RobotParams
+        The controller's nominal model (never the plant's parameters).
+    gains : object
+        The law's parameters, usually a :class:`ControllerGains`.
+    state_size : int, optional
+        Number ``ns`` of controller-state entries; default 0 (a static law).
+    initial : array_like, shape ``(ns,)`` or ``(nbatch, ns)``, optional
+        Initial controller state, shared or per sample; default empty.
+    signals : tuple of SignalSpec, optional
+        The :class:`~mobman.registry.SignalSpec` of every entry of
+        ``ControlOutput.signals`` the simulator records.
+    state_labels : tuple of str, optional
+        Labels of the ``ns`` state entries; default ``state_0, state_1, ...``.
+
+    Raises
+    ------
+    MobmanInputError
+        ``law`` not callable, ``nominal`` not a :class:`RobotParams`, ``initial`` of
+        another shape, or as many labels as state entries not given.
     """
 
     name: str
@@ -108,7 +144,23 @@ class Controller:
         object.__setattr__(self, "signals", tuple(self.signals))
 
     def initial_state(self, nbatch: int) -> FloatArray:
-        """``(nbatch, state_size)`` copy of the initial controller state."""
+        """Return a copy of the initial controller state for a batch.
+
+        Parameters
+        ----------
+        nbatch : int
+            Batch size.
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, state_size)``
+            The shared initial state repeated, or the per-sample one copied.
+
+        Raises
+        ------
+        MobmanInputError
+            A per-sample initial state with another number of rows.
+        """
         init = self.initial
         if init.ndim == 2:
             if init.shape[0] != nbatch:
@@ -124,7 +176,31 @@ class Controller:
         return self.law(t, x, ref, state, self.nominal, self.gains)
 
     def step(self, t: float, x: FloatArray, ref: tuple, state: FloatArray, period: float) -> tuple[ControlOutput, FloatArray]:
-        """Sampled controller: output and ``next_state = state + period * state_dot``
-        (forward Euler of Eqs. 47-48 at the control period)."""
+        """Evaluate the sampled (zero-order-hold) controller and advance its state.
+
+        ``next_state = state + period * state_dot``: forward Euler of the state rate
+        (Eqs. 47-48 for the robust adaptive law) at the control period.
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        x : ndarray, shape ``(nbatch, 9)``
+            Measured canonical state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot,
+            theta2_dot]`` (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+        ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+            The reference at ``t``.
+        state : ndarray, shape ``(nbatch, ns)``
+            Controller state.
+        period : float
+            Control period (s).
+
+        Returns
+        -------
+        out : ControlOutput
+            Torques and signals at ``t``.
+        next_state : ndarray, shape ``(nbatch, ns)``
+            State at ``t + period``.
+        """
         out = self(t, x, ref, state)
         return out, state + period * out.state_dot

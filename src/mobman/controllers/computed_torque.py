@@ -25,6 +25,34 @@ from mobman.registry import ControllerSpec, register_controller
 
 
 def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
+    """Return the computed-torque baseline's torques (the module docstring gives the law).
+
+    ``[tau_bar_v; tau_r] = Mbar_nom [nu_d_dot; q_rd_ddot + k e_dot] + h_nom
+    + [-kappa1 z; kappa2 r]`` with ``z = nu - nu_d`` (Eq. 14 gives ``nu_d``) and the
+    arm errors of Eqs. (20)-(21); wheel torques ``tau_v = (S^T B)^-1 tau_bar_v``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s); unused (the law is time-invariant).
+    x : ndarray, shape ``(nbatch, 9)``
+        Measured state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+        (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+        The reference at ``t``.
+    state : ndarray, shape ``(nbatch, 0)``
+        Controller state; unused (a static law).
+    nominal : RobotParams
+        The controller's nominal model.
+    gains : ControllerGains
+        ``k1, k2, k3, k, kappa1, kappa2`` and ``tracking`` are used.
+
+    Returns
+    -------
+    ControlOutput
+        ``tau`` ``(nbatch, 4)`` (N m), an empty state rate and the signals ``nu_d``,
+        ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``.
+    """
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
     kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d), gains.tracking)
@@ -42,6 +70,20 @@ def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: Controlle
 
 
 def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+    """Build the computed-torque baseline (registered as ``"computed_torque"``).
+
+    Parameters
+    ----------
+    nominal : RobotParams, optional
+        The controller's nominal model; default Table 1's nominal column.
+    gains : ControllerGains, optional
+        Default the paper's gains.
+
+    Returns
+    -------
+    Controller
+        :func:`computed_torque_law` with no state, emitting :data:`PAPER_SIGNALS`.
+    """
     return Controller("computed_torque", computed_torque_law, nominal, gains, 0, np.zeros(0), signals=PAPER_SIGNALS)
 
 

@@ -32,10 +32,28 @@ def _as_float_array(name: str, value: object) -> FloatArray:
 
 
 def check_positive_definite(name: str, value: object, size: int) -> FloatArray:
-    """A ``(size, size)`` (or per sample ``(nbatch, size, size)``) symmetric positive-definite
-    matrix from a matrix or its diagonal (``(size,)`` or ``(nbatch, size)``), read-only.
+    """Return a validated symmetric positive-definite gain matrix.
 
-    Raises :class:`MobmanInputError` naming ``name`` with the shape or eigenvalues found.
+    Parameters
+    ----------
+    name : str
+        How messages name the value (e.g. ``"gains.kappa1"``).
+    value : array_like, shape ``(size, size)``, ``(nbatch, size, size)``, ``(size,)`` or ``(nbatch, size)``
+        A matrix (shared or per sample), or its diagonal entries.
+    size : int
+        Matrix size.
+
+    Returns
+    -------
+    ndarray, shape ``(size, size)`` or ``(nbatch, size, size)``
+        A read-only copy (a diagonal given as a vector is expanded).
+
+    Raises
+    ------
+    MobmanInputError
+        Not finite numbers (a bool or a string included), another shape, not symmetric,
+        or not positive definite; the message names ``name`` with the shape or the
+        eigenvalues found.
     """
     arr = _as_float_array(name, value)
     if arr.shape[-1:] == (size,) and arr.ndim in (1, 2) and not (arr.ndim == 2 and arr.shape == (size, size)):
@@ -57,7 +75,29 @@ def check_positive_definite(name: str, value: object, size: int) -> FloatArray:
 
 
 def check_vector(name: str, value: object, size: int, *, nonnegative: bool = False) -> FloatArray:
-    """``(size,)`` or ``(nbatch, size)`` finite vector, read-only."""
+    """Return a validated finite vector.
+
+    Parameters
+    ----------
+    name : str
+        How messages name the value.
+    value : array_like, shape ``(size,)`` or ``(nbatch, size)``
+        The vector, shared or per sample.
+    size : int
+        Its length.
+    nonnegative : bool, optional
+        Require every entry ``>= 0``.
+
+    Returns
+    -------
+    ndarray, shape ``(size,)`` or ``(nbatch, size)``
+        A read-only copy.
+
+    Raises
+    ------
+    MobmanInputError
+        Not finite numbers, another shape, or a negative entry when ``nonnegative``.
+    """
     arr = _as_float_array(name, value)
     if not (arr.shape == (size,) or (arr.ndim == 2 and arr.shape[1] == size and arr.shape[0] > 0)):
         raise MobmanInputError(f"{name} must have {size} entries (or (nbatch, {size})), got shape {arr.shape}")
@@ -67,7 +107,30 @@ def check_vector(name: str, value: object, size: int, *, nonnegative: bool = Fal
 
 
 def check_scalar(name: str, value: object, *, positive: bool = False, nonnegative: bool = False) -> float | FloatArray:
-    """A float or ``(nbatch,)`` array (read-only), ``> 0`` / ``>= 0`` when asked."""
+    """Return a validated scalar gain, shared or per sample.
+
+    Parameters
+    ----------
+    name : str
+        How messages name the value.
+    value : float or array_like, shape ``(nbatch,)``
+        The number(s).
+    positive : bool, optional
+        Require ``> 0``.
+    nonnegative : bool, optional
+        Require ``>= 0``.
+
+    Returns
+    -------
+    float or ndarray, shape ``(nbatch,)``
+        A float, or a read-only copy of the array.
+
+    Raises
+    ------
+    MobmanInputError
+        A bool, a string, a non-finite value, more than one dimension or an empty array,
+        or a value out of the asked range.
+    """
     what = "a number > 0" if positive else "a number >= 0" if nonnegative else "a number"
     if isinstance(value, (bool, np.bool_, str, bytes)):
         raise MobmanInputError(f"{name} must be {what}, got {value!r}")
@@ -87,14 +150,38 @@ def check_scalar(name: str, value: object, *, positive: bool = False, nonnegativ
 
 
 def matvec(A: FloatArray, x: FloatArray) -> FloatArray:
-    """``A x`` row by row: ``A (k, m)`` shared or ``(nbatch, k, m)`` per sample, ``x (nbatch, m)``."""
+    """Return ``A x`` row by row, for a matrix shared by the batch or one per sample.
+
+    Parameters
+    ----------
+    A : ndarray, shape ``(k, m)`` or ``(nbatch, k, m)``
+        Matrix (shared or per sample).
+    x : ndarray, shape ``(nbatch, m)``
+        Vectors, one per row.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, k)``
+        ``A x`` for each sample.
+    """
     if A.ndim == 2:
         return x @ A.T
     return np.einsum("nij,nj->ni", A, x)
 
 
 def col(a: float | FloatArray) -> float | FloatArray:
-    """A per-sample scalar ``(nbatch,)`` as ``(nbatch, 1)`` to scale ``(nbatch, k)`` rows."""
+    """Return a per-sample scalar as a column, to scale ``(nbatch, k)`` rows.
+
+    Parameters
+    ----------
+    a : float or ndarray, shape ``(nbatch,)``
+        The scalar(s).
+
+    Returns
+    -------
+    float or ndarray, shape ``(nbatch, 1)``
+        ``a`` unchanged when it is a scalar, else ``a[:, None]``.
+    """
     return a[:, None] if np.ndim(a) else a
 
 
@@ -106,32 +193,59 @@ TRACKING_MODES = ("printed", "axle")
 class ControllerGains:
     """All gains of the paper's controllers (Section 6 values by default).
 
-    ======================  ======  =====================================================
-    field                   shape   meaning
-    ======================  ======  =====================================================
-    k1, k2, k3              scalar  kinematic controller, Eq. (14) (1/s, 1/m^2..., > 0)
-    k                       (2,2)   arm filter, ``r = e_dot + k e`` (Eq. 21, [reading])
-    kappa1                  (2,2)   platform velocity feedback, Eq. (41)
-    kappa2                  (2,2)   arm feedback on ``r``, Eq. (42)
-    Gamma1, Gamma2          (4,4)   adaptation gains, Eqs. (47)-(48) (``Gamma^-1``)
-    mu1, mu2                (4,4)   sigma-modification, Eqs. (47)-(48)
-    Theta1_0, Theta2_0      (4,)    initial ``Theta_hat`` (>= 0)
-    Theta1_const, ..._const (4,)    constant bounds of the robust baseline (>= 0)
-    boundary_layer          scalar  0: ``sign`` as printed; > 0: ``sat(x / eps)``
-    tracking                str     ``"printed"``: Eq. (13)-(14) at C as printed;
-                                    ``"axle"``: the same law on the axle points of the
-                                    robot and of a virtual robot reference (use a
-                                    reference with ``d = nominal d``), the consistent
-                                    way to track curved paths
-    coriolis                bool    robust laws only: add the nominal velocity terms
-                                    ``C11bar nu`` to Eq. (43) (the paper leaves them to
-                                    the robust bound; on a curved path they are a
-                                    steady force the bound cannot cancel)
-    ======================  ======  =====================================================
-
     Every numeric field may carry a leading batch axis (one gain set per sample):
     scalars ``(nbatch,)``, vectors ``(nbatch, 4)``, matrices ``(nbatch, n, n)``. Arrays are
-    stored as read-only copies, so a shared default can never be changed by a caller.
+    stored as read-only copies, so a shared default can never be changed by a caller. A
+    matrix may also be given as its diagonal entries (``(n,)`` or ``(nbatch, n)``).
+
+    Parameters
+    ----------
+    k1 : float or ndarray, shape ``(nbatch,)``, optional
+        Kinematic gain on ``e1``, Eq. (14) (1/s), > 0; default 10.
+    k2 : float or ndarray, shape ``(nbatch,)``, optional
+        Kinematic gain on ``v_r e2``, Eq. (14) (rad/m^2), > 0; default 5.
+    k3 : float or ndarray, shape ``(nbatch,)``, optional
+        Kinematic gain on ``v_r sin e3``, Eq. (14) (1/m), > 0; default 4.
+    k : ndarray, shape ``(2, 2)`` or ``(nbatch, 2, 2)``, optional
+        Arm filter, ``r = e_dot + k e`` (Eq. 21, [reading]) (1/s), positive definite;
+        default ``diag(5, 5)``.
+    kappa1 : ndarray, shape ``(2, 2)`` or ``(nbatch, 2, 2)``, optional
+        Platform velocity feedback ``-kappa1 z``, Eq. (41) (N s/m, N m s/rad), positive
+        definite; default ``diag(50, 50)``.
+    kappa2 : ndarray, shape ``(2, 2)`` or ``(nbatch, 2, 2)``, optional
+        Arm feedback ``+kappa2 r``, Eq. (42) (N m s/rad), positive definite; default
+        ``diag(150, 150)``.
+    Gamma1, Gamma2 : ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``, optional
+        Adaptation gains of Eqs. (47)-(48), which use ``Gamma^-1`` [reading]; positive
+        definite; default ``diag(5, 5, 5, 5)``.
+    mu1, mu2 : ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``, optional
+        Sigma-modification of Eqs. (47)-(48), positive definite; default
+        ``diag(0.5, 0.5, 0.5, 0.5)``.
+    Theta1_0, Theta2_0 : ndarray, shape ``(4,)`` or ``(nbatch, 4)``, optional
+        Initial ``Theta1_hat``, ``Theta2_hat`` of the robust adaptive law (>= 0); default 0.
+    Theta1_const, Theta2_const : ndarray, shape ``(4,)`` or ``(nbatch, 4)``, optional
+        Constant bounds of the robust baseline (>= 0), mobman's choice (the paper does
+        not give them); default ones.
+    boundary_layer : float or ndarray, shape ``(nbatch,)``, optional
+        0 (default): ``sign`` in Eqs. (45)-(46) as printed; ``eps > 0``: ``sat(x / eps)``
+        (same unit as ``z`` and ``r``).
+    tracking : {"printed", "axle"}, optional
+        ``"printed"`` (default): Eqs. (13)-(14) at C as printed; ``"axle"``: the same law
+        on the axle points of the robot and of a virtual robot reference (use a
+        reference with ``d = nominal d``), the consistent way to track curved paths.
+        One string for the whole batch.
+    coriolis : bool, optional
+        Robust laws only: add the nominal velocity terms ``C11bar nu`` to Eq. (43) (the
+        paper leaves them to the robust bound; on a curved path they are a steady force
+        the bound cannot cancel). Default False.
+
+    Raises
+    ------
+    MobmanInputError
+        A scalar gain not a number > 0 (``boundary_layer``: >= 0), a matrix not
+        symmetric positive definite or of another shape, a ``Theta`` vector of another
+        shape or with a negative entry, an unknown ``tracking``, a ``coriolis`` that is
+        not a bool, or per-sample fields of different batch sizes.
     """
 
     k1: float = 10.0
@@ -175,7 +289,7 @@ class ControllerGains:
 
     @property
     def nbatch(self) -> int | None:
-        """Batch size of the per-sample gains (``None`` when all are shared)."""
+        """int or None: batch size of the per-sample gains (``None`` when all are shared)."""
         for f in fields(self):
             if f.name in _BATCH_NDIM and np.ndim(getattr(self, f.name)) == _BATCH_NDIM[f.name]:
                 return int(np.shape(getattr(self, f.name))[0])
@@ -183,15 +297,32 @@ class ControllerGains:
 
     @property
     def Gamma1_inv(self) -> FloatArray:
-        """``Gamma1^-1`` (Eq. 47 [reading]), ``(4, 4)`` or ``(nbatch, 4, 4)``."""
+        """ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``: ``Gamma1^-1`` of Eq. (47) [reading], read-only."""
         return self._Gamma1_inv
 
     @property
     def Gamma2_inv(self) -> FloatArray:
-        """``Gamma2^-1`` (Eq. 48 [reading])."""
+        """ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``: ``Gamma2^-1`` of Eq. (48) [reading], read-only."""
         return self._Gamma2_inv
 
     def replace(self, **changes: object) -> ControllerGains:
+        """Return a copy with some gains changed (validated again).
+
+        Parameters
+        ----------
+        **changes : object
+            New values by field name (shapes and units as in :class:`ControllerGains`).
+
+        Returns
+        -------
+        ControllerGains
+            The new gains.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown field name, or a value that fails the checks.
+        """
         kw = {f.name: getattr(self, f.name) for f in fields(self)}
         unknown = set(changes) - set(kw)
         if unknown:

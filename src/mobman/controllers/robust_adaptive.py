@@ -34,8 +34,21 @@ FloatArray = npt.NDArray[np.float64]
 
 
 def sign_or_sat(x: FloatArray, boundary_layer: float | FloatArray) -> FloatArray:
-    """``sign(x)`` (``boundary_layer == 0``, as printed) or ``clip(x / eps, -1, 1)``;
-    ``x (n, k)``, ``boundary_layer`` a float or ``(n,)`` (per sample)."""
+    """Return ``sign(x)`` of Eqs. (45)-(46), or its saturated version in a boundary layer.
+
+    Parameters
+    ----------
+    x : ndarray, shape ``(nbatch, k)``
+        ``z`` or ``r``.
+    boundary_layer : float or ndarray, shape ``(nbatch,)``
+        ``eps``: 0 gives ``sign(x)`` as printed, ``eps > 0`` gives
+        ``clip(x / eps, -1, 1)``; per sample when an array.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, k)``
+        Values in ``[-1, 1]``.
+    """
     if np.ndim(boundary_layer):
         eps = col(np.asarray(boundary_layer))
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -88,7 +101,34 @@ def _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nomi
 
 
 def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
-    """Theorem 2. ``state (n,8) = [Theta1_hat (4), Theta2_hat (4)]``."""
+    """Return the robust adaptive control law of Theorem 2 (Eqs. 41-48).
+
+    Torques from Eqs. (41)-(46) with the current estimates and the estimates' rate from
+    Eqs. (47)-(48), ``Theta_hat_dot = Gamma^-1 (Psi |z| - mu Theta_hat)`` (``|r|`` for
+    ``Theta2_hat``), as written in the module docstring.
+
+    Parameters
+    ----------
+    t : float
+        Time (s); unused (the law is time-invariant).
+    x : ndarray, shape ``(nbatch, 9)``
+        Measured state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+        (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+        The reference at ``t``.
+    state : ndarray, shape ``(nbatch, 8)``
+        ``[Theta1_hat (4), Theta2_hat (4)]``.
+    nominal : RobotParams
+        The controller's nominal model (every model term of Eqs. 43-44).
+    gains : ControllerGains
+        The gains; ``boundary_layer``, ``tracking`` and ``coriolis`` select the options.
+
+    Returns
+    -------
+    ControlOutput
+        ``tau`` ``(nbatch, 4)`` (N m), ``state_dot`` ``(nbatch, 8)`` and the signals
+        ``nu_d``, ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``.
+    """
     kin, arm, z, tau_v0, tau_r0, Psi1, Psi2 = _nominal_terms(t, x, ref, nominal, gains)
     Theta1, Theta2 = state[:, :4], state[:, 4:]
     z_norm = np.linalg.norm(z, axis=1)[:, None]
@@ -100,7 +140,32 @@ def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: Controlle
 
 
 def robust_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
-    """Robust baseline: Eqs. (41)-(46) with constant ``Theta = gains.Theta*_const``."""
+    """Return the robust baseline law: Eqs. (41)-(46) with constant ``Theta = gains.Theta*_const``.
+
+    The paper's ref. [20] (Lin & Goldenberg's robust damping); no adaptation.
+
+    Parameters
+    ----------
+    t : float
+        Time (s); unused (the law is time-invariant).
+    x : ndarray, shape ``(nbatch, 9)``
+        Measured state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+        (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+        The reference at ``t``.
+    state : ndarray, shape ``(nbatch, 0)``
+        Unused (a static law).
+    nominal : RobotParams
+        The controller's nominal model (every model term of Eqs. 43-44).
+    gains : ControllerGains
+        The gains; ``boundary_layer``, ``tracking`` and ``coriolis`` select the options.
+
+    Returns
+    -------
+    ControlOutput
+        ``tau`` ``(nbatch, 4)`` (N m), an empty state rate and the signals ``nu_d``,
+        ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``.
+    """
     kin, arm, z, tau_v0, tau_r0, Psi1, Psi2 = _nominal_terms(t, x, ref, nominal, gains)
     n = x.shape[0]
     return _robust_output(
@@ -114,7 +179,21 @@ THETA_LABELS = tuple(f"Theta{b}_hat_{i}" for b in (1, 2) for i in range(4))
 
 
 def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
-    """The paper's controller; state ``[Theta1_hat, Theta2_hat]`` from ``gains.Theta*_0``."""
+    """Build the paper's robust adaptive controller (registered as ``"robust_adaptive"``).
+
+    Parameters
+    ----------
+    nominal : RobotParams, optional
+        The controller's nominal model; default Table 1's nominal column.
+    gains : ControllerGains, optional
+        Default the paper's gains.
+
+    Returns
+    -------
+    Controller
+        :func:`robust_adaptive_law` with the 8-entry state ``[Theta1_hat, Theta2_hat]``
+        (labels :data:`THETA_LABELS`) starting at ``gains.Theta1_0``, ``gains.Theta2_0``.
+    """
     return Controller(
         "robust_adaptive", robust_adaptive_law, nominal, gains, 8,
         np.concatenate(np.broadcast_arrays(gains.Theta1_0, gains.Theta2_0), axis=-1),
@@ -123,7 +202,20 @@ def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: Con
 
 
 def robust_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
-    """Robust control without adaptation (constant ``Theta``)."""
+    """Build the robust baseline without adaptation (registered as ``"robust"``).
+
+    Parameters
+    ----------
+    nominal : RobotParams, optional
+        The controller's nominal model; default Table 1's nominal column.
+    gains : ControllerGains, optional
+        Default the paper's gains (constant ``Theta`` = ones).
+
+    Returns
+    -------
+    Controller
+        :func:`robust_law` with no state.
+    """
     return Controller("robust", robust_law, nominal, gains, 0, np.zeros(0), signals=PAPER_SIGNALS)
 
 
