@@ -97,13 +97,29 @@ def _critical_inertia_one(kappa2: float, k: float, I_nom: float, T: float) -> fl
 
 
 def critical_inertia(kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.0, T: Scalar = 0.01) -> Scalar:
-    """Smallest inertia (kg m^2) for which the sampled joint loop is stable (``inf`` when
-    it is stable for none: ``Kp T / 2 >= Kd``).
+    """Return the smallest inertia for which the sampled joint loop is stable.
 
-    ``kappa2`` (N m s/rad) and ``k`` (1/s): the joint-2 entries of the paper's gains;
-    ``I_nom`` (kg m^2): the nominal ``I2``; ``T`` (s): the control period. Each a float or
-    a ``(nbatch,)`` array (one value per sample); floats give a float, arrays a
-    ``(nbatch,)`` array (broadcast).
+    The root in ``J`` of ``spectral_radius(J, kappa2 k, I_nom k + kappa2, T) = 1``
+    (Brent's method); about ``Kd T / 2``. The defaults are the paper's joint-2 values:
+    ``critical_inertia()`` is 0.775 kg m^2.
+
+    Parameters
+    ----------
+    kappa2 : float or ndarray, shape ``(nbatch,)``, optional
+        Joint-2 entry of ``kappa2`` (N m s/rad), Eq. (42); default 150.
+    k : float or ndarray, shape ``(nbatch,)``, optional
+        Joint-2 entry of ``k`` (1/s), Eq. (21); default 5.
+    I_nom : float or ndarray, shape ``(nbatch,)``, optional
+        The nominal ``I2`` (kg m^2) of Eq. (44); default 1.
+    T : float or ndarray, shape ``(nbatch,)``, optional
+        Control period (s); default 0.01.
+
+    Returns
+    -------
+    float or ndarray, shape ``(nbatch,)``
+        Critical inertia (kg m^2); ``inf`` where the loop is stable for no inertia
+        (``Kp T / 2 >= Kd``). A float when every argument is a float, otherwise an array
+        of the broadcast shape.
     """
     args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (kappa2, k, I_nom, T)))
     if args[0].ndim == 0:
