@@ -32,8 +32,36 @@ PLANT_COLUMNS = [
 
 def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: str, horizon: float | None = None,
                  backend: str = "auto"):
-    """One run; returns ``(result, slip (nt,), tilt (nt,))`` (slip/tilt NaN for ODE plants,
-    whose constraint holds by construction)."""
+    """Run one controller on one plant for one variant of a scenario.
+
+    A plant with ``slip_and_tilt`` (MuJoCo) is observed at every control instant (and
+    then simulated with the NumPy backend).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario (its schedule, disturbance, reference and ``x0``).
+    plant_name : str
+        Registered plant name (``"paper"``, ``"symbolic"``, ``"mujoco"``).
+    controller : str
+        Name of a controller of the scenario.
+    variant : str
+        Name of a variant of the scenario.
+    horizon : float, optional
+        Simulated time (s); default the scenario's ``horizon_s``.
+    backend : {"auto", "numpy", "numba"}, optional
+        Simulation backend for plants without ``slip_and_tilt``; default ``"auto"``.
+
+    Returns
+    -------
+    result : SimulationResult
+        A batch of one, labelled ``variant``.
+    slip : ndarray, shape ``(nt,)``
+        Lateral slip speed of the axle midpoint G (m/s) at each control instant; NaN
+        for ODE plants, whose constraint holds by construction.
+    tilt : ndarray, shape ``(nt,)``
+        Chassis tilt (rad); NaN for ODE plants.
+    """
     plant = make_plant(plant_name, scenario.schedule(variant), scenario.disturbance(),
                        dt=scenario.variant(variant).dt_s or scenario.model.plant.dt_s)
     horizon = horizon or scenario.model.horizon_s
@@ -58,7 +86,32 @@ def _task(args):
 
 def compare_plants(out_dir: str | Path, *, plants=("paper", "symbolic", "mujoco"), horizon: float | None = None,
                    variant: str | None = None, jobs: int | None = None, backend: str = "auto") -> pd.DataFrame:
-    """Run the three controllers on every plant (default variant) and write the artefacts."""
+    """Run the paper scenario's controllers on every plant and write the artefacts.
+
+    Writes ``plants_metrics.csv``, ``plants_overlay.png`` and ``plants.md`` into
+    ``out_dir`` (created if needed).
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder.
+    plants : tuple of str, optional
+        Registered plant names; default ``("paper", "symbolic", "mujoco")``.
+    horizon : float, optional
+        Simulated time (s); default the paper scenario's.
+    variant : str, optional
+        Variant of the paper scenario; default its default variant.
+    jobs : int, optional
+        Worker processes; default 2.
+    backend : {"auto", "numpy", "numba"}, optional
+        Simulation backend; default ``"auto"``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (plant, controller): the metrics of ``metrics.csv`` plus
+        ``variant``, ``max_lateral_slip_mps``, ``rms_lateral_slip_mps`` and ``max_tilt_rad``.
+    """
     t0 = time.perf_counter()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -89,7 +142,16 @@ def compare_plants(out_dir: str | Path, *, plants=("paper", "symbolic", "mujoco"
 
 
 def paper_vs_symbolic_table() -> str:
-    """Entry-by-entry reduced mass matrix and bias of the two models at one state."""
+    """Return the paper model's and the symbolic model's ``Mbar`` and ``h`` side by side.
+
+    At ``q = 0``, ``nu = [0.5 m/s, 0.2 rad/s]``, arm at rest, Table 1 nominal
+    (:func:`mobman.plants.symbolic.compare_with_paper`).
+
+    Returns
+    -------
+    str
+        A plain-text table, entry by entry.
+    """
     from mobman.params import TABLE1_NOMINAL
     from mobman.plants.symbolic import compare_with_paper
 
@@ -98,6 +160,22 @@ def paper_vs_symbolic_table() -> str:
 
 
 def plants_markdown(df: pd.DataFrame, elapsed: float, variant: str) -> str:
+    """Return the text of ``plants.md``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        What :func:`compare_plants` computed.
+    elapsed : float
+        Wall time of the comparison (s).
+    variant : str
+        The variant that was run.
+
+    Returns
+    -------
+    str
+        Markdown: the metrics table and the paper-versus-symbolic model table.
+    """
     return "\n".join([
         "# The paper's controllers on three plants",
         "",

@@ -22,6 +22,22 @@ from mobman.simulation import SimulationResult, simulate
 
 @dataclass(frozen=True)
 class RunTask:
+    """One unit of work: one controller on a group of variants run as one batch.
+
+    Parameters
+    ----------
+    controller : str
+        Name of a controller of the scenario.
+    variants : tuple of str
+        Variants sharing control period, mode and integration step (one batch sample each).
+    plant : str
+        Registered plant name.
+    horizon : float
+        Simulated time (s).
+    backend : {"auto", "numpy", "numba"}, optional
+        Simulation backend; default ``"auto"``.
+    """
+
     controller: str
     variants: tuple[str, ...]
     plant: str
@@ -51,7 +67,25 @@ def _batched_schedule(scenario: Scenario, variants: tuple[str, ...]) -> Paramete
 
 
 def run_task(scenario: Scenario, task: RunTask, progress: Callable[[int, int], None] | None = None) -> SimulationResult:
-    """Simulate one controller on a group of variants (one batch sample each)."""
+    """Simulate one controller on a group of variants (one batch sample each).
+
+    The plant gets the scenario's actual schedule with the variants' floors as batch
+    arrays; every sample starts at the scenario's ``x0``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    task : RunTask
+        What to run.
+    progress : callable, optional
+        ``progress(done, total)`` called by :func:`~mobman.simulation.simulate`.
+
+    Returns
+    -------
+    SimulationResult
+        One sample per variant of ``task.variants``, labelled with their names.
+    """
     v0 = task.variants[0]
     from mobman.plants import make_plant
 
@@ -82,10 +116,44 @@ def run_scenario(
     on_done: Callable[[RunTask, SimulationResult], None] | None = None,
     backend: str = "auto",
 ) -> dict[tuple[str, str], SimulationResult]:
-    """All requested runs; returns ``{(controller, variant): result}`` (batches of one).
+    """Run the requested (controller, variant) pairs of a scenario.
 
-    ``runs`` lists ``(controller, variant)`` pairs explicitly; otherwise every
-    combination of ``controllers`` and ``variants`` (default: all in the scenario).
+    Variants of one controller that share control period, mode and integration step
+    run as one batch; the tasks (smallest control period first) run in ``jobs``
+    processes, which stop with the call on Ctrl-C, SIGTERM or an error.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    controllers : list of str, optional
+        Controllers to run; default all in the scenario. Ignored when ``runs`` is given.
+    variants : list of str, optional
+        Variants to run; default all in the scenario. Ignored when ``runs`` is given.
+    runs : list of tuple of (str, str), optional
+        ``(controller, variant)`` pairs; by default every combination of
+        ``controllers`` and ``variants``.
+    plant : str, optional
+        Registered plant name; default the scenario's ``plant.model``.
+    horizon : float, optional
+        Simulated time (s), > 0; default the scenario's ``horizon_s``.
+    jobs : int, optional
+        Worker processes; default ``min(number of tasks, CPU count)``; 1 runs in this
+        process.
+    on_done : callable, optional
+        ``on_done(task, result)`` after each task (its whole batch).
+    backend : {"auto", "numpy", "numba"}, optional
+        Simulation backend; default ``"auto"``.
+
+    Returns
+    -------
+    dict of (str, str) to SimulationResult
+        ``{(controller, variant): result}``, each result a batch of one.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown controller or variant, or a horizon that is not positive.
     """
     if runs is None:
         controllers = controllers or list(scenario.model.controller.names)
