@@ -43,7 +43,29 @@ class _Strict(BaseModel):
 
 
 class ParamsModel(_Strict):
-    """Physical parameters (SI); every field optional, defaults from Table 1 nominal."""
+    """Schema of the ``[nominal]`` table: physical parameters (SI), Table 1 nominal by default.
+
+    Parameters
+    ----------
+    m0 : float, optional
+        Platform mass (kg), > 0; default 40.
+    m1, m2 : float, optional
+        Link masses (kg), >= 0; default 6, 4.
+    l1, l2 : float, optional
+        Link lengths (m), >= 0; default 1.1, 0.8.
+    r : float, optional
+        Drive-wheel radius (m), > 0; default 0.1.
+    R : float, optional
+        Half the track width (m), > 0; default 0.15.
+    d : float, optional
+        Distance from the axle midpoint G to the arm base C (m), >= 0; default 0.3.
+    Iw : float, optional
+        Wheel spin inertia (kg m^2), >= 0; default 2.
+    I0, I1, I2 : float, optional
+        Platform yaw and link inertias (kg m^2), >= 0; default 2, 1, 1.
+    g : float, optional
+        Gravity (m/s^2), > 0; default 9.81.
+    """
 
     m0: Positive = 40.0
     m1: NonNegative = 6.0
@@ -60,11 +82,35 @@ class ParamsModel(_Strict):
     g: Positive = 9.81
 
     def build(self) -> RobotParams:
+        """Return the parameters as a :class:`~mobman.params.RobotParams`.
+
+        Returns
+        -------
+        RobotParams
+            The validated parameters.
+
+        Raises
+        ------
+        MobmanInputError
+            A value :class:`~mobman.params.RobotParams` rejects (e.g. ``r`` below 1e-6).
+        """
         return RobotParams(**self.model_dump())
 
 
 class SinusoidModel(_Strict):
-    """``mean + amplitude sin(omega t + phase)`` (units of the parameter; rad/s; rad)."""
+    """Schema of one ``plant.actual.varying.<field>`` table: ``mean + amplitude sin(omega t + phase)``.
+
+    Parameters
+    ----------
+    mean : float
+        Mean, in the parameter's unit.
+    amplitude : float, optional
+        Amplitude, same unit; default 0.
+    omega : float, optional
+        Angular frequency (rad/s); default 0.
+    phase : float, optional
+        Phase (rad); default 0.
+    """
 
     mean: Finite
     amplitude: Finite = 0.0
@@ -73,7 +119,33 @@ class SinusoidModel(_Strict):
 
 
 class ActualParamsModel(ParamsModel):
-    """Actual plant parameters: constants, time variations and floors."""
+    """Schema of ``[plant.actual]``: the plant's constant parameters, time variations and floors.
+
+    Parameters
+    ----------
+    m0 : float, optional
+        Platform mass (kg), > 0; default 40.
+    m1, m2 : float, optional
+        Link masses (kg), >= 0; default 6, 4.
+    l1, l2 : float, optional
+        Link lengths (m), >= 0; default 1.1, 0.8.
+    r : float, optional
+        Drive-wheel radius (m), > 0; default 0.1.
+    R : float, optional
+        Half the track width (m), > 0; default 0.15.
+    d : float, optional
+        Distance from the axle midpoint G to the arm base C (m), >= 0; default 0.3.
+    Iw : float, optional
+        Wheel spin inertia (kg m^2), >= 0; default 2.
+    I0, I1, I2 : float, optional
+        Platform yaw and link inertias (kg m^2), >= 0; default 2, 1, 1.
+    g : float, optional
+        Gravity (m/s^2), > 0; default 9.81.
+    varying : dict of str to SinusoidModel, optional
+        Parameters that vary in time, by field name.
+    floors : dict of str to float, optional
+        Lower bounds (>= 0) applied after the variation, by field name.
+    """
 
     varying: dict[str, SinusoidModel] = Field(default_factory=dict)
     floors: dict[str, NonNegative] = Field(default_factory=dict)
@@ -87,6 +159,24 @@ class ActualParamsModel(ParamsModel):
         return v
 
     def build(self, extra_floors: dict[str, float] | None = None) -> ParameterSchedule:
+        """Return the actual parameters as a :class:`~mobman.params.ParameterSchedule`.
+
+        Parameters
+        ----------
+        extra_floors : dict of str to float, optional
+            Floors added over ``floors`` (a variant's), in the fields' units.
+
+        Returns
+        -------
+        ParameterSchedule
+            The schedule.
+
+        Raises
+        ------
+        MobmanInputError
+            Parameters or a schedule the :mod:`mobman.params` classes reject (e.g. a
+            variation below zero).
+        """
         base = RobotParams(**self.model_dump(exclude={"varying", "floors"}))
         return ParameterSchedule(
             base=base,
@@ -96,6 +186,18 @@ class ActualParamsModel(ParamsModel):
 
 
 class PlantModel(_Strict):
+    """Schema of ``[plant]``: which plant, its integration step and its actual parameters.
+
+    Parameters
+    ----------
+    model : str, optional
+        Registered plant name; default ``"paper"``.
+    dt_s : float, optional
+        Integration step (s), > 0; default 0.005.
+    actual : ActualParamsModel, optional
+        The plant's actual parameters.
+    """
+
     model: str = "paper"
     dt_s: Positive = 0.005
     actual: ActualParamsModel = Field(default_factory=ActualParamsModel)
@@ -110,7 +212,19 @@ class PlantModel(_Strict):
 
 
 class DisturbanceModel(_Strict):
-    """``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]``."""
+    """Schema of ``[disturbance]``: ``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]``.
+
+    Parameters
+    ----------
+    amplitude : list of 5 float, optional
+        Amplitudes (N, N, N m, N m, N m); default zeros.
+    omega : list of 5 float, optional
+        Angular frequencies (rad/s); default ones.
+    phase : list of 5 float, optional
+        Phases (rad); default zeros.
+    offset : list of 5 float, optional
+        Constant parts (N, N, N m, N m, N m); default zeros.
+    """
 
     amplitude: Vec5 = Field(default_factory=lambda: [0.0] * 5)
     omega: Vec5 = Field(default_factory=lambda: [1.0] * 5)
@@ -118,10 +232,31 @@ class DisturbanceModel(_Strict):
     offset: Vec5 = Field(default_factory=lambda: [0.0] * 5)
 
     def build(self) -> SinusoidalDisturbance:
+        """Return the disturbance.
+
+        Returns
+        -------
+        SinusoidalDisturbance
+            With ``(5,)`` fields.
+        """
         return SinusoidalDisturbance(*(np.array(getattr(self, k)) for k in ("amplitude", "omega", "phase", "offset")))
 
 
 class SignalModel(_Strict):
+    """Schema of ``reference.platform.v`` and ``.omega``: ``mean + amplitude sin(rate t + phase)``.
+
+    Parameters
+    ----------
+    mean : float, optional
+        Mean (m/s or rad/s); default 0.
+    amplitude : float, optional
+        Amplitude, same unit; default 0.
+    rate : float, optional
+        Angular frequency (rad/s); non-zero when ``amplitude`` is; default 0.
+    phase : float, optional
+        Phase (rad); default 0.
+    """
+
     mean: Finite = 0.0
     amplitude: Finite = 0.0
     rate: Finite = 0.0
@@ -129,6 +264,20 @@ class SignalModel(_Strict):
 
 
 class PlatformRefModel(_Strict):
+    """Schema of ``[reference.platform]``: the unicycle reference of C (paper values by default).
+
+    Parameters
+    ----------
+    x0, y0 : float, optional
+        Start of C (m); default 2, 2.
+    phi0_deg : float, optional
+        Start heading (degrees); default 45.
+    v : SignalModel, optional
+        Forward speed ``v_r(t)`` (m/s); default constant 0.5.
+    omega : SignalModel, optional
+        Yaw rate ``omega_r(t)`` (rad/s); default 0.
+    """
+
     x0: Finite = 2.0
     y0: Finite = 2.0
     phi0_deg: Finite = 45.0
@@ -137,6 +286,20 @@ class PlatformRefModel(_Strict):
 
 
 class ArmRefModel(_Strict):
+    """Schema of ``[reference.arm]``: ``q_rd = offset + amplitude sin(rate t + phase)`` per joint.
+
+    Parameters
+    ----------
+    amplitude : list of 2 float, optional
+        Amplitudes (rad); default ``[1, 1]``.
+    rate : list of 2 float, optional
+        Angular frequencies (rad/s); default ``[1, 1]``.
+    phase : list of 2 float, optional
+        Phases (rad); default ``[0, pi/2]`` (the paper's ``[sin t, cos t]``).
+    offset : list of 2 float, optional
+        Constant parts (rad); default ``[0, 0]``.
+    """
+
     amplitude: Vec2 = Field(default_factory=lambda: [1.0, 1.0])
     rate: Vec2 = Field(default_factory=lambda: [1.0, 1.0])
     phase: Vec2 = Field(default_factory=lambda: [0.0, math.pi / 2])
@@ -144,10 +307,33 @@ class ArmRefModel(_Strict):
 
 
 class ReferenceModel(_Strict):
+    """Schema of ``[reference]``: platform and arm references.
+
+    Parameters
+    ----------
+    platform : PlatformRefModel, optional
+        Reference of C.
+    arm : ArmRefModel, optional
+        Joint reference.
+    """
+
     platform: PlatformRefModel = Field(default_factory=PlatformRefModel)
     arm: ArmRefModel = Field(default_factory=ArmRefModel)
 
     def build(self) -> Reference:
+        """Return the reference (platform reference with ``d = 0``, the printed one).
+
+        Returns
+        -------
+        Reference
+            Platform and arm references; :meth:`Scenario.reference` sets ``d`` for
+            ``tracking = "axle"``.
+
+        Raises
+        ------
+        MobmanInputError
+            A signal with a non-zero amplitude and a zero rate.
+        """
         p = self.platform
         sig = lambda s: Signal(s.mean, s.amplitude, s.rate, s.phase)  # noqa: E731
         plat = UnicycleReference(p.x0, p.y0, math.radians(p.phi0_deg), sig(p.v), sig(p.omega))
@@ -157,19 +343,65 @@ class ReferenceModel(_Strict):
 
 
 class InitialModel(_Strict):
-    """``q = [x, y, phi_deg, theta1, theta2]`` (m, m, deg, rad, rad); ``nu``; ``qr_dot``."""
+    """Schema of ``[initial]``: the initial state (paper values by default).
+
+    Parameters
+    ----------
+    q : list of 5 float, optional
+        ``[x, y, phi_deg, theta1, theta2]`` (m, m, degrees, rad, rad); default
+        ``[3, 1, 0, 0.5, 0.5]``.
+    nu : list of 2 float, optional
+        ``[v, omega]`` (m/s, rad/s); default zeros.
+    qr_dot : list of 2 float, optional
+        Joint rates (rad/s); default zeros.
+    """
 
     q: Vec5 = Field(default_factory=lambda: [3.0, 1.0, 0.0, 0.5, 0.5])
     nu: Vec2 = Field(default_factory=lambda: [0.0, 0.0])
     qr_dot: Vec2 = Field(default_factory=lambda: [0.0, 0.0])
 
     def build(self) -> np.ndarray:
+        """Return the canonical initial state (heading converted to radians).
+
+        Returns
+        -------
+        ndarray, shape ``(9,)``
+            ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+            (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+        """
         q = list(self.q)
         q[2] = math.radians(q[2])
         return np.concatenate([q, self.nu, self.qr_dot])
 
 
 class GainsModel(_Strict):
+    """Schema of ``[controller.gains]``: the gains of the paper's three controllers.
+
+    Matrices are given as a full matrix (list of rows) or as their diagonal entries; see
+    :class:`~mobman.controllers.gains.ControllerGains` for the meaning and units.
+
+    Parameters
+    ----------
+    k1, k2, k3 : float, optional
+        Kinematic gains of Eq. (14) (1/s, rad/m^2, 1/m), > 0; default 10, 5, 4.
+    k : list of float or list of list of float, optional
+        Arm filter gain (1/s), 2x2 positive definite; default diagonal ``[5, 5]``.
+    kappa1 : list of float or list of list of float, optional
+        Eq. (41) feedback, 2x2 positive definite; default diagonal ``[50, 50]``.
+    kappa2 : list of float or list of list of float, optional
+        Eq. (42) feedback, 2x2 positive definite; default diagonal ``[150, 150]``.
+    Gamma1, Gamma2 : list of float or list of list of float, optional
+        Adaptation gains of Eqs. (47)-(48), 4x4 positive definite; default diagonal 5.
+    mu1, mu2 : list of float or list of list of float, optional
+        Sigma-modification of Eqs. (47)-(48), 4x4 positive definite; default diagonal 0.5.
+    Theta1_0, Theta2_0 : list of 4 float, optional
+        Initial adaptive estimates (>= 0); default zeros.
+    Theta1_const, Theta2_const : list of 4 float, optional
+        Constant bounds of the robust baseline (>= 0); default ones.
+    boundary_layer : float, optional
+        0: ``sign`` as printed; > 0: saturation width; default 0.
+    """
+
     k1: Positive = 10.0
     k2: Positive = 5.0
     k3: Positive = 4.0
@@ -197,14 +429,35 @@ class GainsModel(_Strict):
         return v
 
     def build(self) -> ControllerGains:
+        """Return the gains (``tracking`` and ``coriolis`` at their defaults).
+
+        Returns
+        -------
+        ControllerGains
+            The validated gains.
+        """
         return ControllerGains(**self.model_dump())
 
 
 class ControllerModel(_Strict):
-    """Controllers to run (names from :data:`mobman.registry.CONTROLLERS`), the gains of the
-    paper's three (``gains``), the parameters of any other registered controller
-    (``params.<name>``, fields of its own parameter dataclass) and the way to track the
-    platform reference (``tracking``: ``printed`` as in the paper, ``axle`` for curved paths)."""
+    """Schema of ``[controller]``: which controllers run, their gains and parameters.
+
+    Parameters
+    ----------
+    names : list of str, optional
+        Controllers to run (names from :data:`mobman.registry.CONTROLLERS`, no
+        duplicates, at least one); default the paper's three.
+    tracking : {"printed", "axle"}, optional
+        How to track the platform reference: ``printed`` as in the paper (default),
+        ``axle`` for curved paths (see ``ControllerGains.tracking``).
+    coriolis : bool, optional
+        Robust laws: add the nominal ``C11bar nu`` to Eq. (43); default False.
+    gains : GainsModel, optional
+        Gains of the paper's three controllers.
+    params : dict of str to dict, optional
+        ``params.<name>``: parameters of a registered controller (fields of its own
+        parameter dataclass; for the paper's three, gains overriding ``gains``).
+    """
 
     names: list[str] = Field(default_factory=lambda: ["computed_torque", "robust", "robust_adaptive"], min_length=1)
     tracking: Literal["printed", "axle"] = "printed"
@@ -247,7 +500,23 @@ def _variant_name(name: str) -> str:
 
 
 class VariantModel(_Strict):
-    """Overrides of the base scenario under a name (e.g. ``faithful``, ``inertia_floor``)."""
+    """Schema of one ``[variants.<name>]`` table: overrides of the base scenario under a name.
+
+    For example ``faithful`` or ``inertia_floor``. The name must be usable in file names.
+
+    Parameters
+    ----------
+    description : str, optional
+        One line for reports.
+    floors : dict of str to float, optional
+        Floors (>= 0) on actual parameters, by field name, added to ``plant.actual.floors``.
+    control_period_s : float, optional
+        Control period (s), > 0; default the scenario's.
+    dt_s : float, optional
+        Plant integration step (s), > 0; default ``plant.dt_s``.
+    mode : {"zoh", "continuous"}, optional
+        Controller mode; default the scenario's.
+    """
 
     description: str = ""
     floors: dict[str, NonNegative] = Field(default_factory=dict)
@@ -265,6 +534,41 @@ class VariantModel(_Strict):
 
 
 class ScenarioModel(_Strict):
+    """Schema of a whole scenario file (strict: unknown keys, coercions, NaN and inf are errors).
+
+    Parameters
+    ----------
+    name : str, optional
+        Non-empty name; default ``"scenario"``.
+    description : str, optional
+        One line for reports.
+    imports : list of str, optional
+        Modules to import first (they register controllers or plants).
+    horizon_s : float, optional
+        Simulated time (s), > 0; default 20.
+    control_period_s : float, optional
+        Control period (s), > 0; default 0.01 (the paper's 100 Hz).
+    mode : {"zoh", "continuous"}, optional
+        Controller mode: sampled with zero-order hold (default) or continuous.
+    default_variant : str, optional
+        Variant run by default; default ``"baseline"``.
+    plant : PlantModel, optional
+        ``[plant]``.
+    nominal : ParamsModel, optional
+        ``[nominal]``: the controllers' parameters.
+    disturbance : DisturbanceModel, optional
+        ``[disturbance]``.
+    reference : ReferenceModel, optional
+        ``[reference]``.
+    initial : InitialModel, optional
+        ``[initial]``.
+    controller : ControllerModel, optional
+        ``[controller]``.
+    variants : dict of str to VariantModel, optional
+        Named variants, at least one, names usable in file names; default one
+        ``baseline`` without overrides.
+    """
+
     name: str = "scenario"
     description: str = ""
     imports: list[str] = Field(default_factory=list)
@@ -303,7 +607,27 @@ REQUIRED_SECTIONS = ("plant", "nominal", "reference", "initial", "controller")
 
 
 class Scenario:
-    """A validated scenario with builders for every object of the closed loop."""
+    """A validated scenario with builders for every object of the closed loop.
+
+    Every cross-field check (a variant's control period against its plant step and the
+    horizon, the actual schedule with each variant's floors, every controller's
+    parameters) runs here, at load time.
+
+    Parameters
+    ----------
+    model : ScenarioModel
+        The validated schema.
+    source : str, optional
+        Where it came from (file name), prefixed to messages.
+    base_dir : pathlib.Path, optional
+        The scenario's folder, searched first for its ``imports``.
+
+    Raises
+    ------
+    MobmanInputError
+        A ``default_variant`` that is not a variant, or any failed check; the message
+        starts with ``source``.
+    """
 
     def __init__(self, model: ScenarioModel, source: str = "<scenario>", base_dir: Path | None = None) -> None:
         if model.default_variant not in model.variants:
@@ -369,58 +693,209 @@ class Scenario:
 
     @property
     def name(self) -> str:
+        """str: the scenario's name."""
         return self.model.name
 
     @property
     def variants(self) -> list[str]:
+        """list of str: the variant names, in file order."""
         return list(self.model.variants)
 
     @property
     def controllers(self) -> list[str]:
+        """list of str: the controllers to run (``controller.names``)."""
         return list(self.model.controller.names)
 
     def variant(self, name: str) -> VariantModel:
+        """Return the overrides of one variant.
+
+        Parameters
+        ----------
+        name : str
+            Variant name.
+
+        Returns
+        -------
+        VariantModel
+            Its table.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant (the message lists the choices).
+        """
         try:
             return self.model.variants[name]
         except KeyError:
             raise MobmanInputError(f"variant must be one of {sorted(self.model.variants)}, got {name!r}") from None
 
     def control_period(self, variant: str) -> float:
+        """Return the control period of a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        float
+            The variant's ``control_period_s``, else the scenario's (s).
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
         return self.variant(variant).control_period_s or self.model.control_period_s
 
     def dt(self, variant: str) -> float:
+        """Return the plant integration step of a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        float
+            The variant's ``dt_s``, else ``plant.dt_s`` (s).
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
         return self.variant(variant).dt_s or self.model.plant.dt_s
 
     def mode(self, variant: str) -> str:
+        """Return the controller mode of a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        str
+            ``"zoh"`` or ``"continuous"``: the variant's, else the scenario's.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
         return self.variant(variant).mode or self.model.mode
 
     def schedule(self, variant: str) -> ParameterSchedule:
+        """Return the plant's actual parameters for a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        ParameterSchedule
+            ``plant.actual`` with the variant's floors over its own.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
         return self.model.plant.actual.build(self.variant(variant).floors)
 
     def disturbance(self) -> SinusoidalDisturbance:
+        """Return the scenario's disturbance.
+
+        Returns
+        -------
+        SinusoidalDisturbance
+            ``(5,)`` fields shared by the batch.
+        """
         return self.model.disturbance.build()
 
     def reference(self) -> Reference:
+        """Return the scenario's reference.
+
+        With ``controller.tracking = "axle"`` the platform reference is a virtual robot's
+        trajectory: ``d`` is set to the nominal ``d``.
+
+        Returns
+        -------
+        Reference
+            Platform and arm references.
+        """
         ref = self.model.reference.build()
         if self.model.controller.tracking == "axle":  # a virtual robot's trajectory (same d)
             ref = dataclasses.replace(ref, platform=dataclasses.replace(ref.platform, d=self.nominal.d))
         return ref
 
     def x0(self) -> np.ndarray:
+        """Return the initial state.
+
+        Returns
+        -------
+        ndarray, shape ``(9,)``
+            ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+            (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+        """
         return self.model.initial.build()
 
     def controller(self, name: str, gains=None) -> Controller:
-        """The registered controller ``name`` with the scenario's nominal parameters and its
-        parameters (``gains`` overrides them)."""
+        """Build a registered controller with the scenario's nominal parameters and its parameters.
+
+        Parameters
+        ----------
+        name : str
+            Registered controller name.
+        gains : object, optional
+            Parameters overriding the scenario's (an instance of the controller's
+            ``params_type``, e.g. :class:`ControllerGains`).
+
+        Returns
+        -------
+        Controller
+            The controller.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown controller, or ``gains`` of another type.
+        """
         spec = CONTROLLERS[name]
         params = gains if gains is not None else self._params.get(name) or self._build_params(name)
         return spec.build(self.nominal, params)
 
     def check(self, *, variants: list[str] | None = None, plant: str | None = None,
               horizon: float | None = None) -> None:
-        """Every check that ``mobman run`` makes before simulating, without simulating:
-        each controller and plant can be built, and no (variant, controller) run has an
-        absurd step count or recording size (:func:`mobman.simulation.check_run_size`)."""
+        """Run every check that ``mobman run`` makes before simulating, without simulating.
+
+        Each controller can be built, no (variant, controller) run has an absurd step
+        count or recording size (:func:`mobman.simulation.check_run_size`), and the
+        plant's optional dependency is installed.
+
+        Parameters
+        ----------
+        variants : list of str, optional
+            Variants to check; default all.
+        plant : str, optional
+            Registered plant name; default the scenario's ``plant.model``.
+        horizon : float, optional
+            Simulated time (s); default the scenario's ``horizon_s``.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant, controller or plant, a horizon or period that is not a
+            whole multiple of the next step, or an absurd run size.
+        MissingExtraError
+            The plant needs an optional dependency that is not installed.
+        """
         from mobman.simulation import check_run_size
 
         horizon = horizon or self.model.horizon_s
@@ -449,7 +924,25 @@ class Scenario:
                 raise MissingExtraError(spec.extra, spec.extra, f"plant {name!r}")
 
     def plant(self, variant: str, model: str | None = None):
-        """The plant of ``model`` (default: the scenario's) for ``variant``."""
+        """Build the plant for a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name (its floors and ``dt_s``).
+        model : str, optional
+            Registered plant name; default the scenario's ``plant.model``.
+
+        Returns
+        -------
+        Plant
+            The plant with the variant's schedule and the scenario's disturbance.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant or plant.
+        """
         from mobman.plants import make_plant
 
         return make_plant(model or self.model.plant.model, self.schedule(variant), self.disturbance(), dt=self.dt(variant))
@@ -481,8 +974,20 @@ def _build_dataclass(where: str, cls: type, values: dict):
 
 
 def import_plugins(modules: list[str], base_dir: Path | None = None) -> None:
-    """Import the scenario's ``imports`` (modules that register controllers or plants);
-    ``base_dir`` (the scenario's folder) is searched first."""
+    """Import the scenario's ``imports`` (modules that register controllers or plants).
+
+    Parameters
+    ----------
+    modules : list of str
+        Module names.
+    base_dir : pathlib.Path, optional
+        The scenario's folder, put first on ``sys.path``.
+
+    Raises
+    ------
+    MobmanInputError
+        A module that cannot be imported.
+    """
     import importlib
     import sys
 
@@ -509,7 +1014,28 @@ def _format_error(source: str, exc: ValidationError) -> str:
 
 
 def parse_scenario(data: dict, source: str = "<scenario>", base_dir: Path | None = None) -> Scenario:
-    """Validate a scenario given as a dict (e.g. parsed TOML)."""
+    """Validate a scenario given as a dict (e.g. parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's tables; the sections of :data:`REQUIRED_SECTIONS` must be present.
+    source : str, optional
+        Where it came from, prefixed to messages.
+    base_dir : pathlib.Path, optional
+        The scenario's folder, searched first for its ``imports``.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    MobmanInputError
+        An empty scenario, a missing section, a schema error (one line naming the key)
+        or a failed cross-field check.
+    """
     if not isinstance(data, dict) or not data:
         raise MobmanInputError(f"{source}: the scenario is empty; expected the sections {list(REQUIRED_SECTIONS)}")
     missing = [k for k in REQUIRED_SECTIONS if k not in data]
@@ -526,7 +1052,24 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir: Path | None
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file."""
+    """Read and validate a scenario TOML file.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file; its folder is searched first for the scenario's ``imports``.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    MobmanInputError
+        An empty path, a folder, an unreadable or non-UTF-8 file, invalid TOML, or
+        anything :func:`parse_scenario` rejects.
+    """
     if isinstance(path, str) and not path.strip():
         raise MobmanInputError("scenario path must not be empty")
     path = Path(path)
@@ -551,6 +1094,12 @@ PAPER_SCENARIO = "peng2014.toml"
 
 
 def paper_scenario() -> Scenario:
-    """The packaged scenario of Peng, Yu & Wang (2014), Section 6."""
+    """Return the packaged scenario of Peng, Yu & Wang (2014), Section 6.
+
+    Returns
+    -------
+    Scenario
+        ``mobman/scenarios/peng2014.toml``.
+    """
     text = resources.files("mobman.scenarios").joinpath(PAPER_SCENARIO).read_text()
     return parse_scenario(tomllib.loads(text), f"mobman/scenarios/{PAPER_SCENARIO}")
