@@ -319,6 +319,24 @@ def test_short_horizon_report_says_cannot_be_judged_and_gives_no_verdict(short_r
     metrics_part = text[text.index("| controller |"):text.index("\n\nAll metrics")]
     assert "| robust | inertia_floor | finished, tracking not judged | – | – | – | – | – |" in metrics_part
     assert "Why link 2" not in text  # needs the window
+    assert "- `robust`: finishes the 3 s horizon (it ends before the predicted loss of stability at 6.74 s)" in text
+
+
+def test_scenario_without_faithful_variant_reproduces(tmp_path):
+    """Oracle: the scenario's variants — without `faithful` Theorem 2 cannot be judged and the
+    faithful analysis says there is nothing to analyse; the default variant is still judged
+    only as far as its 1 s horizon allows (not at all)."""
+    data = paper_dict()
+    data["variants"] = {"baseline": {"description": "as printed, floored", "floors": {"I2": 0.9, "m2": 0.1}}}
+    data["default_variant"] = "baseline"
+    sc = parse_scenario(data, "nofaithful.toml")
+    rep = reproduce(tmp_path, horizon=1.0, progress=False, timeseries=False, scenario=sc, jobs=1)
+    assert set(rep.metrics.variant) == {"baseline"}
+    text = (tmp_path / "report.md").read_text()
+    assert "the scenario has no `faithful` variant" in text and "nothing to analyse" in text
+    part = text[text.index("## The paper's claims"):text.index("## What happens")]
+    assert part.count(f"**{CANNOT_JUDGE}**") == 5
+    assert "red dotted line" not in text
 
 
 def test_report_numbers_follow_the_scenario(tmp_path):

@@ -552,7 +552,7 @@ def write_report(path: Path, scenario: Scenario, results: Mapping[tuple[str, str
         lines.append(f"| {c} | **{v}** | {ev} |")
     lines += [""]
     lines += _link2_paragraph(scenario, results, df, variant, horizon)
-    lines += _faithful_section(scenario, df, plant, faithful_preds, faithful_ran, ran)
+    lines += _faithful_section(scenario, df, plant, faithful_preds, faithful_ran, ran, horizon)
     lines += _other_runs(df, variant, horizon)
     lines += [
         ("The same controllers on the SymPy rigid-body model and on MuJoCo: `mobman reproduce --plant symbolic|mujoco`"
@@ -614,7 +614,7 @@ def _link2_paragraph(scenario: Scenario, results, df, variant: str, horizon: flo
 
 
 def _faithful_section(scenario: Scenario, df, plant: str, preds: Mapping[str, Joint2Prediction],
-                      faithful_ran: bool, ran) -> list[str]:
+                      faithful_ran: bool, ran, horizon: float) -> list[str]:
     lines = ["## What happens with the faithful parameters, and why", ""]
     if FAITHFUL_VARIANT not in scenario.variants or not faithful_ran:
         return lines + [(f"The scenario has no `{FAITHFUL_VARIANT}` variant (its parameters as given) in this"
@@ -655,7 +655,7 @@ def _faithful_section(scenario: Scenario, df, plant: str, preds: Mapping[str, Jo
             return s
 
         earlier = any(float(np.min(p.t_below_s)) < t_sing for p in zoh.values())
-        body = (("The sampled loop fails earlier. " if earlier else "")
+        body = (("The analysis of the sampled loop predicts an earlier failure. " if earlier else "")
                 + "Every controller applies to joint 2 the PD law `u = (I2_nom k + κ2) ė + κ2 k e` "
                 + _collapse({c: law(c, p) for c, p in zoh.items()})
                 + f"; the error then grows geometrically and {stop}:")
@@ -675,7 +675,11 @@ def _faithful_section(scenario: Scenario, df, plant: str, preds: Mapping[str, Jo
         if r is None:
             continue
         if bool(r["success"]):
-            lines.append(f"- `{c}`: finishes")
+            p = preds.get(c)
+            t_exp = float(np.min(p.t_expected_failure_s)) if p is not None else math.inf
+            lines.append(f"- `{c}`: finishes the {horizon:g} s horizon"
+                         + (f" (it ends before the predicted loss of stability at {t_exp:.2f} s)"
+                            if math.isfinite(t_exp) and t_exp > horizon else ""))
         else:
             t_f = float(r["failed_at_s"])
             lines.append(f"- `{c}`: fails at t = {t_f:.3f} s — {r['failure']} ({explain_failure(preds.get(c), t_f)})")
@@ -708,10 +712,11 @@ def _resolution_text(scenario: Scenario, name: str, preds: Mapping[str, Joint2Pr
             fl = float(np.max(p.floor))
             if math.isfinite(fl) and fl > 0:
                 s += f", the I2 floor {abs(fl / jc - 1):.0%} {'above' if fl > jc else 'below'} it"
-            s += (f": I2(t) drops below it at t = {tb:.2f} s" if math.isfinite(tb) else ": I2(t) never drops below it")
+            s += (f": I2(t) drops below it at t = {tb:.2f} s and" if math.isfinite(tb)
+                  else ": I2(t) never drops below it and")
         else:
-            s = "a continuous PD loop is stable for every I2 > 0"
-        return s + (f" and reaches 0 at t = {time_text(ts)}" if math.isfinite(ts) else " and never reaches 0")
+            s = "a continuous PD loop is stable for every I2 > 0, and I2(t)"
+        return s + (f" reaches 0 at t = {time_text(ts)}" if math.isfinite(ts) else " never reaches 0")
 
     return how + ("; " + _collapse({c: one(p) for c, p in preds.items()}) if preds else "")
 
