@@ -42,7 +42,18 @@ THETA_CHANGE_WINDOW_S = 2.0  # s, window of the controller-state change metric (
 
 
 def wrap_angle(a: FloatArray) -> FloatArray:
-    """Angle wrapped to ``[-pi, pi)`` (rad)."""
+    """Return an angle wrapped to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    a : ndarray
+        Angles (rad), any shape.
+
+    Returns
+    -------
+    ndarray
+        ``(a + pi) mod 2 pi - pi`` (rad), same shape.
+    """
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 FloatArray = npt.NDArray[np.float64]
@@ -62,21 +73,64 @@ BACKENDS = ("auto", "numpy", "numba")
 
 @dataclass
 class SimulationResult:
-    """A closed-loop batch: time series at the recorded control instants and per-sample
-    outcomes and metrics.
+    """A closed-loop batch: time series at the recorded control instants and per-sample outcomes and metrics.
 
-    Shapes: ``t (nt,)``; per sample ``x (nbatch, nt, 9)`` (see ``STATE_LABELS``),
-    ``tau (nbatch, nt, 4)`` wheel and joint torques (N m) held over ``[t_k, t_k+1)`` (the
-    row at the final time is the output there, not applied), ``signals[name] (nbatch, nt,
-    k)`` what the controller declares (``signal_specs``: labels and units), and
-    ``controller_state (nbatch, nt, ns)`` (``state_labels``) the state used at ``t_k``;
-    references ``q_vd (b, nt, 3)``, ``nu_r (b, nt, 2)``, ``q_rd (b, nt, 2)`` with ``b = 1``
-    when the batch shares one reference. With ``record="metrics"`` ``nt = 0``.
-    Per sample: ``success``, ``failed_at_s`` (NaN if none), ``failure`` code, ``message``,
-    ``last_state (nbatch, 9)``, and ``metrics[name] (nbatch,)`` accumulated in the loop
-    (:data:`mobman.metrics.METRIC_UNITS`).
-    The paper's signals are also attributes: ``nu_d``, ``e_platform``, ``e_arm``, ``z``,
-    ``r``, ``tau_bar_v``, and ``theta_hat`` is the robust adaptive law's state.
+    Returned by :func:`simulate`. With ``record="metrics"`` the series have ``nt = 0``;
+    the time series of a failed sample are NaN from the first control instant it did not
+    reach. The paper's signals are also attributes: ``nu_d``, ``e_platform``, ``e_arm``,
+    ``z``, ``r``, ``tau_bar_v``, and ``theta_hat`` is the robust adaptive law's state.
+
+    Parameters
+    ----------
+    t : ndarray, shape ``(nt,)``
+        Recorded control instants (s).
+    x : ndarray, shape ``(nbatch, nt, 9)``
+        Canonical state (:data:`STATE_LABELS`, :data:`STATE_UNITS`).
+    tau : ndarray, shape ``(nbatch, nt, 4)``
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m) held over ``[t_k, t_k+1)``; the row
+        at the final time is the output there, not applied.
+    signals : dict of str to ndarray, shape ``(nbatch, nt, k)``
+        What the controller declares (``signal_specs`` gives labels and units).
+    controller_state : ndarray, shape ``(nbatch, nt, ns)``
+        The controller state used at ``t_k`` (``state_labels``).
+    q_vd : ndarray, shape ``(b, nt, 3)``
+        Reference pose of C (m, m, rad); ``b = 1`` when the batch shares one reference,
+        else nbatch.
+    nu_r : ndarray, shape ``(b, nt, 2)``
+        Reference ``[v_r, omega_r]`` (m/s, rad/s).
+    q_rd : ndarray, shape ``(b, nt, 2)``
+        Joint reference (rad).
+    success : ndarray of bool, shape ``(nbatch,)``
+        True for the samples that reached the horizon without a plant failure.
+    failed_at_s : ndarray, shape ``(nbatch,)``
+        Time of the failure (s); NaN where none.
+    failure : ndarray of int8, shape ``(nbatch,)``
+        :class:`mobman.plants.base.Failure` codes (``OK`` where none).
+    message : list of str
+        One line per sample saying why it failed (empty where it did not).
+    last_state : ndarray, shape ``(nbatch, 9)``
+        Last good canonical state of each sample.
+    metrics : dict of str to ndarray, shape ``(nbatch,)``, optional
+        Metrics accumulated in the loop (:data:`mobman.metrics.METRIC_UNITS` plus
+        ``final_<label>`` per controller-state label).
+    controller : str, optional
+        Controller name.
+    plant : str, optional
+        Plant name.
+    labels : list of str, optional
+        One label per sample (variant names in a scenario run).
+    control_period : float, optional
+        Control period (s).
+    mode : {"zoh", "continuous"}, optional
+        Controller mode.
+    signal_specs : tuple of SignalSpec, optional
+        Labels and units of ``signals``.
+    state_labels : tuple of str, optional
+        Labels of the controller state.
+    backend : {"numpy", "numba"}, optional
+        The path that ran.
+    horizon : float, optional
+        Simulated time (s).
     """
 
     t: FloatArray
@@ -105,20 +159,37 @@ class SimulationResult:
 
     @property
     def nbatch(self) -> int:
+        """int: the number of samples."""
         return self.success.shape[0]
 
     @property
     def q(self) -> FloatArray:
-        """``(nbatch, nt, 5)``"""
+        """ndarray, shape ``(nbatch, nt, 5)``: generalised coordinates ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad)."""
         return self.x[..., :5]
 
     @property
     def nu(self) -> FloatArray:
-        """``(nbatch, nt, 2)``"""
+        """ndarray, shape ``(nbatch, nt, 2)``: platform velocity ``[v, omega]`` (m/s, rad/s)."""
         return self.x[..., 5:7]
 
     def signal(self, name: str) -> FloatArray:
-        """``signals[name]``; an error naming the controller's signals when it has none."""
+        """Return one recorded controller signal.
+
+        Parameters
+        ----------
+        name : str
+            Signal name (e.g. ``"nu_d"``).
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, nt, k)``
+            ``signals[name]``.
+
+        Raises
+        ------
+        MobmanInputError
+            The controller does not emit it (the message lists what it emits).
+        """
         try:
             return self.signals[name]
         except KeyError:
@@ -126,27 +197,51 @@ class SimulationResult:
                 f"controller {self.controller!r} does not emit {name!r}; it emits {sorted(self.signals)}"
             ) from None
 
-    nu_d = property(lambda self: self.signal("nu_d"), doc="``(nbatch, nt, 2)`` desired velocity, Eq. (14)")
-    e_platform = property(lambda self: self.signal("e_platform"), doc="``(nbatch, nt, 3)`` Eq. (13)")
-    e_arm = property(lambda self: self.signal("e_arm"), doc="``(nbatch, nt, 2)`` q_rd - q_r")
-    z = property(lambda self: self.signal("z"), doc="``(nbatch, nt, 2)`` Eq. (16)")
-    r = property(lambda self: self.signal("r"), doc="``(nbatch, nt, 2)`` Eq. (21)")
-    tau_bar_v = property(lambda self: self.signal("tau_bar_v"), doc="``(nbatch, nt, 2)`` (N, N m)")
+    nu_d = property(lambda self: self.signal("nu_d"), doc="ndarray, shape ``(nbatch, nt, 2)``: desired velocity ``nu_d`` of Eq. (14) (m/s, rad/s).")
+    e_platform = property(lambda self: self.signal("e_platform"), doc="ndarray, shape ``(nbatch, nt, 3)``: platform errors ``[e1, e2, e3]`` of Eq. (13) (m, m, rad).")
+    e_arm = property(lambda self: self.signal("e_arm"), doc="ndarray, shape ``(nbatch, nt, 2)``: arm errors ``q_rd - q_r`` of Eq. (20) (rad).")
+    z = property(lambda self: self.signal("z"), doc="ndarray, shape ``(nbatch, nt, 2)``: velocity error ``z = nu - nu_d`` of Eq. (16) (m/s, rad/s).")
+    r = property(lambda self: self.signal("r"), doc="ndarray, shape ``(nbatch, nt, 2)``: filtered arm error ``r = e_dot + k e`` of Eq. (21) (rad/s).")
+    tau_bar_v = property(lambda self: self.signal("tau_bar_v"), doc="ndarray, shape ``(nbatch, nt, 2)``: reduced platform input ``tau_bar_v`` of Eq. (41) (N, N m).")
 
     @property
     def theta_hat(self) -> FloatArray:
-        """The controller state ``(nbatch, nt, ns)`` (the adaptive estimates of the robust
-        adaptive law; ``ns = 0`` for a static law)."""
+        """ndarray, shape ``(nbatch, nt, ns)``: the controller state.
+
+        The adaptive estimates ``[Theta1_hat, Theta2_hat]`` of the robust adaptive law
+        (Eqs. 47-48, Fig. 5); ``ns = 0`` for a static law.
+        """
         return self.controller_state
 
     def reference_of(self, i: int) -> tuple[FloatArray, FloatArray]:
-        """``q_vd (nt, 3)`` and ``q_rd (nt, 2)`` of sample ``i``."""
+        """Return the references of one sample.
+
+        Parameters
+        ----------
+        i : int
+            Sample index.
+
+        Returns
+        -------
+        q_vd : ndarray, shape ``(nt, 3)``
+            Reference pose of C (m, m, rad).
+        q_rd : ndarray, shape ``(nt, 2)``
+            Joint reference (rad).
+        """
         b = self.q_vd.shape[0]
         return self.q_vd[i if b > 1 else 0], self.q_rd[i if self.q_rd.shape[0] > 1 else 0]
 
     def to_pandas(self):  # -> pandas.DataFrame
-        """Long table: one row per (sample, time); columns named after the state, the
-        reference, the controller's signals (their labels) and state, SI units."""
+        """Return the series as a long table, one row per (sample, time).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``sample``, ``label``, ``t``, the state (:data:`STATE_LABELS`), the
+            reference (``x_r``, ``y_r``, ``phi_r``, ``theta1_d``, ``theta2_d``), ``e_x``,
+            ``e_y``, the torques (:data:`TORQUE_LABELS`), the controller's signals (their
+            labels, prefixed with the signal name on a clash) and state; SI units.
+        """
         import pandas as pd
 
         nb, nt = self.nbatch, self.t.size
@@ -177,17 +272,44 @@ class SimulationResult:
         return pd.DataFrame(cols)
 
     def to_csv(self, path) -> None:
-        """Write :meth:`to_pandas` to ``path`` (CSV), atomically."""
+        """Write :meth:`to_pandas` to ``path`` (CSV), atomically.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file.
+        """
         from mobman.io import atomic_path
 
         with atomic_path(path) as tmp:
             self.to_pandas().to_csv(tmp, index=False)
 
     def plot(self, path, sample: int = 0, *, title: str | None = None):
-        """The paper's panels (Figs. 2-4 layout) for one sample, written to ``path`` (PNG).
+        """Draw the paper's panels (Figs. 2-4 layout) for one sample into ``path`` (PNG).
 
         Drawn by :mod:`mobman.reporting.figures`, which registers itself as the plotter
-        (the simulation layer does not import the reporting layer)."""
+        (the simulation layer does not import the reporting layer).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The PNG file.
+        sample : int, optional
+            Sample index in ``[-nbatch, nbatch)``; default 0.
+        title : str, optional
+            Figure title.
+
+        Returns
+        -------
+        object
+            What the plotter returns.
+
+        Raises
+        ------
+        MobmanInputError
+            ``sample`` not an integer in range, a result recorded with
+            ``record="metrics"``, or no plotter registered.
+        """
         if isinstance(sample, (bool, np.bool_)) or not isinstance(sample, (int, np.integer)) \
                 or not -self.nbatch <= sample < self.nbatch:
             raise MobmanInputError(f"sample must be an integer in [0, {self.nbatch}), got {sample!r}")
@@ -198,7 +320,23 @@ class SimulationResult:
         return _PLOTTER(self, path, int(sample) % self.nbatch, title)
 
     def select(self, index: int | list[int]) -> SimulationResult:
-        """The samples ``index`` as a new result (a batch of ``len(index)``)."""
+        """Return some samples as a new result.
+
+        Parameters
+        ----------
+        index : int or list of int
+            Sample indices.
+
+        Returns
+        -------
+        SimulationResult
+            A batch of ``len(index)`` (1 for an int); shared references stay shared.
+
+        Raises
+        ------
+        MobmanInputError
+            An index out of ``[-nbatch, nbatch)``.
+        """
         idx = [index] if isinstance(index, (int, np.integer)) else list(index)
         for i in idx:
             if not -self.nbatch <= i < self.nbatch:
@@ -216,6 +354,13 @@ class SimulationResult:
         return SimulationResult(**kw)
 
     def summary(self) -> list[str]:
+        """Return one line per sample: ``"<label>: ok"`` or when and why it failed.
+
+        Returns
+        -------
+        list of str
+            The lines.
+        """
         out = []
         for i in range(self.nbatch):
             label = self.labels[i] if self.labels else str(i)
@@ -227,7 +372,13 @@ _PLOTTER: Callable | None = None
 
 
 def register_plotter(fn: Callable) -> None:
-    """Set the function behind :meth:`SimulationResult.plot` (``fn(result, path, sample, title)``)."""
+    """Set the function behind :meth:`SimulationResult.plot`.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(result, path, sample, title)``.
+    """
     global _PLOTTER
     _PLOTTER = fn
 
@@ -251,7 +402,27 @@ def _as_batch_state(x0: FloatArray) -> FloatArray:
 
 
 def initial_state(q0, nu0=(0.0, 0.0), qr_dot0=(0.0, 0.0)) -> FloatArray:
-    """Canonical ``(9,)`` state from ``q0 (5,)``, ``nu0 (2,)``, ``qr_dot0 (2,)``."""
+    """Return the canonical state from its three parts.
+
+    Parameters
+    ----------
+    q0 : array_like, shape ``(5,)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu0 : array_like, shape ``(2,)``, optional
+        ``[v, omega]`` (m/s, rad/s); default zeros.
+    qr_dot0 : array_like, shape ``(2,)``, optional
+        Joint rates (rad/s); default zeros.
+
+    Returns
+    -------
+    ndarray, shape ``(9,)``
+        ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``.
+
+    Raises
+    ------
+    MobmanInputError
+        A part that is not numbers of its shape.
+    """
     parts = []
     for name, v, n in (("q0", q0, 5), ("nu0", nu0, 2), ("qr_dot0", qr_dot0, 2)):
         try:
@@ -319,7 +490,28 @@ def _physical_memory() -> int:
 
 
 def check_run_size(nbatch: int, nsteps: int, substeps: int, width: int, every: int) -> None:
-    """Refuse a run whose plant step count or recording memory is absurd, before allocating."""
+    """Refuse a run whose plant step count or recording memory is absurd, before allocating.
+
+    Parameters
+    ----------
+    nbatch : int
+        Samples.
+    nsteps : int
+        Control steps.
+    substeps : int
+        Plant integration steps per control step.
+    width : int
+        Recorded values per sample and instant.
+    every : int
+        Decimation of the recording (0: metrics only).
+
+    Raises
+    ------
+    MobmanInputError
+        More than :data:`MAX_PLANT_STEPS` integration steps per sample, or a recording
+        larger than :data:`MAX_MEMORY_FRACTION` of the physical memory; the message gives
+        the count or the memory needed.
+    """
     plant_steps = nsteps * substeps
     if plant_steps > MAX_PLANT_STEPS:
         raise MobmanInputError(
@@ -355,20 +547,64 @@ def simulate(
 ) -> SimulationResult:
     """Simulate the closed loop for ``horizon`` seconds.
 
-    ``x0``: canonical initial state ``(9,)`` or ``(nbatch, 9)``; ``control_period`` (s)
-    the zero-order-hold period (``mode="zoh"``, the paper's 0.01 s) or the logging
-    period (``mode="continuous"``); ``horizon`` (s) must be a whole number of periods.
-    ``record``: ``"full"`` (every control instant), ``N`` (every N-th instant and the
-    last) or ``"metrics"`` (no time series; the metrics are accumulated in the loop
-    either way, with the steady-state window ``metrics_window_s`` (s)). ``backend``:
-    ``"numpy"`` (the reference implementation), ``"numba"`` (compiled, extra
-    ``mobman[fast]``) or ``"auto"`` (numba when installed and the plant and controller
-    have a compiled form, otherwise NumPy with a one-line note; the environment variable
-    ``MOBMAN_BACKEND=numpy|numba`` pins what ``auto`` means); ``threads``: numba threads.
-    ``observer(k, t_k, X_k)`` is called with the plant-internal state at every control
-    instant (NumPy path only; e.g. to record MuJoCo's wheel slip); it must not modify ``X_k``.
-    Per-sample parts (parameters, disturbances, reference, gains, initial state) must
-    have batch size 1 (shared) or ``nbatch``.
+    The loop of the module docstring. Per-sample parts (parameters, disturbances,
+    reference, gains, initial state) must have batch size 1 (shared) or ``nbatch``.
+    Every argument is checked before any work.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (:func:`mobman.plants.make_plant`).
+    controller : Controller
+        The controller (:func:`mobman.registry.make_controller`).
+    reference : Reference
+        Platform and arm references.
+    x0 : array_like, shape ``(9,)`` or ``(nbatch, 9)``
+        Canonical initial state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot,
+        theta2_dot]`` (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    horizon : float, optional
+        Simulated time (s), a whole number of control periods; default 20.
+    control_period : float, optional
+        The zero-order-hold period (``mode="zoh"``, the paper's 0.01 s) or the logging
+        period (``mode="continuous"``) (s); a whole multiple of the plant step.
+    mode : {"zoh", "continuous"}, optional
+        ``"zoh"`` (default): sampled controller; ``"continuous"``: the controller at every
+        RK4 stage of an ODE plant.
+    record : {"full", "metrics"} or int, optional
+        ``"full"`` (every control instant, default), ``N`` >= 1 (every N-th instant and
+        the last) or ``"metrics"`` (no time series).
+    metrics_window_s : float, optional
+        Steady-state window of the in-loop metrics (s); default 5.
+    backend : {"auto", "numpy", "numba"}, optional
+        ``"numpy"`` (the reference implementation), ``"numba"`` (compiled, extra
+        ``mobman[fast]``) or ``"auto"`` (numba when installed and the plant and
+        controller have a compiled form, otherwise NumPy with a one-line note; the
+        environment variable ``MOBMAN_BACKEND=numpy|numba`` pins what ``auto`` means).
+    threads : int, optional
+        Numba threads.
+    labels : list of str, optional
+        One label per sample.
+    progress : callable, optional
+        ``progress(done, total)`` during the NumPy loop.
+    observer : callable, optional
+        ``observer(k, t_k, X_k)`` with the plant-internal state at every control instant
+        (NumPy path only; e.g. to record MuJoCo's wheel slip); it must not modify ``X_k``.
+
+    Returns
+    -------
+    SimulationResult
+        Series, per-sample outcomes (``success``, ``failed_at_s``, ``message``) and metrics.
+
+    Raises
+    ------
+    MobmanInputError
+        Plant and controller swapped or of the wrong type, a reference that is not a
+        :class:`~mobman.references.Reference`, an unknown mode, backend or record, a
+        period, horizon or window that is not a positive number, a horizon that is not
+        a whole number of periods or a period not a whole number of plant steps, a bad
+        ``x0``, labels of another length, parts of another batch size, ``"continuous"``
+        with a plant that is not an ODE plant, ``backend="numba"`` where the compiled
+        path cannot run, or an absurd run size (:func:`check_run_size`).
     """
     # -- validation, before any work -------------------------------------------------
     if isinstance(plant, Controller) and not isinstance(controller, Controller):
@@ -576,12 +812,23 @@ def _check_output(controller: Controller, out, nb: int) -> None:
 
 
 class MetricsAccumulator:
-    """The metrics of :mod:`mobman.metrics` accumulated one control instant at a time, so
-    memory does not grow with the horizon (the oracle: ``summary_metrics`` of a full
-    recording, ``tests/test_recording.py``).
+    """The metrics of :mod:`mobman.metrics` accumulated one control instant at a time.
 
-    ``update(k, x, ref_k, tau, c, active)`` at every control instant ``k = 0..N`` (the row a
-    full recording would hold); samples not ``active`` are skipped (their series are NaN).
+    Memory does not grow with the horizon (the oracle: ``summary_metrics`` of a full
+    recording, ``tests/test_recording.py``). ``update(k, x, ref_k, tau, c, active)`` at
+    every control instant ``k = 0..N`` (the row a full recording would hold); samples not
+    ``active`` are skipped (their series are NaN).
+
+    Parameters
+    ----------
+    nb : int
+        Batch size.
+    t : ndarray, shape ``(N + 1,)``
+        All control instants (s).
+    window_s : float
+        Steady-state window (s).
+    ns : int
+        Size of the controller state.
     """
 
     def __init__(self, nb: int, t: FloatArray, window_s: float, ns: int) -> None:
@@ -601,6 +848,24 @@ class MetricsAccumulator:
         self.c_final = np.full((nb, ns), np.nan)
 
     def update(self, k: int, x: FloatArray, ref_k, tau: FloatArray, c: FloatArray, active) -> None:
+        """Add control instant ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Index of the instant, ``0..N``.
+        x : ndarray, shape ``(nbatch, 9)``
+            Canonical state at ``t_k``.
+        ref_k : tuple of (PlatformReferenceSample, ArmReferenceSample)
+            The reference at ``t_k``.
+        tau : ndarray, shape ``(nbatch, 4)``
+            Torques computed at ``t_k`` (N m); the one at ``k = N`` is not applied and
+            not counted.
+        c : ndarray, shape ``(nbatch, ns)``
+            Controller state used at ``t_k``.
+        active : ndarray of bool, shape ``(nbatch,)``
+            Samples still running.
+        """
         a = slice(None) if active.all() else active
         rp, ra = ref_k
         q_vd = np.broadcast_to(rp.q_vd, x[:, :3].shape)
@@ -639,6 +904,16 @@ class MetricsAccumulator:
         self.c_last[a] = c[a]
 
     def result(self) -> dict[str, FloatArray]:
+        """Return the accumulated metrics.
+
+        Returns
+        -------
+        metrics : dict of str to ndarray, shape ``(nbatch,)``
+            The metrics of :data:`mobman.metrics.METRIC_UNITS` (the ``ss_*`` ones NaN for
+            a sample that did not complete the window).
+        c_last : ndarray, shape ``(nbatch, ns)``
+            The last controller state each sample reached.
+        """
         with np.errstate(invalid="ignore", divide="ignore"):
             done = self.n_win == self.in_window.sum()  # completed the window (did not fail)
             rms = lambda s, n: np.where(n > 0, np.sqrt(s / np.where(n > 0, n, 1)), np.nan)  # noqa: E731
