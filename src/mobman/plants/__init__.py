@@ -41,10 +41,30 @@ register_plant(PlantSpec("mujoco", _mujoco, title="MuJoCo", extra="mujoco", has_
 
 
 def make_plant(name: str, params, disturbance=None, *, dt: float | None = None) -> Plant:
-    """A registered plant by name with actual ``params`` (RobotParams or ParameterSchedule).
+    """Build a registered plant by name with its actual parameters.
 
-    ``dt`` (s) is the integration step of the ODE plants; MuJoCo keeps its own
-    physics timestep.
+    Parameters
+    ----------
+    name : str
+        Registered plant name: ``"paper"``, ``"symbolic"``, ``"mujoco"`` or one a plugin
+        registered.
+    params : RobotParams or ParameterSchedule
+        The plant's actual parameters (fields float or ``(nbatch,)``).
+    disturbance : callable, optional
+        ``disturbance(t) -> (tau_d1, tau_d2)`` (N, N, N m; N m); default none.
+    dt : float, optional
+        Integration step of the ODE plants (s); their default (0.005 s) when not given.
+        MuJoCo keeps its own physics timestep.
+
+    Returns
+    -------
+    Plant
+        The plant.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown name (the message lists the choices), or parameters the plant rejects.
     """
     return PLANTS[name].build(params, disturbance, dt=dt)
 

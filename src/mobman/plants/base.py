@@ -45,7 +45,13 @@ ReducedDynamicsFn = Callable[
 
 
 class Failure(enum.IntEnum):
-    """Why a sample stopped. ``OK`` means it has not."""
+    """Why a sample stopped (``int8`` codes in ``SimulationResult.failure``). ``OK`` means it has not.
+
+    ``SINGULAR_MASS_MATRIX``: the reduced mass matrix is not positive definite or its
+    condition number exceeds ``ODEChecks.max_condition``; ``NON_FINITE``: a non-finite
+    state or generalised force; ``DIVERGED``: a state component beyond the
+    :class:`ODEChecks` bounds; ``PLANT_ERROR``: the plant's own error (e.g. MuJoCo).
+    """
 
     OK = 0
     SINGULAR_MASS_MATRIX = 1
@@ -65,10 +71,18 @@ INFO_WIDTH = 5
 class StepReport:
     """Per-sample outcome of one :meth:`Plant.advance` call.
 
-    ``code (nbatch,)`` :class:`Failure` values, ``time (nbatch,)`` the time (s) at which
-    the failure was detected (NaN where OK), ``info (nbatch, 5)`` the numbers a message
-    needs (see ``INFO_WIDTH``), ``detail`` a ready message per sample where a plant gives
-    one as text ("" otherwise; :func:`failure_message` builds the rest).
+    Parameters
+    ----------
+    code : ndarray of int8, shape ``(nbatch,)``
+        :class:`Failure` values.
+    time : ndarray, shape ``(nbatch,)``
+        Time (s) at which the failure was detected (NaN where OK).
+    detail : list of str
+        A ready message per sample where a plant gives one as text ("" otherwise;
+        :func:`failure_message` builds the rest).
+    info : ndarray, shape ``(nbatch, 5)``, optional
+        The numbers a message needs (see ``INFO_WIDTH``); zeros when not given or of
+        another length.
     """
 
     code: npt.NDArray[np.int8]
@@ -81,18 +95,55 @@ class StepReport:
             self.info = np.zeros((self.code.shape[0], INFO_WIDTH))
 
     def messages(self, checks: ODEChecks | None = None) -> list[str]:
-        """One message per sample ("" where OK), built from the codes and ``info``."""
+        """Return one message per sample ("" where OK), built from the codes and ``info``.
+
+        Parameters
+        ----------
+        checks : ODEChecks, optional
+            The thresholds the messages quote; default :class:`ODEChecks`.
+
+        Returns
+        -------
+        list of str
+            ``detail`` where given, else :func:`failure_message`.
+        """
         return _messages(self, checks)
 
     @classmethod
     def ok(cls, nbatch: int) -> StepReport:
+        """Return a report with every sample OK.
+
+        Parameters
+        ----------
+        nbatch : int
+            Batch size.
+
+        Returns
+        -------
+        StepReport
+            Codes ``OK``, times NaN, no details, zero ``info``.
+        """
         return cls(np.zeros(nbatch, np.int8), np.full(nbatch, np.nan), [""] * nbatch, np.zeros((nbatch, INFO_WIDTH)))
 
     def flag(self, mask: npt.NDArray[np.bool_], code: Failure, t: float | FloatArray,
              details: list[str] | None = None, info: FloatArray | None = None) -> None:
-        """Record ``code`` at time ``t`` for the samples in ``mask`` not already failed;
-        ``details``: one message per sample of ``mask`` (optional); ``info``: ``(nbatch, k)``
-        numbers for the message (optional)."""
+        """Record a failure for the samples in ``mask`` that have not already failed.
+
+        The first failure of a sample is kept.
+
+        Parameters
+        ----------
+        mask : ndarray of bool, shape ``(nbatch,)``
+            Samples that fail now.
+        code : Failure
+            Why.
+        t : float or ndarray, shape ``(nbatch,)``
+            Time of the failure (s).
+        details : list of str, optional
+            One message per sample of ``mask`` (in index order).
+        info : ndarray, shape ``(nbatch, k)``, optional
+            Numbers for the message, ``k <= 5`` (see ``INFO_WIDTH``).
+        """
         new = mask & (self.code == Failure.OK)
         if not np.any(new):
             return
@@ -113,7 +164,24 @@ def _messages(report: StepReport, checks: ODEChecks | None = None) -> list[str]:
 
 
 def failure_message(code: int, t: float, info: FloatArray, checks: ODEChecks | None = None) -> str:
-    """The one-line message of a failure from its code, time (s) and ``info`` row."""
+    """Return the one-line message of a failure.
+
+    Parameters
+    ----------
+    code : int
+        :class:`Failure` value.
+    t : float
+        Time of the failure (s).
+    info : ndarray, shape ``(5,)``
+        Its ``info`` row (see ``INFO_WIDTH``).
+    checks : ODEChecks, optional
+        The thresholds the message quotes; default :class:`ODEChecks`.
+
+    Returns
+    -------
+    str
+        The message ("" for ``OK``).
+    """
     checks = checks or ODEChecks()
     if code == Failure.SINGULAR_MASS_MATRIX:
         return (f"reduced mass matrix singular or ill-conditioned at t = {t:.4f} s "
@@ -135,16 +203,44 @@ def failure_message(code: int, t: float, info: FloatArray, checks: ODEChecks | N
 
 @runtime_checkable
 class Plant(Protocol):
-    """What the simulator needs from a plant. ``nbatch`` is the leading axis everywhere."""
+    """What the simulator needs from a plant (a :class:`typing.Protocol`).
+
+    ``nbatch`` is the leading axis everywhere; a plant has a ``name`` (str) and the three
+    methods below. The internal state ``X`` is the plant's own (the canonical state for
+    ODE plants, MuJoCo's ``qpos, qvel`` for MuJoCo).
+    """
 
     name: str
 
     def initial_state(self, x0: FloatArray) -> FloatArray:
-        """Plant-internal state from the canonical state ``x0 (nbatch, 9)``."""
+        """Return the plant-internal state from the canonical state.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape ``(nbatch, 9)``
+            Canonical state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot,
+            theta2_dot]`` (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, ...)``
+            Plant-internal state.
+        """
         ...
 
     def measure(self, X: FloatArray) -> FloatArray:
-        """Canonical state ``(nbatch, 9)`` from the plant-internal state."""
+        """Return the canonical state from the plant-internal state.
+
+        Parameters
+        ----------
+        X : ndarray, shape ``(nbatch, ...)``
+            Plant-internal state.
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, 9)``
+            Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+        """
         ...
 
     def advance(
@@ -152,14 +248,56 @@ class Plant(Protocol):
     ) -> tuple[FloatArray, StepReport]:
         """Advance the ``active`` samples from ``t0`` to ``t0 + period`` under held ``u``.
 
-        Returns the new internal state (inactive samples unchanged) and a report; a
-        sample that fails keeps its last good state.
+        Parameters
+        ----------
+        t0 : float
+            Start time (s).
+        X : ndarray, shape ``(nbatch, ...)``
+            Plant-internal state.
+        u : ndarray, shape ``(nbatch, 4)``
+            Held torques ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+        period : float
+            Control period (s).
+        active : ndarray of bool, shape ``(nbatch,)``
+            Samples to advance.
+
+        Returns
+        -------
+        X_new : ndarray, shape ``(nbatch, ...)``
+            The new internal state (inactive samples unchanged; a sample that fails
+            keeps its last good state).
+        report : StepReport
+            Per-sample outcome.
         """
         ...
 
 
 def check_substeps(period: float, dt: float, *, name: str = "plant dt") -> int:
-    """Number of integration steps per control period; a non-integer ratio is an error."""
+    """Return the number of steps of size ``dt`` in ``period``; a non-integer ratio is an error.
+
+    Used for plant steps per control period and control periods per horizon.
+
+    Parameters
+    ----------
+    period : float
+        The longer time (s): a control period (or a horizon).
+    dt : float
+        The step (s): the plant step (or the control period), > 0.
+    name : str, optional
+        How messages name ``dt``; default ``"plant dt"`` (``"control period"`` makes
+        the message speak of the horizon).
+
+    Returns
+    -------
+    int
+        ``period / dt``, >= 1.
+
+    Raises
+    ------
+    MobmanInputError
+        ``dt`` not a positive finite number, or ``period / dt`` not a whole number >= 1
+        (relative tolerance 1e-9).
+    """
     if not (np.isfinite(dt) and dt > 0):
         raise MobmanInputError(f"{name} must be a positive number of seconds, got {dt}")
     ratio = period / dt
@@ -177,8 +315,15 @@ def check_substeps(period: float, dt: float, *, name: str = "plant dt") -> int:
 class ODEChecks:
     """Thresholds that stop a sample (failures as data, never silent NaN).
 
-    ``max_condition``: largest admissible condition number of the reduced mass matrix;
-    ``max_speed`` (m/s or rad/s) and ``max_position`` (m or rad): divergence bounds.
+    Parameters
+    ----------
+    max_condition : float, optional
+        Largest admissible condition number of the reduced mass matrix (a matrix that
+        is not positive definite also fails); default 1e8.
+    max_speed : float, optional
+        Divergence bound on ``|v|``, ``|omega|``, ``|theta_dot|`` (m/s or rad/s); default 1e3.
+    max_position : float, optional
+        Divergence bound on ``|x|``, ``|y|``, ``|phi|``, ``|theta|`` (m or rad); default 1e4.
     """
 
     max_condition: float = 1e8
@@ -190,15 +335,40 @@ class ODEChecks:
 class ReducedODEPlant:
     """A plant given by a reduced-dynamics function, integrated with classical RK4.
 
-    ``params`` are the *actual* parameters (a :class:`ParameterSchedule`, evaluated at
-    every RK4 stage), ``disturbance(t) -> (tau_d1, tau_d2)`` is evaluated likewise.
-    ``dt`` (s) is the integration step; the control period must be a whole multiple.
-
     A plant whose reduced mass matrix does not depend on the state (the paper model)
     also gives ``mass_matrix(p, nbatch) -> Mbar`` and ``forcing(q, nu, qr_dot, u, tau_d1,
     tau_d2, p) -> f``: then the matrix, its conditioning check and its inverse are
     computed once per distinct stage time (and once for the whole batch when the
-    parameters are shared), not at every derivative evaluation.
+    parameters are shared), not at every derivative evaluation. Its internal state is
+    the canonical state ``(nbatch, 9)``.
+
+    Parameters
+    ----------
+    dynamics : callable
+        ``dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p) -> (Mbar (nbatch, 4, 4), f (nbatch, 4))``
+        with ``Mbar [nu_dot; qr_ddot] = f`` (see the module docstring).
+    params : RobotParams or ParameterSchedule
+        The *actual* parameters, stored as a :class:`ParameterSchedule` evaluated at every
+        RK4 stage.
+    disturbance : callable, optional
+        ``disturbance(t) -> (tau_d1, tau_d2)``, evaluated likewise; default none.
+    dt : float, optional
+        Integration step (s), > 0; the control period must be a whole multiple.
+        Default 0.005.
+    name : str, optional
+        Plant name; default ``"ode"``.
+    checks : ODEChecks, optional
+        Failure thresholds.
+    mass_matrix : callable, optional
+        ``mass_matrix(p, nbatch) -> Mbar``, for a state-independent matrix.
+    forcing : callable, optional
+        ``forcing(q, nu, qr_dot, u, tau_d1, tau_d2, p) -> f``, given with ``mass_matrix``.
+
+    Raises
+    ------
+    MobmanInputError
+        ``params`` of another type, a ``dt`` that is not a positive number, or a
+        disturbance that is not callable.
     """
 
     dynamics: ReducedDynamicsFn
@@ -218,9 +388,34 @@ class ReducedODEPlant:
             raise MobmanInputError(f"disturbance must be callable as disturbance(t), got {type(self.disturbance).__name__}")
 
     def initial_state(self, x0: FloatArray) -> FloatArray:
+        """Return a copy of the canonical state (the internal state of an ODE plant).
+
+        Parameters
+        ----------
+        x0 : ndarray, shape ``(nbatch, 9)``
+            Canonical state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot,
+            theta2_dot]`` (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, 9)``
+            A float copy.
+        """
         return np.array(x0, dtype=float, copy=True)
 
     def measure(self, X: FloatArray) -> FloatArray:
+        """Return the canonical state, which is the internal state itself (not a copy).
+
+        Parameters
+        ----------
+        X : ndarray, shape ``(nbatch, 9)``
+            Internal state.
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, 9)``
+            ``X``.
+        """
         return X
 
     def _stage(self, t: float, cache: dict | None):
@@ -244,9 +439,31 @@ class ReducedODEPlant:
         self, t: float, x: FloatArray, u: FloatArray, report: StepReport | None = None,
         cache: dict | None = None,
     ) -> FloatArray:
-        """``x_dot (nbatch, 9)``; a sample whose mass matrix is singular or ill-conditioned
-        (or whose generalised force is not finite) gets a zero derivative and is flagged in
-        ``report``. ``cache``: a dict reused across the stages of one control period."""
+        """Return the state derivative ``x_dot`` of the reduced plant (Eqs. 8, 10 and 12).
+
+        ``[x_dot, y_dot, phi_dot] = S(phi) nu`` (Eq. 12), ``[theta1_dot, theta2_dot] =
+        qr_dot`` and ``[nu_dot; qr_ddot] = Mbar^-1 f``. A sample whose mass matrix is
+        singular or ill-conditioned (or whose generalised force is not finite) gets a
+        zero derivative and is flagged in ``report``.
+
+        Parameters
+        ----------
+        t : float
+            Time (s): parameters and disturbance are evaluated there.
+        x : ndarray, shape ``(nbatch, 9)``
+            Canonical state.
+        u : ndarray, shape ``(nbatch, 4)``
+            Torques ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+        report : StepReport, optional
+            Where failures are flagged.
+        cache : dict, optional
+            Reused across the stages of one control period (time-only terms by ``t``).
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, 9)``
+            ``x_dot`` (m/s, m/s, rad/s, rad/s, rad/s, m/s^2, rad/s^2, rad/s^2, rad/s^2).
+        """
         p, tau_d1, tau_d2, Minv, bad, eig = self._stage(t, cache)
         n = x.shape[0]
         q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
@@ -294,6 +511,36 @@ class ReducedODEPlant:
     def advance(
         self, t0: float, X: FloatArray, u: FloatArray, period: float, active: npt.NDArray[np.bool_]
     ) -> tuple[FloatArray, StepReport]:
+        """Advance the ``active`` samples over one control period with RK4 steps of ``dt``.
+
+        The state is checked after every step (:func:`check_state`); a failed sample keeps
+        its last good state and the loop stops early when no sample is left.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time (s).
+        X : ndarray, shape ``(nbatch, 9)``
+            Canonical state.
+        u : ndarray, shape ``(nbatch, 4)``
+            Held torques (N m).
+        period : float
+            Control period (s), a whole multiple of ``dt``.
+        active : ndarray of bool, shape ``(nbatch,)``
+            Samples to advance.
+
+        Returns
+        -------
+        X_new : ndarray, shape ``(nbatch, 9)``
+            The new state.
+        report : StepReport
+            Per-sample outcome.
+
+        Raises
+        ------
+        MobmanInputError
+            A period that is not a whole multiple of ``dt``.
+        """
         n = check_substeps(period, self.dt)
         h = period / n
         report = StepReport.ok(X.shape[0])
@@ -337,7 +584,24 @@ def _mass_check(Mbar: FloatArray, checks: ODEChecks) -> tuple[FloatArray, npt.ND
 def rk4_step(
     f: Callable[[float, FloatArray], FloatArray], t: float, x: FloatArray, h: float
 ) -> FloatArray:
-    """One classical Runge-Kutta step of size ``h`` (s) for ``x_dot = f(t, x)``."""
+    """Return one classical Runge-Kutta (RK4) step of ``x_dot = f(t, x)``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(t, x) -> x_dot``, same shape as ``x``.
+    t : float
+        Time (s).
+    x : ndarray
+        State, any shape (``(nbatch, 9)`` in the plants).
+    h : float
+        Step (s).
+
+    Returns
+    -------
+    ndarray
+        The state at ``t + h``.
+    """
     k1 = f(t, x)
     k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
     k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
@@ -346,7 +610,22 @@ def rk4_step(
 
 
 def check_state(x: FloatArray, t: float, report: StepReport, checks: ODEChecks) -> None:
-    """Flag non-finite or diverging samples of the canonical state ``x (nbatch, 9)``."""
+    """Flag non-finite or diverging samples of the canonical state in ``report``.
+
+    A sample diverges when ``|x_j|`` exceeds ``checks.max_position`` for a position
+    (``j < 5``) or ``checks.max_speed`` for a velocity.
+
+    Parameters
+    ----------
+    x : ndarray, shape ``(nbatch, 9)``
+        Canonical state.
+    t : float
+        Its time (s).
+    report : StepReport
+        Where failures are flagged (``NON_FINITE``, ``DIVERGED``).
+    checks : ODEChecks
+        The bounds.
+    """
     with np.errstate(invalid="ignore"):
         scaled = np.abs(x) / _LIMIT_SCALE(checks)
         worst = np.max(scaled, axis=1)

@@ -22,7 +22,33 @@ def paper_plant(
     dt: float = 0.005,
     checks: ODEChecks | None = None,
 ) -> ReducedODEPlant:
-    """The coupled reduced plant of :mod:`mobman.model` with actual ``params``."""
+    """Return the paper's Section 6 model as a plant (Eqs. 8 and 10, RK4).
+
+    The coupled reduced plant of :mod:`mobman.model`: its mass matrix does not depend on
+    the state, so it is factored once per stage time.
+
+    Parameters
+    ----------
+    params : RobotParams or ParameterSchedule
+        The plant's actual parameters (Table 1 "Actual": :func:`mobman.params.table1_actual`).
+    disturbance : callable, optional
+        ``disturbance(t) -> (tau_d1, tau_d2)``; default none.
+    dt : float, optional
+        Integration step (s); default 0.005.
+    checks : ODEChecks, optional
+        Failure thresholds; default :class:`ODEChecks`.
+
+    Returns
+    -------
+    ReducedODEPlant
+        Named ``"paper"``.
+
+    Raises
+    ------
+    MobmanInputError
+        A ``dt`` that is not a positive number, a disturbance that is not callable or
+        parameters of another type.
+    """
     return ReducedODEPlant(
         dynamics=model.reduced_dynamics,
         params=params,
