@@ -39,6 +39,12 @@ def _fmt(v: float, digits: int = 3) -> str:
     return f"{v:.{digits}g}"
 
 
+def _pvalue(p: float) -> str:
+    if not math.isfinite(p):
+        return "–"
+    return "< 1e-16" if p < 1e-16 else _fmt(p, 2)
+
+
 def _pct(p: float) -> str:
     return "–" if not math.isfinite(p) else f"{100 * p:.1f} %"
 
@@ -233,7 +239,10 @@ def _ecdf_figure(figdir: Path, by_cfg, configs, metrics) -> Path:
                 lo, hi = min(lo, x[0]), max(hi, x[-1])
                 ax.step(x, f, where="post", label=c.label, lw=1.3)
         if lo > 0 and hi / lo > 20:  # metrics spanning decades (torques of chattering loops)
+            from matplotlib.ticker import NullFormatter
+
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title(m, fontsize=9)
         ax.set_ylabel("ECDF", fontsize=8)
         ax.tick_params(labelsize=7)
@@ -271,7 +280,7 @@ def _paired_section(out, figdir, by_cfg, configs, key) -> list[str]:
             table_rows.append([f"`{a.label}` − `{b.label}`", f"`{m}`", str(pdm.n),
                                f"{_fmt(pdm.mean)} [{_fmt(pdm.lo)}, {_fmt(pdm.hi)}]", _fmt(pdm.median),
                                f"{_pct(pdm.share_a_lower)} [{_pct(pdm.share_lo)}, {_pct(pdm.share_hi)}]",
-                               _fmt(pdm.wilcoxon_p, 2)])
+                               _pvalue(pdm.wilcoxon_p)])
         csv_rows.append({"A": a.label, "B": b.label, "metric": "failures", "n": len(j),
                          "both_failed": int((fa & fb).sum()), "only_A_failed": int((fa & ~fb).sum()),
                          "only_B_failed": int((~fa & fb).sum())})
