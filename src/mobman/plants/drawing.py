@@ -42,13 +42,31 @@ _COLORS = {
 
 
 def robot_points(geometry: Geometry, theta1: float, theta2: float) -> dict[str, FloatArray]:
-    """Key points of the robot in the platform frame P (origin G), each ``(3,)`` in m.
+    """Return the key points of the robot in the platform axes, ``x, y`` from G and ``z`` above the ground.
+
+    (The platform frame P has its origin at G, at axle height ``r``; here the vertical
+    coordinate is the height above the ground, so ``G`` itself is ``[0, 0, r]``.)
 
     ``G`` (axle midpoint, height r), ``C`` = G + d x_P, wheel centres G -/+ R y_P,
     ``J1`` joint 1 on the mast top (height ``mast_height``), ``G1`` link 1's centre of
     mass at ``l1/2``, ``J2`` joint 2 at the end of link 1, ``G2`` link 2's centre of
-    mass at ``l2`` from J2 (``theta2 = 0`` hanging down), casters at G -/+
-    ``caster_reach`` x_P on the ground.
+    mass at ``l2`` from J2 (``theta2 = 0`` hanging down), front and rear casters at
+    ``-/+ caster_reach`` along x_P on the ground.
+
+    Parameters
+    ----------
+    geometry : Geometry
+        The robot.
+    theta1 : float
+        Joint 1 angle from ``x_P`` (rad).
+    theta2 : float
+        Joint 2 angle from hanging straight down (rad).
+
+    Returns
+    -------
+    dict of str to ndarray, shape ``(3,)``
+        ``G``, ``C``, ``wheel_right``, ``wheel_left``, ``J1``, ``G1``, ``J2``, ``G2``,
+        ``caster_front``, ``caster_rear`` (m).
     """
     g = geometry
     z = np.array([0.0, 0.0, 1.0])
@@ -275,11 +293,25 @@ def draw_robot(
     theta1: float = np.deg2rad(35.0),
     theta2: float = np.deg2rad(40.0),
 ) -> Path:
-    """Draw the robot's top view, an enlarged top view of the platform and a side view,
-    dimensioned, to ``path`` (any format matplotlib writes, chosen by the suffix).
+    """Draw the robot's top view, an enlarged top view of the platform and a side view, dimensioned.
 
-    ``theta1``, ``theta2`` (rad) pose the arm in the top view (the side view uses
-    ``theta1 = 0``). Returns the path written.
+    Parameters
+    ----------
+    geometry : Geometry
+        The robot.
+    path : str or pathlib.Path
+        Output file, any format matplotlib writes (chosen by the suffix); its folder is
+        created.
+    theta1 : float, optional
+        Joint 1 angle in the top view (rad); default 35 degrees (the side view uses
+        ``theta1 = 0``).
+    theta2 : float, optional
+        Joint 2 angle (rad); default 40 degrees.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
     """
     from matplotlib.figure import Figure
 
@@ -344,7 +376,18 @@ def draw_robot(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m mobman.plants.drawing [PATH]``: draw Table 1's nominal robot."""
+    """Draw Table 1's nominal robot: ``python -m mobman.plants.drawing [PATH]``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``[PATH]``; default ``sys.argv[1:]``, and ``docs/geometry.png`` without a path.
+
+    Returns
+    -------
+    int
+        Exit status 0 (the path written is printed).
+    """
     from mobman.params import TABLE1_NOMINAL
 
     args = sys.argv[1:] if argv is None else argv

@@ -75,8 +75,46 @@ from mobman.params import RobotParams
 class Geometry:
     """Dimensions and inertias of the physical robot (SI units), from :class:`RobotParams`.
 
-    The fields below ``g`` are assumptions the paper does not give; their defaults
-    are stated choices (see the module docstring).
+    The fields after ``g`` are assumptions the paper does not give; their defaults are
+    stated choices (see the module docstring). Every field is a float (one robot, not a
+    batch).
+
+    Parameters
+    ----------
+    m0 : float
+        Platform total mass, chassis and both wheels (kg).
+    m1 : float
+        Link 1 mass (kg).
+    m2 : float
+        Link 2 mass (kg).
+    l1 : float
+        Link 1 length, joint 1 axis to joint 2 axis (m).
+    l2 : float
+        Joint 2 axis to link 2's centre of mass (m).
+    r : float
+        Wheel radius (m).
+    R : float
+        Half track (m).
+    d : float
+        G to C (m).
+    Iw : float
+        Wheel spin inertia (kg m^2).
+    I0 : float
+        Chassis yaw inertia about G (kg m^2).
+    I1 : float
+        Link 1 inertia about its centre of mass (kg m^2).
+    I2 : float
+        Link 2 inertia about its centre of mass (kg m^2).
+    g : float
+        Gravity (m/s^2).
+    mw : float, optional
+        Mass of one wheel, taken out of ``m0`` (kg); default 1.
+    mast_height : float, optional
+        Height of joint 1 (and link 1) above the ground (m); default 1.6.
+    link_axial_inertia : float, optional
+        Inertia of a link about its own length (kg m^2); default 1e-3.
+    caster_reach : float, optional
+        Distance of the outrigger casters from G (m); default 1.5.
     """
 
     m0: float  # kg, platform total mass (chassis + both wheels)
@@ -99,7 +137,26 @@ class Geometry:
 
     @classmethod
     def from_params(cls, p: RobotParams, **assumptions: float) -> Geometry:
-        """Geometry from scalar parameters (a batch element, not a batch)."""
+        """Return the geometry of one robot from scalar parameters (a batch element, not a batch).
+
+        Parameters
+        ----------
+        p : RobotParams
+            Parameters whose fields are floats.
+        **assumptions : float
+            Values for ``mw``, ``mast_height``, ``link_axial_inertia``, ``caster_reach``.
+
+        Returns
+        -------
+        Geometry
+            The geometry.
+
+        Raises
+        ------
+        MobmanInputError
+            A parameter that is a batch array, ``m0 <= 2 mw``, or ``mast_height <=
+            l2 + 0.05`` (link 2 would touch the ground).
+        """
         values = {}
         for name in ("m0", "m1", "m2", "l1", "l2", "r", "R", "d", "Iw", "I0", "I1", "I2", "g"):
             v = np.asarray(getattr(p, name), dtype=float)
@@ -122,4 +179,5 @@ class Geometry:
 
     @property
     def chassis_mass(self) -> float:
+        """float: the chassis mass ``m0 - 2 mw`` (kg), at G."""
         return self.m0 - 2.0 * self.mw
