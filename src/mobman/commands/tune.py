@@ -1,0 +1,50 @@
+"""``mobman tune SPEC.toml --out DIR``: search controller gains with Optuna over a
+campaign objective (see :mod:`mobman.tuning`); running it again resumes the study."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = 0
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be a whole number >= 1, got {text!r}")
+        return v
+
+    return parse
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add ``tune`` to ``subparsers`` (an ``argparse`` sub-parsers action)."""
+    p = subparsers.add_parser(
+        "tune", help="tune controller gains with Optuna over a campaign objective (needs mobman[tune])",
+        description="Tune a controller's gains over a campaign objective: CVaR of the error against chattering, "
+                    "Pareto front, best gains as a scenario file. The study lives in DIR/study.db; run the "
+                    "command again to resume it.",
+    )
+    p.add_argument("spec", type=Path, help="tuning spec (TOML), see mobman.tuning")
+    p.add_argument("--out", type=Path, required=True, help="output folder (study.db, trials.csv, pareto.png, "
+                                                           "best_scenario.toml, report.md)")
+    p.add_argument("--trials", type=_positive_int("--trials"), default=None,
+                   help="complete trials to reach (default: the spec's)")
+    p.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="trials run in parallel threads (default: 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from mobman.tuning import tune
+
+    r = tune(args.spec, args.out, trials=args.trials, jobs=args.jobs, progress=not args.quiet)
+    change = (r.baseline.objective - r.best.objective) / r.baseline.objective * 100 if r.baseline.objective else 0.0
+    print(f"{r.trials} trials; best objective {r.best.objective:.4g} against {r.baseline.objective:.4g} with the "
+          f"paper's gains ({abs(change):.1f} % {'lower' if change >= 0 else 'higher'}); wrote {r.out}/report.md, "
+          f"pareto.png, best_scenario.toml")
+    return 0

@@ -1,0 +1,113 @@
+"""Gain tuning: the objective against closed forms and a direct simulation of the
+campaign's samples, the study's outputs, resuming, and spec errors."""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+
+pytest.importorskip("optuna")
+pytest.importorskip("mobman.campaign")
+
+import mobman as mm  # noqa: E402
+from mobman import tuning  # noqa: E402
+from mobman.errors import MissingExtraError, MobmanInputError  # noqa: E402
+
+SPEC = {
+    "name": "tiny", "campaign": "paper_uncertainty", "controller": "robust_adaptive", "samples": 3,
+    "horizon_s": 1.0, "trials": 3, "seed": 0,
+    "objective": {"error": ["ss_xy_rms_m"], "cvar_alpha": 0.5, "chattering_weight": 1e-5},
+    "search": {"kappa1": {"low": 20.0, "high": 200.0, "log": True}, "boundary_layer": {"low": 0.0, "high": 0.05}},
+}
+
+
+def test_cvar_closed_form():
+    v = np.arange(1.0, 11.0)
+    assert tuning.cvar(v, 0.8) == 9.5  # mean of the worst 2 of 10
+    assert tuning.cvar(v, 0.0) == 5.5  # alpha = 0: the mean
+    assert tuning.cvar(v, 0.99) == 10.0  # at least one value
+
+
+def test_toml_writer_round_trips():
+    data = {"name": "a \"b\"", "x": 1.5, "n": 3, "flag": True, "v": [1.0, 2.0],
+            "t": {"u": [[1.0, 0.0], [0.0, 1.0]], "w": {"z": -0.25}}, "dotted.key": {"a": 1}}
+    assert tomllib.loads(tuning.toml_dumps(data)) == data
+
+
+def test_score_is_the_campaign_metrics_of_a_direct_simulation():
+    """Oracle: ``mobman.simulate`` on the campaign's own sample inputs with the paper's
+    gains, and the CVaR / mean computed by hand from its per-sample metrics."""
+    spec = tuning.parse_tune(SPEC)
+    ev = tuning.Evaluator(spec)
+    s = ev.score({})
+    c = spec.campaign
+    res = mm.simulate(ev.inputs.plant, ev.controller({}), ev.inputs.reference, ev.inputs.x0, horizon=c.horizon,
+                      control_period=c.control_period, record="metrics")
+    err = np.where(res.success, res.metrics["ss_xy_rms_m"], 10.0)
+    chat = (res.metrics["tv_torque_wheels"] + res.metrics["tv_torque_arm"])[res.success]
+    assert s.error == pytest.approx(np.mean(np.sort(err)[-2:]), rel=1e-12)  # ceil(0.5 * 3) = 2 worst
+    assert s.chattering == pytest.approx(np.mean(chat), rel=1e-12)
+    assert s.objective == pytest.approx(s.error + 1e-5 * s.chattering, rel=1e-12)
+
+
+def test_tune_writes_outputs_and_resumes(tmp_path):
+    spec = tuning.parse_tune(SPEC)
+    out = tmp_path / "study"
+    r = tuning.tune(spec, out)
+    assert r.trials == 3
+    for name in ("study.db", "trials.csv", "pareto.csv", "pareto.png", "best_scenario.toml", "report.md"):
+        assert (out / name).exists(), name
+    import pandas as pd
+
+    trials = pd.read_csv(out / "trials.csv")
+    # trial 0 is the paper's gains (enqueued): the same samples give the baseline exactly
+    first = trials.loc[trials["trial"] == 0].iloc[0]
+    assert bool(first["paper_gains"]) and first["kappa1"] == 50.0 and first["boundary_layer"] == 0.0
+    assert first["objective"] == pytest.approx(r.baseline.objective, rel=1e-12)
+    assert r.best.objective == trials["objective"].min() <= r.baseline.objective
+    # the scenario file carries the best gains and is a valid scenario
+    sc = mm.load_scenario(out / "best_scenario.toml")
+    np.testing.assert_allclose(np.diag(sc.gains.kappa1), [r.best_params["kappa1"]] * 2)
+    assert sc.gains.boundary_layer == pytest.approx(r.best_params["boundary_layer"])
+    assert sc.model.controller.names == ["robust_adaptive"]
+    # resume: two more trials, the first three unchanged
+    r2 = tuning.tune(spec, out, trials=5)
+    again = pd.read_csv(out / "trials.csv")
+    assert r2.trials == 5 and len(again) == 5
+    pd.testing.assert_frame_equal(again.iloc[:3].drop(columns="pareto"), trials.drop(columns="pareto"))
+
+
+def test_tune_command(tmp_path):
+    import argparse
+
+    from mobman.commands import tune as tune_cmd
+
+    spec_path = tmp_path / "spec.toml"
+    spec_path.write_text(tuning.toml_dumps({**SPEC, "trials": 2}))
+    parser = argparse.ArgumentParser(prog="mobman")
+    tune_cmd.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["tune", str(spec_path), "--out", str(tmp_path / "o"), "--quiet"])
+    assert args.func(args) == 0
+    assert "| paper (base scenario) |" in (tmp_path / "o" / "report.md").read_text()
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"search": {"kappa9": {"low": 1.0, "high": 2.0}}}, "search.kappa9: unknown gain"),
+    ({"objective": {"error": ["rms_everything"]}}, "objective.error: unknown metric 'rms_everything'"),
+    ({"colour": "red"}, "unknown key 'colour'"),
+    ({"search": {"kappa1": {"low": 0.0, "high": 2.0, "log": True}}}, "log = true needs low > 0, got 0.0"),
+    ({"search": {"kappa1": {"low": 3.0, "high": 2.0}}}, "high must be > low"),
+    ({"campaign": "no_such_example"}, "no packaged example 'no_such_example'"),
+])
+def test_spec_errors(change, message):
+    with pytest.raises(MobmanInputError, match=message):
+        tuning.parse_tune({**SPEC, **change})
+
+
+def test_missing_optuna(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "optuna", None)
+    with pytest.raises(MissingExtraError, match=r"pip install 'mobman\[tune\]'"):
+        tuning.tune(tuning.parse_tune(SPEC), tmp_path)
