@@ -53,8 +53,9 @@ def make_plant(name: str, params, disturbance=None, *, dt: float | None = None) 
     disturbance : callable, optional
         ``disturbance(t) -> (tau_d1, tau_d2)`` (N, N, N m; N m); default none.
     dt : float, optional
-        Integration step of the ODE plants (s); their default (0.005 s) when not given.
-        MuJoCo keeps its own physics timestep.
+        Integration step of the ODE plants (s); when not given, the plant's default
+        (0.005 s for ``"paper"``, 0.0025 s for ``"symbolic"``). MuJoCo keeps its own
+        physics timestep.
 
     Returns
     -------

@@ -135,14 +135,51 @@ _GEOMETRY_DEFAULTS: dict[str, float] = {
 class Derivation:
     """The symbolic model (plain SymPy symbols, no functions of time).
 
-    ``mass_matrix`` (4x4) and ``forcing`` (4x1) satisfy ``mass_matrix u_dot = forcing``;
+    ``mass_matrix u_dot = forcing`` with
     ``forcing = input_matrix u_in + disturbance_matrix [tau_d1; tau_d2] - bias``.
-    ``kinematics`` maps the speeds to ``[q_dot; psi_dot_right; psi_dot_left]`` (7x1).
-    ``kinematic_residuals`` maps point names to (3x1, world components) differences
-    between the point velocity used by Kane's method and the time derivative of its
-    position (zero if the kinematics are consistent); ``contact_velocities`` the
-    velocities (world components) of the wheels' ground-contact points (zero for
-    rolling); ``G_lateral_velocity`` the y_P component of G's velocity (zero: no slip).
+
+    Parameters
+    ----------
+    q : tuple of sympy.Symbol
+        ``x, y, phi, theta1, theta2`` (the cyclic wheel angles drop out).
+    speeds : tuple of sympy.Symbol
+        ``v, omega, theta1_dot, theta2_dot``.
+    inputs : tuple of sympy.Symbol
+        ``tau_right, tau_left, tau_1, tau_2``.
+    disturbances : tuple of sympy.Symbol
+        ``tau_d1_x, tau_d1_y, tau_d1_phi, tau_d2_1, tau_d2_2``.
+    params : mapping of str to sympy.Symbol
+        The :class:`RobotParams` fields.
+    assumptions : mapping of str to sympy.Symbol
+        ``mw``, ``link_axial_inertia``, ``mast_height``.
+    mass_matrix : sympy.Matrix
+        ``Mbar`` (4x4).
+    forcing : sympy.Matrix
+        Right-hand side (4x1).
+    input_matrix : sympy.Matrix
+        Map of ``u_in`` into ``forcing`` (4x4): ``S^T B`` on the wheels, the identity on
+        the joints.
+    disturbance_matrix : sympy.Matrix
+        Map of the disturbances into ``forcing`` (4x5): ``-S^T`` and ``-I``.
+    bias : sympy.Matrix
+        Velocity and gravity terms ``h`` (4x1).
+    kinetic_energy : sympy.Expr
+        ``T`` (J).
+    potential_energy : sympy.Expr
+        ``V`` (J), measured from the ground.
+    kinematics : sympy.Matrix
+        Speeds to ``[q_dot; psi_dot_right; psi_dot_left]`` (7x1).
+    kinematic_residuals : mapping of str to sympy.Matrix
+        Point name to the difference (3x1, world components) between the point velocity
+        used by Kane's method and the time derivative of its position (zero if the
+        kinematics are consistent).
+    contact_velocities : mapping of str to sympy.Matrix
+        Velocities (world components) of the wheels' ground-contact points (zero for
+        rolling).
+    G_lateral_velocity : sympy.Expr
+        The y_P component of G's velocity (zero: no slip).
+    seconds : float
+        Wall time of the derivation (s).
     """
 
     q: tuple[Any, ...]
@@ -167,7 +204,15 @@ class Derivation:
 
 @functools.lru_cache(maxsize=None)
 def derive() -> Derivation:
-    """Derive the model with Kane's method (cached: the first call takes about 1 s)."""
+    """Derive the model with Kane's method (cached: the first call takes about 1 s).
+
+    The steps are listed in the module docstring.
+
+    Returns
+    -------
+    Derivation
+        The symbolic model.
+    """
     t_start = time.perf_counter()
     import sympy as sm
     import sympy.physics.mechanics as me
@@ -420,7 +465,15 @@ def _numeric() -> _Numeric:
 
 
 def timings() -> dict[str, float]:
-    """Seconds spent deriving (``derive``) and generating code (``lambdify``), once per process."""
+    """Return the seconds spent deriving (``derive``) and generating code (``lambdify``), once per process.
+
+    Derives and compiles the model if that has not happened yet.
+
+    Returns
+    -------
+    dict of str to float
+        ``{"derive": s, "lambdify": s}``.
+    """
     return {"derive": derive().seconds, "lambdify": _numeric().seconds}
 
 
@@ -430,11 +483,24 @@ def timings() -> dict[str, float]:
 
 
 def resolve_assumptions(geometry_assumptions: Mapping[str, float] | None = None) -> dict[str, float]:
-    """Geometry assumptions with :class:`Geometry`'s defaults filled in.
+    """Return the geometry assumptions with :class:`Geometry`'s defaults filled in.
 
-    Accepts the assumption fields of :class:`Geometry` (``mw``, ``mast_height``,
-    ``link_axial_inertia``, ``caster_reach``); ``caster_reach`` is accepted but does
-    not enter the planar dynamics. Unknown keys and negative values are errors.
+    Parameters
+    ----------
+    geometry_assumptions : mapping of str to float, optional
+        Some of the assumption fields of :class:`Geometry`: ``mw`` (kg), ``mast_height``
+        (m), ``link_axial_inertia`` (kg m^2), ``caster_reach`` (m; accepted, but it does
+        not enter the planar dynamics).
+
+    Returns
+    -------
+    dict of str to float
+        All four, given or default.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown key, or a value that is not finite and >= 0.
     """
     given = dict(geometry_assumptions or {})
     unknown = sorted(set(given) - set(_GEOMETRY_DEFAULTS))
@@ -490,14 +556,41 @@ def symbolic_reduced_dynamics(
     *,
     geometry_assumptions: Mapping[str, float] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """The rigid-body plant as ``Mbar [nu_dot; qr_ddot] = f`` (same contract as
-    :func:`mobman.model.reduced_dynamics`).
+    """Return the rigid-body plant as ``Mbar [nu_dot; qr_ddot] = f``.
 
-    ``q (n, 5)`` [x, y, phi, theta1, theta2] (m, rad), ``nu (n, 2)`` [v, omega]
-    (m/s, rad/s), ``qr_dot (n, 2)`` (rad/s), ``u (n, 4)`` [tau_right, tau_left,
-    tau_1, tau_2] (N m), ``tau_d1 (3,)|(n, 3)`` (N, N, N m), ``tau_d2 (2,)|(n, 2)``
-    (N m); ``p`` fields floats or ``(n,)`` arrays. Returns ``Mbar (n, 4, 4)`` (kg,
-    kg m, kg m^2) and ``f (n, 4)`` (N, N m).
+    Same contract as :func:`mobman.model.reduced_dynamics` (Eqs. 8 and 10 there), with
+    the matrices of Kane's method instead of Section 6's.
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad); ``(x, y)`` is C.
+    nu : ndarray, shape ``(nbatch, 2)``
+        ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates (rad/s).
+    u : ndarray, shape ``(nbatch, 4)``
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+    tau_d1 : ndarray, shape ``(3,)`` or ``(nbatch, 3)``
+        Disturbance on ``(x, y, phi)`` of C (N, N, N m).
+    tau_d2 : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Disturbance on the joints (N m).
+    p : RobotParams
+        Parameters; fields floats or ``(nbatch,)`` arrays.
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of :class:`Geometry`'s assumption fields (see :func:`resolve_assumptions`).
+
+    Returns
+    -------
+    Mbar : ndarray, shape ``(nbatch, 4, 4)``
+        Reduced mass matrix (kg, kg m, kg m^2).
+    f : ndarray, shape ``(nbatch, 4)``
+        Right-hand side (N, N m, N m, N m).
+
+    Raises
+    ------
+    MobmanInputError
+        An array of another shape, or bad assumptions.
     """
     q = _batch("q", q, None, 5)
     n = q.shape[0]
@@ -534,11 +627,34 @@ def energy(
     *,
     geometry_assumptions: Mapping[str, float] | None = None,
 ) -> FloatArray:
-    """Kinetic plus potential energy (J) of the robot, ``(n,)``.
+    """Return the kinetic plus potential energy of the robot.
 
     Potential energy is measured from the ground (z = 0): chassis and wheels at
     height ``r``, link 1 at ``mast_height``, link 2's centre of mass at
-    ``mast_height - l2 cos theta2``. Shapes as in :func:`symbolic_reduced_dynamics`.
+    ``mast_height - l2 cos theta2``.
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad); ``(x, y)`` is C.
+    nu : ndarray, shape ``(nbatch, 2)``
+        ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates (rad/s).
+    p : RobotParams
+        Parameters; fields floats or ``(nbatch,)`` arrays.
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of :class:`Geometry`'s assumption fields (see :func:`resolve_assumptions`).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        ``T + V`` (J).
+
+    Raises
+    ------
+    MobmanInputError
+        An array of another shape, or bad assumptions.
     """
     T, V = kinetic_and_potential_energy(q, nu, qr_dot, p, geometry_assumptions=geometry_assumptions)
     return T + V
@@ -552,7 +668,33 @@ def kinetic_and_potential_energy(
     *,
     geometry_assumptions: Mapping[str, float] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """``(T (n,), V (n,))`` in J, computed from the bodies (not from ``Mbar``)."""
+    """Return the kinetic and the potential energy, computed from the bodies (not from ``Mbar``).
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad); ``(x, y)`` is C.
+    nu : ndarray, shape ``(nbatch, 2)``
+        ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates (rad/s).
+    p : RobotParams
+        Parameters; fields floats or ``(nbatch,)`` arrays.
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of :class:`Geometry`'s assumption fields (see :func:`resolve_assumptions`).
+
+    Returns
+    -------
+    T : ndarray, shape ``(nbatch,)``
+        Kinetic energy (J).
+    V : ndarray, shape ``(nbatch,)``
+        Potential energy from the ground (J).
+
+    Raises
+    ------
+    MobmanInputError
+        An array of another shape, or bad assumptions.
+    """
     q = _batch("q", q, None, 5)
     n = q.shape[0]
     nu = _batch("nu", nu, n, 2)
@@ -572,11 +714,34 @@ def symbolic_plant(
     geometry_assumptions: Mapping[str, float] | None = None,
     checks: ODEChecks | None = None,
 ) -> ReducedODEPlant:
-    """The rigid-body plant with actual ``params``, integrated by :class:`ReducedODEPlant`.
+    """Return the rigid-body plant with actual ``params``, integrated by :class:`ReducedODEPlant`.
 
-    ``geometry_assumptions``: overrides of :class:`Geometry`'s assumption fields
-    (``mw`` kg, ``link_axial_inertia`` kg m^2, ``mast_height`` m, ``caster_reach`` m).
     Derives and compiles the model on first use (about 1 s per process).
+
+    Parameters
+    ----------
+    params : RobotParams or ParameterSchedule
+        The plant's actual parameters.
+    disturbance : callable, optional
+        ``disturbance(t) -> (tau_d1, tau_d2)``; default none.
+    dt : float, optional
+        RK4 step (s); default 0.0025.
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of :class:`Geometry`'s assumption fields (``mw`` kg,
+        ``link_axial_inertia`` kg m^2, ``mast_height`` m, ``caster_reach`` m).
+    checks : ODEChecks, optional
+        Failure thresholds.
+
+    Returns
+    -------
+    ReducedODEPlant
+        Named ``"symbolic"``.
+
+    Raises
+    ------
+    MobmanInputError
+        Bad assumptions, ``m0 <= 2 mw`` at ``t = 0``, or what :class:`ReducedODEPlant`
+        rejects.
     """
     asm = resolve_assumptions(geometry_assumptions)
     p0 = as_schedule(params)(0.0)
@@ -603,8 +768,21 @@ def symbolic_plant(
 
 @dataclass(frozen=True)
 class PaperComparison:
-    """Both models at the same states: ``Mbar_* (n, 4, 4)``, ``bias_* (n, 4)`` (velocity
-    and gravity terms ``h`` of ``Mbar acc + h = generalised inputs``)."""
+    """Both models at the same states.
+
+    ``bias`` is the velocity and gravity terms ``h`` of ``Mbar acc + h = generalised inputs``.
+
+    Parameters
+    ----------
+    Mbar_symbolic : ndarray, shape ``(nbatch, 4, 4)``
+        This module's reduced mass matrix.
+    Mbar_paper : ndarray, shape ``(nbatch, 4, 4)``
+        :func:`mobman.model.reduced_mass_matrix`.
+    bias_symbolic : ndarray, shape ``(nbatch, 4)``
+        This module's ``h`` (N, N m, N m, N m).
+    bias_paper : ndarray, shape ``(nbatch, 4)``
+        :func:`mobman.model.reduced_bias`.
+    """
 
     Mbar_symbolic: FloatArray
     Mbar_paper: FloatArray
@@ -613,16 +791,27 @@ class PaperComparison:
 
     @property
     def dMbar(self) -> FloatArray:
-        """``Mbar_symbolic - Mbar_paper``, ``(n, 4, 4)``."""
+        """ndarray, shape ``(nbatch, 4, 4)``: ``Mbar_symbolic - Mbar_paper``."""
         return self.Mbar_symbolic - self.Mbar_paper
 
     @property
     def dbias(self) -> FloatArray:
-        """``bias_symbolic - bias_paper``, ``(n, 4)``."""
+        """ndarray, shape ``(nbatch, 4)``: ``bias_symbolic - bias_paper``."""
         return self.bias_symbolic - self.bias_paper
 
     def table(self, sample: int = 0) -> str:
-        """The upper triangle of ``Mbar`` and the bias of one sample, side by side."""
+        """Return the upper triangle of ``Mbar`` and the bias of one sample, side by side.
+
+        Parameters
+        ----------
+        sample : int, optional
+            Sample index; default 0.
+
+        Returns
+        -------
+        str
+            A plain-text table: entry, symbolic, paper, difference.
+        """
         def row(name: str, a: float, b: float) -> str:
             a, b, c = (0.0 if abs(x) < 5e-11 else float(x) for x in (a, b, a - b))
             return f"{name:<18}{a:12.4f}{b:12.4f}{c:12.4f}"
@@ -646,8 +835,31 @@ def compare_with_paper(
     *,
     geometry_assumptions: Mapping[str, float] | None = None,
 ) -> PaperComparison:
-    """This model against :mod:`mobman.model` at the states ``q (n,5)``, ``nu (n,2)``,
-    ``qr_dot (n,2)`` with parameters ``p`` (zero inputs and disturbances)."""
+    """Compare this model with :mod:`mobman.model` at the same states (zero inputs and disturbances).
+
+    Parameters
+    ----------
+    q : ndarray, shape ``(nbatch, 5)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad); ``(x, y)`` is C.
+    nu : ndarray, shape ``(nbatch, 2)``
+        ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)``
+        Joint rates (rad/s).
+    p : RobotParams
+        Parameters; fields floats or ``(nbatch,)`` arrays.
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of :class:`Geometry`'s assumption fields (see :func:`resolve_assumptions`).
+
+    Returns
+    -------
+    PaperComparison
+        Both ``Mbar`` and both ``h``.
+
+    Raises
+    ------
+    MobmanInputError
+        An array of another shape, or bad assumptions.
+    """
     q = _batch("q", q, None, 5)
     n = q.shape[0]
     zeros4 = np.zeros((n, 4))
