@@ -153,10 +153,24 @@ def _resolve_assumptions(geometry_assumptions: Mapping[str, float] | None) -> di
 class MujocoSettings:
     """Simulation settings of the MuJoCo model (not physical parameters of the robot).
 
-    ``timestep`` (s): physics step; ``integrator``: one of :data:`INTEGRATORS`;
-    ``friction``: wheel-ground Coulomb coefficient; ``contact_timeconst`` (s): time
-    constant of the soft contacts (``None``: ``2 * timestep``, the stiffest MuJoCo
-    allows); ``caster_radius`` (m): radius of the caster spheres.
+    Parameters
+    ----------
+    timestep : float, optional
+        Physics step (s), > 0; default 1e-3.
+    integrator : str, optional
+        One of :data:`INTEGRATORS`; default ``"RK4"``.
+    friction : float, optional
+        Wheel-ground Coulomb coefficient, > 0; default 10.
+    contact_timeconst : float or None, optional
+        Time constant of the soft contacts (s), >= ``2 * timestep``; ``None`` (default):
+        ``2 * timestep``, the stiffest MuJoCo allows.
+    caster_radius : float, optional
+        Radius of the caster spheres (m), > 0; default 0.05.
+
+    Raises
+    ------
+    MobmanInputError
+        A value out of those ranges or an unknown integrator.
     """
 
     timestep: float = DEFAULT_TIMESTEP
@@ -190,6 +204,7 @@ class MujocoSettings:
 
     @property
     def timeconst(self) -> float:
+        """float: the contact time constant in use (s), ``contact_timeconst`` or ``2 * timestep``."""
         return 2.0 * self.timestep if self.contact_timeconst is None else self.contact_timeconst
 
 
@@ -235,12 +250,31 @@ def build_mjcf(
     geometry_assumptions: Mapping[str, float] | None = None,
     settings: MujocoSettings | None = None,
 ) -> str:
-    """The MJCF (XML) of the physical robot for scalar ``params`` (one batch element).
+    """Return the MJCF (XML) of the physical robot for scalar ``params`` (one batch element).
 
-    ``geometry_assumptions``: overrides of the assumption fields of :class:`Geometry`
-    (``mw`` kg, ``mast_height`` m, ``link_axial_inertia`` kg m^2, ``caster_reach`` m);
-    ``settings``: :class:`MujocoSettings`. The model is described in the module
-    docstring; the robot starts at the world origin with heading 0 and all joints 0.
+    The model is described in the module docstring; the robot starts at the world origin
+    with heading 0 and all joints 0.
+
+    Parameters
+    ----------
+    params : RobotParams
+        Scalar parameters (one batch element).
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of the assumption fields of :class:`Geometry` (``mw`` kg,
+        ``mast_height`` m, ``link_axial_inertia`` kg m^2, ``caster_reach`` m).
+    settings : MujocoSettings, optional
+        Simulation settings; default :class:`MujocoSettings`.
+
+    Returns
+    -------
+    str
+        The MJCF document.
+
+    Raises
+    ------
+    MobmanInputError
+        Parameters or assumptions :meth:`Geometry.from_params` rejects, inadmissible body
+        inertias, a caster radius above ``r`` or a caster reach within ``R + r``.
     """
     st = settings or MujocoSettings()
     geom = Geometry.from_params(params, **_resolve_assumptions(geometry_assumptions))
@@ -327,7 +361,31 @@ def build_model(
     geometry_assumptions: Mapping[str, float] | None = None,
     settings: MujocoSettings | None = None,
 ) -> Any:
-    """The compiled ``mujoco.MjModel`` of :func:`build_mjcf` (layout checked)."""
+    """Return the compiled ``mujoco.MjModel`` of :func:`build_mjcf` (layout checked).
+
+    Parameters
+    ----------
+    params : RobotParams
+        Scalar parameters (one batch element).
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of the assumption fields of :class:`Geometry` (``mw`` kg,
+        ``mast_height`` m, ``link_axial_inertia`` kg m^2, ``caster_reach`` m).
+    settings : MujocoSettings, optional
+        Simulation settings.
+
+    Returns
+    -------
+    mujoco.MjModel
+        The model, with MuJoCo's auto-reset after a warning disabled where the release
+        has the flag.
+
+    Raises
+    ------
+    MissingExtraError
+        MuJoCo is not installed (``pip install 'mobman[mujoco]'``).
+    MobmanInputError
+        As for :func:`build_mjcf`.
+    """
     mujoco = _import_mujoco()
     model = mujoco.MjModel.from_xml_string(
         build_mjcf(params, geometry_assumptions=geometry_assumptions, settings=settings)
@@ -408,12 +466,30 @@ def _wrap(angle: FloatArray) -> FloatArray:
 
 
 def mujoco_from_canonical(x: FloatArray, p: RobotParams) -> FloatArray:
-    """Internal state ``X (n, NX_MJ)`` from the canonical state ``x (n, 9)``.
+    """Return the MuJoCo internal state from the canonical state.
 
     The chassis is flat with G at axle height ``r`` (wheel and caster spheres exactly
     touching the ground), velocities consistent with rolling: ``v_G = v x_P``, yaw
     rate ``omega``, ``psi_dot = (v +/- R omega) / r`` (right, left); wheel angles 0,
-    warm start 0. ``p`` fields floats or ``(n,)``.
+    warm start 0.
+
+    Parameters
+    ----------
+    x : ndarray, shape ``(nbatch, 9)``
+        Canonical state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+        of C (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    p : RobotParams
+        Parameters (``r``, ``R``, ``d`` used); fields floats or ``(nbatch,)``.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, NX_MJ)``
+        Internal state (layout in the module docstring).
+
+    Raises
+    ------
+    MobmanInputError
+        ``x`` of another shape.
     """
     x = np.asarray(x, dtype=float)
     if x.ndim != 2 or x.shape[1] != 9:
@@ -440,11 +516,23 @@ def mujoco_from_canonical(x: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def canonical_from_mujoco(X: FloatArray, p: RobotParams) -> FloatArray:
-    """Canonical state ``(..., n, 9)`` from internal states ``X (..., n, NX_MJ)``.
+    """Return the canonical state from MuJoCo internal states.
 
     ``(x, y) = C = G + d x_P``; ``phi`` the heading of x_P, unwrapped against
     ``X[..., 31]``; ``v = v_G . x_P``; ``omega`` the vertical component of the chassis
     angular velocity; joints from qpos/qvel.
+
+    Parameters
+    ----------
+    X : ndarray, shape ``(..., nbatch, NX_MJ)``
+        Internal states (a run's history works).
+    p : RobotParams
+        Parameters (``d`` used); fields floats or ``(nbatch,)``.
+
+    Returns
+    -------
+    ndarray, shape ``(..., nbatch, 9)``
+        Canonical states (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
     """
     X = np.asarray(X, dtype=float)
     Rm = _rotation(X[..., 3:7])
@@ -464,13 +552,19 @@ def canonical_from_mujoco(X: FloatArray, p: RobotParams) -> FloatArray:
 
 
 class SlipAndTilt(NamedTuple):
-    """Constraint violations of the MuJoCo state (each ``(..., n)``).
+    """Constraint violations of the MuJoCo state.
 
-    ``lateral_slip`` (m/s): lateral velocity of G, ``v_G . y_P`` (equals ``A_v q_v_dot``
-    at C, Eq. 3); ``wheel_slip_right``, ``wheel_slip_left`` (m/s): velocity along x_P of
-    the wheel's material point in contact with the ground (``v_center . x_P - r
-    psi_dot`` plus the chassis rotation terms); ``tilt`` (rad): angle between z_P and
-    the vertical (roll and pitch together).
+    Parameters
+    ----------
+    lateral_slip : ndarray, shape ``(..., nbatch)``
+        Lateral velocity of G, ``v_G . y_P`` (m/s); equals ``A_v q_v_dot`` at C (Eq. 3).
+    wheel_slip_right : ndarray, shape ``(..., nbatch)``
+        Velocity along x_P of the right wheel's material point in contact with the
+        ground (m/s): ``v_center . x_P - r psi_dot`` plus the chassis rotation terms.
+    wheel_slip_left : ndarray, shape ``(..., nbatch)``
+        The same for the left wheel (m/s).
+    tilt : ndarray, shape ``(..., nbatch)``
+        Angle between z_P and the vertical (rad), roll and pitch together.
     """
 
     lateral_slip: FloatArray
@@ -480,7 +574,20 @@ class SlipAndTilt(NamedTuple):
 
 
 def slip_and_tilt(X: FloatArray, p: RobotParams) -> SlipAndTilt:
-    """:class:`SlipAndTilt` of internal states ``X (..., n, NX_MJ)`` (a run's history works)."""
+    """Return the constraint violations (:class:`SlipAndTilt`) of MuJoCo internal states.
+
+    Parameters
+    ----------
+    X : ndarray, shape ``(..., nbatch, NX_MJ)``
+        Internal states (a run's history works).
+    p : RobotParams
+        Parameters (``r``, ``R`` used).
+
+    Returns
+    -------
+    SlipAndTilt
+        Each field ``(..., nbatch)``.
+    """
     X = np.asarray(X, dtype=float)
     Rm = _rotation(X[..., 3:7])
     xP, yP, zP = Rm[..., :, 0], Rm[..., :, 1], Rm[..., :, 2]
@@ -509,9 +616,23 @@ def slip_and_tilt(X: FloatArray, p: RobotParams) -> SlipAndTilt:
 
 
 def rolling_basis(phi: FloatArray, p: RobotParams) -> FloatArray:
-    """``G (n, NV_MJ, 4)``: ``qvel = G(q) w`` for a flat rolling robot, ``w = [v, omega,
-    theta1_dot, theta2_dot]`` (MuJoCo's free joint: linear velocity in the world frame,
-    angular velocity in the body frame)."""
+    """Return the rolling basis ``G(q)``: ``qvel = G w`` for a flat rolling robot.
+
+    ``w = [v, omega, theta1_dot, theta2_dot]``; MuJoCo's free joint has its linear
+    velocity in the world frame and its angular velocity in the body frame.
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    p : RobotParams
+        Parameters (``r``, ``R`` used).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, NV_MJ, 4)``
+        ``G`` (dimensionless; 1/m and 1 in the wheel rows).
+    """
     phi = np.asarray(phi, dtype=float)
     r, R = np.broadcast_to(_col(p.r), phi.shape), np.broadcast_to(_col(p.R), phi.shape)
     G = np.zeros(phi.shape + (NV_MJ, 4))
@@ -528,8 +649,23 @@ def rolling_basis(phi: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def rolling_basis_dot_w(phi: FloatArray, w: FloatArray) -> FloatArray:
-    """``G_dot w (n, NV_MJ)`` along the motion: only the world-frame velocity of G
-    turns with the heading, ``d/dt (v x_P) - v_dot x_P = v omega (-sin phi, cos phi, 0)``."""
+    """Return ``G_dot w`` along the motion (derivative of :func:`rolling_basis` times ``w``).
+
+    Only the world-frame velocity of G turns with the heading:
+    ``d/dt (v x_P) - v_dot x_P = v omega (-sin phi, cos phi, 0)``.
+
+    Parameters
+    ----------
+    phi : ndarray, shape ``(nbatch,)``
+        Heading (rad).
+    w : ndarray, shape ``(nbatch, 4)``
+        ``[v, omega, theta1_dot, theta2_dot]`` (m/s, rad/s, rad/s, rad/s).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, NV_MJ)``
+        ``G_dot w`` (m/s^2 in its two non-zero entries).
+    """
     phi = np.asarray(phi, dtype=float)
     out = np.zeros(phi.shape + (NV_MJ,))
     vw = w[..., 0] * w[..., 1]
@@ -565,7 +701,7 @@ def reduced_mass_and_bias(
     *,
     geometry_assumptions: Mapping[str, float] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """MuJoCo's mass matrix and bias projected onto the rolling motions.
+    """Return MuJoCo's mass matrix and bias projected onto the rolling motions.
 
     For each state: set the flat rolling state (:func:`mujoco_from_canonical`),
     ``mj_forward``, take the full mass matrix ``M`` (``mj_fullM``) and ``qfrc_bias``
@@ -578,8 +714,35 @@ def reduced_mass_and_bias(
     rolling motions) and with them gravity on the vertical, roll and pitch dofs.
     ``G_dot w`` (:func:`rolling_basis_dot_w`) is needed because MuJoCo's free-joint
     velocity is in the world frame and turns with the heading (a test checks it against
-    finite differences). Shapes: ``q (n, 5)``, ``nu (n, 2)``, ``qr_dot (n, 2)`` (1-D
-    inputs give unbatched outputs); returns ``Mbar (n, 4, 4)``, ``h (n, 4)``.
+    finite differences).
+
+    Parameters
+    ----------
+    params : RobotParams
+        Parameters; fields floats or ``(nbatch,)`` (one model is built per distinct sample).
+    q : ndarray, shape ``(nbatch, 5)`` or ``(5,)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu : ndarray, shape ``(nbatch, 2)`` or ``(2,)``
+        ``[v, omega]`` (m/s, rad/s).
+    qr_dot : ndarray, shape ``(nbatch, 2)`` or ``(2,)``
+        Joint rates (rad/s).
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of the assumption fields of :class:`Geometry` (``mw`` kg,
+        ``mast_height`` m, ``link_axial_inertia`` kg m^2, ``caster_reach`` m).
+
+    Returns
+    -------
+    Mbar : ndarray, shape ``(nbatch, 4, 4)``
+        Reduced mass matrix (``(4, 4)`` for 1-D inputs).
+    h : ndarray, shape ``(nbatch, 4)``
+        Velocity and gravity terms (N, N m, N m, N m) (``(4,)`` for 1-D inputs).
+
+    Raises
+    ------
+    MissingExtraError
+        MuJoCo is not installed.
+    MobmanInputError
+        Arrays of other shapes, or parameters :func:`build_mjcf` rejects.
     """
     mujoco = _import_mujoco()
     single = np.ndim(q) == 1
@@ -617,12 +780,30 @@ def reduced_mass_and_bias(
 
 @dataclass
 class MujocoStepReport(StepReport):
-    """:class:`StepReport` plus the contact diagnostics of the period, per sample (nbatch,):
-    the largest ``|lateral_slip|``, ``|wheel slip|`` (m/s, either wheel) and ``tilt``
-    (rad) over its physics steps (NaN for inactive samples). With
-    ``MujocoPlant(record_substeps=True)``, ``substeps (nbatch, nsub, 5)`` holds
-    ``[t (s), lateral_slip, wheel_slip_right, wheel_slip_left, tilt]`` after each
-    physics step (NaN after a failure)."""
+    """:class:`StepReport` plus the contact diagnostics of the period, per sample.
+
+    Parameters
+    ----------
+    code : ndarray of int8, shape ``(nbatch,)``
+        :class:`Failure` values.
+    time : ndarray, shape ``(nbatch,)``
+        Time of the failure (s), NaN where OK.
+    detail : list of str
+        Ready messages ("" where none).
+    info : ndarray, shape ``(nbatch, 5)``, optional
+        Numbers for the messages.
+    max_lateral_slip : ndarray, shape ``(nbatch,)``, optional
+        Largest ``|lateral_slip|`` over the period's physics steps (m/s); NaN for
+        inactive samples.
+    max_wheel_slip : ndarray, shape ``(nbatch,)``, optional
+        Largest ``|wheel slip|`` of either wheel (m/s).
+    max_tilt : ndarray, shape ``(nbatch,)``, optional
+        Largest tilt (rad).
+    substeps : ndarray, shape ``(nbatch, nsub, 5)``, optional
+        With ``MujocoPlant(record_substeps=True)``: ``[t (s), lateral_slip,
+        wheel_slip_right, wheel_slip_left, tilt]`` after each physics step (NaN after a
+        failure); None otherwise.
+    """
 
     max_lateral_slip: FloatArray = field(default_factory=lambda: np.zeros(0))
     max_wheel_slip: FloatArray = field(default_factory=lambda: np.zeros(0))
@@ -641,25 +822,53 @@ class _Sample:
 class MujocoPlant:
     """The physical robot in MuJoCo, behind the :class:`~mobman.plants.base.Plant` interface.
 
-    ``params``: the *actual* parameters (a :class:`RobotParams` or a
-    :class:`ParameterSchedule`; fields scalar or ``(nbatch,)``); only
-    :data:`TIME_VARYING_OK` may vary in time; their body masses and inertias are
-    rewritten before every physics step, at the step's midpoint. A schedule value at or
-    below ``min_mass`` (kg) / ``min_inertia`` (kg m^2) stops that sample with
-    ``Failure.SINGULAR_MASS_MATRIX`` (MuJoCo cannot simulate a massless moving body;
-    the paper's ``m2``, ``I2`` reach 0 at ``t = 3 pi``).
-    ``disturbance(t) -> (tau_d1, tau_d2)``: see the module docstring.
-    ``timestep``, ``integrator``, ``friction``, ``contact_timeconst``,
-    ``caster_radius``: :class:`MujocoSettings`. ``geometry_assumptions``: overrides of
-    :class:`Geometry`'s assumption fields. ``checks``: divergence bounds
-    (:class:`ODEChecks`; ``max_condition`` unused); ``max_tilt`` (rad): a chassis tilt
-    beyond it stops the sample (``Failure.PLANT_ERROR``: it has left the planar
-    regime). Any MuJoCo warning (bad qacc, ...) or a non-finite state stops the sample
-    too, keeping its last good state; the others continue. ``record_substeps``: keep
-    the per-physics-step diagnostics in the report.
+    Any MuJoCo warning (bad qacc, ...) or a non-finite state stops a sample, keeping its
+    last good state; the others continue. One ``MjModel``/``MjData`` pair per sample,
+    stepped in a Python loop (``mujoco.rollout`` cannot rewrite masses or pose-dependent
+    forces between steps).
 
-    One ``MjModel``/``MjData`` pair per sample, stepped in a Python loop
-    (``mujoco.rollout`` cannot rewrite masses or pose-dependent forces between steps).
+    Parameters
+    ----------
+    params : RobotParams or ParameterSchedule
+        The *actual* parameters; fields scalar or ``(nbatch,)``. Only
+        :data:`TIME_VARYING_OK` may vary in time; their body masses and inertias are
+        rewritten before every physics step, at the step's midpoint.
+    disturbance : callable, optional
+        ``disturbance(t) -> (tau_d1, tau_d2)``, applied as in the module docstring;
+        default none.
+    timestep : float, optional
+        Physics step (s); see :class:`MujocoSettings`.
+    integrator : str, optional
+        See :class:`MujocoSettings`.
+    friction : float, optional
+        See :class:`MujocoSettings`.
+    contact_timeconst : float, optional
+        See :class:`MujocoSettings`.
+    caster_radius : float, optional
+        See :class:`MujocoSettings`.
+    geometry_assumptions : mapping of str to float, optional
+        Overrides of :class:`Geometry`'s assumption fields.
+    checks : ODEChecks, optional
+        Divergence bounds (``max_condition`` unused).
+    max_tilt : float, optional
+        A chassis tilt beyond it (rad) stops the sample (``Failure.PLANT_ERROR``: it has
+        left the planar regime); default 0.2.
+    min_mass : float, optional
+        A scheduled mass at or below it (kg) stops the sample with
+        ``Failure.SINGULAR_MASS_MATRIX`` (MuJoCo cannot simulate a massless moving body;
+        the paper's ``m2`` reaches 0 at ``t = 3 pi``); default 1e-6.
+    min_inertia : float, optional
+        The same for a scheduled inertia (kg m^2) (the paper's ``I2``); default 1e-6.
+    record_substeps : bool, optional
+        Keep the per-physics-step diagnostics in the report; default False.
+
+    Raises
+    ------
+    MissingExtraError
+        MuJoCo is not installed (``pip install 'mobman[mujoco]'``).
+    MobmanInputError
+        A geometric parameter varying in time, bad settings or assumptions, or a
+        ``max_tilt``, ``min_mass`` or ``min_inertia`` that is not positive.
     """
 
     name = "mujoco"
@@ -780,8 +989,25 @@ class MujocoPlant:
     # -- Plant interface -----------------------------------------------------------------
 
     def initial_state(self, x0: FloatArray) -> FloatArray:
-        """Internal state ``(n, NX_MJ)`` from the canonical ``x0 (n, 9)`` (see
-        :func:`mujoco_from_canonical`: resting on the ground, rolling, no settling)."""
+        """Return the internal state from the canonical state (resting on the ground, rolling, no settling).
+
+        Builds the per-sample MuJoCo models on first use.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape ``(nbatch, 9)``
+            Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, NX_MJ)``
+            :func:`mujoco_from_canonical` with the parameters at ``t = 0``.
+
+        Raises
+        ------
+        MobmanInputError
+            ``x0`` of another shape, or parameters MuJoCo cannot simulate.
+        """
         x0 = np.asarray(x0, dtype=float)
         if x0.ndim != 2 or x0.shape[1] != 9:
             raise MobmanInputError(f"x0 must have shape (nbatch, 9), got {x0.shape}")
@@ -789,19 +1015,65 @@ class MujocoPlant:
         return mujoco_from_canonical(x0, self.params(0.0))
 
     def measure(self, X: FloatArray) -> FloatArray:
-        """Canonical state ``(n, 9)`` (:func:`canonical_from_mujoco`)."""
+        """Return the canonical state (:func:`canonical_from_mujoco`).
+
+        Parameters
+        ----------
+        X : ndarray, shape ``(nbatch, NX_MJ)``
+            Internal state.
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, 9)``
+            Canonical state.
+        """
         return canonical_from_mujoco(X, self.params(0.0))
 
     def slip_and_tilt(self, X: FloatArray) -> SlipAndTilt:
-        """:func:`slip_and_tilt` of internal states ``X (..., n, NX_MJ)``."""
+        """Return :func:`slip_and_tilt` of internal states with this plant's parameters.
+
+        Parameters
+        ----------
+        X : ndarray, shape ``(..., nbatch, NX_MJ)``
+            Internal states.
+
+        Returns
+        -------
+        SlipAndTilt
+            Each field ``(..., nbatch)``.
+        """
         return slip_and_tilt(X, self.params(0.0))
 
     def advance(
         self, t0: float, X: FloatArray, u: FloatArray, period: float, active: npt.NDArray[np.bool_]
     ) -> tuple[FloatArray, MujocoStepReport]:
-        """Advance the ``active`` samples of ``X (n, NX_MJ)`` from ``t0`` to ``t0 + period``
-        (s) under held ``u (n, 4)`` (N m). Returns the new state and a
-        :class:`MujocoStepReport`; a failed sample keeps its last good state."""
+        """Advance the ``active`` samples from ``t0`` to ``t0 + period`` under held ``u``.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time (s).
+        X : ndarray, shape ``(nbatch, NX_MJ)``
+            Internal state.
+        u : ndarray, shape ``(nbatch, 4)``
+            ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+        period : float
+            Control period (s), a whole multiple of the MuJoCo timestep.
+        active : ndarray of bool, shape ``(nbatch,)``
+            Samples to advance.
+
+        Returns
+        -------
+        X_new : ndarray, shape ``(nbatch, NX_MJ)``
+            The new state; a failed sample keeps its last good state.
+        report : MujocoStepReport
+            Per-sample outcome and contact diagnostics.
+
+        Raises
+        ------
+        MobmanInputError
+            ``X`` of another shape, or a period that is not a whole number of timesteps.
+        """
         mujoco = self._mujoco
         X = np.asarray(X, dtype=float)
         n = X.shape[0]
@@ -967,11 +1239,26 @@ class MujocoPlant:
 
 
 def disturbance_wrench(quat: FloatArray, d: float, tau_d1: FloatArray) -> tuple[float, ...]:
-    """The chassis ``xfrc_applied`` row (world force (N), torque (N m) at the chassis
-    centre of mass G) equivalent to the generalised force ``-tau_d1`` on ``(x, y, phi)``
-    of C: the force ``F = (-tau_d1[0], -tau_d1[1], 0)`` at ``C = G + d x_P`` plus the yaw
-    torque ``-tau_d1[2]``, i.e. ``F`` at G with the torque ``(C - G) x F - tau_d1[2] z``.
-    ``quat (4,)`` the chassis quaternion from qpos; ``d`` (m); ``tau_d1 (3,)``."""
+    """Return the chassis ``xfrc_applied`` row equivalent to the generalised force ``-tau_d1`` on C.
+
+    The force ``F = (-tau_d1[0], -tau_d1[1], 0)`` at ``C = G + d x_P`` plus the yaw
+    torque ``-tau_d1[2]``, i.e. ``F`` at G with the torque ``(C - G) x F - tau_d1[2] z``
+    (Eq. 4: ``tau_d1`` on the left-hand side).
+
+    Parameters
+    ----------
+    quat : ndarray, shape ``(4,)``
+        Chassis quaternion from qpos.
+    d : float
+        G to C (m).
+    tau_d1 : ndarray, shape ``(3,)``
+        Disturbance on ``(x, y, phi)`` of C (N, N, N m).
+
+    Returns
+    -------
+    tuple of 6 float
+        World force (N) and torque (N m) at the chassis centre of mass G.
+    """
     xm = _quat_to_mat(quat)
     lx, ly, lz = d * xm[0], d * xm[3], d * xm[6]  # C - G = d x_P
     fx, fy = -float(tau_d1[0]), -float(tau_d1[1])
