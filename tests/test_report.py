@@ -151,6 +151,8 @@ def test_improvement_verdict_holds_partly_does_not():
     assert verdict_of(claims(table(0.6), "inertia_floor", horizon_s=20.0), "smaller").verdict == DOES_NOT_HOLD
     mixed = verdict_of(claims(table([0.3, 0.6, 0.3, 0.6]), "inertia_floor", horizon_s=20.0), "smaller")
     assert mixed.verdict == PARTLY_HOLDS and "2/4 metrics" in mixed.evidence
+    three = verdict_of(claims(table([0.3, 0.3, 0.3, 0.6]), "inertia_floor", horizon_s=20.0), "smaller")
+    assert three.verdict == PARTLY_HOLDS and "3/4 metrics" in three.evidence  # every channel, not most
     # exactly 0.5x is not "below 0.5x" (a <= mutant would count it)
     assert improvement_verdict(*(table(0.5).iloc[i] for i in (2, 0, 1)))[:2] == (DOES_NOT_HOLD, 0)
     # below one baseline only does not count (an `or` mutant would)
