@@ -111,6 +111,9 @@ def _run(args) -> int:
     out = check_output_dir(args.out)
     scenario = load_scenario(args.scenario)
     variants = args.variant or scenario.variants
+    for v in variants:
+        if v not in scenario.variants:
+            raise MobmanInputError(f"--variant must be one of {scenario.variants}, got {v!r}")
     plant = args.plant or scenario.model.plant.model
     scenario.check(variants=variants, plant=plant, horizon=args.horizon)
     runs = [(c, v) for c in scenario.model.controller.names for v in variants]

@@ -169,8 +169,11 @@ class RobotParams:
         Raises
         ------
         MobmanInputError
-            A new value fails the checks of :class:`RobotParams`.
+            A new value fails the checks of :class:`RobotParams`, or a name is not a field.
         """
+        unknown = sorted(set(changes) - set(PARAMETER_FIELDS))
+        if unknown:
+            raise MobmanInputError(f"params has no field {unknown[0]!r}; expected some of {list(PARAMETER_FIELDS)}")
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, Scalar]:

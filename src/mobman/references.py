@@ -402,7 +402,14 @@ def straight_line(v_r: float = 0.5, x0: float = 2.0, y0: float = 2.0, phi0: floa
     UnicycleReference
         Constant ``v_r``, ``omega_r = 0``, ``d = 0``.
     """
-    return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(0.0))
+    return UnicycleReference(x0, y0, phi0, Signal(_number("v_r", v_r, "m/s")), Signal(0.0))
+
+
+def _number(name: str, value: object, unit: str) -> float | FloatArray:
+    """A finite number (or per-sample array) for a reference helper's argument."""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or value is None:
+        raise MobmanInputError(f"{name} must be a finite number ({unit}), got {value!r}")
+    return _field(name, value)
 
 
 def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: float = 0.0) -> UnicycleReference:
@@ -429,9 +436,10 @@ def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: fl
     MobmanInputError
         A zero radius.
     """
-    if radius == 0:
-        raise MobmanInputError("radius must be non-zero (m)")
-    return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(v_r / radius))
+    v_r, radius = _number("v_r", v_r, "m/s"), _number("radius", radius, "m")
+    if np.any(np.asarray(radius) == 0):
+        raise MobmanInputError(f"radius must be non-zero (m), got {radius!r}")
+    return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(v_r / np.asarray(radius) if np.ndim(radius) else v_r / radius))
 
 
 def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, phi0: float = 0.0) -> UnicycleReference:
@@ -462,8 +470,9 @@ def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, ph
     MobmanInputError
         A period that is not positive.
     """
-    if period <= 0:
-        raise MobmanInputError(f"period must be > 0 s, got {period}")
+    v_r, period = _number("v_r", v_r, "m/s"), _number("period", period, "s")
+    if np.any(np.asarray(period) <= 0):
+        raise MobmanInputError(f"period must be > 0 s, got {period!r}")
     rate = 2 * math.pi / period
     return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(0.0, J0_ZERO * rate, rate))
 

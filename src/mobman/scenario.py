@@ -30,6 +30,8 @@ from mobman.references import Reference, Signal, SinusoidArmReference, UnicycleR
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+#: Strictly positive physical sizes: below 1e-6 the model's 1/r^2 terms lose all precision.
+Size = Annotated[float, Field(ge=1e-6, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Vec2 = Annotated[list[Finite], Field(min_length=2, max_length=2)]
 Vec4 = Annotated[list[NonNegative], Field(min_length=4, max_length=4)]
@@ -72,8 +74,8 @@ class ParamsModel(_Strict):
     m2: NonNegative = 4.0
     l1: NonNegative = 1.1
     l2: NonNegative = 0.8
-    r: Positive = 0.1
-    R: Positive = 0.15
+    r: Size = 0.1
+    R: Size = 0.15
     d: NonNegative = 0.3
     Iw: NonNegative = 2.0
     I0: NonNegative = 2.0
@@ -653,14 +655,22 @@ class Scenario:
         vm = self.model.variants[name]
         period = self.control_period(name)
         dt = vm.dt_s or self.model.plant.dt_s
+        if vm.control_period_s is None and vm.dt_s is None:
+            try:
+                check_substeps(self.model.control_period_s, self.model.plant.dt_s)
+            except MobmanInputError:
+                raise MobmanInputError(
+                    f"control_period_s {self.model.control_period_s} s must be a whole multiple of plant.dt_s "
+                    f"{self.model.plant.dt_s} s (ratio {self.model.control_period_s / self.model.plant.dt_s:.6g})"
+                ) from None
         if self.mode(name) == "continuous" and self.model.plant.model == "mujoco":
             raise MobmanInputError(f"variants.{name}.mode: 'continuous' needs an ODE plant, plant.model is 'mujoco'")
         try:
             check_substeps(period, dt)
         except MobmanInputError:
             raise MobmanInputError(
-                f"variants.{name}: control period {period} s must be a whole multiple of the plant step "
-                f"dt_s = {dt} s (ratio {period / dt:.6g})"
+                f"variants.{name}: control_period_s {period} s must be a whole multiple of dt_s {dt} s "
+                f"(ratio {period / dt:.6g})"
             ) from None
         try:
             check_substeps(self.model.horizon_s, period, name="control period")

@@ -337,9 +337,11 @@ class SimulationResult:
         MobmanInputError
             An index out of ``[-nbatch, nbatch)``.
         """
+        if isinstance(index, (str, bytes, bool, np.bool_)):
+            raise MobmanInputError(f"index must be sample numbers in [0, {self.nbatch}), got {index!r}")
         idx = [index] if isinstance(index, (int, np.integer)) else list(index)
         for i in idx:
-            if not -self.nbatch <= i < self.nbatch:
+            if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) or not -self.nbatch <= i < self.nbatch:
                 raise MobmanInputError(f"index must be in [0, {self.nbatch}), got {i}")
         kw = {f: getattr(self, f) for f in self.__dataclass_fields__}
         for name in ("x", "tau", "controller_state", "success", "failed_at_s", "failure", "last_state"):
@@ -384,8 +386,10 @@ def register_plotter(fn: Callable) -> None:
 
 
 def _as_batch_state(x0: FloatArray) -> FloatArray:
-    if isinstance(x0, (str, bytes)):
+    if isinstance(x0, (str, bytes)) or x0 is None:
         raise MobmanInputError(f"x0 must be an array of shape (9,) or (nbatch, 9), got {x0!r}")
+    if np.asarray(x0).dtype == bool:
+        raise MobmanInputError("x0 must be numbers (the canonical state), got booleans")
     try:
         x0 = np.array(x0, dtype=float)
     except (TypeError, ValueError):
@@ -489,6 +493,13 @@ def _physical_memory() -> int:
         return 8 * 2**30
 
 
+def _bytes(n: float) -> str:
+    for unit, size in (("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} bytes"
+
+
 def check_run_size(nbatch: int, nsteps: int, substeps: int, width: int, every: int) -> None:
     """Refuse a run whose plant step count or recording memory is absurd, before allocating.
 
@@ -513,13 +524,15 @@ def check_run_size(nbatch: int, nsteps: int, substeps: int, width: int, every: i
         the count or the memory needed.
     """
     plant_steps = nsteps * substeps
-    if plant_steps > MAX_PLANT_STEPS:
-        raise MobmanInputError(
-            f"horizon / plant step: {plant_steps:.3g} integration steps per sample exceed the limit "
-            f"{MAX_PLANT_STEPS:.0e} (horizon or dt_s out of range?)"
-        )
     nrec = (nsteps // every + 1) if every else 0
     need = nbatch * nrec * width * 8
+    if plant_steps > MAX_PLANT_STEPS:
+        full = nbatch * (nsteps + 1) * width * 8
+        raise MobmanInputError(
+            f"horizon / plant step: {nsteps:.3g} control steps, {plant_steps:.3g} integration steps per sample "
+            f"exceed the limit {MAX_PLANT_STEPS:.0e} (a full recording would need {_bytes(full)}); "
+            "horizon or dt_s out of range?"
+        )
     avail = _physical_memory()
     if need > MAX_MEMORY_FRACTION * avail:
         raise MobmanInputError(

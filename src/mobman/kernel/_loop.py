@@ -32,14 +32,14 @@ from mobman.kernel.common import wrap_angle as _wrap
 _NMET = 15
 
 
-@njit
+@njit(error_model="numpy")
 def _axpy(x, a, k):
     """``x + a k`` for 9-tuples."""
     return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
             x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8])
 
 
-@njit
+@njit(error_model="numpy")
 def _rk4(x, h6, k1, k2, k3, k4):
     """``x + (h/6) (k1 + 2 k2 + 2 k3 + k4)`` for 9-tuples (the order of plants.base.rk4_step)."""
     return (
@@ -55,7 +55,7 @@ def _rk4(x, h6, k1, k2, k3, k4):
     )
 
 
-@njit
+@njit(error_model="numpy")
 def _check_state(x, max_speed, max_pos):
     """:func:`mobman.plants.base.check_state` for one sample: ``(status, info)`` with status
     0 ok, 2 non-finite state (``info = [0, ...]``), 3 diverged (``info = [component,
@@ -78,14 +78,14 @@ def _check_state(x, max_speed, max_pos):
     return 3, (float(jmax), x[jmax], 0.0, 0.0, 0.0)
 
 
-@njit
+@njit(error_model="numpy")
 def _stage_slow(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13):
     """Plant coefficients at ``t`` for sample ``i`` (per-sample parameters, no table)."""
     schedule(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, p13)
     return _coeffs(p13, aux, maxc)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, sphase, svary, sfloor,
                     paux, dist, coef_tab, dist_tab):
     """Shared stage tables: ``coef_tab (nsteps, 3 nsub, NCOEF)`` (if non-empty) and
@@ -108,7 +108,7 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
                         dist_tab[k, 3 * j + a, m] = dd[m]
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, error_model="numpy")
 def kernel(i0, i1, args):
     """Samples ``i0 .. i1 - 1`` (``args``: the tuple built by :func:`mobman.kernel.run`).
 
@@ -120,7 +120,7 @@ def kernel(i0, i1, args):
         _sample(i, args)
 
 
-@njit
+@njit(error_model="numpy")
 def _stage(k, s, i, t, use_ctab, use_dtab, coef_tab, dist_tab, dist):
     """Shared-table row (coefficients; disturbance) at stage ``s`` of step ``k``."""
     return _read_coef(coef_tab, k, s), (
@@ -128,7 +128,7 @@ def _stage(k, s, i, t, use_ctab, use_dtab, coef_tab, dist_tab, dist):
         if use_dtab else disturbance(t, i, dist))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sample(i, args):
     """One sample of the closed loop (see the module docstring)."""
     (nsteps, nsub, period, h, maxc, max_speed, max_pos, nsig,

@@ -164,14 +164,14 @@ def pack_schedule(schedule, nbatch: int) -> dict[str, np.ndarray]:
     floors = [batch(f"floors.{f}", schedule.floors[f], (), nb) if f in schedule.floors else np.full(1, -np.inf)
               for f in FIELDS]
 
-    def stack(parts: list[np.ndarray]) -> np.ndarray:
-        n = _rows(parts)
+    def stack(parts: list[np.ndarray], n: int) -> np.ndarray:
         return np.ascontiguousarray(np.stack([np.broadcast_to(p, (n,)) for p in parts], axis=1))
 
+    n_sin = _rows([p for group in sin_parts.values() for p in group])  # one row index for all four
     return {
-        "sbase": stack(base), "smean": stack(sin_parts["mean"]), "samp": stack(sin_parts["amplitude"]),
-        "somega": stack(sin_parts["omega"]), "sphase": stack(sin_parts["phase"]), "svary": vary,
-        "sfloor": stack(floors),
+        "sbase": stack(base, _rows(base)), "smean": stack(sin_parts["mean"], n_sin),
+        "samp": stack(sin_parts["amplitude"], n_sin), "somega": stack(sin_parts["omega"], n_sin),
+        "sphase": stack(sin_parts["phase"], n_sin), "svary": vary, "sfloor": stack(floors, _rows(floors)),
     }
 
 

@@ -20,13 +20,13 @@ RP_CONST = 12  # 1: v and omega constant (closed-form positions)
 N_RP = 13
 
 
-@njit
+@njit(error_model="numpy")
 def row(n, i):
     """Row of sample ``i`` in an array whose leading axis has ``n`` entries (1 or nbatch)."""
     return i if n > 1 else i - i  # (i - i keeps the integer type of the prange index)
 
 
-@njit
+@njit(error_model="numpy")
 def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
     """Actual parameters at ``t``: ``max(mean + amplitude sin(omega t + phase), floor)`` for
     the varying fields, ``max(base, floor)`` for the others (``floor = -inf``: none)."""
@@ -42,7 +42,7 @@ def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
         out[j] = v if not (fl > v) else fl
 
 
-@njit
+@njit(error_model="numpy")
 def disturbance(t, i, dist):
     """``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]`` (a
     5-tuple); ``dist (1|nbatch, 4, 5)`` = amplitude, omega, phase, offset."""
@@ -56,7 +56,7 @@ def disturbance(t, i, dist):
     )
 
 
-@njit
+@njit(error_model="numpy")
 def _signal(t, p, r, o):
     """value, derivative and integral from 0 of ``mean + amplitude sin(rate t + phase)``
     with the parameters ``p[r, o:o+4]``."""
@@ -71,7 +71,7 @@ def _signal(t, p, r, o):
     return value, deriv, integral
 
 
-@njit
+@njit(error_model="numpy")
 def platform_reference(t, k, i, rpar, rpos):
     """``(x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot)`` of point C at ``t = t_k``.
 
@@ -104,7 +104,7 @@ def platform_reference(t, k, i, rpar, rpos):
     return (xa, ya, phi, v, w, v_dot, w_dot)
 
 
-@njit
+@njit(error_model="numpy")
 def _arm1(t, apar, r, j):
     a, w = apar[r, 0, j], apar[r, 1, j]
     arg = w * t + apar[r, 2, j]
@@ -112,7 +112,7 @@ def _arm1(t, apar, r, j):
     return apar[r, 3, j] + a * s, a * w * c, -a * w * w * s
 
 
-@njit
+@njit(error_model="numpy")
 def arm_reference(t, i, apar):
     """``(q_rd (2), q_rd_dot (2), q_rd_ddot (2))`` (a 6-tuple) of ``offset + amplitude
     sin(rate t + phase)``; ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
@@ -122,7 +122,7 @@ def arm_reference(t, i, apar):
     return (q0, q1, qd0, qd1, qdd0, qdd1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tabulate_references(nsteps, period, rpar, rpos, apar, rp_tab, ra_tab):
     """Shared reference tables ``rp_tab (nt, 7)``, ``ra_tab (nt, 6)`` (each if non-empty)
     at ``t_k = k * period``. Cached in this file together with everything it calls, so

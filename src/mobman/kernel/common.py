@@ -48,7 +48,7 @@ N_PAPER_SIGNALS = 13
 # arm reference vector: [q_rd (2), q_rd_dot (2), q_rd_ddot (2)].
 
 
-@njit
+@njit(error_model="numpy")
 def sign_or_sat(x, eps):
     """``sign(x)`` (``eps == 0``, as printed; ``sign(0) = 0``) or ``clip(x / eps, -1, 1)``."""
     if eps > 0.0:
@@ -65,7 +65,7 @@ def sign_or_sat(x, eps):
     return x  # 0.0 (or NaN, as np.sign)
 
 
-@njit
+@njit(error_model="numpy")
 def kinematic(x, rp, par):
     """Eq. (13), Eq. (14) and the analytic ``nu_d_dot``.
 
@@ -102,7 +102,7 @@ def kinematic(x, rp, par):
     return e1, e2, e3, nud_v, nud_w, nudd_v, nudd_w
 
 
-@njit
+@njit(error_model="numpy")
 def arm(x, ra, par):
     """Eqs. (20)-(21) [reading]: ``e = q_rd - q_r``, ``r = e_dot + k e``,
     ``a_r = q_rd_ddot + k e_dot``; also ``|k e + q_rd_dot|`` (Eqs. 36, 39).
@@ -125,7 +125,7 @@ def arm(x, ra, par):
     return ea0, ea1, r0, r1, ar0, ar1, math.sqrt(a0 * a0 + a1 * a1)
 
 
-@njit
+@njit(error_model="numpy")
 def wheel_torques(tbv0, tbv1, par):
     """``tau_v = (S^T B)^-1 tau_bar_v`` with nominal ``r``, ``R``: ``(tau_right, tau_left)``."""
     half_r = par[P_HALF_R]
@@ -133,13 +133,13 @@ def wheel_torques(tbv0, tbv1, par):
     return half_r * (tbv0 + tbv1 / R), half_r * (tbv0 - tbv1 / R)
 
 
-@njit
+@njit(error_model="numpy")
 def paper_signals(kin, ar, z0, z1, tbv0, tbv1):
     """The 13 paper signals (a tuple) in the order of :data:`N_PAPER_SIGNALS`."""
     return (kin[3], kin[4], kin[0], kin[1], kin[2], ar[0], ar[1], z0, z1, ar[2], ar[3], tbv0, tbv1)
 
 
-@njit
+@njit(error_model="numpy")
 def robust_terms(x, rp, ra, par):
     """Shared pieces of the robust laws: Eqs. (14), (20)-(21), (36), (39), (43), (44).
 
@@ -169,7 +169,7 @@ def robust_terms(x, rp, ra, par):
     return kin, ar, z0, z1, tau_v0_0, tau_v0_1, tau_r0_0, tau_r0_1, qdot_norm, nud_norm, ar[6]
 
 
-@njit
+@njit(error_model="numpy")
 def robust_output(x, par, terms, th, o1, o2):
     """Eqs. (41), (42), (45), (46) given the bounds ``Theta1 = th[o1:o1+4]``,
     ``Theta2 = th[o2:o2+4]`` (offsets, not slices: no array view in the step loop);
@@ -193,7 +193,7 @@ def robust_output(x, par, terms, th, o1, o2):
     return (tau0, tau1, tau2, tau3), paper_signals(kin, ar, z0, z1, tbv0, tbv1)
 
 
-@njit
+@njit(error_model="numpy")
 def wrap_angle(a):
     """``(a + pi) % (2 pi) - pi`` (numba's float ``%`` has Python's and NumPy's
     floor-modulo semantics)."""

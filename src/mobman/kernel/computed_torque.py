@@ -20,7 +20,7 @@ NAME = "computed_torque"
 STATE_SIZE = 0
 
 
-@njit
+@njit(error_model="numpy")
 def control(t, x, rp, ra, c, par, cdot):
     """``(tau (4), signals (13))`` (tuples) from ``x (9)``, references ``rp (7)``, ``ra (6)``
     (tuples) and the parameters ``par``; no state (``c``, ``cdot`` empty)."""

@@ -25,7 +25,7 @@ NAUX = 0
 _M0, _M1, _M2, _L1, _L2, _R_WHEEL, _R_TRACK, _D, _IW, _I0, _I1, _I2, _G = range(13)
 
 
-@njit
+@njit(error_model="numpy")
 def sym2_eig(a, b, c):
     """Eigenvalues ``(lo, hi)`` of ``[[a, b], [b, c]]``; ``lo = det / hi`` keeps the small
     one accurate."""
@@ -34,7 +34,7 @@ def sym2_eig(a, b, c):
     return lo, hi
 
 
-@njit
+@njit(error_model="numpy")
 def coeffs(p, aux, maxc):
     """Stage coefficients (a tuple) from the actual parameters ``p (13,)``
     (``PARAMETER_FIELDS`` order): ``[singular, eig_lo, eig_hi, 1/m012, Minv_11, Minv_12,
@@ -62,7 +62,7 @@ def coeffs(p, aux, maxc):
     )
 
 
-@njit
+@njit(error_model="numpy")
 def read_coef(tab, k, s):
     """Row ``tab[k, s]`` of a shared stage table as a tuple (element reads: no array view,
     which would cost the step loop a reference count update)."""
@@ -70,7 +70,7 @@ def read_coef(tab, k, s):
             tab[k, s, 7], tab[k, s, 8], tab[k, s, 9], tab[k, s, 10], tab[k, s, 11], tab[k, s, 12])
 
 
-@njit
+@njit(error_model="numpy")
 def derivative(cf, x, u, td):
     """``(status, xdot (9-tuple), info (5-tuple))`` of the canonical state ``x`` under the
     held input ``u (4)`` and the disturbance ``td (5)`` (all tuples), with the stage

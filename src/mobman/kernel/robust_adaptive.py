@@ -17,7 +17,7 @@ NAME = "robust_adaptive"
 STATE_SIZE = 8
 
 
-@njit
+@njit(error_model="numpy")
 def _adapt(par, mu, ginv, psi, norm, c, off, cdot):
     """``Gamma^-1 (Psi |.| - mu Theta)`` into ``cdot[off:off+4]`` with ``Theta = c[off:off+4]``
     (Eqs. 47-48)."""
@@ -31,7 +31,7 @@ def _adapt(par, mu, ginv, psi, norm, c, off, cdot):
         cdot[off + i] = par[j] * g0 + par[j + 1] * g1 + par[j + 2] * g2 + par[j + 3] * g3
 
 
-@njit
+@njit(error_model="numpy")
 def control(t, x, rp, ra, c, par, cdot):
     """``(tau (4), signals (13))`` (tuples) from ``x (9)``, ``rp (7)``, ``ra (6)`` (tuples)
     and the state ``c (8)``; writes the state rate ``cdot (8)``."""
