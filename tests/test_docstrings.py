@@ -33,13 +33,19 @@ from __future__ import annotations
 import enum
 import importlib
 import inspect
+import pkgutil
 import sys
 import textwrap
 
 import pytest
+
+pytest.importorskip("numpydoc", reason="numpydoc is in the docs extra (pip install 'mobman[docs]')")
+
 from numpydoc.validate import Validator, get_doc_object, validate
 
-MODULES = [
+#: The core modules, listed; every module of the ``controllers`` and ``plants`` packages is
+#: found by :func:`_package_modules`, so a new controller or plant module is checked too.
+CORE_MODULES = [
     "mobman.model",
     "mobman.params",
     "mobman.disturbances",
@@ -54,20 +60,17 @@ MODULES = [
     "mobman.scenario",
     "mobman.plant_comparison",
     "mobman.simulation",
-    "mobman.controllers",
-    "mobman.controllers.base",
-    "mobman.controllers.computed_torque",
-    "mobman.controllers.gains",
-    "mobman.controllers.kinematic",
-    "mobman.controllers.robust_adaptive",
-    "mobman.plants",
-    "mobman.plants.base",
-    "mobman.plants.drawing",
-    "mobman.plants.geometry",
-    "mobman.plants.mujoco_plant",
-    "mobman.plants.paper",
-    "mobman.plants.symbolic",
 ]
+PACKAGES = ["mobman.controllers", "mobman.plants"]
+
+
+def _package_modules(package: str) -> list[str]:
+    pkg = importlib.import_module(package)
+    return [package] + sorted(f"{package}.{m.name}" for m in pkgutil.iter_modules(pkg.__path__)
+                              if not m.name.startswith("_"))
+
+
+MODULES = CORE_MODULES + [m for p in PACKAGES for m in _package_modules(p)]
 
 #: The numpydoc error codes this test enforces (see the module docstring for why).
 ENFORCED = ("GL08", "SS01", "SS03", "PR01", "PR02")
