@@ -106,7 +106,7 @@ class Controller:
     ------
     MobmanInputError
         ``law`` not callable, ``nominal`` not a :class:`RobotParams`, ``initial`` of
-        another shape, or as many labels as state entries not given.
+        another shape, or a number of ``state_labels`` other than ``state_size``.
     """
 
     name: str

@@ -206,8 +206,9 @@ class Plant(Protocol):
     """What the simulator needs from a plant (a :class:`typing.Protocol`).
 
     ``nbatch`` is the leading axis everywhere; a plant has a ``name`` (str) and the three
-    methods below. The internal state ``X`` is the plant's own (the canonical state for
-    ODE plants, MuJoCo's ``qpos, qvel`` for MuJoCo).
+    methods below. The internal state ``X`` is the plant's own: the canonical state
+    ``(nbatch, 9)`` for ODE plants, ``(nbatch, 32)`` for MuJoCo (qpos, qvel, the solver's
+    warm start and the unwrapped heading).
     """
 
     name: str
