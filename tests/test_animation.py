@@ -15,6 +15,15 @@ from mobman import animation, export
 from mobman.errors import MissingExtraError, MobmanInputError
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _numpy_backend():
+    """Short runs on the NumPy path: no JIT compilation to wait for (the two backends are
+    tested against each other in the kernel's tests)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MOBMAN_BACKEND", "numpy")
+        yield
+
+
 @pytest.fixture(scope="module")
 def result():
     sc = mm.paper_scenario()

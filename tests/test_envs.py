@@ -22,6 +22,15 @@ from mobman.errors import MissingExtraError, MobmanInputError  # noqa: E402
 ENV_ID = "mobman/PaperTracking-v0"
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _numpy_backend():
+    """Short runs on the NumPy path: no JIT compilation to wait for (the two backends are
+    tested against each other in the kernel's tests)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MOBMAN_BACKEND", "numpy")
+        yield
+
+
 def _numpy_backend() -> dict:
     return {"backend": "numpy"} if "backend" in inspect.signature(mm.simulate).parameters else {}
 

@@ -20,6 +20,15 @@ FORMATS = ["parquet", "nc", "mat", "csv"]
 SUFFIX = {"parquet": ".parquet", "nc": ".nc", "mat": ".mat", "csv": ".csv"}
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _numpy_backend():
+    """Short runs on the NumPy path: no JIT compilation to wait for (the two backends are
+    tested against each other in the kernel's tests)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MOBMAN_BACKEND", "numpy")
+        yield
+
+
 def _run(horizon=0.3, control_period=0.01, controller="robust_adaptive", nb=2,
          variant="inertia_floor") -> SimulationResult:
     sc = mm.paper_scenario()
@@ -240,3 +249,16 @@ def test_export_command_converts_and_selects(result, tmp_path):
     args = parser.parse_args(["export", str(src), "--out", str(tmp_path / "x.mat"), "--sample", "5"])
     with pytest.raises(MobmanInputError, match="--sample must be in 0..1, got 5"):
         args.func(args)
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_round_trip_metrics_only_result(fmt, tmp_path):
+    """Oracle: a ``record="metrics"`` result (no time series, ``nt = 0``): outcomes and
+    metrics come back exactly."""
+    sc = mm.paper_scenario()
+    x0 = np.tile(sc.x0(), (3, 1))
+    res = mm.simulate(sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), x0, horizon=0.2,
+                      record="metrics")
+    assert res.t.size == 0
+    back = export.read(export.write(res, tmp_path / f"m{SUFFIX[fmt]}"))
+    assert_same_result(res, back)

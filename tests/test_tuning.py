@@ -16,6 +16,15 @@ import mobman as mm  # noqa: E402
 from mobman import tuning  # noqa: E402
 from mobman.errors import MissingExtraError, MobmanInputError  # noqa: E402
 
+
+@pytest.fixture(scope="module", autouse=True)
+def _numpy_backend():
+    """Short runs on the NumPy path: no JIT compilation to wait for (the two backends are
+    tested against each other in the kernel's tests)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("MOBMAN_BACKEND", "numpy")
+        yield
+
 SPEC = {
     "name": "tiny", "campaign": "paper_uncertainty", "controller": "robust_adaptive", "samples": 3,
     "horizon_s": 1.0, "trials": 3, "seed": 0,
