@@ -64,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=_folder, default=Path("reproduction"), help="output folder (default: ./reproduction)")
     r.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s (default: the scenario's 20 s)")
     r.add_argument("--plant", choices=PLANTS, default="paper", help="plant model (default: paper)")
+    r.add_argument("--scenario", type=Path, default=None,
+                   help="scenario TOML to reproduce instead of the packaged paper scenario")
     r.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: one per core)")
     r.add_argument("--no-timeseries", action="store_true", help="skip the per-run time-series CSV files")
     r.add_argument("--quiet", action="store_true", help="no progress display")
@@ -169,7 +171,14 @@ def _dispatch(args) -> int:
 
             from mobman.io import check_output_dir
 
-            rep = reproduce(check_output_dir(args.out), horizon=args.horizon, plant=args.plant, jobs=args.jobs,
+            out = check_output_dir(args.out)
+            scenario = None
+            if args.scenario is not None:
+                from mobman.scenario import load_scenario
+
+                scenario = load_scenario(args.scenario)
+                scenario.check(plant=args.plant, horizon=args.horizon)
+            rep = reproduce(out, horizon=args.horizon, plant=args.plant, jobs=args.jobs, scenario=scenario,
                             progress=not args.quiet, timeseries=not args.no_timeseries, backend=args.backend)
             print(f"wrote {len(rep.files)} files to {rep.out_dir}/ in {rep.elapsed_s:.1f} s (report: {rep.out_dir / 'report.md'})")
             return 0
