@@ -390,17 +390,23 @@ def straight_line(v_r: float = 0.5, x0: float = 2.0, y0: float = 2.0, phi0: floa
 
     Parameters
     ----------
-    v_r : float, optional
+    v_r : float or ndarray, shape ``(nbatch,)``, optional
         Forward speed (m/s); the paper's 0.5.
-    x0, y0 : float, optional
+    x0, y0 : float or ndarray, shape ``(nbatch,)``, optional
         Start of C (m); the paper's 2, 2.
-    phi0 : float, optional
+    phi0 : float or ndarray, shape ``(nbatch,)``, optional
         Heading of the line (rad); the paper's 45 degrees.
 
     Returns
     -------
     UnicycleReference
         Constant ``v_r``, ``omega_r = 0``, ``d = 0``.
+
+    Raises
+    ------
+    MobmanInputError
+        An argument that is not a finite number (a bool, a string or None included) or
+        ``(nbatch,)`` array.
     """
     return UnicycleReference(x0, y0, phi0, Signal(_number("v_r", v_r, "m/s")), Signal(0.0))
 
@@ -417,13 +423,13 @@ def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: fl
 
     Parameters
     ----------
-    v_r : float
+    v_r : float or ndarray, shape ``(nbatch,)``
         Forward speed (m/s).
-    radius : float
+    radius : float or ndarray, shape ``(nbatch,)``
         Radius (m); with ``v_r > 0`` a positive radius turns left (``omega_r = v_r / radius``).
-    x0, y0 : float, optional
+    x0, y0 : float or ndarray, shape ``(nbatch,)``, optional
         Start of C (m); default 0, 0.
-    phi0 : float, optional
+    phi0 : float or ndarray, shape ``(nbatch,)``, optional
         Start heading (rad); default 0.
 
     Returns
@@ -434,7 +440,8 @@ def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: fl
     Raises
     ------
     MobmanInputError
-        A zero radius.
+        An argument that is not a finite number (a bool, a string or None included) or
+        ``(nbatch,)`` array, or a zero radius.
     """
     v_r, radius = _number("v_r", v_r, "m/s"), _number("radius", radius, "m")
     if np.any(np.asarray(radius) == 0):
@@ -451,13 +458,13 @@ def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, ph
 
     Parameters
     ----------
-    v_r : float
+    v_r : float or ndarray, shape ``(nbatch,)``
         Forward speed (m/s).
-    period : float
+    period : float or ndarray, shape ``(nbatch,)``
         Time to run the figure-eight once (s), > 0.
-    x0, y0 : float, optional
+    x0, y0 : float or ndarray, shape ``(nbatch,)``, optional
         Start of C (m); default 0, 0.
-    phi0 : float, optional
+    phi0 : float or ndarray, shape ``(nbatch,)``, optional
         Start heading (rad); default 0.
 
     Returns
@@ -468,7 +475,8 @@ def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, ph
     Raises
     ------
     MobmanInputError
-        A period that is not positive.
+        An argument that is not a finite number (a bool, a string or None included) or
+        ``(nbatch,)`` array, or a period that is not positive.
     """
     v_r, period = _number("v_r", v_r, "m/s"), _number("period", period, "s")
     if np.any(np.asarray(period) <= 0):

@@ -56,9 +56,9 @@ class ParamsModel(_Strict):
     l1, l2 : float, optional
         Link lengths (m), >= 0; default 1.1, 0.8.
     r : float, optional
-        Drive-wheel radius (m), > 0; default 0.1.
+        Drive-wheel radius (m), >= 1e-6; default 0.1.
     R : float, optional
-        Half the track width (m), > 0; default 0.15.
+        Half the track width (m), >= 1e-6; default 0.15.
     d : float, optional
         Distance from the axle midpoint G to the arm base C (m), >= 0; default 0.3.
     Iw : float, optional
@@ -132,9 +132,9 @@ class ActualParamsModel(ParamsModel):
     l1, l2 : float, optional
         Link lengths (m), >= 0; default 1.1, 0.8.
     r : float, optional
-        Drive-wheel radius (m), > 0; default 0.1.
+        Drive-wheel radius (m), >= 1e-6; default 0.1.
     R : float, optional
-        Half the track width (m), > 0; default 0.15.
+        Half the track width (m), >= 1e-6; default 0.15.
     d : float, optional
         Distance from the axle midpoint G to the arm base C (m), >= 0; default 0.3.
     Iw : float, optional

@@ -335,7 +335,7 @@ class SimulationResult:
         Raises
         ------
         MobmanInputError
-            An index out of ``[-nbatch, nbatch)``.
+            A string or a bool, or an index that is not an integer in ``[-nbatch, nbatch)``.
         """
         if isinstance(index, (str, bytes, bool, np.bool_)):
             raise MobmanInputError(f"index must be sample numbers in [0, {self.nbatch}), got {index!r}")
