@@ -5,7 +5,9 @@ pre-commit hook run), applied to every public object the walker finds with
 :mod:`importlib` and :mod:`inspect`: functions and classes *defined* in the module
 (``obj.__module__ == module``; re-exports are checked where they are defined) and the
 public methods and properties defined in those classes. Public means no leading
-underscore; dunder methods are documented in their class's docstring.
+underscore; dunder methods are documented in their class's docstring. The modules are
+the core ones listed in ``CORE_MODULES`` and every module of ``mobman.controllers`` and
+``mobman.plants`` (found with :mod:`pkgutil`, so a new controller or plant is covered).
 
 Enforced checks, kept small on purpose (numpydoc has ~40; the others are style):
 
@@ -13,8 +15,9 @@ Enforced checks, kept small on purpose (numpydoc has ~40; the others are style):
   exactly what a newcomer cannot use.
 * ``SS01`` / ``SS03`` -- a one-line summary exists and ends with a period: the summary is
   what ``help()``, IDE tooltips and API tables show.
-* ``PR01`` -- every parameter of the signature is documented (name, type with shape,
-  units): for a dataclass or a pydantic schema that is every field.
+* ``PR01`` -- every parameter of the signature has an entry (numpydoc checks the name;
+  the entry is where its type, shape and unit are written): for a dataclass or a
+  pydantic schema that is every field.
 * ``PR02`` -- no documented parameter is missing from the signature: a parameter renamed
   or removed in the code but left in its docstring is a docstring that states
   something the code does not do.
