@@ -262,3 +262,62 @@ def test_round_trip_metrics_only_result(fmt, tmp_path):
     assert res.t.size == 0
     back = export.read(export.write(res, tmp_path / f"m{SUFFIX[fmt]}"))
     assert_same_result(res, back)
+
+
+@pytest.fixture(scope="module")
+def campaign_dir(tmp_path_factory):
+    mc = pytest.importorskip("mobman.campaign")
+    spec = mc.parse_campaign({
+        "samples": 4, "horizon_s": 0.3, "controllers": ["robust", "robust_adaptive"], "seed": 3,
+        "distributions": {"plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
+                          "initial.x": {"dist": "normal", "mean": 0.0, "std": 0.3, "relative": "offset"}},
+    })
+    out = tmp_path_factory.mktemp("campaign") / "c"
+    mc.run_campaign(spec, out, jobs=1)
+    return out
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_campaign_round_trip(fmt, campaign_dir, tmp_path):
+    """Oracle: the campaign's own rows (``mobman.campaign.storage.read_rows``): every
+    value and column type back, exactly."""
+    import pandas as pd
+
+    from mobman.campaign.storage import read_rows
+
+    rows = read_rows(campaign_dir)
+    path = export.write_campaign(campaign_dir, tmp_path / f"campaign{SUFFIX[fmt]}")
+    pd.testing.assert_frame_equal(export.read_campaign(path), rows, check_exact=True)
+
+
+def test_campaign_layouts(campaign_dir, tmp_path):
+    """MATLAB: outcomes ``(nsample, nconfig)`` with column j = config j; xarray: dims
+    (config, sample), units from the metric table."""
+    from scipy.io import loadmat
+
+    from mobman.campaign.storage import read_rows
+
+    rows = read_rows(campaign_dir)
+    m = loadmat(export.write_campaign(campaign_dir, tmp_path / "c.mat"), squeeze_me=True)
+    ra = rows[rows["config_label"] == "robust_adaptive"].sort_values("sample")
+    assert m["outcomes"]["ss_xy_rms_m"].item().shape == (4, 2)
+    np.testing.assert_array_equal(m["outcomes"]["ss_xy_rms_m"].item()[:, 1], ra["ss_xy_rms_m"].to_numpy())
+    np.testing.assert_array_equal(m["inputs"]["plant_actual_m0"].item(), ra["plant.actual.m0"].to_numpy())
+    ds = export.campaign_to_xarray(rows, json.loads((campaign_dir / "campaign.json").read_text()))
+    assert ds["ss_xy_rms_m"].dims == ("config", "sample") and ds["ss_xy_rms_m"].attrs["units"] == "m"
+    assert list(ds["config_label"].values) == ["robust", "robust_adaptive"]
+
+
+def test_export_command_on_a_campaign_folder(campaign_dir, tmp_path):
+    import argparse
+
+    import pandas as pd
+
+    from mobman.campaign.storage import read_rows
+    from mobman.commands import export as export_cmd
+
+    parser = argparse.ArgumentParser(prog="mobman")
+    export_cmd.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["export", str(campaign_dir), "--out", str(tmp_path / "c.nc")])
+    assert args.func(args) == 0
+    pd.testing.assert_frame_equal(export.read_campaign(tmp_path / "c.nc"), read_rows(campaign_dir), check_exact=True)

@@ -865,7 +865,257 @@ def read(path: str | os.PathLike, format: str | None = None):
     return _unflatten(flat)
 
 
+# --------------------------------------------------------------------------- campaigns
+
+
+def is_campaign_dir(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a campaign folder (``mobman campaign run`` output)."""
+    return Path(path).is_dir() and (Path(path) / "campaign.json").is_file()
+
+
+def campaign_table(root: str | os.PathLike):
+    """``(rows, meta)``: every row of a campaign (pandas, sorted by config, sample) and its
+    ``campaign.json``."""
+    from mobman.campaign import storage
+
+    meta = storage.check_campaign_dir(Path(root))
+    return storage.read_rows(Path(root)), meta
+
+
+def _campaign_columns(rows, meta) -> tuple[list[str], list[str]]:
+    """``(inputs, outcomes)``: per-sample columns (the design) and per-(config, sample) ones."""
+    config_cols = {"config", "controller", "config_label"}
+    inputs = ["seed"] + [c for c in meta.get("targets", []) if c in rows.columns]
+    outcomes = [c for c in rows.columns if c not in config_cols and c not in inputs and c != "sample"]
+    return inputs, outcomes
+
+
+def _campaign_grid(rows, meta):
+    """Sample ids ``(ns,)``, configs ``[(index, controller, label)]`` and a function giving a
+    column as ``(nconfig, ns)`` (missing rows of an unfinished campaign: NaN / "")."""
+    configs = [(int(c["index"]), str(c["controller"]), str(c["label"])) for c in meta["configs"]]
+    samples = np.array(sorted(set(rows["sample"].astype(np.int64))), dtype=np.int64)
+    pos = {s: i for i, s in enumerate(samples)}
+    cpos = {c[0]: j for j, c in enumerate(configs)}
+    ci = np.array([cpos[int(c)] for c in rows["config"]])
+    si = np.array([pos[int(s)] for s in rows["sample"]])
+
+    def grid(col: str):
+        v = rows[col].to_numpy()
+        if v.dtype.kind in "fiub":
+            out = np.full((len(configs), samples.size), np.nan if v.dtype.kind == "f" else 0, dtype=v.dtype)
+        else:
+            out = np.full((len(configs), samples.size), "", dtype=object)
+            v = np.asarray([("" if x is None else str(x)) for x in v], dtype=object)
+        out[ci, si] = v
+        return out
+
+    return samples, configs, grid
+
+
+def _campaign_meta(meta: dict, rows) -> dict:
+    return {"mobman_campaign_format": FORMAT_VERSION, "campaign": meta,
+            "dtypes": {c: str(rows[c].dtype) for c in rows.columns}}
+
+
+def campaign_to_xarray(rows, meta):  # -> xarray.Dataset
+    """Dimensions ``config`` and ``sample``: outcomes ``(config, sample)``, sampled inputs
+    ``(sample,)``, controller and label per config; units from :data:`mobman.metrics.METRIC_UNITS`."""
+    xr = _require("xarray", "xarray export")
+    try:
+        from mobman.metrics import METRIC_UNITS
+    except ImportError:  # pragma: no cover
+        METRIC_UNITS = {}
+    samples, configs, grid = _campaign_grid(rows, meta)
+    inputs, outcomes = _campaign_columns(rows, meta)
+    data = {}
+    first = rows["config"] == configs[0][0]
+    by_sample = rows[first].set_index("sample").reindex(samples)
+    for c in inputs:
+        data[c] = (("sample",), by_sample[c].to_numpy(), {"long_name": f"sampled value of {c}"})
+    for c in outcomes:
+        g = grid(c)
+        if g.dtype == bool:
+            g = g.astype(np.int8)
+        attrs = {"units": METRIC_UNITS[c]} if c in METRIC_UNITS and isinstance(METRIC_UNITS[c], str) else {}
+        data[c] = (("config", "sample"), g, attrs)
+    coords = {"sample": ("sample", samples), "config": ("config", np.array([c[0] for c in configs], np.int64)),
+              "controller": ("config", np.array([c[1] for c in configs], dtype=object)),
+              "config_label": ("config", np.array([c[2] for c in configs], dtype=object))}
+    return xr.Dataset(data, coords=coords, attrs={"mobman_campaign": json.dumps(_campaign_meta(meta, rows), default=str)})
+
+
+def campaign_to_mat_dict(rows, meta) -> dict[str, Any]:
+    """MATLAB variables: ``sample (ns, 1)``, ``config_labels`` (cellstr), struct ``inputs``
+    (one ``(ns, 1)`` column per sampled target, ``input_names`` maps the field names back),
+    struct ``outcomes`` (one ``(ns, nconfig)`` matrix per metric: column j is config j),
+    ``info`` (the campaign's facts, JSON)."""
+    samples, configs, grid = _campaign_grid(rows, meta)
+    inputs, outcomes = _campaign_columns(rows, meta)
+    first = rows["config"] == configs[0][0]
+    by_sample = rows[first].set_index("sample").reindex(samples)
+    taken: set[str] = set()
+    in_fields, in_names = {}, []
+    for c in inputs:
+        f = _matlab_name(c, taken)
+        in_fields[f] = by_sample[c].to_numpy().reshape(-1, 1)
+        in_names.append(c)
+    taken = set()
+    out_fields, out_names = {}, []
+    for c in outcomes:
+        f = _matlab_name(c, taken)
+        g = grid(c).T
+        out_fields[f] = g if g.dtype != object else np.asarray(g, dtype=object)
+        out_names.append(c)
+    return {
+        "sample": samples.reshape(-1, 1), "config_labels": _cellstr([c[2] for c in configs]),
+        "controllers": _cellstr([c[1] for c in configs]), "inputs": in_fields,
+        "input_names": _cellstr(in_names), "input_fields": _cellstr(list(in_fields)),
+        "outcomes": out_fields, "outcome_names": _cellstr(out_names), "outcome_fields": _cellstr(list(out_fields)),
+        "info": {"name": str(meta.get("name", "")), "json": json.dumps(_campaign_meta(meta, rows), default=str)},
+    }
+
+
+def write_campaign(root: str | os.PathLike, path: str | os.PathLike, format: str | None = None) -> Path:
+    """Export the campaign folder ``root`` to one file (format from the suffix of ``path``):
+    the rows table (Parquet, CSV), a ``(config, sample)`` Dataset (NetCDF) or MATLAB
+    matrices (``.mat``), see :func:`campaign_to_xarray`, :func:`campaign_to_mat_dict`."""
+    path = Path(path)
+    fmt = format_of(path, format)
+    rows, meta = campaign_table(root)
+    extra = _campaign_meta(meta, rows)
+    if fmt == "parquet":
+        pa = _require("pyarrow", "writing Parquet files")
+        pq = _require("pyarrow.parquet", "writing Parquet files")
+        table = pa.Table.from_pandas(rows, preserve_index=False)
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                               b"mobman_campaign": json.dumps(extra, default=str).encode()})
+        with atomic_path(path) as tmp:
+            pq.write_table(table, tmp, compression="zstd")
+    elif fmt == "csv":
+        with atomic_path(csv_sidecar(path)) as tmp:
+            tmp.write_text(json.dumps(extra, indent=1, default=str))
+        with atomic_path(path) as tmp:
+            rows.to_csv(tmp, index=False, na_rep="NaN")
+    elif fmt == "nc":
+        engine = _netcdf_engine()
+        ds = campaign_to_xarray(rows, meta)
+        with atomic_path(path) as tmp:
+            _to_netcdf(ds, tmp, engine)
+    else:
+        from scipy.io import savemat
+
+        buf = io.BytesIO()
+        savemat(buf, campaign_to_mat_dict(rows, meta), do_compression=True, oned_as="column", long_field_names=True)
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(buf.getvalue())
+    return path
+
+
+def read_campaign(path: str | os.PathLike, format: str | None = None):
+    """The rows table (pandas, sorted by config, sample) of a file written by
+    :func:`write_campaign`, with the original column types."""
+    import pandas as pd
+
+    path = Path(path)
+    fmt = format_of(path, format)
+    if fmt == "parquet":
+        pq = _require("pyarrow.parquet", "reading Parquet files")
+        table = pq.read_table(path)
+        raw = (table.schema.metadata or {}).get(b"mobman_campaign")
+        if raw is None:
+            raise MobmanInputError(f"{path}: not a mobman campaign export")
+        extra = json.loads(raw)
+        df = table.to_pandas()
+    elif fmt == "csv":
+        extra = json.loads(csv_sidecar(path).read_text())
+        dtypes = extra["dtypes"]
+        num = [c for c, d in dtypes.items() if d.startswith(("float", "int", "uint", "bool"))]
+        df = pd.read_csv(path, keep_default_na=False, na_values={c: ["NaN"] for c in num},
+                         dtype={c: d for c, d in dtypes.items() if not d.startswith(("float", "bool"))
+                                and d != "object" and not d.startswith("str")})
+        for c, d in dtypes.items():
+            if d == "bool":
+                df[c] = df[c].astype(bool)
+            elif d == "object" or d.startswith("str"):
+                df[c] = df[c].astype(str).astype(d if d.startswith("str") else object)
+        return df.sort_values(["config", "sample"], kind="stable").reset_index(drop=True)
+    elif fmt == "nc":
+        xr = _require("xarray", "reading NetCDF files")
+        ds = xr.load_dataset(path, engine=_netcdf_engine())
+        extra = json.loads(ds.attrs["mobman_campaign"])
+        df = _campaign_from_grids(extra, ds["sample"].values, list(ds["config"].values), list(ds["controller"].values),
+                                  list(ds["config_label"].values),
+                                  lambda c: ds[c].values, lambda c: ds[c].values)
+    else:
+        from scipy.io import loadmat
+
+        m = loadmat(path, simplify_cells=True)
+        extra = json.loads(m["info"]["json"])
+        configs = extra["campaign"]["configs"]
+        names_in = dict(zip(np.atleast_1d(m["input_names"]), np.atleast_1d(m["input_fields"])))
+        names_out = dict(zip(np.atleast_1d(m["outcome_names"]), np.atleast_1d(m["outcome_fields"])))
+        ns = np.atleast_1d(m["sample"]).size
+        df = _campaign_from_grids(
+            extra, np.atleast_1d(m["sample"]).reshape(ns), [c["index"] for c in configs],
+            [c["controller"] for c in configs], [c["label"] for c in configs],
+            lambda c: np.asarray(m["inputs"][names_in[c]]).reshape(ns),
+            lambda c: np.asarray(m["outcomes"][names_out[c]], dtype=object if _is_text(extra, c) else None)
+            .reshape(ns, len(configs)).T)
+    return _restore_dtypes(df, extra["dtypes"])
+
+
+def _is_text(extra: dict, col: str) -> bool:
+    d = extra["dtypes"].get(col, "")
+    return d == "object" or d.startswith("str")
+
+
+def _campaign_from_grids(extra, samples, config_idx, controllers, labels, get_input, get_outcome):
+    import pandas as pd
+
+    meta = extra["campaign"]
+    dtypes = extra["dtypes"]
+    columns = list(dtypes)
+    rows_like = pd.DataFrame({c: [] for c in columns})
+    inputs, outcomes = _campaign_columns(rows_like, meta)
+    ns, nc = len(samples), len(config_idx)
+    cols: dict[str, Any] = {
+        "sample": np.tile(np.asarray(samples, dtype=np.int64), nc),
+        "config": np.repeat(np.asarray(config_idx, dtype=np.int64), ns),
+        "controller": np.repeat(np.asarray([str(c) for c in controllers], dtype=object), ns),
+        "config_label": np.repeat(np.asarray([str(c) for c in labels], dtype=object), ns),
+    }
+    for c in inputs:
+        cols[c] = np.tile(np.asarray(get_input(c)), nc)
+    for c in outcomes:
+        g = np.asarray(get_outcome(c))
+        cols[c] = g.reshape(nc * ns) if g.dtype != object else np.asarray([_text(x) for x in g.reshape(nc * ns)],
+                                                                          dtype=object)
+    return pd.DataFrame({c: cols[c] for c in columns})
+
+
+def _text(x) -> str:
+    """A string from a loaded cell: MATLAB's empty char array comes back as an empty array."""
+    if isinstance(x, np.ndarray):
+        return "" if x.size == 0 else str(x.item() if x.size == 1 else "".join(map(str, x.ravel())))
+    return "" if x is None else str(x)
+
+
+def _restore_dtypes(df, dtypes: dict):
+    for c, d in dtypes.items():
+        if c not in df:
+            continue
+        if d == "bool":
+            df[c] = df[c].astype(bool)
+        elif d == "object" or d.startswith("str"):
+            df[c] = df[c].astype(object).where(df[c].notna(), "").astype(str).astype(d if d.startswith("str") else object)
+        else:
+            df[c] = df[c].astype(d)
+    return df.sort_values(["config", "sample"], kind="stable").reset_index(drop=True)
+
+
 __all__ = [
-    "DEFAULT_FORMAT", "FORMATS", "Block", "FlatResult", "atomic_path", "csv_sidecar", "flatten", "format_of",
-    "from_xarray", "read", "read_flat", "to_mat_dict", "to_table", "to_xarray", "write",
+    "DEFAULT_FORMAT", "FORMATS", "Block", "FlatResult", "atomic_path", "campaign_table", "campaign_to_mat_dict",
+    "campaign_to_xarray", "csv_sidecar", "flatten", "format_of", "from_xarray", "is_campaign_dir", "read",
+    "read_campaign", "read_flat", "to_mat_dict", "to_table", "to_xarray", "write", "write_campaign",
 ]

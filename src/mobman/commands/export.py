@@ -1,7 +1,8 @@
-"""``mobman export RESULT --out FILE``: convert a saved result to another format.
+"""``mobman export RESULT --out FILE``: convert a saved result, or a campaign, to another format.
 
-``RESULT`` and ``FILE`` are files written by :func:`mobman.export.write` (``.parquet``,
-``.nc``, ``.mat``, ``.csv``); the format of ``FILE`` comes from its suffix or
+``RESULT`` is a file written by :func:`mobman.export.write` (``.parquet``, ``.nc``,
+``.mat``, ``.csv``) or a campaign folder (``mobman campaign run`` output, exported with
+:func:`mobman.export.write_campaign`); the format of ``FILE`` comes from its suffix or
 ``--format``. ``--sample`` keeps some samples of a batch; ``--run`` one run of a file
 that holds several (``controller/variant``).
 """
@@ -17,10 +18,11 @@ def register(subparsers) -> argparse.ArgumentParser:
     from mobman.export import FORMATS
 
     p = subparsers.add_parser(
-        "export", help="convert a saved result (.parquet, .nc, .mat, .csv) to another format",
+        "export", help="convert a saved result (.parquet, .nc, .mat, .csv) or a campaign folder to another format",
         description=__doc__.split("\n\n")[0].strip("`"),
     )
-    p.add_argument("result", type=Path, help="result file written by mobman (.parquet, .nc, .mat, .csv)")
+    p.add_argument("result", type=Path, help="result file written by mobman (.parquet, .nc, .mat, .csv) or a "
+                                             "campaign folder")
     p.add_argument("--out", type=Path, required=True, help="output file; its suffix picks the format")
     p.add_argument("--format", choices=FORMATS, default=None, help="output format (default: from the suffix of --out)")
     p.add_argument("--run", default=None, help="keep only this run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
@@ -55,7 +57,13 @@ def select(obj, run: str | None, samples: list[int] | None):
 
 def run(args) -> int:
     from mobman import export
+    from mobman.errors import MobmanInputError
 
+    if export.is_campaign_dir(args.result):
+        if args.run is not None or args.sample is not None:
+            raise MobmanInputError("--run and --sample apply to result files, not to a campaign folder")
+        print(f"wrote {export.write_campaign(args.result, args.out, args.format)}")
+        return 0
     res = select(export.read(args.result), args.run, args.sample)
     path = export.write(res, args.out, args.format)
     print(f"wrote {path}")
