@@ -52,6 +52,14 @@ Layouts (the user's view; ``k`` is a block's number of components):
     struct per run under ``runs`` (field names made MATLAB-safe, ``run_names`` maps them
     back).
 
+Campaigns (a ``mobman campaign run`` folder; :func:`write_campaign`, :func:`read_campaign`,
+``mobman export CAMPAIGN_DIR --out FILE``): the rows table, one row per (config, sample),
+as one Parquet or CSV file; a NetCDF Dataset with dimensions ``config`` and ``sample``
+(outcomes and metrics ``(config, sample)``, sampled inputs ``(sample,)``); MATLAB struct
+``outcomes`` of ``(nsample, nconfig)`` matrices (column j is config j,
+``config_labels{j}``), struct ``inputs`` of ``(nsample, 1)`` columns. Each keeps the
+campaign's ``campaign.json`` and column types, and reads back to the same rows.
+
 Optional dependencies raise :class:`~mobman.errors.MissingExtraError` with an install
 hint: ``pyarrow`` (parquet), ``xarray`` and ``netCDF4`` or ``h5netcdf`` (nc); extra
 ``mobman[export]``. ``.mat`` and ``.csv`` need only scipy and pandas.
