@@ -81,6 +81,15 @@ def test_static_controller_has_no_states():
     np.testing.assert_allclose(s.controller.output(0.0, [], u), out.tau[0], rtol=1e-14)
 
 
+def test_several_controllers_give_one_loop_each():
+    sc = mm.paper_scenario()
+    loops = interop.as_nlsys(sc.plant(VARIANT), [sc.controller("computed_torque"), _controller(sc)], sc.reference())
+    assert list(loops) == ["computed_torque", "robust_adaptive"]
+    assert loops["computed_torque"].closed_loop.nstates == 9 and loops["robust_adaptive"].closed_loop.nstates == 17
+    with pytest.raises(MobmanInputError, match="controllers must have distinct names"):
+        interop.as_nlsys(sc.plant(VARIANT), [_controller(sc), _controller(sc)], sc.reference())
+
+
 def test_errors(monkeypatch):
     class NoDerivative:
         name = "engine"

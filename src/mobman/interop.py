@@ -147,9 +147,20 @@ def controller_nlsys(controller, *, name: str | None = None):
                     outputs=list(TORQUE_LABELS), name=name or getattr(controller, "name", "controller"), **kw)
 
 
-def as_nlsys(plant, controller, reference, *, name: str = "mobman") -> MobmanSystems:
+def as_nlsys(plant, controller, reference, *, name: str = "mobman"):
     """The plant, the reference and ``controller`` as python-control systems, and their
-    closed loop (``control.interconnect`` by signal name)."""
+    closed loop (``control.interconnect`` by signal name): a :class:`MobmanSystems`.
+
+    ``controller`` may also be a list (or dict) of controllers: the result is then a dict
+    ``{controller name (or key): MobmanSystems}``, one closed loop per controller.
+    """
+    if isinstance(controller, dict):
+        return {k: as_nlsys(plant, c, reference, name=f"{name}_{k}") for k, c in controller.items()}
+    if isinstance(controller, (list, tuple)):
+        names = [getattr(c, "name", str(i)) for i, c in enumerate(controller)]
+        if len(set(names)) != len(names):
+            raise MobmanInputError(f"controllers must have distinct names, got {names}; pass a dict instead")
+        return {n: as_nlsys(plant, c, reference, name=f"{name}_{n}") for n, c in zip(names, controller)}
     ct = _control()
     p = plant_nlsys(plant)
     r = reference_nlsys(reference)
