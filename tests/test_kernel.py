@@ -1,0 +1,247 @@
+"""The compiled backend (:mod:`mobman.kernel`) against its oracle, the NumPy path.
+
+Oracle: ``mobman.simulate(..., backend="numpy")``, the reference implementation of the
+same closed loop. States and torques must agree to 1e-12 relative (per channel: the
+largest difference over the run against the largest value of that channel), failure
+kinds, times and messages must be identical; a sample run inside a batch must give the
+same numbers bit for bit as the sample run alone; metrics accumulated in the kernel
+must equal the metrics computed from a full recording.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+import mobman  # noqa: E402
+from mobman import kernel  # noqa: E402
+from mobman.params import ParameterSchedule, Sinusoid  # noqa: E402
+from mobman.plants import make_plant  # noqa: E402
+from mobman.plants.base import Failure  # noqa: E402
+from mobman.references import Reference, SinusoidArmReference, circle  # noqa: E402
+from mobman.simulation import simulate  # noqa: E402
+
+RTOL = 1e-12
+CONTROLLERS = ("computed_torque", "robust", "robust_adaptive")
+PLANTS = ("paper", "symbolic")
+
+
+@pytest.fixture(scope="module")
+def sc():
+    return mobman.paper_scenario()
+
+
+def rel_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest per-channel ``max_t |a - b| / max_t |b|`` of ``(nbatch, nt, k)`` series
+    (NaN rows, after a failure, must be NaN in both)."""
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    err = np.nanmax(np.abs(a - b), axis=1)
+    scale = np.nanmax(np.abs(b), axis=1)
+    return float(np.max(err / np.maximum(scale, 1e-300)))
+
+
+def both(plant, controller, reference, x0, **kw):
+    fast = simulate(plant, controller, reference, x0, backend="numba", **kw)
+    slow = simulate(plant, controller, reference, x0, backend="numpy", **kw)
+    return fast, slow
+
+
+def assert_same_run(fast, slow, rtol: float = RTOL) -> None:
+    assert fast.backend == "numba" and slow.backend == "numpy"
+    assert rel_error(fast.x, slow.x) <= rtol
+    assert rel_error(fast.tau, slow.tau) <= rtol
+    for name in slow.signals:
+        assert rel_error(fast.signals[name], slow.signals[name]) <= 1e3 * rtol, name  # e.g. z ~ 0
+    if slow.controller_state.shape[-1]:
+        assert rel_error(fast.controller_state, slow.controller_state) <= rtol
+    np.testing.assert_array_equal(fast.failure, slow.failure)
+    np.testing.assert_array_equal(fast.failed_at_s, slow.failed_at_s)
+    assert fast.message == slow.message
+    err = np.max(np.abs(fast.last_state - slow.last_state), axis=1)
+    assert np.all(err <= 10 * rtol * np.max(np.abs(slow.last_state), axis=1))
+    assert set(fast.metrics) == set(slow.metrics)
+    for name, value in slow.metrics.items():
+        np.testing.assert_allclose(fast.metrics[name], value, rtol=1e-10, atol=1e-13, err_msg=name)
+
+
+def _reference(sc, case: str) -> Reference:
+    if case == "circle":
+        return Reference(circle(0.5, 2.0, 2.0, 2.0, math.pi / 4), SinusoidArmReference())
+    return sc.reference()
+
+
+@pytest.mark.parametrize("plant_name", PLANTS)
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("case", ["inertia_floor", "faithful", "circle"])
+def test_agrees_with_numpy_path(sc, plant_name, controller, case):
+    """Oracle: the NumPy path, on the default variant (20 s), the faithful variant (until
+    its divergence, same kind, time and message) and a circle."""
+    variant = "faithful" if case == "faithful" else "inertia_floor"
+    horizon = {"inertia_floor": 20.0, "faithful": 10.0, "circle": 10.0}[case]
+    plant = sc.plant(variant, plant_name)
+    fast, slow = both(plant, sc.controller(controller), _reference(sc, case), sc.x0(), horizon=horizon,
+                      control_period=sc.control_period(variant))
+    assert_same_run(fast, slow)
+    if case == "faithful":
+        assert fast.failure[0] == Failure.DIVERGED
+    else:
+        assert fast.success.all()
+
+
+def test_axle_tracking_on_a_circle(sc):
+    """``tracking="axle"`` with a reference whose ``d`` is the nominal ``d``."""
+    from mobman.references import UnicycleReference
+
+    d = float(sc.nominal.d)
+    base = circle(0.5, 2.0, 2.0, 2.0, math.pi / 4)
+    ref = Reference(UnicycleReference(base.x0, base.y0, base.phi0, base.v, base.omega, d=d), SinusoidArmReference())
+    ctrl = mobman.robust_adaptive_controller(sc.nominal, sc.gains.replace(tracking="axle"))
+    fast, slow = both(sc.plant("inertia_floor"), ctrl, ref, sc.x0(), horizon=8.0)
+    assert_same_run(fast, slow)
+
+
+def test_varying_reference_uses_the_position_table(sc):
+    """A figure-eight (omega_r varies): positions from the reference's own quadrature."""
+    ref = Reference(mobman.figure_eight(0.5, 20.0, 2.0, 2.0, 0.0), SinusoidArmReference())
+    fast, slow = both(sc.plant("inertia_floor"), sc.controller("robust_adaptive"), ref, sc.x0(), horizon=6.0)
+    assert_same_run(fast, slow)
+
+
+@pytest.mark.parametrize("plant_name", PLANTS)
+def test_singular_mass_matrix_same_time_and_eigenvalues(sc, plant_name):
+    """m2 and I2 reach 0 at t = 0.1 s (fast enough that the joint-2 loop has no time to
+    diverge first): SINGULAR_MASS_MATRIX at the same stage time, eigenvalues in the message."""
+    w = 50.0
+    phase = -math.pi / 2 - w * 0.1  # 1 + sin(w t + phase) = 0 at t = 0.1 s
+    base = sc.schedule("inertia_floor").base
+    sched = ParameterSchedule(base=base, varying={"I2": Sinusoid(1.0, 1.0, w, phase), "m2": Sinusoid(2.0, 2.0, w, phase)})
+    plant = make_plant(plant_name, sched, sc.disturbance(), dt=0.005)
+    fast, slow = both(plant, sc.controller("computed_torque"), sc.reference(), sc.x0(), horizon=0.3)
+    assert fast.failure[0] == Failure.SINGULAR_MASS_MATRIX
+    assert_same_run(fast, slow)
+
+
+def _batch_parts(sc, nb: int = 4):
+    """Per-sample phases of I2(t), floors (one sample without: it fails), gains and x0."""
+    phase = np.array([0.0, 0.3, -0.4, 1.0])[:nb]
+    floor = np.array([0.9, -np.inf, 0.5, 0.95])[:nb]
+    kappa2 = np.array([150.0, 120.0, 180.0, 150.0])[:nb, None, None] * np.eye(2)
+    k1 = np.array([10.0, 8.0, 12.0, 10.0])[:nb]
+    x0 = np.tile(sc.x0(), (nb, 1))
+    x0[:, 0] += np.linspace(-0.3, 0.3, nb)
+    x0[:, 4] += np.linspace(0.0, 0.2, nb)
+    base = sc.schedule("faithful")
+    varying = dict(base.varying)
+    varying["I2"] = Sinusoid(1.0, 1.0, 0.5, phase)
+    sched = ParameterSchedule(base=base.base, varying=varying, floors={"I2": floor, "m2": 0.1})
+
+    def alone(i):
+        v = dict(base.varying)
+        v["I2"] = Sinusoid(1.0, 1.0, 0.5, float(phase[i]))
+        s = ParameterSchedule(base=base.base, varying=v, floors={"I2": float(floor[i]), "m2": 0.1})
+        g = sc.gains.replace(kappa2=kappa2[i], k1=float(k1[i]))
+        return s, g, x0[i:i + 1]
+
+    return sched, sc.gains.replace(kappa2=kappa2, k1=k1), x0, alone
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_sample_in_batch_equals_sample_alone(sc, controller):
+    """Oracle: the same sample run alone (bit for bit); and the batch against NumPy."""
+    sched, gains, x0, alone = _batch_parts(sc)
+    make = {"computed_torque": mobman.computed_torque_controller, "robust": mobman.robust_controller,
+            "robust_adaptive": mobman.robust_adaptive_controller}[controller]
+    ctrl = make(sc.nominal, gains)
+    plant = make_plant("paper", sched, sc.disturbance())
+    batch = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba")
+    assert batch.success[0] and not batch.success[1]  # floors 0.9 and none (faithful)
+    for i in range(x0.shape[0]):
+        s, g, xi = alone(i)
+        one = simulate(make_plant("paper", s, sc.disturbance()), make(sc.nominal, g), sc.reference(), xi,
+                       horizon=12.0, backend="numba")
+        np.testing.assert_array_equal(batch.x[i:i + 1], one.x)
+        np.testing.assert_array_equal(batch.tau[i:i + 1], one.tau)
+        np.testing.assert_array_equal(batch.controller_state[i:i + 1], one.controller_state)
+        assert batch.failure[i] == one.failure[0] and batch.message[i] == one.message[0]
+        np.testing.assert_array_equal(batch.failed_at_s[i:i + 1], one.failed_at_s)
+        for name, value in one.metrics.items():
+            np.testing.assert_array_equal(batch.metrics[name][i:i + 1], value, err_msg=name)
+    slow = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numpy")
+    ok = batch.success
+    assert_same_run(batch.select(list(np.flatnonzero(ok))), slow.select(list(np.flatnonzero(ok))))
+    # The samples whose floor is below the critical I2 of the 100 Hz joint-2 loop are
+    # unstable from the start: the loop amplifies the rounding differences of the two
+    # paths (about 1e-16) exponentially until the divergence check stops it (a few
+    # 1e-12 here), so for them only: same failure, time and message, and 1e-10.
+    bad = list(np.flatnonzero(~ok))
+    assert_same_run(batch.select(bad), slow.select(bad), rtol=1e-10)
+
+
+def test_metrics_only_equals_metrics_of_full_recording(sc):
+    """Oracle: ``mobman.metrics.series_metrics`` of a full recording (a failing sample included)."""
+    from mobman.metrics import series_metrics
+
+    sched, gains, x0, _ = _batch_parts(sc)
+    plant = make_plant("paper", sched, sc.disturbance())
+    ctrl = mobman.robust_adaptive_controller(sc.nominal, gains)
+    full = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba", metrics_window_s=4.0)
+    only = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba", metrics_window_s=4.0,
+                    record="metrics")
+    assert only.x.shape == (4, 0, 9)
+    expected = series_metrics(full, 4.0)
+    for name, value in expected.items():
+        np.testing.assert_allclose(only.metrics[name], value, rtol=1e-12, atol=1e-15, err_msg=name)
+        np.testing.assert_array_equal(only.metrics[name], full.metrics[name], err_msg=name)
+
+
+def test_record_every_n_is_a_decimation_of_the_full_recording(sc):
+    plant = sc.plant("inertia_floor")
+    ctrl = sc.controller("robust_adaptive")
+    full = simulate(plant, ctrl, sc.reference(), sc.x0(), horizon=2.0, backend="numba")
+    every = simulate(plant, ctrl, sc.reference(), sc.x0(), horizon=2.0, backend="numba", record=7)
+    rows = np.searchsorted(full.t, every.t)
+    assert every.t[-1] == full.t[-1] and every.t[0] == 0.0
+    np.testing.assert_array_equal(every.x, full.x[:, rows])
+    np.testing.assert_array_equal(every.tau, full.tau[:, rows])
+    for name in full.signals:
+        np.testing.assert_array_equal(every.signals[name], full.signals[name][:, rows])
+
+
+def test_threads_do_not_change_the_numbers(sc):
+    sched, gains, x0, _ = _batch_parts(sc)
+    plant = make_plant("paper", sched, sc.disturbance())
+    ctrl = mobman.robust_adaptive_controller(sc.nominal, gains)
+    one = kernel.run(plant, ctrl, sc.reference(), x0, nsteps=300, control_period=0.01, threads=1)
+    two = kernel.run(plant, ctrl, sc.reference(), x0, nsteps=300, control_period=0.01, threads=2)
+    np.testing.assert_array_equal(one["x"], two["x"])
+    np.testing.assert_array_equal(one["code"], two["code"])
+
+
+def test_unsupported_reasons(sc):
+    from mobman.controllers.base import Controller
+
+    plant, ref = sc.plant("inertia_floor"), sc.reference()
+    ctrl = sc.controller("robust_adaptive")
+    assert kernel.available()
+    assert kernel.unsupported_reason(plant, ctrl, ref, "zoh") is None
+    assert "continuous" in kernel.unsupported_reason(plant, ctrl, ref, "continuous")
+    own = Controller("mine", lambda t, x, r, c, nominal, gains: None, sc.nominal, sc.gains)
+    assert "'mine' has no compiled form" in kernel.unsupported_reason(plant, own, ref, "zoh")
+    pytest.importorskip("mujoco")
+    mj = make_plant("mujoco", sc.schedule("inertia_floor"), sc.disturbance())
+    assert "has no compiled form" in kernel.unsupported_reason(mj, ctrl, ref, "zoh")
+
+
+def test_compiled_code_is_cached_on_disk(sc, tmp_path):
+    """The generated kernel module and numba's index files are in the cache directory."""
+    from mobman.kernel._build import cache_dir
+
+    simulate(sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), sc.x0(), horizon=0.1,
+             backend="numba")
+    d = cache_dir()
+    assert list(d.glob("mobman_kernel_robust_paper_*.py"))
+    assert list(d.glob("__pycache__/mobman_kernel_robust_paper_*.nbi")) or list(d.rglob("*robust_paper*.nbi"))
