@@ -94,7 +94,7 @@ def test_seeded_runs_are_identical_and_seeds_differ():
         obs, info = env.reset(seed=seed)
         seq = [obs]
         for _ in range(30):
-            obs, r, te, tr, _ = env.step(env.action_space.sample())
+            obs, r, _, _, _ = env.step(env.action_space.sample())
             seq.append(np.append(obs, r))
         return info["sample_values"], seq
 
@@ -170,7 +170,7 @@ def test_terminates_where_the_simulator_fails():
                       horizon=8.0, **_numpy_backend())
     assert not res.success[0]
     env = gym.make(ENV_ID, variant="faithful", time_limit_s=8.0, torque_limit=[1e12] * 4)
-    states, actions, rewards, terminated, truncated, info = _episode(
+    _, actions, rewards, terminated, truncated, info = _episode(
         env, controller_policy(sc.controller("robust_adaptive")))
     assert terminated and not truncated
     assert info["failure"] == int(res.failure[0])

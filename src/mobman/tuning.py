@@ -535,5 +535,19 @@ def _report(spec, df, baseline: Score, best: Score, best_params, out: Path, wall
         tmp.write_text("\n".join(lines))
 
 
-__all__ = ["GAIN_SHAPES", "Evaluator", "Score", "TuneResult", "TuneSpec", "best_scenario_toml", "cvar", "gain_value",
-           "load_tune", "parse_tune", "paper_value", "toml_dumps", "tune", "write_outputs"]
+__all__ = [
+    "GAIN_SHAPES",
+    "Evaluator",
+    "Score",
+    "TuneResult",
+    "TuneSpec",
+    "best_scenario_toml",
+    "cvar",
+    "gain_value",
+    "load_tune",
+    "paper_value",
+    "parse_tune",
+    "toml_dumps",
+    "tune",
+    "write_outputs",
+]

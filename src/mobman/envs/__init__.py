@@ -30,8 +30,15 @@ except ImportError:
     raise MissingExtraError("gymnasium", "gym", "mobman.envs (Gymnasium environments)") from None
 
 from mobman.envs.tracking import (
-    ACTION_LABELS, DEFAULT_TORQUE_LIMIT, OBS_LABELS, OBS_UNITS, ControllerPolicy, PaperTrackingEnv, RewardWeights,
-    controller_policy, observation_parts,
+    ACTION_LABELS,
+    DEFAULT_TORQUE_LIMIT,
+    OBS_LABELS,
+    OBS_UNITS,
+    ControllerPolicy,
+    PaperTrackingEnv,
+    RewardWeights,
+    controller_policy,
+    observation_parts,
 )
 
 ENV_IDS = ("mobman/PaperTracking-v0",)
