@@ -179,6 +179,11 @@ def test_terminates_where_the_simulator_fails():
     assert rewards[-1] < -100.0
 
 
+def test_module_prefixed_id_imports_the_package():
+    env = gym.make("mobman.envs:mobman/PaperTracking-v0", time_limit_s=0.1)
+    assert env.spec.id == ENV_ID and isinstance(env.unwrapped, PaperTrackingEnv)
+
+
 def test_truncates_at_the_time_limit_and_refuses_more_steps():
     env = gym.make(ENV_ID, time_limit_s=0.05)
     env.reset(seed=0)

@@ -15,7 +15,9 @@ Importing this package registers:
         "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"}})
     obs, info = env.reset(seed=1)
 
-A mobman controller is a ready-made baseline policy: :func:`controller_policy`.
+Without the import, Gymnasium's ``module:id`` form imports it:
+``gym.make("mobman.envs:mobman/PaperTracking-v0")``. A mobman controller is a ready-made
+baseline policy: :func:`controller_policy`.
 The version suffix changes whenever an episode's numbers would change (dynamics,
 observation, reward, termination).
 """
