@@ -4,11 +4,14 @@
 
 Each row is the packaged ``paper_uncertainty`` spec (three controllers, 20 s, 0.01 s
 control: 2,000 scenario-steps per run) with ``--samples`` samples, run in a fresh
-process: ``local1`` one worker process, ``local2`` two, ``cluster2`` a two-worker
-``dask.distributed.LocalCluster``. Columns: wall time of the run (creating the folder,
+process: ``local1`` in that process (no pool; the compiled kernel's threads on every
+core), ``local2`` two worker processes (one thread each), ``cluster2`` a two-worker
+``dask.distributed.LocalCluster`` (one thread each). Columns: wall time of the run (creating the folder,
 design and every chunk through the manifest; the compiled kernel loaded from its cache),
-samples/s, scenario-steps/s (runs x 2,000, the nominal count: a sample that fails stops
-early, so this overstates the work done when many fail) and the peak RSS of the driving process and of the largest worker (``resource.getrusage``).
+samples/s, scenario-steps/s (runs x 2,000, the nominal count) and the steps actually
+simulated per second (a failed sample stops at its failure time), the peak RSS of the driving
+process (``resource.getrusage``) and the peak of the summed RSS of it and every process
+it started (workers, fork server, Dask scheduler and nannies; psutil, sampled at 5 Hz).
 """
 
 from __future__ import annotations
@@ -23,6 +26,41 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+
+class _TreeRSS:
+    """Peak of the summed RSS of this process and all its descendants (workers, the fork
+    server's children, Dask nannies), sampled every 0.2 s (psutil; 0 without it)."""
+
+    def __init__(self) -> None:
+        import threading
+
+        self.peak = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        try:
+            import psutil
+        except ImportError:
+            return
+        me = psutil.Process()
+        while not self._stop.wait(0.2):
+            total = 0
+            for p in [me, *me.children(recursive=True)]:
+                try:
+                    total += p.memory_info().rss
+                except psutil.Error:
+                    pass
+            self.peak = max(self.peak, total)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
 
 
 def _one(mode: str, samples: int, out: Path) -> dict:
@@ -41,19 +79,24 @@ def _one(mode: str, samples: int, out: Path) -> dict:
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
         scheduler = cluster.scheduler_address
     jobs = {"local1": 1, "local2": 2, "cluster2": None}[mode]
-    t0 = time.perf_counter()
-    mc.create_campaign(spec, spec.data, out, jobs=jobs or 2)
-    summary = mc.execute(out, jobs=jobs, scheduler=scheduler, progress=False)
-    wall = time.perf_counter() - t0
+    with _TreeRSS() as tree:
+        t0 = time.perf_counter()
+        mc.create_campaign(spec, spec.data, out, jobs=jobs or 2)
+        summary = mc.execute(out, jobs=jobs, scheduler=scheduler, progress=False)
+        wall = time.perf_counter() - t0
     if cluster is not None:
         cluster.close()
     runs = summary.rows
-    steps = int(round(spec.horizon / spec.control_period))
+    steps = round(spec.horizon / spec.control_period)
+    done = read_rows(out, columns=["success", "failed_at_s"])
+    t_end = done["failed_at_s"].where(~done["success"], spec.horizon).to_numpy(float)
+    simulated = float((t_end / spec.control_period).sum())
     return {
         "mode": mode, "samples": samples, "configs": len(spec.configs), "runs": runs, "failures": summary.failures,
         "wall_s": wall, "samples_per_s": samples / wall, "steps_per_s": runs * steps / wall,
+        "simulated_steps_per_s": simulated / wall,
         "rss_parent_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        "rss_child_mib": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+        "rss_tree_mib": tree.peak / 2**20,
         "backend": ",".join(sorted(set(read_rows(out, columns=["backend"])["backend"]))),
     }
 
@@ -72,19 +115,19 @@ def main(argv: list[str] | None = None) -> int:
     cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text().splitlines()
                 if ln.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() else ""
     print(f"# campaign benchmark: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}")
-    print("| samples | mode | runs | failed | wall (s) | samples/s | scenario-steps/s | peak RSS driver / worker (MiB) | backend |")
+    print("| samples | mode | runs | failed | wall (s) | samples/s | scenario-steps/s nominal / simulated | peak RSS driver / all processes (MiB) | backend |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in args.samples:
         for mode in args.modes:
             with tempfile.TemporaryDirectory() as tmp:
                 r = subprocess.run([sys.executable, "-m", "mobman.campaign.bench", "--one", mode, str(n),
-                                    str(Path(tmp) / "run")], capture_output=True, text=True)
+                                    str(Path(tmp) / "run")], capture_output=True, text=True, check=False)
                 if r.returncode != 0:
                     print(f"| {n} | {mode} | failed: {r.stderr.strip().splitlines()[-1] if r.stderr else r.returncode} |")
                     continue
                 d = json.loads(r.stdout.strip().splitlines()[-1])
                 print(f"| {n} | {mode} | {d['runs']} | {d['failures']} | {d['wall_s']:.1f} | {d['samples_per_s']:,.0f} | "
-                      f"{d['steps_per_s']:.2e} | {d['rss_parent_mib']:.0f} / {d['rss_child_mib']:.0f} | {d['backend']} |",
+                      f"{d['steps_per_s']:.2e} / {d['simulated_steps_per_s']:.2e} | {d['rss_parent_mib']:.0f} / {d['rss_tree_mib']:.0f} | {d['backend']} |",
                       flush=True)
     return 0
 
