@@ -1,3 +1,5 @@
+import os
+
 import numpy as np
 import pytest
 
@@ -17,3 +19,27 @@ def nominal():
 @pytest.fixture
 def actual():
     return table1_actual()
+
+
+
+_NO_SKIP = os.environ.get("MOBMAN_NO_SKIP") == "1"
+
+
+def _fail_skip(rep) -> None:
+    if _NO_SKIP and rep.skipped and not hasattr(rep, "wasxfail"):
+        rep.outcome = "failed"
+        rep.longrepr = f"skipped under MOBMAN_NO_SKIP=1 (every extra is installed here): {rep.longrepr}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """With ``MOBMAN_NO_SKIP=1`` (CI sets it: every extra is installed there) a skipped test
+    is a failure: nothing passes CI by being skipped."""
+    outcome = yield
+    _fail_skip(outcome.get_result())
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    outcome = yield
+    _fail_skip(outcome.get_result())
