@@ -1,0 +1,284 @@
+"""Tests written to kill mutants that survived a mutation run (mutmut) of the model,
+stability analysis, metrics, report, plant checks and simulator. Each names its oracle;
+each was checked to fail on the mutant it targets (listed in its docstring as
+``mutant:``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import mobman as mm
+from mobman import metrics, model, stability
+from mobman.controllers.base import ControlOutput, Controller
+from mobman.plants.base import ODEChecks, ReducedODEPlant
+from mobman.simulation import SimulationResult
+
+# --- the discrete joint-2 loop (mobman.stability) ------------------------------------------
+
+
+@pytest.mark.parametrize("kappa2, k, I_nom, T", [
+    (150.0, 5.0, 1.0, 0.01), (150.0, 5.0, 1.0, 0.001), (100.0, 3.0, 2.0, 0.02), (150.0, 5.0, 4.0, 0.01),
+    (40.0, 0.5, 0.3, 0.05),
+])
+def test_critical_inertia_is_Kd_T_over_2(kappa2, k, I_nom, T):
+    """Oracle: Jury's test on ``A(J)`` in closed form. ``det A = 1 - Kd T/J + Kp T^2/(2J)``,
+    ``tr A = 2 - Kd T/J - Kp T^2/(2J)``; ``1 - tr + det = Kp T^2/J > 0`` always, ``|det| < 1``
+    while ``Kp T < 2 Kd`` (true for these gains), and ``1 + tr + det = 4 - 2 Kd T/J`` vanishes
+    at ``J = Kd T/2``: the critical inertia is exactly ``(I_nom k + kappa2) T / 2``, independent
+    of ``Kp``. mutants: ``Kd = I_nom / k + kappa2``, ``xtol`` dropped."""
+    assert kappa2 * k * T < 2 * (I_nom * k + kappa2)
+    assert stability.critical_inertia(kappa2, k, I_nom, T) == pytest.approx((I_nom * k + kappa2) * T / 2, rel=1e-9)
+
+
+def test_critical_inertia_defaults_are_the_paper_loop():
+    """Oracle: Table 1 / Section 6 gains, ``Kd = 1 * 5 + 150 = 155`` N m s, ``T = 0.01`` s:
+    ``Kd T / 2 = 0.775`` kg m^2 (README). mutants: any default changed (150 -> 151, 5 -> 6,
+    1 -> 2, 0.01 -> 1.01), i.e. ``Kd = 150`` instead of 155."""
+    assert stability.critical_inertia() == pytest.approx(0.775, rel=1e-9)
+    assert stability.critical_inertia() != pytest.approx(0.75, rel=1e-3)
+
+
+@pytest.mark.parametrize("J", [0.3, 0.775, 2.0])
+def test_joint_loop_matrix_is_the_exact_zero_order_hold_map(J):
+    """Oracle: the exact discretisation of ``J e_ddot = -u`` with ``u = Kp e + Kd e_dot``
+    held over ``T``: ``expm`` of the augmented system ``[e, e_dot, u]``. mutants: any
+    coefficient of ``A(J)`` (``2 J -> 3 J``, ``T - ... -> T + ...``)."""
+    Kp, Kd, T = 750.0, 155.0, 0.01
+    F = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0 / J], [0.0, 0.0, 0.0]])
+    Phi = expm(F * T)
+    A = Phi[:2, :2] + np.outer(Phi[:2, 2], [Kp, Kd])
+    np.testing.assert_allclose(stability.joint_loop_matrix(J, Kp, Kd, T), A, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("J, mean, amplitude, omega", [(0.775, 1.0, 1.0, 0.5), (1.2, 2.0, 1.5, 0.7), (0.5, 1.0, 0.8, 2.0)])
+def test_time_inertia_below_is_the_first_descending_crossing(J, mean, amplitude, omega):
+    """Oracle: the closed form ``t = (pi + asin((mean - J)/amplitude)) / omega`` and its
+    definition: ``mean + amplitude sin(omega t) = J`` there, decreasing, and above ``J``
+    before. mutant: ``(mean - J) * amplitude``."""
+    t = stability.time_inertia_below(J, mean, amplitude, omega)
+    assert t == pytest.approx((math.pi + math.asin((mean - J) / amplitude)) / omega, rel=1e-12)
+    assert mean + amplitude * math.sin(omega * t) == pytest.approx(J, abs=1e-12)
+    assert amplitude * omega * math.cos(omega * t) < 0
+    before = np.linspace(0, t, 1000, endpoint=False)
+    assert np.all(mean + amplitude * np.sin(omega * before) > J - 1e-12)
+
+
+def _joint2_run(J: float, horizon: float):
+    """Computed torque on the paper model whose actual ``I2`` is the constant ``J`` (all
+    else nominal, no disturbance), arm started on its reference: joint 2 is the sampled
+    PD loop of the analysis (``Kd = I2_nom k + kappa2``, ``Kp = kappa2 k``; F2 cancelled)."""
+    sc = mm.paper_scenario()
+    plant = mm.paper_plant(mm.TABLE1_NOMINAL.replace(I2=J))
+    _, arm = sc.reference()(0.0)
+    x0 = sc.x0().copy()
+    x0[3:5], x0[7:9] = arm.q_rd, arm.q_rd_dot
+    return mm.simulate(plant, sc.controller("computed_torque"), sc.reference(), x0, horizon=horizon,
+                       backend="numpy")
+
+
+def test_simulated_joint2_loop_is_stable_exactly_above_the_analysed_critical_inertia():
+    """Oracle: the discrete-loop analysis, on the simulator. With a constant actual ``I2``
+    1 % above ``critical_inertia`` (0.775 kg m^2 for the paper gains at 100 Hz) the loop
+    stays bounded for 6 s; 3 % below it diverges on joint 2 (predicted spectral radius
+    1.06 per step: 1e6 growth in about 2.5 s). The analysis with ``Kd = 150`` (0.75 kg m^2)
+    would put the stable run at 0.758 kg m^2, 2 % below the true limit, where it diverges
+    in about 3 s: this test tells Kd = 150 from 155, which the faithful failure-time test
+    (1 s tolerance) does not. mutants: ``Kd = I_nom / k + kappa2`` and the defaults."""
+    Jc = stability.critical_inertia(150.0, 5.0, 1.0, 0.01)
+    assert stability.spectral_radius(0.97 * Jc, 750.0, 155.0, 0.01) > 1.05
+    stable = _joint2_run(1.01 * Jc, 6.0)
+    assert stable.success[0], stable.message[0]
+    assert np.nanmax(np.abs(stable.x[0, :, 8])) < 10.0  # theta2_dot (rad/s) bounded
+    unstable = _joint2_run(0.97 * Jc, 6.0)
+    assert not unstable.success[0]
+    assert "theta2" in unstable.message[0]
+
+
+# --- metrics ---------------------------------------------------------------------------------
+
+
+def _state_result(t: np.ndarray, state: np.ndarray) -> SimulationResult:
+    """A synthetic result whose only content is a controller-state history ``(1, nt, ns)``."""
+    nt = t.size
+    z = np.zeros((1, nt, 2))
+    return SimulationResult(
+        t=t, x=np.zeros((1, nt, 9)), tau=np.zeros((1, nt, 4)),
+        signals={"nu_d": z.copy(), "e_platform": np.zeros((1, nt, 3)), "e_arm": z.copy()},
+        controller_state=state, q_vd=np.zeros((1, nt, 3)), nu_r=np.zeros((1, nt, 2)), q_rd=np.zeros((1, nt, 2)),
+        success=np.array([True]), failed_at_s=np.array([np.nan]), failure=np.zeros(1, np.int8),
+        message=[""], last_state=np.zeros((1, 9)),
+    )
+
+
+def test_theta_hat_change_of_a_linear_history_is_slope_times_window():
+    """Oracle: closed form. ``Theta_hat(t) = a + b t`` (8 entries) sampled at 0.01 s on
+    [0, 20] s: the change over the last 2 s is ``|b| * 2`` (Euclidean), over the last 5 s
+    ``|b| * 5``; a constant history has change 0; no state gives NaN. mutants: window
+    offset, ``searchsorted`` side, the norm, ``-1`` -> ``-2``, ``cs[:, k0]`` -> ``cs[:, k0 + 1]``."""
+    t = np.arange(2001) * 0.01
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=8), rng.normal(size=8)
+    res = _state_result(t, (a + t[:, None] * b)[None])
+    change = getattr(metrics, "state_change", None) or metrics.theta_hat_change
+    assert change(res)[0] == pytest.approx(2.0 * np.linalg.norm(b), rel=1e-9)
+    assert change(res, window_s=5.0)[0] == pytest.approx(5.0 * np.linalg.norm(b), rel=1e-9)
+    assert change(_state_result(t, np.broadcast_to(a, (1, t.size, 8)).copy()))[0] == 0.0
+    assert np.isnan(change(_state_result(t, np.zeros((1, t.size, 0))))[0])
+
+
+# --- plant checks (ODEChecks) ----------------------------------------------------------------
+
+
+def _constant_plant(Mbar_diag, f=(0.0, 0.0, 0.0, 0.0), checks=None):
+    """A plant whose reduced dynamics are ``diag(Mbar_diag) acc = f`` whatever the input."""
+    diag = np.asarray(Mbar_diag, dtype=float)
+    force = np.asarray(f, dtype=float)
+
+    def dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p):
+        n = q.shape[0]
+        return np.broadcast_to(np.diag(diag), (n, 4, 4)).copy(), np.broadcast_to(force, (n, 4)).copy()
+
+    return ReducedODEPlant(dynamics=dynamics, params=mm.TABLE1_NOMINAL, dt=0.005, name="constant",
+                           checks=checks or ODEChecks())
+
+
+def _hold(plant, x0, horizon=0.02):
+    sc = mm.paper_scenario()
+    return mm.simulate(plant, sc.controller("computed_torque"), sc.reference(), np.asarray(x0, float),
+                       horizon=horizon, backend="numpy")
+
+
+def test_check_defaults_are_the_documented_thresholds():
+    """Oracle: the README ("condition number passes 1e8 ... a velocity passes 1e3 (m/s,
+    rad/s) or a coordinate 1e4"). mutants: the defaults."""
+    c = ODEChecks()
+    assert (c.max_condition, c.max_speed, c.max_position) == (1e8, 1e3, 1e4)
+
+
+@pytest.mark.parametrize("factor, fails", [(1.0 - 1e-6, False), (1.0 + 1e-6, True)])
+def test_condition_number_limit_is_sharp(factor, fails):
+    """Oracle: the definition of the check, ``lambda_max <= max_condition * lambda_min``:
+    a constant mass matrix ``diag(1, 1, 1, 1/kappa)`` with ``kappa`` 1e-6 below / above 1e8
+    passes / fails at the first evaluation. mutants: ``<=`` -> ``<`` is beyond this
+    resolution, but ``1e8 -> 1e9``, ``hi <= c * lo`` -> ``hi <= c / lo`` and a dropped
+    check are not."""
+    res = _hold(_constant_plant([1.0, 1.0, 1.0, 1.0 / (1e8 * factor)]), mm.paper_scenario().x0())
+    assert bool(res.success[0]) == (not fails), res.message[0]
+    if fails:
+        assert res.failed_at_s[0] == pytest.approx(0.0, abs=1e-12)
+        assert "condition" in res.message[0] or "singular" in res.message[0]
+
+
+@pytest.mark.parametrize("index, value, fails", [
+    (5, 999.999, False), (5, 1000.0, False), (5, 1000.001, True),    # v (m/s)
+    (8, -1000.0, False), (8, -1000.001, True),                      # theta2_dot (rad/s)
+])
+def test_speed_limit_is_sharp(index, value, fails):
+    """Oracle: the check's definition, a sample diverges when ``|speed| > max_speed``
+    (1e3, strict): zero acceleration keeps the speed exactly ``value``; 1000.0 passes,
+    1000.001 fails at the end of the first RK4 step (0.005 s). mutants: ``>`` -> ``>=``,
+    ``1e3 -> 1001``, the scale of speeds taken as ``max_position``."""
+    x0 = np.zeros(9)
+    x0[index] = value
+    if index == 5:  # keep the position small: the platform drives 10 m in 0.01 s
+        x0[0] = -5.0
+    res = _hold(_constant_plant([1.0, 1.0, 1.0, 1.0]), x0, horizon=0.01)
+    assert bool(res.success[0]) == (not fails), res.message[0]
+    if fails:
+        assert res.failed_at_s[0] == pytest.approx(0.005, abs=1e-12)
+        assert ("theta2_dot" if index == 8 else "|v|") in res.message[0]
+
+
+@pytest.mark.parametrize("value, fails", [(9999.0, False), (10000.0, False), (10000.5, True)])
+def test_position_limit_is_sharp(value, fails):
+    """Oracle: ``|coordinate| > max_position`` (1e4, strict) at rest. mutants: ``>`` ->
+    ``>=``, the default, positions scaled by ``max_speed``."""
+    x0 = np.zeros(9)
+    x0[1] = value
+    res = _hold(_constant_plant([1.0, 1.0, 1.0, 1.0]), x0, horizon=0.01)
+    assert bool(res.success[0]) == (not fails), res.message[0]
+
+
+# --- the continuous-mode update of the controller state ----------------------------------------
+
+
+def _decaying_state_controller(rate: float) -> Controller:
+    """Zero torques and a controller state obeying ``c_dot = -rate * c`` (1/s)."""
+
+    def law(t, x, ref, state, nominal, gains):
+        return ControlOutput(tau=np.zeros((x.shape[0], 4)), state_dot=-rate * state)
+
+    return Controller("decay", law, mm.TABLE1_NOMINAL, None, state_size=2, initial=np.array([1.0, -3.0]))
+
+
+@pytest.mark.parametrize("mode", ["continuous", "zoh"])
+def test_controller_state_is_integrated_with_the_plant(mode):
+    """Oracle: closed forms. A controller state with ``c_dot = -2 c``: in continuous mode
+    it is integrated by the plant's RK4 (step 0.005 s), so ``c(t) = c0 exp(-2 t)`` to the
+    RK4 truncation ``(2 h)^5 / 120`` per step (< 1e-9 over 1 s); in ZOH mode it is forward
+    Euler at the control period, ``c_k = c0 (1 - 2 T)^k`` exactly. mutants: the state
+    slice returned by the continuous step, the state left at its initial value, Euler
+    instead of RK4."""
+    sc = mm.paper_scenario()
+    plant = mm.paper_plant(mm.TABLE1_NOMINAL, dt=0.005)
+    res = mm.simulate(plant, _decaying_state_controller(2.0), sc.reference(), sc.x0(), horizon=1.0,
+                      control_period=0.01, mode=mode, backend="numpy")
+    c = res.controller_state[0]
+    c0 = np.array([1.0, -3.0])
+    if mode == "continuous":
+        np.testing.assert_allclose(c, c0 * np.exp(-2.0 * res.t)[:, None], rtol=0, atol=1e-9)
+    else:
+        k = np.arange(res.t.size)
+        np.testing.assert_allclose(c, c0 * (1 - 2.0 * 0.01) ** k[:, None], rtol=1e-12, atol=0)
+
+
+def test_robust_adaptive_state_in_continuous_mode_matches_a_naive_rk4_loop():
+    """Oracle: a naive reference loop. The robust adaptive controller in continuous mode
+    over 0.05 s equals, bit for bit up to 1e-12, RK4 on ``[x, Theta_hat]`` written out here
+    from ``plant.derivative`` and the controller's own ``state_dot`` (Eqs. 47-48). mutants:
+    as above, with the paper's controller and plant."""
+    sc = mm.paper_scenario()
+    plant = mm.paper_plant(mm.TABLE1_NOMINAL, dt=0.005)
+    ctrl = sc.controller("robust_adaptive")
+    ref = sc.reference()
+    res = mm.simulate(plant, ctrl, ref, sc.x0(), horizon=0.05, control_period=0.01, mode="continuous",
+                      backend="numpy")
+    z = np.concatenate([sc.x0()[None], ctrl.initial_state(1)], axis=1)
+    h = 0.005
+
+    def f(t, za):
+        out = ctrl(t, za[:, :9], ref(t), za[:, 9:])
+        return np.concatenate([plant.derivative(t, za[:, :9], out.tau), out.state_dot], axis=1)
+
+    t = 0.0
+    for _ in range(10):
+        k1 = f(t, z)
+        k2 = f(t + h / 2, z + h / 2 * k1)
+        k3 = f(t + h / 2, z + h / 2 * k2)
+        k4 = f(t + h, z + h * k3)
+        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t += h
+    assert np.abs(z[0, 9:]).max() > 1e-6  # Theta_hat moved
+    np.testing.assert_allclose(res.controller_state[0, -1], z[0, 9:], rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(res.x[0, -1], z[0, :9], rtol=1e-10, atol=1e-12)
+
+
+# --- the model --------------------------------------------------------------------------------
+
+
+def test_q_dot_uses_the_heading():
+    """Oracle: Eq. (12), ``q_dot = [S(phi) nu; qr_dot]`` with phi = q[2] (not a joint
+    angle). mutant: ``S(q[:, 3])`` (|q_dot| is phi-independent, so the controllers' Psi
+    cannot see it)."""
+    q = np.array([[0.0, 0.0, 0.4, 1.3, -0.2]])
+    nu, qr_dot = np.array([[0.7, -0.3]]), np.array([[0.1, 0.2]])
+    p = mm.TABLE1_NOMINAL
+    phi, d = 0.4, p.d
+    expected = [0.7 * math.cos(phi) + 0.3 * d * math.sin(phi), 0.7 * math.sin(phi) - 0.3 * d * math.cos(phi), -0.3,
+                0.1, 0.2]
+    np.testing.assert_allclose(model.q_dot(q, nu, qr_dot, p)[0], expected, rtol=1e-14)
