@@ -282,3 +282,94 @@ def test_q_dot_uses_the_heading():
     expected = [0.7 * math.cos(phi) + 0.3 * d * math.sin(phi), 0.7 * math.sin(phi) - 0.3 * d * math.cos(phi), -0.3,
                 0.1, 0.2]
     np.testing.assert_allclose(model.q_dot(q, nu, qr_dot, p)[0], expected, rtol=1e-14)
+
+
+# --- the steady-state window and statistics (metrics) ------------------------------------------
+
+
+def _series_result(t: np.ndarray, e_link1: np.ndarray, xy: np.ndarray) -> SimulationResult:
+    """Synthetic batch: link-1 error ``e_link1 (nb, nt)`` and x-y distance ``xy (nb, nt)``
+    (C on the x axis behind the reference at the origin)."""
+    nb, nt = e_link1.shape
+    x = np.zeros((nb, nt, 9))
+    x[..., 0] = -xy
+    x[..., 3] = -e_link1  # q_rd = 0
+    z = np.zeros((nb, nt, 2))
+    e_arm = np.zeros((nb, nt, 2))
+    e_arm[..., 0] = e_link1
+    return SimulationResult(
+        t=t, x=x, tau=np.zeros((nb, nt, 4)),
+        signals={"nu_d": z.copy(), "e_platform": np.zeros((nb, nt, 3)), "e_arm": e_arm},
+        controller_state=np.zeros((nb, nt, 0)), q_vd=np.zeros((1, nt, 3)), nu_r=np.zeros((1, nt, 2)),
+        q_rd=np.zeros((1, nt, 2)), success=np.ones(nb, bool), failed_at_s=np.full(nb, np.nan),
+        failure=np.zeros(nb, np.int8), message=[""] * nb, last_state=np.zeros((nb, 9)),
+    )
+
+
+def test_steady_state_window_is_the_closed_interval_of_the_last_5_s():
+    """Oracle: the definition "last 5 s" = samples with ``t >= T - 5`` (T = 20 s, 0.01 s
+    grid, 501 samples, the one at exactly 15 s included). Values: 7 on [14, 15), 5 on the
+    sample just before 15 s, 3 at 15 s, 1 after: RMS ``sqrt((9 + 500) / 501)``, max 3,
+    whole-run RMS and max from all samples. mutants: ``>=`` tolerance sign, ``t[-1]`` ->
+    ``t[-2]`` / ``t[+1]``, ``1e-12`` -> ``1.000000000001``, the window dropped, ``"rms"``
+    read as max."""
+    t = np.arange(2001) * 0.01
+    e = np.zeros(t.size)
+    e[1400:1500] = 7.0
+    e[1499] = 5.0
+    e[1500] = 3.0
+    e[1501:] = 1.0
+    res = _series_result(t, e[None], e[None])
+    want = math.sqrt((9.0 + 500.0) / 501.0)
+    assert metrics.rms_link(res, 0, 5.0)[0] == pytest.approx(want, rel=1e-12)
+    assert metrics.rms_xy(res, 5.0)[0] == pytest.approx(want, rel=1e-12)
+    assert metrics.max_xy(res, 5.0)[0] == 3.0
+    assert metrics.max_link(res, 0, 5.0)[0] == 3.0
+    assert metrics.max_xy(res)[0] == 7.0
+    assert metrics.rms_xy(res)[0] == pytest.approx(math.sqrt((99 * 49 + 25 + 9 + 500) / 2001), rel=1e-12)
+
+
+def test_window_statistics_are_per_sample():
+    """Oracle: one value per sample. A batch of two whose second sample failed at 17 s
+    (NaN from there): sample 0 keeps its numbers, sample 1's steady-state metrics are NaN
+    (window not completed) while its whole-run max uses what it completed. mutants: the
+    completeness test over the whole batch (``axis=None``), ``nanmax`` over the batch."""
+    t = np.arange(2001) * 0.01
+    a = np.where(t >= 15.0, 2.0, 0.5)
+    b = np.where(t >= 15.0, 4.0, 1.5)
+    b[t >= 17.0] = np.nan
+    res = _series_result(t, np.stack([a, b]), np.stack([a, b]))
+    np.testing.assert_allclose(metrics.rms_xy(res, 5.0), [2.0, np.nan])
+    np.testing.assert_allclose(metrics.max_xy(res, 5.0), [2.0, np.nan])
+    np.testing.assert_allclose(metrics.max_xy(res), [2.0, 4.0])
+
+
+def test_torque_statistics_of_a_single_instant_are_nan_per_sample():
+    """Oracle: the definition (the last torque row is never applied): a result with one
+    instant has no applied torque, so its RMS torque is NaN for each of its samples, shape
+    ``(nbatch,)``. mutants: the empty-branch shape (``a.shape[1]``), its fill value."""
+    res = _series_result(np.array([0.0]), np.zeros((3, 1)), np.zeros((3, 1)))
+    out = metrics.rms_torque(res, metrics.WHEELS)
+    assert out.shape == (3,) and np.all(np.isnan(out))
+
+
+# --- the claims' verdict inputs (reporting.report) ------------------------------------------------
+
+
+def test_theta_relative_change_by_hand():
+    """Oracle: hand computation. ``Theta_hat`` entries ``0.2 + 0.01 t`` and ``3 - 0.1 t``
+    on [0, 20] s: over the last 2 s the changes are 0.02 and -0.2, relative to the final
+    values 0.4 and 1.0: 5 % and 20 %; slopes 0.01/s and -0.1/s; verdict "does not hold"
+    (median 12.5 % > 1 %). mutants: the 1e-12 floor of the denominator raised to 1
+    (entries below 1 in magnitude), the slope's guard."""
+    from mobman.reporting import report
+
+    t = np.arange(2001) * 0.01
+    th = np.stack([0.2 + 0.01 * t, 3.0 - 0.1 * t], axis=1)
+    rel, slope = report.theta_relative_change(t, th, 2.0)
+    np.testing.assert_allclose(rel, [0.05, 0.2], rtol=1e-9)
+    np.testing.assert_allclose(slope, [0.01, -0.1], rtol=1e-9)
+    assert report.convergence_verdict(rel) == report.DOES_NOT_HOLD
+    rel0, slope0 = report.theta_relative_change(t, th, 0.0)
+    np.testing.assert_array_equal(rel0, [0.0, 0.0])
+    assert np.all(np.isnan(slope0))
