@@ -55,12 +55,24 @@ FORMATS = {".gif": "gif", ".mp4": "mp4"}
 
 @dataclass(frozen=True)
 class AnimationSettings:
-    """``fps`` frames per second of the file; ``speed`` simulated seconds per second of
-    playback; ``start``, ``end`` (s) the simulated interval (default: the whole run);
-    ``trail_s`` (s) how much of C's past path is drawn (``None``: all); ``window_m``
-    (m) side of the top view's square that follows the robot; ``width_px``,
-    ``height_px`` the size of one sample's panel pair (even, for H.264); several samples
-    sit side by side, ``len(samples) * width_px`` wide."""
+    """How an animation samples and frames a run.
+
+    Parameters
+    ----------
+    fps : float
+        Frames per second of the file.
+    speed : float
+        Simulated seconds per second of playback.
+    start, end : float, optional
+        The simulated interval, s (default: the whole run).
+    trail_s : float, optional
+        How much of C's past path is drawn, s (default: all of it).
+    window_m : float
+        Side of the top view's square that follows the robot, m.
+    width_px, height_px : int
+        Size of one sample's panel pair, pixels (even, for H.264); several samples sit
+        side by side, ``len(samples) * width_px`` wide.
+    """
 
     fps: float = 10.0
     speed: float = 1.0
@@ -110,7 +122,20 @@ def _pick(flat, run: str | None) -> FlatResult:
 
 
 def frame_times(t: FloatArray, settings: AnimationSettings) -> FloatArray:
-    """Simulated times (s) of the frames: from ``start`` to ``end`` every ``speed / fps``."""
+    """Return the simulated times of the frames.
+
+    Parameters
+    ----------
+    t : ndarray, shape (nt,)
+        The run's recorded instants, s.
+    settings : AnimationSettings
+        ``start``, ``end``, ``fps`` and ``speed``.
+
+    Returns
+    -------
+    ndarray, shape (nframes,)
+        From ``start`` to ``end`` every ``speed / fps`` s.
+    """
     t0 = t[0] if settings.start is None else settings.start
     t1 = t[-1] if settings.end is None else settings.end
     if not t[0] <= t0 < t1 <= t[-1] + 1e-12:
@@ -257,11 +282,27 @@ class _SampleView:
 def render_frames(result, *, samples: Sequence[int] | None = None, run: str | None = None,
                   settings: AnimationSettings | None = None, geometry: Geometry | None = None,
                   title: str | None = None) -> Iterator[npt.NDArray[np.uint8]]:
-    """Frames ``(height_px, len(samples) * width_px, 3)`` uint8 RGB, one per :func:`frame_times`.
+    """Render the frames of an animation, one per :func:`frame_times`.
 
-    ``result``: a :class:`~mobman.simulation.SimulationResult`, a dict of them, or a file
-    written by :mod:`mobman.export`; ``samples``: indices drawn side by side (default
-    ``[0]``); ``run``: which run of a multi-run file or dict.
+    Parameters
+    ----------
+    result : SimulationResult, dict, FlatResult, str or path-like
+        A result, a dict of results, or a file written by :mod:`mobman.export`.
+    samples : sequence of int, optional
+        Sample indices drawn side by side (default ``[0]``).
+    run : str, optional
+        Which run of a multi-run file or dict (``controller/variant``).
+    settings : AnimationSettings, optional
+        Frame times and sizes (default: :class:`AnimationSettings()`).
+    geometry : Geometry, optional
+        Dimensions of the drawn robot (default: Table 1's nominal ones).
+    title : str, optional
+        Figure title.
+
+    Yields
+    ------
+    ndarray of uint8, shape (height_px, len(samples) * width_px, 3)
+        RGB frames.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -300,7 +341,22 @@ def render_frames(result, *, samples: Sequence[int] | None = None, run: str | No
 
 
 def write_frames(frames, path: str | os.PathLike, fps: float) -> Path:
-    """Write RGB frames to ``path`` (``.gif`` with Pillow, ``.mp4`` with imageio-ffmpeg)."""
+    """Write RGB frames to a GIF (Pillow) or an MP4 (imageio-ffmpeg).
+
+    Parameters
+    ----------
+    frames : iterable of ndarray of uint8, shape (h, w, 3)
+        The frames.
+    path : str or path-like
+        ``.gif`` or ``.mp4`` file, written atomically.
+    fps : float
+        Frames per second.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     kind = FORMATS.get(path.suffix.lower())
     if kind is None:
@@ -345,11 +401,39 @@ def animate(result, path: str | os.PathLike, *, samples: Sequence[int] | None = 
             fps: float = 10.0, speed: float = 1.0, start: float | None = None, end: float | None = None,
             trail_s: float | None = None, window_m: float = 5.0, width_px: int = 800, height_px: int = 440,
             geometry: Geometry | None = None, title: str | None = None) -> Path:
-    """Animate ``result`` (a result, dict of results or saved file) to ``path`` (.gif / .mp4).
+    """Animate a run to a GIF or an MP4.
 
-    ``samples`` are drawn side by side (default: sample 0); ``fps`` frames per second;
-    ``speed`` simulated seconds per second of playback; ``start``/``end`` (s) the part
-    of the run; see :class:`AnimationSettings` for the rest. Returns ``path``.
+    Parameters
+    ----------
+    result : SimulationResult, dict, str or path-like
+        A result, a dict of results, or a saved result file.
+    path : str or path-like
+        ``.gif`` or ``.mp4`` file.
+    samples : sequence of int, optional
+        Samples drawn side by side (default: sample 0).
+    run : str, optional
+        Which run of a multi-run file or dict.
+    fps : float
+        Frames per second.
+    speed : float
+        Simulated seconds per second of playback.
+    start, end : float, optional
+        The simulated interval, s.
+    trail_s : float, optional
+        Seconds of C's path drawn (default: all).
+    window_m : float
+        Side of the top view that follows the robot, m.
+    width_px, height_px : int
+        Size of one sample's panels, pixels (even).
+    geometry : Geometry, optional
+        Dimensions of the drawn robot (default: Table 1's nominal ones).
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     settings = AnimationSettings(fps=fps, speed=speed, start=start, end=end, trail_s=trail_s,
                                  window_m=window_m, width_px=width_px, height_px=height_px)
@@ -361,9 +445,25 @@ def animate(result, path: str | os.PathLike, *, samples: Sequence[int] | None = 
 
 def paper_animation(path: str | os.PathLike = "docs/paper_scenario.gif", *, horizon: float | None = None,
                     controller: str = "robust_adaptive", fps: float = 10.0, speed: float = 2.0) -> Path:
-    """The paper's scenario (default variant) with ``controller``, animated to ``path``.
+    """Animate the paper's scenario (default variant) with one controller.
 
-    Default: the whole 20 s run at twice real time, 10 frames per second (a 10 s GIF).
+    Parameters
+    ----------
+    path : str or path-like
+        Output file (default ``docs/paper_scenario.gif``).
+    horizon : float, optional
+        Simulated time, s (default: the scenario's 20 s).
+    controller : str
+        Registered controller name.
+    fps : float
+        Frames per second.
+    speed : float
+        Simulated seconds per second of playback (default 2: a 10 s GIF of 20 s).
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     from mobman.scenario import paper_scenario
     from mobman.simulation import simulate
@@ -378,7 +478,18 @@ def paper_animation(path: str | os.PathLike = "docs/paper_scenario.gif", *, hori
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m mobman.animation [PATH]``: regenerate ``docs/paper_scenario.gif``."""
+    """Regenerate ``docs/paper_scenario.gif`` (``python -m mobman.animation [PATH]``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (default ``sys.argv[1:]``): the output path.
+
+    Returns
+    -------
+    int
+        Exit status 0.
+    """
     import sys
 
     args = sys.argv[1:] if argv is None else argv

@@ -133,8 +133,26 @@ _RESERVED_COLUMNS = ("run", "sample", "label", "t")
 
 @dataclass(frozen=True)
 class Block:
-    """``values (nbatch, nt, k)`` with ``labels``/``units`` ``(k,)`` and the table
-    ``columns`` they get; ``kind`` is ``state | input | reference | signal | controller_state``."""
+    """One group of columns of a result (the state, the torques, a reference, a signal).
+
+    Parameters
+    ----------
+    name : str
+        Block name: ``x``, ``tau``, ``q_vd``, ``nu_r``, ``q_rd``, a signal name, or
+        ``controller_state``.
+    kind : str
+        ``state``, ``input``, ``reference``, ``signal`` or ``controller_state``.
+    values : ndarray, shape (nbatch, nt, k)
+        The numbers, SI units.
+    labels : tuple of str, length k
+        Component labels (``v_d``, ``omega_d``, ...).
+    units : tuple of str, length k
+        Component units (``m/s``, ``rad/s``, ...; ``""`` when unknown).
+    columns : tuple of str, length k
+        The table column of each component (``x``, ``nu_d.v_d``, ...).
+    description : str, optional
+        What the block is (a signal's registry description).
+    """
 
     name: str
     kind: str
@@ -149,10 +167,29 @@ class Block:
 class FlatResult:
     """A format-neutral view of one :class:`~mobman.simulation.SimulationResult`.
 
-    ``t (nt,)`` s; ``blocks`` in table order; per sample ``success``, ``failed_at_s``,
-    ``failure``, ``message``, ``sample_labels``, ``last_state (nbatch, 9)``,
-    ``metrics {name: (nbatch,)}``; ``attrs`` (controller, plant, control_period, mode,
-    reference batch sizes, ...).
+    Parameters
+    ----------
+    t : ndarray, shape (nt,)
+        Recorded instants, s.
+    blocks : list of Block
+        The time series, in table order.
+    success : ndarray of bool, shape (nbatch,)
+        Whether each sample ran to the end.
+    failed_at_s : ndarray, shape (nbatch,)
+        Failure time, s (NaN where none).
+    failure : ndarray of int8, shape (nbatch,)
+        :class:`mobman.plants.base.Failure` code per sample.
+    message : list of str
+        Failure message per sample (``""`` where none).
+    sample_labels : list of str
+        Label per sample.
+    last_state : ndarray, shape (nbatch, 9)
+        Last good canonical state per sample.
+    metrics : dict of str to ndarray, shape (nbatch,)
+        Per-sample metrics accumulated by the simulator.
+    attrs : dict
+        Run facts: controller, plant, control period (s), mode, reference batch sizes,
+        mobman version, other scalar fields of the result.
     """
 
     t: FloatArray
@@ -168,16 +205,36 @@ class FlatResult:
 
     @property
     def nbatch(self) -> int:
+        """int: Number of samples."""
         return int(self.success.shape[0])
 
     def block(self, name: str) -> Block:
+        """Return the block called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            Block name (``x``, ``tau``, ``q_vd``, a signal name, ...).
+
+        Returns
+        -------
+        Block
+            The block; ``KeyError`` when there is none.
+        """
         for b in self.blocks:
             if b.name == name:
                 return b
         raise KeyError(name)
 
     def layout(self) -> dict[str, Any]:
-        """JSON-able description from which :func:`_unflatten` rebuilds the result."""
+        """Return the JSON-able layout from which a reader rebuilds the result.
+
+        Returns
+        -------
+        dict
+            Format version, ``nt``, ``nbatch``, each block's name, kind, labels, units,
+            columns and description, and ``attrs``.
+        """
         return {
             "format_version": FORMAT_VERSION,
             "nt": int(self.t.size),
@@ -191,7 +248,14 @@ class FlatResult:
         }
 
     def per_sample(self) -> dict[str, Any]:
-        """Per-sample outcome as JSON-able lists (floats round-trip exactly through repr)."""
+        """Return the per-sample outcome as JSON-able lists.
+
+        Returns
+        -------
+        dict
+            ``sample_labels``, ``success``, ``failed_at_s``, ``failure``, ``message``,
+            ``last_state`` and ``metrics`` (floats round-trip exactly through ``repr``).
+        """
         return {
             "sample_labels": list(self.sample_labels),
             "success": [bool(s) for s in self.success],
@@ -238,11 +302,20 @@ def _broadcast_reference(a: FloatArray, nb: int, nt: int, k: int, name: str) -> 
 
 
 def flatten(result) -> FlatResult:
-    """The :class:`FlatResult` of a :class:`~mobman.simulation.SimulationResult`.
+    """Return the :class:`FlatResult` of a simulation result.
 
-    Works with results that carry ``signals`` / ``controller_state`` / per-sample
-    references ``(nbatch|1, nt, k)`` and with older ones (``nu_d``, ..., ``theta_hat``,
-    shared ``(nt, k)`` references).
+    Parameters
+    ----------
+    result : SimulationResult
+        A result with ``signals`` / ``controller_state`` / per-sample references
+        ``(nbatch|1, nt, k)``, or an older one (``nu_d``, ..., ``theta_hat``, shared
+        ``(nt, k)`` references).
+
+    Returns
+    -------
+    FlatResult
+        Its blocks with labels and units (from the result's ``signal_specs``, else the
+        controller's registry entry, else the paper's signals), outcome and facts.
     """
     t = np.asarray(result.t, float)
     x = np.asarray(result.x, float)
@@ -415,8 +488,21 @@ def _unflatten(flat: FlatResult):
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary path in ``path``'s folder; on success ``os.replace`` it onto
-    ``path``, on error remove it (``path`` is written whole or not at all)."""
+    """Yield a temporary path next to ``path``, moved onto ``path`` on success.
+
+    On an exception the temporary file is removed and ``path`` is untouched (written
+    whole or not at all); the temporary name keeps the suffix for writers that read it.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The final file; its folder is created if needed.
+
+    Yields
+    ------
+    Path
+        The temporary file to write.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     # same folder (os.replace stays atomic), hidden, and the suffix kept for writers that read it
@@ -432,7 +518,21 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 
 def format_of(path: str | os.PathLike, format: str | None = None) -> str:
-    """The format of ``path``: ``format`` if given, else from the suffix."""
+    """Return the export format of a path.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; its suffix names the format (``.parquet``/``.pq``, ``.nc``/``.nc4``,
+        ``.mat``, ``.csv``).
+    format : str, optional
+        One of :data:`FORMATS`; wins over the suffix.
+
+    Returns
+    -------
+    str
+        ``parquet``, ``nc``, ``mat`` or ``csv``.
+    """
     if format is not None:
         if format not in FORMATS:
             raise MobmanInputError(f"format must be one of {list(FORMATS)}, got {format!r}")
@@ -502,7 +602,20 @@ def _key_from_json(key) -> Any:
 
 
 def to_table(flat_or_result, run: str | None = None):  # -> pandas.DataFrame
-    """Long table of one result: one row per (sample, time), see the module docstring."""
+    """Return the long table of one result: one row per (sample, time).
+
+    Parameters
+    ----------
+    flat_or_result : FlatResult or SimulationResult
+        The result.
+    run : str, optional
+        Value of a leading ``run`` column (results of a dict in one table).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``[run,] sample, label, t`` then every block's columns (module docstring).
+    """
     import pandas as pd
 
     flat = flat_or_result if isinstance(flat_or_result, FlatResult) else flatten(flat_or_result)
@@ -590,7 +703,18 @@ def _write_table(items, is_dict: bool, path: Path, fmt: str) -> None:
 
 
 def csv_sidecar(path: str | os.PathLike) -> Path:
-    """The metadata file that goes with a CSV export: ``FILE.csv.json``."""
+    """Return the metadata file that goes with a CSV export.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+
+    Returns
+    -------
+    Path
+        ``FILE.csv.json``.
+    """
     path = Path(path)
     return path.with_name(path.name + ".json")
 
@@ -628,7 +752,19 @@ def _read_table(path: Path, fmt: str):
 
 
 def to_xarray(result):  # -> xarray.Dataset
-    """The :class:`xarray.Dataset` of one result (see the module docstring)."""
+    """Return the :class:`xarray.Dataset` of one result (see the module docstring).
+
+    Parameters
+    ----------
+    result : SimulationResult or FlatResult
+        The result.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``sample``, ``time`` (and ``state``); one variable per scalar series
+        with ``units`` and ``long_name``; per-sample outcome variables.
+    """
     xr = _require("xarray", "xarray export")
     flat = result if isinstance(result, FlatResult) else flatten(result)
     nb = flat.nbatch
@@ -657,7 +793,18 @@ def to_xarray(result):  # -> xarray.Dataset
 
 
 def from_xarray(ds) -> FlatResult:
-    """Inverse of :func:`to_xarray` (a :class:`FlatResult`; :func:`read` makes the result)."""
+    """Return the :class:`FlatResult` of a dataset made by :func:`to_xarray`.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A dataset with the ``mobman_layout`` attribute.
+
+    Returns
+    -------
+    FlatResult
+        The result's view; :func:`read` turns it into a result.
+    """
     if "mobman_layout" not in ds.attrs:
         raise MobmanInputError("dataset is not a mobman export (no 'mobman_layout' attribute)")
     layout = json.loads(ds.attrs["mobman_layout"])
@@ -740,7 +887,20 @@ def _matlab_name(name: str, taken: set[str]) -> str:
 
 
 def to_mat_dict(result) -> dict[str, Any]:
-    """The variables of one result as ``scipy.io.savemat`` takes them (module docstring)."""
+    """Return the MATLAB variables of one result, as ``scipy.io.savemat`` takes them.
+
+    Parameters
+    ----------
+    result : SimulationResult or FlatResult
+        The result.
+
+    Returns
+    -------
+    dict
+        ``t (nt, 1)``, ``x``, ``tau``, references and ``controller_state`` as ``(nt, k,
+        nbatch)``, structs ``signals``, ``labels``, ``units``, ``metrics``, ``info``, and
+        the per-sample columns (module docstring).
+    """
     flat = result if isinstance(result, FlatResult) else flatten(result)
     nb = flat.nbatch
     out: dict[str, Any] = {"t": flat.t.reshape(-1, 1)}
@@ -828,12 +988,23 @@ def _read_mat(path: Path):
 
 
 def write(result_or_results, path: str | os.PathLike, format: str | None = None) -> Path:
-    """Write a result, or a dict of results, to ``path`` in ``format``.
+    """Write a result, or a dict of results, to one file.
 
-    ``format``: one of :data:`FORMATS` (``parquet``, ``nc``, ``mat``, ``csv``); default
-    from the suffix of ``path`` (``.parquet``/``.pq``, ``.nc``, ``.mat``, ``.csv``).
-    A dict ``{name | (controller, variant): result}`` goes into one file (a ``run``
-    column, NetCDF groups or a MATLAB ``runs`` struct). Returns ``path``.
+    Parameters
+    ----------
+    result_or_results : SimulationResult or dict
+        A result, or ``{name | (controller, variant): result}`` (one ``run`` column,
+        NetCDF groups or a MATLAB ``runs`` struct).
+    path : str or path-like
+        The file to write (atomically).
+    format : str, optional
+        One of :data:`FORMATS` (``parquet``, ``nc``, ``mat``, ``csv``); default from the
+        suffix of ``path``.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     fmt = format_of(path, format)
@@ -848,7 +1019,20 @@ def write(result_or_results, path: str | os.PathLike, format: str | None = None)
 
 
 def read_flat(path: str | os.PathLike, format: str | None = None):
-    """A :class:`FlatResult`, or ``{key: FlatResult}`` for a file holding a dict."""
+    """Read a file written by :func:`write` into :class:`FlatResult` objects.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    format : str, optional
+        One of :data:`FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    FlatResult or dict
+        One view, or ``{key: FlatResult}`` for a file that holds a dict.
+    """
     path = Path(path)
     fmt = format_of(path, format)
     if not path.exists():
@@ -865,8 +1049,20 @@ def read_flat(path: str | os.PathLike, format: str | None = None):
 
 
 def read(path: str | os.PathLike, format: str | None = None):
-    """Read a file written by :func:`write`: a
-    :class:`~mobman.simulation.SimulationResult`, or the dict that was written."""
+    """Read a file written by :func:`write`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    format : str, optional
+        One of :data:`FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    SimulationResult or dict
+        The result, or the dict of results that was written (same keys).
+    """
     flat = read_flat(path, format)
     if isinstance(flat, dict):
         return {k: _unflatten(f) for k, f in flat.items()}
@@ -877,13 +1073,36 @@ def read(path: str | os.PathLike, format: str | None = None):
 
 
 def is_campaign_dir(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a campaign folder (``mobman campaign run`` output)."""
+    """Return whether a path is a campaign folder (``mobman campaign run`` output).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file or folder.
+
+    Returns
+    -------
+    bool
+        True when it is a folder with a ``campaign.json``.
+    """
     return Path(path).is_dir() and (Path(path) / "campaign.json").is_file()
 
 
 def campaign_table(root: str | os.PathLike):
-    """``(rows, meta)``: every row of a campaign (pandas, sorted by config, sample) and its
-    ``campaign.json``."""
+    """Return every row of a campaign and its metadata.
+
+    Parameters
+    ----------
+    root : str or path-like
+        The campaign folder.
+
+    Returns
+    -------
+    rows : pandas.DataFrame
+        One row per (config, sample), sorted by config then sample.
+    meta : dict
+        The folder's ``campaign.json``.
+    """
     from mobman.campaign import storage
 
     meta = storage.check_campaign_dir(Path(root))
@@ -927,8 +1146,22 @@ def _campaign_meta(meta: dict, rows) -> dict:
 
 
 def campaign_to_xarray(rows, meta):  # -> xarray.Dataset
-    """Dimensions ``config`` and ``sample``: outcomes ``(config, sample)``, sampled inputs
-    ``(sample,)``, controller and label per config; units from :data:`mobman.metrics.METRIC_UNITS`."""
+    """Return a campaign's rows as a Dataset over (config, sample).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The rows (:func:`campaign_table`).
+    meta : dict
+        The campaign's ``campaign.json``.
+
+    Returns
+    -------
+    xarray.Dataset
+        Outcomes and metrics ``(config, sample)`` (units from
+        :data:`mobman.metrics.METRIC_UNITS`), sampled inputs ``(sample,)``, ``controller``
+        and ``config_label`` per config.
+    """
     xr = _require("xarray", "xarray export")
     try:
         from mobman.metrics import METRIC_UNITS
@@ -954,10 +1187,22 @@ def campaign_to_xarray(rows, meta):  # -> xarray.Dataset
 
 
 def campaign_to_mat_dict(rows, meta) -> dict[str, Any]:
-    """MATLAB variables: ``sample (ns, 1)``, ``config_labels`` (cellstr), struct ``inputs``
-    (one ``(ns, 1)`` column per sampled target, ``input_names`` maps the field names back),
-    struct ``outcomes`` (one ``(ns, nconfig)`` matrix per metric: column j is config j),
-    ``info`` (the campaign's facts, JSON)."""
+    """Return a campaign's rows as MATLAB variables.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The rows (:func:`campaign_table`).
+    meta : dict
+        The campaign's ``campaign.json``.
+
+    Returns
+    -------
+    dict
+        ``sample (ns, 1)``, ``config_labels`` and ``controllers`` (cellstr), struct
+        ``inputs`` of ``(ns, 1)`` columns (``input_names`` maps the field names back),
+        struct ``outcomes`` of ``(ns, nconfig)`` matrices (column j is config j), ``info``.
+    """
     samples, configs, grid = _campaign_grid(rows, meta)
     inputs, outcomes = _campaign_columns(rows, meta)
     first = rows["config"] == configs[0][0]
@@ -985,9 +1230,23 @@ def campaign_to_mat_dict(rows, meta) -> dict[str, Any]:
 
 
 def write_campaign(root: str | os.PathLike, path: str | os.PathLike, format: str | None = None) -> Path:
-    """Export the campaign folder ``root`` to one file (format from the suffix of ``path``):
-    the rows table (Parquet, CSV), a ``(config, sample)`` Dataset (NetCDF) or MATLAB
-    matrices (``.mat``), see :func:`campaign_to_xarray`, :func:`campaign_to_mat_dict`."""
+    """Export a campaign folder to one file.
+
+    Parameters
+    ----------
+    root : str or path-like
+        The campaign folder.
+    path : str or path-like
+        The file to write (atomically): the rows table (Parquet, CSV), a ``(config,
+        sample)`` Dataset (NetCDF) or MATLAB matrices (``.mat``).
+    format : str, optional
+        One of :data:`FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     fmt = format_of(path, format)
     rows, meta = campaign_table(root)
@@ -1021,8 +1280,20 @@ def write_campaign(root: str | os.PathLike, path: str | os.PathLike, format: str
 
 
 def read_campaign(path: str | os.PathLike, format: str | None = None):
-    """The rows table (pandas, sorted by config, sample) of a file written by
-    :func:`write_campaign`, with the original column types."""
+    """Read a file written by :func:`write_campaign`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    format : str, optional
+        One of :data:`FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The campaign's rows with their original column types, sorted by config, sample.
+    """
     import pandas as pd
 
     path = Path(path)

@@ -65,15 +65,38 @@ def _control():
 
 
 def reference_vector(reference, t: float) -> FloatArray:
-    """``(13,)`` reference signals at ``t`` (:data:`REFERENCE_LABELS`)."""
+    """Return the 13 reference signals at a time.
+
+    Parameters
+    ----------
+    reference : Reference
+        A mobman reference (one sample).
+    t : float
+        Time, s.
+
+    Returns
+    -------
+    ndarray, shape (13,)
+        :data:`REFERENCE_LABELS` in order.
+    """
     rp, ra = reference(t)
     parts = [(rp.q_vd, 3), (rp.nu_r, 2), (rp.nu_r_dot, 2), (ra.q_rd, 2), (ra.q_rd_dot, 2), (ra.q_rd_ddot, 2)]
     return np.concatenate([np.asarray(a, dtype=float).reshape(-1, n)[0] for a, n in parts])
 
 
 def reference_samples(r: FloatArray):
-    """The ``(PlatformReferenceSample, ArmReferenceSample)`` pair (arrays ``(1, k)``) a
-    controller takes, from the 13 reference signals."""
+    """Return the reference samples a controller takes, from the 13 reference signals.
+
+    Parameters
+    ----------
+    r : array_like, shape (13,)
+        :data:`REFERENCE_LABELS` in order.
+
+    Returns
+    -------
+    tuple of (PlatformReferenceSample, ArmReferenceSample)
+        Arrays ``(1, k)``.
+    """
     from mobman.references import ArmReferenceSample, PlatformReferenceSample
 
     r = np.asarray(r, dtype=float)
@@ -83,8 +106,22 @@ def reference_samples(r: FloatArray):
 
 @dataclass(frozen=True)
 class MobmanSystems:
-    """The three systems and their interconnection (inputs none; outputs the plant state
-    then the torques; states the plant's then the controller's)."""
+    """The three systems and their interconnection.
+
+    Parameters
+    ----------
+    plant : control.NonlinearIOSystem
+        Inputs the torques, states and outputs the canonical state.
+    reference : control.NonlinearIOSystem
+        No inputs, no states; outputs the reference signals.
+    controller : control.NonlinearIOSystem
+        Inputs state and reference, outputs the torques, states the controller's own.
+    closed_loop : control.InterconnectedSystem
+        No inputs; outputs the plant state then the torques; states the plant's then the
+        controller's.
+    controller_initial : ndarray, shape (ns,)
+        The controller's initial state.
+    """
 
     plant: Any
     reference: Any
@@ -93,7 +130,18 @@ class MobmanSystems:
     controller_initial: FloatArray
 
     def initial_state(self, x0: FloatArray) -> FloatArray:
-        """Closed-loop initial state ``[x0 (9,), controller initial state]``."""
+        """Return the closed loop's initial state.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (9,)
+            Canonical initial state of the plant.
+
+        Returns
+        -------
+        ndarray, shape (9 + ns,)
+            ``[x0, controller initial state]``.
+        """
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (9,):
             raise MobmanInputError(f"x0 must have shape (9,), got {x0.shape}")
@@ -101,8 +149,20 @@ class MobmanSystems:
 
 
 def plant_nlsys(plant, *, name: str = "plant"):
-    """The plant as a ``NonlinearIOSystem``: inputs the torques, states and outputs the
-    canonical state (see the module docstring)."""
+    """Return a plant as a python-control system.
+
+    Parameters
+    ----------
+    plant : ReducedODEPlant
+        An ODE plant (``paper`` or ``symbolic``): it has a ``derivative``.
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs :data:`TORQUE_LABELS` (N m); states and outputs :data:`STATE_LABELS`.
+    """
     ct = _control()
     if not hasattr(plant, "derivative"):
         raise MobmanInputError(
@@ -118,16 +178,41 @@ def plant_nlsys(plant, *, name: str = "plant"):
 
 
 def reference_nlsys(reference, *, name: str = "reference"):
-    """The reference as a static ``NonlinearIOSystem`` of time (no inputs, no states)."""
+    """Return a reference as a static python-control system of time.
+
+    Parameters
+    ----------
+    reference : Reference
+        A mobman reference (one sample).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        No inputs, no states; outputs :data:`REFERENCE_LABELS`.
+    """
     ct = _control()
     return ct.nlsys(None, lambda t, x, u, params: reference_vector(reference, float(t)), inputs=0,
                     outputs=list(REFERENCE_LABELS), name=name)
 
 
 def controller_nlsys(controller, *, name: str | None = None):
-    """A mobman controller as a continuous-time ``NonlinearIOSystem``: inputs the
-    measured state and the reference signals, outputs the torques, states the
-    controller's own (``controller.state_labels``), with ``x_dot = state_dot``."""
+    """Return a mobman controller as a continuous-time python-control system.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller; its state is integrated as ``x_dot = state_dot``.
+    name : str, optional
+        System name (default: the controller's name).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs :data:`STATE_LABELS` + :data:`REFERENCE_LABELS`, outputs
+        :data:`TORQUE_LABELS`, states ``controller.state_labels`` (none for a static law).
+    """
     ct = _control()
     ns = int(controller.state_size)
     labels = list(getattr(controller, "state_labels", ()) or [f"c{j}" for j in range(ns)])
@@ -148,11 +233,23 @@ def controller_nlsys(controller, *, name: str | None = None):
 
 
 def as_nlsys(plant, controller, reference, *, name: str = "mobman"):
-    """The plant, the reference and ``controller`` as python-control systems, and their
-    closed loop (``control.interconnect`` by signal name): a :class:`MobmanSystems`.
+    """Return the plant, the reference and a controller as python-control systems and their loop.
 
-    ``controller`` may also be a list (or dict) of controllers: the result is then a dict
-    ``{controller name (or key): MobmanSystems}``, one closed loop per controller.
+    Parameters
+    ----------
+    plant : ReducedODEPlant
+        An ODE plant.
+    controller : Controller, list or dict of Controller
+        One controller, or several (one closed loop each).
+    reference : Reference
+        The reference.
+    name : str
+        Name of the closed loop (prefix of each loop's name for several controllers).
+
+    Returns
+    -------
+    MobmanSystems or dict of str to MobmanSystems
+        The systems; a dict keyed by controller name (or the dict's keys) for several.
     """
     if isinstance(controller, dict):
         return {k: as_nlsys(plant, c, reference, name=f"{name}_{k}") for k, c in controller.items()}

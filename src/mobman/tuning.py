@@ -78,6 +78,15 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 
 
 class SearchRange(_Strict):
+    """The search range of one gain (a scalar: matrix gains are ``value * I``).
+
+    Parameters
+    ----------
+    low, high : float
+        Bounds, in the gain's units.
+    log : bool
+        Search on a log scale (needs ``low > 0``).
+    """
     low: Finite
     high: Finite
     log: bool = False
@@ -92,6 +101,21 @@ class SearchRange(_Strict):
 
 
 class ObjectiveModel(_Strict):
+    """The campaign objective (see the module docstring).
+
+    Parameters
+    ----------
+    error : list of str
+        Per-sample metrics summed into the error (:data:`mobman.metrics.METRIC_UNITS` names).
+    cvar_alpha : float
+        CVaR level in ``[0, 1)``: the mean of the worst ``1 - alpha`` fraction.
+    chattering : list of str
+        Metrics summed into the chattering (total variations of the torques, N m).
+    chattering_weight : float
+        Weight of the chattering in the scalarised objective.
+    failure_error : float
+        Error of a failed sample.
+    """
     error: list[str] = Field(default_factory=lambda: ["ss_xy_rms_m"], min_length=1)
     cvar_alpha: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.8
     chattering: list[str] = Field(default_factory=lambda: ["tv_torque_wheels", "tv_torque_arm"], min_length=1)
@@ -100,6 +124,33 @@ class ObjectiveModel(_Strict):
 
 
 class TuneModel(_Strict):
+    """A tuning spec as data (the TOML file; unknown keys are errors).
+
+    Parameters
+    ----------
+    name : str
+        Study name (also its name in ``study.db``).
+    campaign : str
+        A packaged example campaign name or a campaign TOML file (relative to the spec).
+    controller : str
+        Controller whose gains are searched.
+    samples : int, optional
+        Campaign samples per trial (default: the campaign's).
+    horizon_s : float, optional
+        Simulated time, s (default: the campaign's).
+    trials : int
+        Complete trials to reach.
+    holdout_samples : int
+        Fresh samples (campaign seed + 1) on which the best gains are checked (0: none).
+    seed : int
+        Seed of the sampler.
+    sampler : str
+        ``tpe``, ``nsga2`` or ``random``.
+    objective : ObjectiveModel
+        The objective.
+    search : dict of str to SearchRange
+        Gain name to its range.
+    """
     name: str = "tuning"
     campaign: str = "paper_uncertainty"
     controller: str = "robust_adaptive"
@@ -115,7 +166,21 @@ class TuneModel(_Strict):
 
 @dataclass
 class TuneSpec:
-    """A validated tuning spec with its campaign (``CampaignSpec``)."""
+    """A validated tuning spec with its campaign.
+
+    Parameters
+    ----------
+    model : TuneModel
+        The spec.
+    campaign : CampaignSpec
+        The campaign whose samples every trial runs.
+    source : str
+        Where the spec came from (for messages).
+    campaign_data : dict, optional
+        The campaign's data as used (for the hold-out campaign).
+    campaign_path : Path, optional
+        The campaign file.
+    """
 
     model: TuneModel
     campaign: Any
@@ -124,7 +189,13 @@ class TuneSpec:
     campaign_path: Path | None = None
 
     def holdout(self):
-        """The campaign with ``holdout_samples`` fresh samples (campaign seed + 1), or ``None``."""
+        """Return the hold-out campaign: ``holdout_samples`` fresh samples (campaign seed + 1).
+
+        Returns
+        -------
+        CampaignSpec or None
+            ``None`` when the spec asks for no hold-out check.
+        """
         from mobman import campaign as mc
 
         n = self.model.holdout_samples
@@ -135,6 +206,7 @@ class TuneSpec:
 
     @property
     def name(self) -> str:
+        """str: The study's name."""
         return self.model.name
 
 
@@ -149,7 +221,22 @@ def _format_error(source: str, exc: ValidationError) -> str:
 
 
 def parse_tune(data: dict, source: str = "<tune>", *, base_dir: Path | None = None) -> TuneSpec:
-    """Validate a tuning spec given as a dict (parsed TOML)."""
+    """Validate a tuning spec given as a dict (parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The spec.
+    source : str
+        Where it came from (for messages).
+    base_dir : Path, optional
+        Folder a relative campaign file is looked up in (default: the working directory).
+
+    Returns
+    -------
+    TuneSpec
+        The validated spec; errors are one line naming the field.
+    """
     from mobman import campaign as mc
     from mobman.metrics import METRIC_UNITS
 
@@ -189,7 +276,18 @@ def parse_tune(data: dict, source: str = "<tune>", *, base_dir: Path | None = No
 
 
 def load_tune(path: str | Path) -> TuneSpec:
-    """Read and validate a tuning spec TOML file."""
+    """Read and validate a tuning spec TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file.
+
+    Returns
+    -------
+    TuneSpec
+        The validated spec.
+    """
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -204,7 +302,21 @@ def load_tune(path: str | Path) -> TuneSpec:
 
 
 def gain_value(name: str, v: float):
-    """The ControllerGains value of search value ``v`` for gain ``name`` (see module docstring)."""
+    """Return the ControllerGains value of a scalar search value.
+
+    Parameters
+    ----------
+    name : str
+        Gain name (:data:`GAIN_SHAPES`).
+    v : float
+        The searched value.
+
+    Returns
+    -------
+    float or list of float
+        ``v`` for a scalar gain, ``[v] * n`` for a vector, or the diagonal ``[v] * n`` of
+        ``v * I`` for a matrix.
+    """
     shape = GAIN_SHAPES[name]
     if shape == ():
         return float(v)
@@ -212,7 +324,20 @@ def gain_value(name: str, v: float):
 
 
 def paper_value(gains, name: str) -> float | None:
-    """The scalar the base gains have for ``name`` (``None`` if not of the searched form)."""
+    """Return the scalar a set of gains has for a gain, when it is of the searched form.
+
+    Parameters
+    ----------
+    gains : ControllerGains
+        The gains (e.g. the paper's).
+    name : str
+        Gain name.
+
+    Returns
+    -------
+    float or None
+        The value (``v`` of ``v * I``), ``None`` when not scalar, equal-entried or diagonal.
+    """
     a = np.asarray(getattr(gains, name), dtype=float)
     if a.ndim == 0:
         return float(a)
@@ -224,7 +349,20 @@ def paper_value(gains, name: str) -> float | None:
 
 
 def cvar(values: FloatArray, alpha: float) -> float:
-    """Mean of the worst ``ceil((1 - alpha) n)`` values (at least one)."""
+    """Return the conditional value at risk: the mean of the worst ``ceil((1 - alpha) n)`` values.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        Per-sample errors (larger is worse).
+    alpha : float
+        Level in ``[0, 1)``.
+
+    Returns
+    -------
+    float
+        The mean of the worst values (at least one).
+    """
     v = np.sort(np.asarray(values, dtype=float))[::-1]
     k = max(1, int(math.ceil((1.0 - alpha) * v.size - 1e-12)))
     return float(np.mean(v[:k]))
@@ -232,8 +370,21 @@ def cvar(values: FloatArray, alpha: float) -> float:
 
 @dataclass(frozen=True)
 class Score:
-    """One evaluation: ``error`` (CVaR), ``chattering``, ``objective`` (scalarised),
-    ``failures`` (samples that failed), ``per_sample_error (n,)``."""
+    """One evaluation of a set of gains on the campaign's samples.
+
+    Parameters
+    ----------
+    error : float
+        CVaR of the per-sample error.
+    chattering : float
+        Mean chattering over the samples that did not fail, N m.
+    objective : float
+        ``error + chattering_weight * chattering``.
+    failures : int
+        Samples that failed.
+    per_sample_error : ndarray, shape (n,)
+        The per-sample error (failed samples at ``failure_error``).
+    """
 
     error: float
     chattering: float
@@ -243,7 +394,15 @@ class Score:
 
 
 class Evaluator:
-    """Simulates the campaign's samples (built once) with given gains and scores them."""
+    """Simulates a campaign's samples (built once) with given gains and scores them.
+
+    Parameters
+    ----------
+    spec : TuneSpec
+        The tuning spec.
+    campaign : CampaignSpec, optional
+        The campaign to evaluate on (default: the spec's; the hold-out check passes another).
+    """
 
     def __init__(self, spec: TuneSpec, campaign=None) -> None:
         from mobman.campaign.build import build_chunk
@@ -256,12 +415,36 @@ class Evaluator:
         self.nsamples = int(design.values.shape[0])
 
     def controller(self, overrides: dict[str, Any]):
+        """Return the tuned controller with gain overrides.
+
+        Parameters
+        ----------
+        overrides : dict
+            ControllerGains fields to replace in the campaign's base gains.
+
+        Returns
+        -------
+        Controller
+            The controller.
+        """
         from mobman.campaign.build import build_controller
         from mobman.campaign.spec import ControllerConfig
 
         return build_controller(self.campaign, ControllerConfig(0, self.spec.model.controller, overrides))
 
     def score(self, overrides: dict[str, Any]) -> Score:
+        """Simulate every sample with gain overrides and score the result.
+
+        Parameters
+        ----------
+        overrides : dict
+            ControllerGains fields to replace (``{}``: the base scenario's, the paper's, gains).
+
+        Returns
+        -------
+        Score
+            The evaluation.
+        """
         from mobman.simulation import simulate
 
         c = self.campaign
@@ -300,8 +483,27 @@ def _sampler(optuna, kind: str, seed: int):
 
 @dataclass(frozen=True)
 class TuneResult:
-    """``baseline`` (the paper's gains) and ``best`` scores, ``best_params``, the Pareto
-    trial numbers, the folder and the number of complete trials."""
+    """What a tuning run found.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+    baseline : Score
+        The paper's (the base scenario's) gains.
+    best : Score
+        The best complete trial on the scalarised objective.
+    best_params : dict of str to float
+        Its searched values.
+    pareto : list of int
+        Trial numbers on the Pareto front.
+    trials : int
+        Complete trials.
+    wall_s : float
+        Wall time of this session, s.
+    holdout : tuple of (Score, Score), optional
+        ``(paper's gains, best)`` on the hold-out samples.
+    """
 
     out: Path
     baseline: Score
@@ -315,8 +517,26 @@ class TuneResult:
 
 def tune(spec: TuneSpec | str | Path, out: str | Path, *, trials: int | None = None, jobs: int = 1,
          progress: bool = False) -> TuneResult:
-    """Run (or resume) the study of ``spec`` in ``out`` until ``trials`` trials are
-    complete (default: the spec's), then write the outputs (module docstring)."""
+    """Run (or resume) a tuning study and write its outputs.
+
+    Parameters
+    ----------
+    spec : TuneSpec, str or Path
+        The spec, or its TOML file.
+    out : str or Path
+        Output folder (``study.db`` there is resumed).
+    trials : int, optional
+        Complete trials to reach (default: the spec's).
+    jobs : int
+        Trials run in parallel threads.
+    progress : bool
+        Show Optuna's progress bar and log.
+
+    Returns
+    -------
+    TuneResult
+        Baseline, best, Pareto front.
+    """
     optuna = _optuna()
     if not isinstance(spec, TuneSpec):
         spec = load_tune(spec)
@@ -362,7 +582,24 @@ def tune(spec: TuneSpec | str | Path, out: str | Path, *, trials: int | None = N
 
 
 def write_outputs(spec: TuneSpec, study, out: Path, *, wall_s: float = float("nan")) -> TuneResult:
-    """``trials.csv``, ``pareto.csv``, ``pareto.png``, ``best_scenario.toml``, ``report.md`` (last)."""
+    """Write ``trials.csv``, ``pareto.csv``, ``pareto.png``, ``best_scenario.toml`` and ``report.md`` (last).
+
+    Parameters
+    ----------
+    spec : TuneSpec
+        The spec.
+    study : optuna.Study
+        The study.
+    out : Path
+        Output folder.
+    wall_s : float
+        Wall time to report, s.
+
+    Returns
+    -------
+    TuneResult
+        Baseline, best, Pareto front, hold-out check.
+    """
     import optuna
     import pandas as pd
 
@@ -449,7 +686,20 @@ def _toml_value(v) -> str:
 
 
 def toml_dumps(data: dict, _prefix: str = "") -> str:
-    """A TOML document from nested dicts of numbers, strings, booleans and lists."""
+    """Return a TOML document from nested dicts of numbers, strings, booleans and lists.
+
+    Parameters
+    ----------
+    data : dict
+        The document; nested dicts become tables.
+    _prefix : str
+        Dotted name of the enclosing table (internal).
+
+    Returns
+    -------
+    str
+        TOML text that ``tomllib.loads`` reads back to ``data``.
+    """
     lines, tables = [], []
     for k, v in data.items():
         key = k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
@@ -464,7 +714,20 @@ def toml_dumps(data: dict, _prefix: str = "") -> str:
 
 
 def best_scenario_toml(spec: TuneSpec, params: dict[str, float]) -> str:
-    """The base scenario with ``params`` as the controller's gains (validated)."""
+    """Return the base scenario with gains as the tuned controller's, validated.
+
+    Parameters
+    ----------
+    spec : TuneSpec
+        The spec (its campaign's base scenario).
+    params : dict of str to float
+        Searched values.
+
+    Returns
+    -------
+    str
+        Scenario TOML that ``mobman run`` accepts.
+    """
     from mobman.scenario import parse_scenario
 
     data = tomllib.loads(spec.campaign.base_text)

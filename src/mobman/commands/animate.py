@@ -35,7 +35,18 @@ def _seconds(name: str):
 
 
 def register(subparsers) -> argparse.ArgumentParser:
-    """Add ``animate`` to ``subparsers`` (an ``argparse`` sub-parsers action)."""
+    """Add the subcommand to a ``mobman`` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The parser's sub-parsers action.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The subcommand's parser (its ``func`` default is :func:`run`).
+    """
     p = subparsers.add_parser(
         "animate", help="animate a saved result: robot from above beside the arm's side view (.gif, .mp4)",
         description="Animate a saved result (.parquet, .nc, .mat, .csv) to a GIF or an MP4 (MP4 needs mobman[anim]).",
@@ -59,6 +70,18 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    """Run the subcommand.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        Exit status 0 (bad input raises :class:`~mobman.errors.MobmanInputError`).
+    """
     from mobman.animation import animate
 
     path = animate(args.result, args.out, samples=args.sample, run=args.run, fps=args.fps, speed=args.speed,

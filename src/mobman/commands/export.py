@@ -14,7 +14,18 @@ from pathlib import Path
 
 
 def register(subparsers) -> argparse.ArgumentParser:
-    """Add ``export`` to ``subparsers`` (an ``argparse`` sub-parsers action)."""
+    """Add the subcommand to a ``mobman`` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The parser's sub-parsers action.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The subcommand's parser (its ``func`` default is :func:`run`).
+    """
     from mobman.export import FORMATS
 
     p = subparsers.add_parser(
@@ -33,7 +44,22 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def select(obj, run: str | None, samples: list[int] | None):
-    """The run ``run`` of a dict of results (or the result itself), then ``samples``."""
+    """Return one run of a dict of results (or the result itself), then some samples.
+
+    Parameters
+    ----------
+    obj : SimulationResult or dict
+        What :func:`mobman.export.read` returned.
+    run : str, optional
+        Run name (``controller/variant``) of a dict.
+    samples : list of int, optional
+        Sample indices to keep.
+
+    Returns
+    -------
+    SimulationResult or dict
+        The selection.
+    """
     from mobman.errors import MobmanInputError
 
     if isinstance(obj, dict):
@@ -56,6 +82,18 @@ def select(obj, run: str | None, samples: list[int] | None):
 
 
 def run(args) -> int:
+    """Run the subcommand.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        Exit status 0 (bad input raises :class:`~mobman.errors.MobmanInputError`).
+    """
     from mobman import export
     from mobman.errors import MobmanInputError
 

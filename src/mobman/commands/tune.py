@@ -21,7 +21,18 @@ def _positive_int(name: str):
 
 
 def register(subparsers) -> argparse.ArgumentParser:
-    """Add ``tune`` to ``subparsers`` (an ``argparse`` sub-parsers action)."""
+    """Add the subcommand to a ``mobman`` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The parser's sub-parsers action.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The subcommand's parser (its ``func`` default is :func:`run`).
+    """
     p = subparsers.add_parser(
         "tune", help="tune controller gains with Optuna over a campaign objective (needs mobman[tune])",
         description="Tune a controller's gains over a campaign objective: CVaR of the error against chattering, "
@@ -40,6 +51,18 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    """Run the subcommand.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        Exit status 0 (bad input raises :class:`~mobman.errors.MobmanInputError`).
+    """
     from mobman.tuning import tune
 
     r = tune(args.spec, args.out, trials=args.trials, jobs=args.jobs, progress=not args.quiet)

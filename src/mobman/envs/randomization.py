@@ -51,14 +51,35 @@ _EDGE = 1e-12  # unit points are kept inside (0, 1), as the campaign keeps them
 
 @dataclass(frozen=True)
 class Dist:
-    """One distribution (fields as in the campaign spec)."""
+    """One distribution (fields as in the campaign spec).
+
+    Parameters
+    ----------
+    dist : str
+        ``uniform``, ``normal``, ``truncnormal`` or ``loguniform``.
+    params : dict of str to float
+        ``low``/``high``, ``mean``/``std`` as the distribution takes them.
+    relative : str
+        ``absolute``, ``factor`` or ``offset`` (of the scenario's value).
+    """
 
     dist: str
     params: dict[str, float]
     relative: str = "absolute"
 
     def ppf(self, u: float) -> float:
-        """Inverse CDF at ``u`` in ``(0, 1)`` (before ``relative``)."""
+        """Return the inverse CDF at a unit point (before ``relative``).
+
+        Parameters
+        ----------
+        u : float
+            Point in ``(0, 1)``.
+
+        Returns
+        -------
+        float
+            The quantile.
+        """
         from scipy import special, stats
 
         p = self.params
@@ -112,13 +133,33 @@ def _parse_dist(target: str, raw: Any) -> Dist:
 
 @dataclass(frozen=True)
 class Randomization:
-    """Validated ``target -> Dist`` (in the order given: the columns of ``u``)."""
+    """Validated ``target -> Dist``, in the order given (the columns of ``u``).
+
+    Parameters
+    ----------
+    distributions : dict of str to Dist
+        Target (dotted path) to its distribution.
+    """
 
     distributions: dict[str, Dist]
 
     @classmethod
     def parse(cls, spec: Mapping[str, Any], scenario) -> Randomization:
-        """From a dict ``{target: {dist, ...}}`` (or ``{"distributions": {...}}``)."""
+        """Validate a randomisation given as a dict.
+
+        Parameters
+        ----------
+        spec : dict
+            ``{target: {"dist": ..., ...}}`` or ``{"distributions": {...}}``.
+        scenario : Scenario
+            The scenario the targets refer to.
+
+        Returns
+        -------
+        Randomization
+            The validated randomisation; a bad target or distribution raises
+            :class:`~mobman.errors.MobmanInputError` naming it.
+        """
         if not isinstance(spec, Mapping):
             raise MobmanInputError(f"randomize must be a dict of target -> distribution, got {type(spec).__name__}")
         if set(spec) == {"distributions"}:
@@ -131,10 +172,24 @@ class Randomization:
 
     @property
     def targets(self) -> tuple[str, ...]:
+        """tuple of str: The targets, in order."""
         return tuple(self.distributions)
 
     def values(self, u: FloatArray, base: Mapping[str, float]) -> dict[str, float]:
-        """Target values from the unit point ``u (d,)``; ``base`` the scenario's values."""
+        """Return the target values of a unit point.
+
+        Parameters
+        ----------
+        u : ndarray, shape (d,)
+            A point in ``(0, 1)^d``, one coordinate per target.
+        base : dict of str to float
+            The scenario's value of each target (what ``factor`` and ``offset`` refer to).
+
+        Returns
+        -------
+        dict of str to float
+            Target to sampled value.
+        """
         out = {}
         for j, (name, d) in enumerate(self.distributions.items()):
             v = d.ppf(float(np.clip(u[j], _EDGE, 1.0 - _EDGE)))
@@ -175,7 +230,22 @@ def _check_target(name: str, scenario) -> None:
 
 
 def base_values(scenario, variant: str, targets) -> dict[str, float]:
-    """The scenario's value of each target (what ``factor`` and ``offset`` refer to)."""
+    """Return the scenario's value of each target.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    variant : str
+        Its variant.
+    targets : iterable of str
+        Targets.
+
+    Returns
+    -------
+    dict of str to float
+        Target to its value in the scenario (``phi_deg`` in degrees).
+    """
     sched = scenario.schedule(variant)
     dm = scenario.model.disturbance
     im = scenario.model.initial
@@ -199,7 +269,26 @@ def base_values(scenario, variant: str, targets) -> dict[str, float]:
 
 
 def apply(scenario, variant: str, vals: Mapping[str, float]):
-    """``(schedule, disturbance, x0 (9,))`` of the scenario with the sampled ``vals``."""
+    """Return the scenario's plant inputs with sampled values.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    variant : str
+        Its variant.
+    vals : dict of str to float
+        Target to value (see the module docstring).
+
+    Returns
+    -------
+    schedule : ParameterSchedule
+        Actual parameters.
+    disturbance : SinusoidalDisturbance
+        The disturbance.
+    x0 : ndarray, shape (9,)
+        Canonical initial state.
+    """
     from mobman.disturbances import SinusoidalDisturbance
 
     sched = scenario.schedule(variant)

@@ -87,7 +87,21 @@ DEFAULT_TORQUE_LIMIT = (200.0, 200.0, 500.0, 500.0)  # N m
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the per-step reward (see the module docstring); all >= 0."""
+    """Weights of the per-step reward (see the module docstring); all finite and >= 0.
+
+    Parameters
+    ----------
+    xy : float
+        Per m^2 of ``|C_r - C|^2``.
+    heading : float
+        Per rad^2 of the wrapped heading error.
+    arm : float
+        Per rad^2 of ``|e_link|^2``.
+    effort : float
+        Per unit of ``sum((tau / torque_limit)^2)``.
+    failure_penalty : float
+        Subtracted once, on the step that fails.
+    """
 
     xy: float = 1.0  # per m^2 of |C_r - C|^2
     heading: float = 0.1  # per rad^2
@@ -207,11 +221,21 @@ class PaperTrackingEnv(gym.Env):
         return plant, sc.reference(), x0, {"sample_values": vals}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Start an episode (draws its randomisation from the seeded generator).
+        """Start an episode, drawing its randomisation from the seeded generator.
 
-        ``options={"x0": (9,)}`` overrides the initial state. Returns ``(obs, info)``;
-        ``info``: ``t`` (s), ``step``, ``sample_values`` (and ``sample_seed`` with a
-        CampaignSpec).
+        Parameters
+        ----------
+        seed : int, optional
+            Seed of the environment's generator (Gymnasium's convention).
+        options : dict, optional
+            ``{"x0": (9,)}`` overrides the initial state.
+
+        Returns
+        -------
+        obs : ndarray, shape (27,)
+            The first observation (:data:`OBS_LABELS`).
+        info : dict
+            ``t`` (s), ``step``, ``sample_values`` (and ``sample_seed`` with a CampaignSpec).
         """
         super().reset(seed=seed)
         self._plant, reference, x0, self._sample_info = self._sample()
@@ -257,11 +281,27 @@ class PaperTrackingEnv(gym.Env):
         return obs, info
 
     def step(self, action):
-        """Hold ``action`` (torques, N m, clipped to the bounds) for one control period.
+        """Hold an action for one control period.
 
-        Returns ``(obs, reward, terminated, truncated, info)``; ``info``: ``t`` (s),
-        ``step``, ``clipped``, and ``failure`` (a :class:`mobman.plants.base.Failure` code)
-        and ``message`` when the episode ends on a failure.
+        Parameters
+        ----------
+        action : array_like, shape (4,)
+            ``[tau_right, tau_left, tau_1, tau_2]``, N m; clipped to the bounds.
+
+        Returns
+        -------
+        obs : ndarray, shape (27,)
+            The observation at the next control instant.
+        reward : float
+            See the module docstring.
+        terminated : bool
+            The plant failed or C is farther than ``max_xy_error_m`` from its reference.
+        truncated : bool
+            The time limit is reached.
+        info : dict
+            ``t`` (s), ``step``, ``clipped``; ``failure`` (a
+            :class:`mobman.plants.base.Failure` code) and ``message`` when the episode ends on
+            a failure.
         """
         if self._done:
             raise MobmanInputError("step() called after the episode ended; call reset()")
@@ -328,6 +368,13 @@ class ControllerPolicy:
     Holds the controller's state and advances it as the simulator does (forward Euler
     at the control period, :meth:`mobman.controllers.base.Controller.step`); call
     :meth:`reset` at the start of each episode.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller.
+    control_period : float
+        The environment's control period, s.
     """
 
     def __init__(self, controller, control_period: float = 0.01) -> None:
@@ -336,6 +383,7 @@ class ControllerPolicy:
         self.reset()
 
     def reset(self) -> None:
+        """Reset the controller's state to its initial value."""
         self.state = self.controller.initial_state(1)
 
     def __call__(self, obs: FloatArray, info: dict) -> FloatArray:
@@ -345,8 +393,20 @@ class ControllerPolicy:
 
 
 def observation_parts(obs: FloatArray):
-    """The measured state ``(1, 9)`` and the reference samples a mobman controller takes
-    (``(PlatformReferenceSample, ArmReferenceSample)``, arrays ``(1, k)``) from ``obs``."""
+    """Split an observation into what a mobman controller takes.
+
+    Parameters
+    ----------
+    obs : array_like, shape (27,)
+        An observation of :class:`PaperTrackingEnv`.
+
+    Returns
+    -------
+    x : ndarray, shape (1, 9)
+        The measured state.
+    ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+        The reference samples, arrays ``(1, k)``.
+    """
     from mobman.references import ArmReferenceSample, PlatformReferenceSample
 
     o = np.asarray(obs, dtype=float)
@@ -358,5 +418,18 @@ def observation_parts(obs: FloatArray):
 
 
 def controller_policy(controller, control_period: float = 0.01) -> ControllerPolicy:
-    """See :class:`ControllerPolicy`."""
+    """Return a mobman controller as a policy (see :class:`ControllerPolicy`).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller.
+    control_period : float
+        The environment's control period, s.
+
+    Returns
+    -------
+    ControllerPolicy
+        ``policy(obs, info) -> action``.
+    """
     return ControllerPolicy(controller, control_period)
