@@ -59,6 +59,7 @@ def test_passes_gymnasium_env_checker():
         from gymnasium.utils.env_checker import check_env
 
         check_env(env.unwrapped)
+        check_env(gym.make(ENV_ID, render_mode="rgb_array", time_limit_s=1.0).unwrapped)  # with its render check
     assert env.observation_space.shape == (len(OBS_LABELS),)
     np.testing.assert_array_equal(env.action_space.high, [200.0, 200.0, 500.0, 500.0])
 
