@@ -216,7 +216,7 @@ def test_every_target_kind_builds_and_replays(tmp_path):
     impulses, band-limited noise, a circle reference), the NumPy path."""
     spec = write_spec(tmp_path, samples=6, horizon=0.3, families=True)
     mc.run_campaign(spec, tmp_path / "run", jobs=1, chunk_size=4, backend=BACKEND)
-    res = mc.replay(tmp_path / "run", 5, figure=False, timeseries=False)
+    res = mc.replay_sample(tmp_path / "run", 5, figure=False, timeseries=False)
     assert [r.matches for r in res] == [True, True, True], [r.mismatches for r in res]
 
 
@@ -239,7 +239,7 @@ def test_compiled_backend_rows_do_not_depend_on_chunk_size(tmp_path):
     mc.run_campaign(spec, tmp_path / "a", jobs=1, chunk_size=8, backend="numba")
     mc.run_campaign(spec, tmp_path / "b", jobs=1, chunk_size=3, backend="numba")
     assert_same_rows(storage.read_rows(tmp_path / "a"), storage.read_rows(tmp_path / "b"))
-    assert all(r.matches for r in mc.replay(tmp_path / "a", 6, figure=False, timeseries=False))
+    assert all(r.matches for r in mc.replay_sample(tmp_path / "a", 6, figure=False, timeseries=False))
 
 
 @pytest.mark.parametrize("family, extra", [

@@ -14,6 +14,7 @@ sample alone with its full time series.
 >>> spec = mc.load_campaign("paper_uncertainty.toml")
 >>> mc.run_campaign(spec, "out")
 >>> mc.write_report("out")
+>>> mc.replay_sample("out", 17)
 """
 
 from __future__ import annotations
@@ -58,13 +59,15 @@ def write_report(out: str | Path, **kw):
     return _write(Path(out), **kw)
 
 
-def replay(out: str | Path, sample: int, **kw):
-    from mobman.campaign.replay import replay_sample
+def replay_sample(out: str | Path, sample: int, **kw):
+    """Rerun ``sample`` of the campaign in ``out`` alone (see :mod:`mobman.campaign.replay`;
+    the function is not called ``replay``: that name is the submodule's)."""
+    from mobman.campaign.replay import replay_sample as _replay
 
-    return replay_sample(Path(out), sample, **kw)
+    return _replay(Path(out), sample, **kw)
 
 
 __all__ = [
     "CampaignInterrupted", "CampaignSpec", "CampaignTaskError", "RunSummary", "create_campaign", "example_spec",
-    "execute", "load_campaign", "parse_campaign", "replay", "resume_campaign", "run_campaign", "write_report",
+    "execute", "load_campaign", "parse_campaign", "replay_sample", "resume_campaign", "run_campaign", "write_report",
 ]
