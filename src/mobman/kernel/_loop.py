@@ -25,7 +25,11 @@ import math
 import numpy as np
 from numba import njit
 
-from mobman.kernel._time import arm_reference, disturbance, platform_reference, row, schedule
+from numba.np.unsafe.ndarray import to_fixed_tuple
+
+from mobman.kernel._time import (
+    arm_reference, disturbance_at, disturbance_rows, platform_reference, row, schedule_at, schedule_rows,
+)
 from mobman.kernel.common import wrap_angle as _wrap
 
 # metric columns (mobman.kernel._pack.METRIC_NAMES)
@@ -78,20 +82,14 @@ def _check_state(x, max_speed, max_pos):
     return 3, (float(jmax), x[jmax], 0.0, 0.0, 0.0)
 
 
-@njit(error_model="numpy")
-def _stage_slow(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13):
-    """Plant coefficients at ``t`` for sample ``i`` (per-sample parameters, no table)."""
-    schedule(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, p13)
-    return _coeffs(p13, aux, maxc)
-
-
 @njit(cache=True, error_model="numpy")
 def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, sphase, svary, sfloor,
                     paux, dist, coef_tab, dist_tab):
     """Shared stage tables: ``coef_tab (nsteps, 3 nsub, NCOEF)`` (if non-empty) and
     ``dist_tab (nsteps, 3 nsub, 5)`` at ``t_j, t_j + h/2, t_j + h``."""
-    p13 = np.empty(sbase.shape[1])
-    aux = paux[0].copy()
+    S = schedule_rows(0, sbase, smean, samp, somega, sphase, svary, sfloor)
+    D = disturbance_rows(0, dist)
+    aux = to_fixed_tuple(paux[0], NAUX)
     for k in range(nsteps):
         tk = k * period
         for j in range(nsub):
@@ -99,11 +97,11 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
             for a in range(3):
                 ts = t if a == 0 else (t + 0.5 * h if a == 1 else t + h)
                 if coef_tab.shape[0] > 0:
-                    cf = _stage_slow(ts, 0, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
+                    cf = _coeffs(schedule_at(ts, S), aux, maxc)
                     for m in range(NCOEF):
                         coef_tab[k, 3 * j + a, m] = cf[m]
                 if dist_tab.shape[0] > 0:
-                    dd = disturbance(ts, 0, dist)
+                    dd = disturbance_at(ts, D)
                     for m in range(5):
                         dist_tab[k, 3 * j + a, m] = dd[m]
 
@@ -118,14 +116,6 @@ def kernel(i0, i1, args):
     compilation, which would put the first call over its 10 s budget.)"""
     for i in range(i0, i1):
         _sample(i, args)
-
-
-@njit(error_model="numpy")
-def _stage(k, s, i, t, use_ctab, use_dtab, coef_tab, dist_tab, dist):
-    """Shared-table row (coefficients; disturbance) at stage ``s`` of step ``k``."""
-    return _read_coef(coef_tab, k, s), (
-        (dist_tab[k, s, 0], dist_tab[k, s, 1], dist_tab[k, s, 2], dist_tab[k, s, 3], dist_tab[k, s, 4])
-        if use_dtab else disturbance(t, i, dist))
 
 
 @njit(cache=True, error_model="numpy")
@@ -151,9 +141,10 @@ def _sample(i, args):
     c = c0[i].copy()
     cdot = np.zeros(max(ns, 1))
     cw0 = np.zeros(max(ns, 1))
-    p13 = np.empty(sbase.shape[1])
     par = cpar[row(cpar.shape[0], i)].copy()
-    aux = paux[row(paux.shape[0], i)].copy()
+    aux = to_fixed_tuple(paux[row(paux.shape[0], i)], NAUX)
+    S = schedule_rows(i, sbase, smean, samp, somega, sphase, svary, sfloor)
+    D = disturbance_rows(i, dist)
     fail = 0
     tfail = np.nan
     kfail = nsteps
@@ -197,7 +188,9 @@ def _sample(i, args):
             for m in range(ns):
                 CS[i, rrow, m] = c[m]
         # metrics of row k (mobman.metrics.summary_metrics)
-        exy = math.hypot(rp[0] - x[0], rp[1] - x[1])
+        dxr = rp[0] - x[0]
+        dyr = rp[1] - x[1]
+        exy = math.sqrt(dxr * dxr + dyr * dyr)  # np.hypot in the NumPy path (within 1 ulp)
         ehd = _wrap(rp[2] - x[2])
         el1 = ra[0] - x[3]
         el2 = ra[1] - x[4]
@@ -230,20 +223,28 @@ def _sample(i, args):
             tm = t + 0.5 * h
             te = t + h
             s0 = 3 * j
+            ss = s0
             if use_ctab:
-                cf, td = _stage(k, s0, i, t, use_ctab, use_dtab, coef_tab, dist_tab, dist)
+                cf = _read_coef(coef_tab, k, ss)
             else:
-                cf = _stage_slow(t, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
-                td = disturbance(t, i, dist)
+                cf = _coeffs(schedule_at(t, S), aux, maxc)
+            if use_dtab:
+                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2], dist_tab[k, ss, 3], dist_tab[k, ss, 4])
+            else:
+                td = disturbance_at(t, D)
             st, k1, info = _derivative(cf, x, tau, td)
             if st != 0:
                 fail, tfail = st, t
                 break
+            ss = s0 + 1
             if use_ctab:
-                cf, td = _stage(k, s0 + 1, i, tm, use_ctab, use_dtab, coef_tab, dist_tab, dist)
+                cf = _read_coef(coef_tab, k, ss)
             else:
-                cf = _stage_slow(tm, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
-                td = disturbance(tm, i, dist)
+                cf = _coeffs(schedule_at(tm, S), aux, maxc)
+            if use_dtab:
+                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2], dist_tab[k, ss, 3], dist_tab[k, ss, 4])
+            else:
+                td = disturbance_at(tm, D)
             st, k2, info = _derivative(cf, _axpy(x, hh, k1), tau, td)
             if st != 0:
                 fail, tfail = st, tm
@@ -252,11 +253,15 @@ def _sample(i, args):
             if st != 0:
                 fail, tfail = st, tm
                 break
+            ss = s0 + 2
             if use_ctab:
-                cf, td = _stage(k, s0 + 2, i, te, use_ctab, use_dtab, coef_tab, dist_tab, dist)
+                cf = _read_coef(coef_tab, k, ss)
             else:
-                cf = _stage_slow(te, i, sbase, smean, samp, somega, sphase, svary, sfloor, aux, maxc, p13)
-                td = disturbance(te, i, dist)
+                cf = _coeffs(schedule_at(te, S), aux, maxc)
+            if use_dtab:
+                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2], dist_tab[k, ss, 3], dist_tab[k, ss, 4])
+            else:
+                td = disturbance_at(te, D)
             st, k4, info = _derivative(cf, _axpy(x, h, k3), tau, td)
             if st != 0:
                 fail, tfail = st, te

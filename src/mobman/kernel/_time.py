@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from numba import njit
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 # platform reference parameter row (see mobman.kernel._pack.pack_reference)
 RP_X0, RP_Y0, RP_PHI0, RP_D = 0, 1, 2, 3
@@ -40,6 +41,49 @@ def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
             v = base[ib, j]
         fl = sfloor[i_f, j]
         out[j] = v if not (fl > v) else fl
+
+
+@njit(error_model="numpy")
+def schedule_rows(i, sbase, smean, samp, somega, sphase, svary, sfloor):
+    """The schedule of sample ``i`` as tuples ``(base, mean, amplitude, omega, phase, floor,
+    varying)`` of 13 each (read once per sample; :func:`schedule_at` then needs no array)."""
+    return (to_fixed_tuple(sbase[row(sbase.shape[0], i)], 13), to_fixed_tuple(smean[row(smean.shape[0], i)], 13),
+            to_fixed_tuple(samp[row(samp.shape[0], i)], 13), to_fixed_tuple(somega[row(somega.shape[0], i)], 13),
+            to_fixed_tuple(sphase[row(sphase.shape[0], i)], 13), to_fixed_tuple(sfloor[row(sfloor.shape[0], i)], 13),
+            to_fixed_tuple(svary, 13))
+
+
+@njit(error_model="numpy")
+def _field(t, j, S):
+    base, mean, amp, omega, phase, floor, vary = S
+    v = mean[j] + amp[j] * math.sin(omega[j] * t + phase[j]) if vary[j] else base[j]
+    f = floor[j]
+    return v if not (f > v) else f
+
+
+@njit(error_model="numpy")
+def schedule_at(t, S):
+    """:func:`schedule` from the rows of :func:`schedule_rows`, as a 13-tuple."""
+    return (_field(t, 0, S), _field(t, 1, S), _field(t, 2, S), _field(t, 3, S), _field(t, 4, S),
+            _field(t, 5, S), _field(t, 6, S), _field(t, 7, S), _field(t, 8, S), _field(t, 9, S),
+            _field(t, 10, S), _field(t, 11, S), _field(t, 12, S))
+
+
+@njit(error_model="numpy")
+def disturbance_rows(i, dist):
+    """The disturbance of sample ``i``: ``(amplitude, omega, phase, offset)``, 5 each."""
+    r = row(dist.shape[0], i)
+    return (to_fixed_tuple(dist[r, 0], 5), to_fixed_tuple(dist[r, 1], 5), to_fixed_tuple(dist[r, 2], 5),
+            to_fixed_tuple(dist[r, 3], 5))
+
+
+@njit(error_model="numpy")
+def disturbance_at(t, D):
+    """:func:`disturbance` from the rows of :func:`disturbance_rows`, as a 5-tuple."""
+    a, w, p, o = D
+    return (o[0] + a[0] * math.sin(w[0] * t + p[0]), o[1] + a[1] * math.sin(w[1] * t + p[1]),
+            o[2] + a[2] * math.sin(w[2] * t + p[2]), o[3] + a[3] * math.sin(w[3] * t + p[3]),
+            o[4] + a[4] * math.sin(w[4] * t + p[4]))
 
 
 @njit(error_model="numpy")

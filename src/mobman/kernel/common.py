@@ -195,6 +195,11 @@ def robust_output(x, par, terms, th, o1, o2):
 
 @njit(error_model="numpy")
 def wrap_angle(a):
-    """``(a + pi) % (2 pi) - pi`` (numba's float ``%`` has Python's and NumPy's
-    floor-modulo semantics)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    """``(a + pi) % (2 pi) - pi`` with the floor-modulo semantics of NumPy's ``%`` (which
+    numba's float ``%`` shares); the modulo, a library call, only runs when ``a + pi`` is
+    outside ``[0, 2 pi)`` (inside it the modulo is the identity, so the result is the same)."""
+    y = a + math.pi
+    two_pi = 2.0 * math.pi
+    if not (0.0 <= y < two_pi):
+        y = y % two_pi
+    return y - math.pi
