@@ -5,8 +5,9 @@
 Each row is the packaged ``paper_uncertainty`` spec (three controllers, 20 s, 0.01 s
 control: 2,000 scenario-steps per run) with ``--samples`` samples, run in a fresh
 process: ``local1`` in that process (no pool; the compiled kernel's threads on every
-core), ``local2`` two worker processes (one thread each), ``cluster2`` a two-worker
-``dask.distributed.LocalCluster`` (one thread each). Columns: wall time of the run (creating the folder,
+core: the default of ``mobman campaign run``), ``local2`` two worker processes (one
+thread each, ``--jobs 2``), ``cluster2`` a two-worker ``dask.distributed.LocalCluster``
+(one thread each; its start-up counts). Columns: wall time of the run (creating the folder,
 design and every chunk through the manifest; the compiled kernel loaded from its cache),
 samples/s, scenario-steps/s (runs x 2,000, the nominal count) and the steps actually
 simulated per second (a failed sample stops at its failure time), the peak RSS of the driving
@@ -73,6 +74,7 @@ def _one(mode: str, samples: int, out: Path) -> dict:
     spec = mc.load_campaign(spec_path)
     cluster = None
     scheduler = None
+    t_cluster = time.perf_counter()
     if mode == "cluster2":
         from distributed import LocalCluster
 
@@ -80,7 +82,7 @@ def _one(mode: str, samples: int, out: Path) -> dict:
         scheduler = cluster.scheduler_address
     jobs = {"local1": 1, "local2": 2, "cluster2": None}[mode]
     with _TreeRSS() as tree:
-        t0 = time.perf_counter()
+        t0 = t_cluster  # the cluster's start-up counts
         mc.create_campaign(spec, spec.data, out, jobs=jobs or 2)
         summary = mc.execute(out, jobs=jobs, scheduler=scheduler, progress=False)
         wall = time.perf_counter() - t0

@@ -404,7 +404,27 @@ def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], 
     return manifest
 
 
+def compiled_in_process(spec: CampaignSpec, backend: str, seeds, values) -> bool:
+    """Whether every config of the campaign runs on the compiled backend: then the
+    default is one process whose kernel threads use every core (no worker start-up, one
+    copy of the simulator in memory), else a pool of one process per core."""
+    if backend == "numpy" or not len(seeds):
+        return False
+    try:
+        from mobman import kernel
+
+        if not kernel.available():
+            return False
+        inputs = build_chunk(spec, values[:1], seeds[:1])
+        return all(kernel.unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference,
+                                             spec.scenario.mode(spec.variant)) is None for c in spec.configs)
+    except Exception:  # noqa: BLE001 - any doubt: the process pool, which always works
+        return False
+
+
 def _run_local(jobs, payload, spec, todo, seeds, values, traces, backend, collect) -> None:
+    if jobs is None and compiled_in_process(spec, backend, seeds, values):
+        jobs = 1  # the compiled kernel's threads take every core
     jobs = jobs or os.cpu_count() or 1
     if jobs <= 1 or len(todo) <= 1:
         for t in todo:

@@ -84,7 +84,8 @@ def register(subparsers) -> None:
 
 def _execution_args(p) -> None:
     p.add_argument("--jobs", type=_positive_int("--jobs"), default=None,
-                   help="local worker processes (default: one per core)")
+                   help="local worker processes (default: every core: one process whose compiled kernel "
+                        "runs a thread per core, or one process per core on the NumPy path)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the chunks on a Dask distributed scheduler, e.g. tcp://host:8786 (extra mobman[dask])")
     p.add_argument("--quiet", action="store_true", help="no progress display")
