@@ -278,10 +278,17 @@ def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: i
         "chunk_size": chunk,
         "traces": traces,
         "backend": backend,
+        "mobman_version": _version(),
         **{k: v for k, v in spec.describe().items() if k not in ("rows_per_config",)},
     }
     storage.write_json(root / storage.CAMPAIGN_FILE, meta)
     return meta
+
+
+def _version() -> str:
+    from mobman import __version__
+
+    return __version__
 
 
 def open_campaign(root: Path) -> tuple[CampaignSpec, dict]:
