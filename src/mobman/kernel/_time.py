@@ -54,19 +54,31 @@ def schedule_rows(i, sbase, smean, samp, somega, sphase, svary, sfloor):
 
 
 @njit(error_model="numpy")
-def _field(t, j, S):
-    base, mean, amp, omega, phase, floor, vary = S
-    v = mean[j] + amp[j] * math.sin(omega[j] * t + phase[j]) if vary[j] else base[j]
-    f = floor[j]
-    return v if not (f > v) else f
-
-
-@njit(error_model="numpy")
 def schedule_at(t, S):
-    """:func:`schedule` from the rows of :func:`schedule_rows`, as a 13-tuple."""
-    return (_field(t, 0, S), _field(t, 1, S), _field(t, 2, S), _field(t, 3, S), _field(t, 4, S),
-            _field(t, 5, S), _field(t, 6, S), _field(t, 7, S), _field(t, 8, S), _field(t, 9, S),
-            _field(t, 10, S), _field(t, 11, S), _field(t, 12, S))
+    """:func:`schedule` from the rows of :func:`schedule_rows`, as a 13-tuple (written out
+    field by field: a helper called with a constant field index would be compiled once
+    per index)."""
+    base, mean, amp, omega, phase, floor, vary = S
+    v0 = mean[0] + amp[0] * math.sin(omega[0] * t + phase[0]) if vary[0] else base[0]
+    v1 = mean[1] + amp[1] * math.sin(omega[1] * t + phase[1]) if vary[1] else base[1]
+    v2 = mean[2] + amp[2] * math.sin(omega[2] * t + phase[2]) if vary[2] else base[2]
+    v3 = mean[3] + amp[3] * math.sin(omega[3] * t + phase[3]) if vary[3] else base[3]
+    v4 = mean[4] + amp[4] * math.sin(omega[4] * t + phase[4]) if vary[4] else base[4]
+    v5 = mean[5] + amp[5] * math.sin(omega[5] * t + phase[5]) if vary[5] else base[5]
+    v6 = mean[6] + amp[6] * math.sin(omega[6] * t + phase[6]) if vary[6] else base[6]
+    v7 = mean[7] + amp[7] * math.sin(omega[7] * t + phase[7]) if vary[7] else base[7]
+    v8 = mean[8] + amp[8] * math.sin(omega[8] * t + phase[8]) if vary[8] else base[8]
+    v9 = mean[9] + amp[9] * math.sin(omega[9] * t + phase[9]) if vary[9] else base[9]
+    v10 = mean[10] + amp[10] * math.sin(omega[10] * t + phase[10]) if vary[10] else base[10]
+    v11 = mean[11] + amp[11] * math.sin(omega[11] * t + phase[11]) if vary[11] else base[11]
+    v12 = mean[12] + amp[12] * math.sin(omega[12] * t + phase[12]) if vary[12] else base[12]
+    return (v0 if not (floor[0] > v0) else floor[0], v1 if not (floor[1] > v1) else floor[1],
+            v2 if not (floor[2] > v2) else floor[2], v3 if not (floor[3] > v3) else floor[3],
+            v4 if not (floor[4] > v4) else floor[4], v5 if not (floor[5] > v5) else floor[5],
+            v6 if not (floor[6] > v6) else floor[6], v7 if not (floor[7] > v7) else floor[7],
+            v8 if not (floor[8] > v8) else floor[8], v9 if not (floor[9] > v9) else floor[9],
+            v10 if not (floor[10] > v10) else floor[10], v11 if not (floor[11] > v11) else floor[11],
+            v12 if not (floor[12] > v12) else floor[12])
 
 
 @njit(error_model="numpy")
