@@ -1,0 +1,553 @@
+"""Smooth adaptive control: full nominal feed-forward, projected integral adaptation, a continuous robust term.
+
+A law built from the paper's design (Eqs. 14, 16, 20-21, 41-44) where the reproduction
+found it falls short: Eqs. (43)-(44) leave out the nominal Coriolis and gravity terms
+(worst of the three on link 2), ``sign`` at 100 Hz chatters (wheel-torque total variation
+40x computed torque's), the sigma-modification keeps the estimates moving, and the
+paper's joint-2 gains lose stability once ``I2(t) < 0.775 kg m^2``. Notation as in the
+paper; ``w = [z; -r]`` stacks the platform and arm errors as in
+:mod:`mobman.controllers.computed_torque`::
+
+    z   = nu - nu_d                                   (16), nu_d from Eq. (14)
+    r   = e_dot + k e,  e = q_rd - q_r                (20)-(21) [reading: e = q_rd - q_r]
+    a   = [nu_d_dot; q_rd_ddot + k e_dot]
+    h0  = Mbar_nom a + hbar_nom(q, nu) + [0; 0; 0; (p_hat - p_nom) sin theta2]
+          (the full nominal inverse dynamics, Coriolis C11bar nu and gravity F2 included,
+           with the gravity coefficient p = m2 g l2 replaced by its estimate)
+    tau_bar_v = h0[:2] - kappa1 z - delta1_hat - phi(z;  rho1, eta1)
+    tau_r     = h0[2:] + kappa2 r + delta2_hat + phi(r;  rho2, eta2)
+    phi(s; rho, eta)_i = rho_i s_i / (|s_i| + eta_i)          (continuous robust term)
+    delta1_hat_dot = Proj(gamma1 z),  |delta1_hat_i| <= delta1_max_i
+    delta2_hat_dot = Proj(gamma2 r),  |delta2_hat_i| <= delta2_max_i
+    p_hat_dot      = Proj(gamma_p r2 sin theta2),  p_min <= p_hat <= p_max
+
+``Proj`` is the box projection for the controller's forward-Euler update at the control
+period (:func:`project_rate`): a rate is kept while one step stays in the box, otherwise
+the step lands on the face; the value the law uses is also clipped to the box. The
+estimates are the lumped remainders in the reduced coordinates (N, N m on ``[v, omega]``,
+N m on the joints) and the gravity coefficient ``m2 g l2`` (N m); they stay in their boxes
+whatever the signals do (no drift, no leakage), and the box is also the anti-windup of the
+integral action during the initial transient.
+
+``phi`` is bounded by ``rho`` (large errors meet a bounded torque: low total variation
+in the transient) and has slope ``rho / eta`` at zero (a high gain at small errors). The
+sampled loop sets how thin the layer may be: :func:`sampled_loop_check` evaluates, for
+the gains and the control period, the discrete platform velocity loops and the joint-2
+loop of :mod:`mobman.stability` extended by the integral state, and returns the critical
+inertia of joint 2 (the paper's gains: 0.775 kg m^2, these defaults: see the function).
+
+The Lyapunov argument (``docs/smooth_adaptive.md``): with
+``V = 1/2 w^T Mbar w + 1/2 sum (estimate - true)^2 / gamma`` the derivative along the
+continuous closed loop is ``V_dot <= -w^T K w + sum_i rho_i eta_i`` (plus a term in the
+rate of the true values), ``K = diag(kappa1, kappa2)``, when each channel of the
+unmatched remainder is bounded by ``rho``: ``V`` decreases outside that residual set
+(:func:`lyapunov`, :func:`residual_radius`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman import model
+from mobman.controllers.base import PAPER_SIGNALS, Controller, ControlOutput
+from mobman.controllers.kinematic import arm_errors, kinematic_control
+from mobman.errors import MobmanInputError
+from mobman.params import TABLE1_NOMINAL, RobotParams
+from mobman.registry import ControllerSpec, SignalSpec, register_controller
+
+FloatArray = npt.NDArray[np.float64]
+
+#: the estimates, in the order of the controller state
+STATE_LABELS = ("delta1_hat_v", "delta1_hat_omega", "delta2_hat_1", "delta2_hat_2", "p_hat")
+STATE_UNITS = ("N", "N m", "N m", "N m", "N m")
+
+#: what the law emits: the paper's six signals plus the robust term
+SIGNALS = PAPER_SIGNALS + (
+    SignalSpec("phi_robust", ("phi_v", "phi_omega", "phi_1", "phi_2"), ("N", "N m", "N m", "N m"),
+               "continuous robust term phi(z), phi(r)"),
+)
+
+_CHANNEL_FIELDS = ("k", "kappa1", "kappa2", "rho1", "rho2", "eta1", "eta2", "gamma1", "gamma2",
+                   "delta1_max", "delta2_max")
+_SCALAR_FIELDS = ("k1", "k2", "k3", "gamma_p", "p_min", "p_max", "period")
+_NONNEGATIVE = ("rho1", "rho2", "gamma1", "gamma2", "gamma_p", "delta1_max", "delta2_max")
+_POSITIVE = ("k", "kappa1", "kappa2", "eta1", "eta2", "k1", "k2", "k3", "period")
+
+
+@dataclass(frozen=True, eq=False)
+class SmoothAdaptiveParams:
+    """Parameters of the smooth adaptive law (the module docstring gives the law).
+
+    Two-entry fields act on ``[v, omega]`` (platform) or ``[theta1, theta2]`` (arm); each
+    field may also be given per sample, ``(nbatch,)`` for a scalar and ``(nbatch, 2)`` for
+    a pair, so one batch can compare several settings.
+
+    Raises
+    ------
+    MobmanInputError
+        A non-finite value, a negative rate, bound or layer, a zero gain or layer,
+        ``p_min > p_max``, or an unknown ``tracking``; the message names the field.
+    """
+
+    k1: float = 10.0  # 1/s, Eq. (14)
+    k2: float = 5.0  # 1/m^2, Eq. (14)
+    k3: float = 2.972  # 1/m, Eq. (14): 2 sqrt(k2) - d k2, critical damping of the lateral loop (paper: 4)
+    tracking: str = "printed"  # "printed" (Eq. 13 at C) or "axle" (curved references)
+    k: tuple[float, float] = (10.0, 10.0)  # 1/s, r = e_dot + k e (Eq. 21)
+    kappa1: tuple[float, float] = (50.0, 50.0)  # N s/m, N m s: linear velocity feedback
+    kappa2: tuple[float, float] = (40.0, 40.0)  # N m s/rad: linear feedback on r
+    rho1: tuple[float, float] = (40.0, 40.0)  # N, N m: bound of the robust term on z
+    rho2: tuple[float, float] = (20.0, 20.0)  # N m: bound of the robust term on r
+    eta1: tuple[float, float] = (0.02, 0.02)  # m/s, rad/s: boundary layer on z
+    eta2: tuple[float, float] = (0.5, 0.5)  # rad/s: boundary layer on r
+    gamma1: tuple[float, float] = (10000.0, 10000.0)  # N/(m/s)/s, N m/(rad/s)/s: rate of delta1_hat
+    gamma2: tuple[float, float] = (5000.0, 5000.0)  # N m/(rad/s)/s: rate of delta2_hat
+    gamma_p: float = 2000.0  # N m/(rad/s)/s: rate of p_hat
+    delta1_max: tuple[float, float] = (20.0, 20.0)  # N, N m: box of delta1_hat
+    delta2_max: tuple[float, float] = (20.0, 20.0)  # N m: box of delta2_hat
+    p_min: float = 0.0  # N m: box of p_hat = m2 g l2
+    p_max: float = 80.0  # N m
+    period: float = 0.01  # s: the update period the projection is exact for (the control period)
+
+    def __post_init__(self) -> None:
+        for name in _CHANNEL_FIELDS + _SCALAR_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, (bool, np.bool_, str, bytes)):
+                raise MobmanInputError(f"smooth_adaptive.{name} must be numbers, got {value!r}")
+            try:
+                arr = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                raise MobmanInputError(f"smooth_adaptive.{name} must be numbers, got {value!r}") from None
+            if name in _CHANNEL_FIELDS:
+                if arr.ndim == 0:
+                    arr = np.full(2, float(arr))
+                if arr.shape[-1:] != (2,) or arr.ndim > 2:
+                    raise MobmanInputError(
+                        f"smooth_adaptive.{name} must have shape (2,) or (nbatch, 2), got {arr.shape}")
+            elif arr.ndim > 1:
+                raise MobmanInputError(f"smooth_adaptive.{name} must be a number or (nbatch,), got shape {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise MobmanInputError(f"smooth_adaptive.{name} must be finite, got {arr.tolist()}")
+            if name in _POSITIVE and np.any(arr <= 0):
+                raise MobmanInputError(f"smooth_adaptive.{name} must be positive, got {arr.tolist()}")
+            if name in _NONNEGATIVE and np.any(arr < 0):
+                raise MobmanInputError(f"smooth_adaptive.{name} must be >= 0, got {arr.tolist()}")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if np.any(self.p_min > self.p_max):
+            raise MobmanInputError(
+                f"smooth_adaptive.p_min must not exceed p_max, got p_min={self.p_min.tolist()}, p_max={self.p_max.tolist()}")
+        if self.tracking not in ("printed", "axle"):
+            raise MobmanInputError(f"smooth_adaptive.tracking must be 'printed' or 'axle', got {self.tracking!r}")
+
+    def replace(self, **changes) -> SmoothAdaptiveParams:
+        """Return a copy with some fields changed (validated again)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        unknown = set(changes) - set(values)
+        if unknown:
+            raise MobmanInputError(f"smooth_adaptive: unknown parameter {min(unknown)!r}; expected one of {sorted(values)}")
+        values.update(changes)
+        return SmoothAdaptiveParams(**values)
+
+
+def robust_term(s: FloatArray, rho: FloatArray, eta: FloatArray) -> FloatArray:
+    """Return the continuous robust term ``phi_i = rho_i s_i / (|s_i| + eta_i)``.
+
+    Bounded by ``rho`` (``|phi_i| < rho_i``), slope ``rho_i / eta_i`` at ``s_i = 0``, and
+    ``s_i (d_i - phi_i) <= rho_i eta_i`` for every ``|d_i| <= rho_i`` (the Lyapunov step).
+
+    Parameters
+    ----------
+    s : ndarray, shape ``(nbatch, 2)``
+        ``z`` (m/s, rad/s) or ``r`` (rad/s).
+    rho : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Bound (N, N m).
+    eta : ndarray, shape ``(2,)`` or ``(nbatch, 2)``
+        Boundary layer, > 0, units of ``s``.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, 2)``
+        ``phi`` (N, N m).
+    """
+    return rho * s / (np.abs(s) + eta)
+
+
+def project_rate(value: FloatArray, rate: FloatArray, low: FloatArray, high: FloatArray, period: float) -> FloatArray:
+    """Return the box projection of an adaptation rate for a controller updated every ``period``.
+
+    The projected rate is ``(clip(value + period * rate, low, high) - value) / period``:
+    one forward-Euler step of the controller state lands in the box, on its face when the
+    raw step would leave it (a rate pushing outward at a face becomes zero; inside the box
+    and away from a face the rate is unchanged). With the true value inside the box the
+    projected step is never farther from it than the raw one, so the projection never
+    increases ``V`` (the Euclidean projection onto a convex set is non-expansive).
+
+    Parameters
+    ----------
+    value : ndarray, shape ``(nbatch, k)``
+        Current estimates.
+    rate : ndarray, shape ``(nbatch, k)``
+        Unprojected rates.
+    low, high : ndarray, broadcastable to ``(nbatch, k)``
+        The box.
+    period : float
+        The controller's update period (s); see :attr:`SmoothAdaptiveParams.period`.
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch, k)``
+        The projected rates.
+    """
+    step = value + period * rate
+    inside = (step >= low) & (step <= high)
+    return np.where(inside, rate, (np.clip(step, low, high) - value) / period)
+
+
+def _diag(v: FloatArray) -> FloatArray:
+    """``(2,)`` or ``(nbatch, 2)`` -> ``(2, 2)`` or ``(nbatch, 2, 2)`` diagonal matrices."""
+    return v[..., None] * np.eye(2)
+
+
+def _nominal_gravity_coefficient(nominal: RobotParams) -> FloatArray:
+    return np.asarray(nominal.m2 * nominal.g * nominal.l2, dtype=float)
+
+
+def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams, params: SmoothAdaptiveParams) -> ControlOutput:
+    """Return the smooth adaptive law's torques and estimate rates (the module docstring gives the law).
+
+    Parameters
+    ----------
+    t : float
+        Time (s); unused (the law is time-invariant).
+    x : ndarray, shape ``(nbatch, 9)``
+        Measured state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+        (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+        The reference at ``t``.
+    state : ndarray, shape ``(nbatch, 5)``
+        ``[delta1_hat (2), delta2_hat (2), p_hat]`` (N, N m, N m, N m, N m).
+    nominal : RobotParams
+        The controller's nominal model.
+    params : SmoothAdaptiveParams
+        The law's parameters.
+
+    Returns
+    -------
+    ControlOutput
+        ``tau`` ``(nbatch, 4)`` (N m), ``state_dot`` ``(nbatch, 5)`` and the signals
+        ``nu_d``, ``e_platform``, ``e_arm``, ``z``, ``r``, ``tau_bar_v``, ``phi_robust``.
+    """
+    ref_p, ref_a = ref
+    P = params
+    q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
+    kin = kinematic_control(q[:, :3], nu, ref_p, P.k1, P.k2, P.k3, np.asarray(nominal.d), P.tracking)
+    arm = arm_errors(q[:, 3:5], qr_dot, ref_a, _diag(P.k))
+    z = nu - kin.nu_d  # Eq. (16)
+    r = arm.r  # Eq. (21)
+    # estimates, clipped to their boxes (the Euler update may overshoot a face by one step)
+    delta1 = np.clip(state[:, 0:2], -P.delta1_max, P.delta1_max)
+    delta2 = np.clip(state[:, 2:4], -P.delta2_max, P.delta2_max)
+    p_hat = np.clip(state[:, 4], P.p_min, P.p_max)
+    # full nominal inverse dynamics (Coriolis C11bar nu and gravity F2 included), Eqs. (43)-(44) completed
+    acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)
+    h0 = np.einsum("nij,nj->ni", model.reduced_mass_matrix(q, nominal), acc) + model.reduced_bias(q, nu, qr_dot, nominal)
+    sin_t2 = np.sin(q[:, 4])
+    h0[:, 3] += (p_hat - _nominal_gravity_coefficient(nominal)) * sin_t2  # gravity with the estimated m2 g l2
+    phi1 = robust_term(z, P.rho1, P.eta1)
+    phi2 = robust_term(r, P.rho2, P.eta2)
+    tau_bar_v = h0[:, :2] - P.kappa1 * z - delta1 - phi1
+    tau_r = h0[:, 2:] + P.kappa2 * r + delta2 + phi2
+    tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
+    # projected adaptation (no leakage, no drift)
+    raw = state
+    T = np.reshape(P.period, (-1, 1))
+    d1_dot = project_rate(raw[:, 0:2], P.gamma1 * z, -P.delta1_max, P.delta1_max, T)
+    d2_dot = project_rate(raw[:, 2:4], P.gamma2 * r, -P.delta2_max, P.delta2_max, T)
+    p_dot = project_rate(raw[:, 4:5], (P.gamma_p * r[:, 1] * sin_t2)[:, None], np.reshape(P.p_min, (-1, 1)),
+                         np.reshape(P.p_max, (-1, 1)), T)
+    state_dot = np.concatenate([d1_dot, d2_dot, p_dot], axis=1)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": r, "tau_bar_v": tau_bar_v,
+               "phi_robust": np.concatenate([phi1, phi2], axis=1)}
+    return ControlOutput(tau, state_dot, signals)
+
+
+def smooth_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, params=None) -> Controller:
+    """Build the smooth adaptive controller (registered as ``"smooth_adaptive"``).
+
+    Parameters
+    ----------
+    nominal : RobotParams, optional
+        The controller's nominal model; default Table 1's nominal column.
+    params : SmoothAdaptiveParams, optional
+        Default :class:`SmoothAdaptiveParams` (). A
+        :class:`~mobman.controllers.gains.ControllerGains` (what a campaign passes to every
+        controller) gives the defaults with its kinematic gains ``k1, k2, k3`` and
+        ``tracking`` (the paper's gains of Eqs. 41-48 have no meaning for this law).
+
+    Returns
+    -------
+    Controller
+        :func:`smooth_adaptive_law` with the 5-entry state :data:`STATE_LABELS`, starting
+        at ``delta_hat = 0`` and ``p_hat`` = the nominal ``m2 g l2``.
+    """
+    from mobman.controllers.gains import ControllerGains
+
+    if params is None:
+        params = SmoothAdaptiveParams()
+    elif isinstance(params, ControllerGains):
+        kin = {}
+        for name in ("k1", "k2", "k3"):
+            value = np.asarray(getattr(params, name), dtype=float)
+            kin[name] = float(value) if value.ndim == 0 else value
+        params = SmoothAdaptiveParams(tracking=params.tracking if isinstance(params.tracking, str) else "printed", **kin)
+    elif not isinstance(params, SmoothAdaptiveParams):
+        raise MobmanInputError(f"smooth_adaptive: params must be a SmoothAdaptiveParams, got {type(params).__name__}")
+    p0 = np.clip(_nominal_gravity_coefficient(nominal), params.p_min, params.p_max)
+    if p0.ndim == 0:
+        initial = np.array([0.0, 0.0, 0.0, 0.0, float(p0)])
+    else:
+        initial = np.concatenate([np.zeros((p0.shape[0], 4)), p0[:, None]], axis=1)
+    return Controller("smooth_adaptive", smooth_adaptive_law, nominal, params, 5, initial,
+                      signals=SIGNALS, state_labels=STATE_LABELS)
+
+
+# --- the sampled loop and the Lyapunov function -------------------------------------------------
+
+def joint_loop_matrix_pi(J: float, Kp: float, Kd: float, Ki: float, T: float, k: float) -> np.ndarray:
+    """Return the discrete error map of a sampled joint loop with the integral estimate.
+
+    Near the reference a joint is ``J e_ddot = -u`` with, held over each period ``T``,
+    ``u = Kd e_dot + Kp e + delta_hat`` and ``delta_hat_{n+1} = delta_hat_n + T Ki (e_dot
+    + k e)`` (the controller's forward-Euler step of ``delta_hat_dot = gamma r``). On
+    ``[e, e_dot, delta_hat]``::
+
+        A = [[1 - Kp T^2/(2J),  T - Kd T^2/(2J),  -T^2/(2J)],
+             [  - Kp T / J,      1 - Kd T / J,     -T / J   ],
+             [  T Ki k,          T Ki,              1       ]]
+
+    With ``Ki = 0`` the top-left block is :func:`mobman.stability.joint_loop_matrix`
+    (the zero-order hold of a double integrator is exact).
+
+    Parameters
+    ----------
+    J : float
+        Actual inertia (kg m^2).
+    Kp, Kd : float
+        Linearised proportional (N m/rad) and derivative (N m s/rad) gains.
+    Ki : float
+        Adaptation rate ``gamma`` (N m/(rad/s)/s).
+    T : float
+        Control period (s).
+    k : float
+        ``k`` of ``r = e_dot + k e`` (1/s).
+
+    Returns
+    -------
+    ndarray, shape ``(3, 3)``
+    """
+    return np.array([
+        [1 - Kp * T * T / (2 * J), T - Kd * T * T / (2 * J), -T * T / (2 * J)],
+        [-Kp * T / J, 1 - Kd * T / J, -T / J],
+        [T * Ki * k, T * Ki, 1.0],
+    ])
+
+
+def joint_gains(params: SmoothAdaptiveParams, nominal: RobotParams = TABLE1_NOMINAL, joint: int = 1):
+    """Return the linearised ``(Kp, Kd, Ki, k)`` of one joint loop near the reference.
+
+    ``u = M22 k e_dot + (kappa2 + rho2/eta2) r + delta_hat``: ``Kd = I k + kappa2 +
+    rho2/eta2`` with the nominal ``I`` (``I12`` for joint 1, ``I2`` for joint 2), ``Kp =
+    (kappa2 + rho2/eta2) k``, ``Ki = gamma2``.
+
+    Parameters
+    ----------
+    params : SmoothAdaptiveParams
+        Shared (not per-sample) parameters.
+    nominal : RobotParams, optional
+        Nominal model.
+    joint : int, optional
+        0 or 1 (default: joint 2).
+
+    Returns
+    -------
+    tuple of float
+        ``(Kp, Kd, Ki, k)``.
+    """
+    k = float(params.k[joint])
+    kap = float(params.kappa2[joint]) + float(params.rho2[joint]) / float(params.eta2[joint])
+    I_nom = float(nominal.I2) if joint == 1 else float(nominal.I1 + nominal.I2)
+    return kap * k, I_nom * k + kap, float(params.gamma2[joint]), k
+
+
+def stable_inertia_range(params: SmoothAdaptiveParams, T: float = 0.01, nominal: RobotParams = TABLE1_NOMINAL,
+                         joint: int = 1) -> tuple[float, float]:
+    """Return the range of actual inertia over which the sampled joint loop (with integral state) is stable.
+
+    The loop of :func:`joint_loop_matrix_pi` is stable while the spectral radius is
+    below one. Too small an inertia loses it through the sampling (the paper's failure,
+    about ``Kd T / 2``); too large an inertia through the integral action (the continuous
+    loop ``J s^3 + Kd s^2 + (Kp + Ki) s + Ki k`` needs ``J < Kd (Kp + Ki) / (Ki k)``).
+    The edges are found by bisection on a log scale around the most stable inertia of a
+    grid from 1e-4 to 1e3 kg m^2.
+
+    Parameters
+    ----------
+    params : SmoothAdaptiveParams
+        Shared parameters.
+    T : float, optional
+        Control period (s); default 0.01.
+    nominal : RobotParams, optional
+        Nominal model (the ``I`` in ``Kd``).
+    joint : int, optional
+        0 or 1 (default: joint 2).
+
+    Returns
+    -------
+    tuple of float
+        ``(J_low, J_high)`` (kg m^2); ``(nan, nan)`` if stable nowhere on the grid,
+        ``J_high = inf`` if stable up to 1e3 kg m^2.
+    """
+    Kp, Kd, Ki, k = joint_gains(params, nominal, joint)
+    size = 3 if Ki > 0 else 2  # without adaptation delta_hat is a constant (eigenvalue 1): the PD block decides
+    radius = lambda J: float(np.max(np.abs(np.linalg.eigvals(joint_loop_matrix_pi(J, Kp, Kd, Ki, T, k)[:size, :size]))))
+    grid = np.logspace(-4, 3, 141)
+    rad = np.array([radius(J) for J in grid])
+    if rad.min() >= 1.0:
+        return math.nan, math.nan
+    best = int(np.argmin(rad))
+
+    def edge(stable: float, unstable: float) -> float:
+        for _ in range(60):
+            mid = math.sqrt(stable * unstable)
+            stable, unstable = (mid, unstable) if radius(mid) < 1.0 else (stable, mid)
+        return unstable
+
+    low = grid[0] if rad[0] < 1.0 else edge(grid[best], grid[0])
+    high = math.inf if rad[-1] < 1.0 else edge(grid[best], grid[-1])
+    return float(low), float(high)
+
+
+def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01, nominal: RobotParams = TABLE1_NOMINAL,
+                       actual_mass_min: tuple[float, float] | None = None) -> dict[str, float]:
+    """Check the gains against the sampled (zero-order-hold) loops.
+
+    Platform: each velocity channel ``M_i z_dot = -(kappa1_i + rho1_i/eta1_i) z - delta_hat``
+    sampled at ``T`` converges without sign alternation (no chattering) while the
+    one-step factor ``g_i = (kappa1_i + rho1_i/eta1_i) T / M_i`` is below 1 (and is stable
+    below 2). Arm: :func:`stable_inertia_range` of both joints, and for comparison
+    :func:`mobman.stability.critical_inertia` of the paper's gains.
+
+    Parameters
+    ----------
+    params : SmoothAdaptiveParams
+        Shared parameters.
+    T : float, optional
+        Control period (s).
+    nominal : RobotParams, optional
+        Nominal model.
+    actual_mass_min : tuple of float, optional
+        Smallest actual ``(m012, J33)`` (kg, kg m^2); default the nominal ones.
+
+    Returns
+    -------
+    dict
+        ``g_v``, ``g_omega`` (one-step factors), ``J2_low``, ``J2_high``, ``J1_low``,
+        ``J1_high`` (the stable inertia ranges, kg m^2), ``J2_critical_paper`` (kg m^2,
+        the paper's gains), ``Kd2`` (N m s/rad).
+    """
+    from mobman.stability import critical_inertia
+
+    M = model.reduced_mass_matrix_of(nominal)[0]
+    m_min = actual_mass_min or (float(M[0, 0]), float(M[1, 1]))
+    slope = np.asarray(params.kappa1, dtype=float) + np.asarray(params.rho1, dtype=float) / np.asarray(params.eta1)
+    return {
+        "g_v": float(slope[0] * T / m_min[0]),
+        "g_omega": float(slope[1] * T / m_min[1]),
+        **dict(zip(("J2_low", "J2_high"), stable_inertia_range(params, T, nominal, 1))),
+        **dict(zip(("J1_low", "J1_high"), stable_inertia_range(params, T, nominal, 0))),
+        "J2_critical_paper": float(critical_inertia(150.0, 5.0, float(nominal.I2), T)),
+        "Kd2": joint_gains(params, nominal, 1)[1],
+    }
+
+
+def lyapunov(x: FloatArray, ref, state: FloatArray, nominal: RobotParams, params: SmoothAdaptiveParams,
+             actual: RobotParams, delta_true: FloatArray, p_true: float | FloatArray) -> FloatArray:
+    """Return ``V = 1/2 w^T Mbar w + 1/2 sum_j (hat_j - true_j)^2 / gamma_j`` along a trajectory.
+
+    ``w = [z; -r]`` (Eqs. 16, 21), ``Mbar`` the *actual* reduced mass matrix, the
+    estimates' errors against the values they adapt to (known in a test: a constant
+    disturbance and constant parameters). ``docs/smooth_adaptive.md`` derives ``V_dot``.
+
+    Parameters
+    ----------
+    x : ndarray, shape ``(nbatch, 9)``
+        States.
+    ref : tuple of (PlatformReferenceSample, ArmReferenceSample)
+        References at the same instants (one time per call: a batch of samples).
+    state : ndarray, shape ``(nbatch, 5)``
+        Estimates.
+    nominal : RobotParams
+        Controller's nominal model.
+    params : SmoothAdaptiveParams
+        Law parameters.
+    actual : RobotParams
+        Plant parameters (constant).
+    delta_true : ndarray, shape ``(4,)``
+        The lumped remainders ``[delta1 (2), delta2 (2)]`` the estimates converge to.
+    p_true : float
+        Actual ``m2 g l2`` (N m).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        ``V`` (J).
+    """
+    ref_p, ref_a = ref
+    q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
+    kin = kinematic_control(q[:, :3], nu, ref_p, params.k1, params.k2, params.k3, np.asarray(nominal.d), params.tracking)
+    arm = arm_errors(q[:, 3:5], qr_dot, ref_a, _diag(params.k))
+    w = np.concatenate([nu - kin.nu_d, -arm.r], axis=1)
+    Mbar = model.reduced_mass_matrix(q, actual)
+    kin_energy = 0.5 * np.einsum("ni,nij,nj->n", w, Mbar, w)
+    rates = np.concatenate([np.broadcast_to(params.gamma1, (x.shape[0], 2)), np.broadcast_to(params.gamma2, (x.shape[0], 2)),
+                            np.broadcast_to(np.reshape(params.gamma_p, (-1, 1)), (x.shape[0], 1))], axis=1)
+    err = state - np.concatenate([np.broadcast_to(delta_true, (x.shape[0], 4)),
+                                  np.broadcast_to(np.reshape(p_true, (-1, 1)), (x.shape[0], 1))], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        adapt = 0.5 * np.sum(np.where(rates > 0, err * err / rates, 0.0), axis=1)
+    return kin_energy + adapt
+
+
+def residual_radius(params: SmoothAdaptiveParams) -> float:
+    """Return the radius ``|w|`` outside which ``V`` decreases for a constant remainder.
+
+    With constant parameters and a constant disturbance inside the boxes,
+    ``V_dot <= -lambda_min(K) |w|^2 + sum_i rho_i eta_i`` (``docs/smooth_adaptive.md``),
+    ``K = diag(kappa1, kappa2)``: ``V_dot < 0`` for ``|w| > sqrt(sum rho eta / lambda_min)``.
+
+    Parameters
+    ----------
+    params : SmoothAdaptiveParams
+        Shared parameters.
+
+    Returns
+    -------
+    float
+        The radius (in the mixed units of ``w``: m/s, rad/s).
+    """
+    lam = float(min(np.min(params.kappa1), np.min(params.kappa2)))
+    budget = float(np.sum(params.rho1 * params.eta1) + np.sum(params.rho2 * params.eta2))
+    return math.sqrt(budget / lam)
+
+
+register_controller(ControllerSpec(
+    name="smooth_adaptive", factory=smooth_adaptive_controller, params_type=SmoothAdaptiveParams, signals=SIGNALS,
+    state_labels=STATE_LABELS, state_units=STATE_UNITS,
+    title="Smooth adaptive control",
+    description="full nominal feed-forward, box-projected integral adaptation, continuous robust term",
+))
