@@ -275,13 +275,15 @@ def test_q_dot_uses_the_heading():
     """Oracle: Eq. (12), ``q_dot = [S(phi) nu; qr_dot]`` with phi = q[2] (not a joint
     angle). mutant: ``S(q[:, 3])`` (|q_dot| is phi-independent, so the controllers' Psi
     cannot see it)."""
-    q = np.array([[0.0, 0.0, 0.4, 1.3, -0.2]])
-    nu, qr_dot = np.array([[0.7, -0.3]]), np.array([[0.1, 0.2]])
+    q = np.array([[0.0, 0.0, 0.4, 1.3, -0.2], [1.0, 2.0, -2.0, 0.0, 0.5]])
+    nu, qr_dot = np.array([[0.7, -0.3], [0.2, 0.1]]), np.array([[0.1, 0.2], [0.0, -1.0]])
     p = mm.TABLE1_NOMINAL
-    phi, d = 0.4, p.d
-    expected = [0.7 * math.cos(phi) + 0.3 * d * math.sin(phi), 0.7 * math.sin(phi) - 0.3 * d * math.cos(phi), -0.3,
-                0.1, 0.2]
-    np.testing.assert_allclose(model.q_dot(q, nu, qr_dot, p)[0], expected, rtol=1e-14)
+    d = p.d
+    expected = [[v * math.cos(phi) - w * d * math.sin(phi), v * math.sin(phi) + w * d * math.cos(phi), w, *rd]
+                for (phi, (v, w), rd) in zip(q[:, 2], nu, qr_dot)]
+    out = model.q_dot(q, nu, qr_dot, p)
+    assert out.shape == (2, 5)
+    np.testing.assert_allclose(out, expected, rtol=1e-14)
 
 
 # --- the steady-state window and statistics (metrics) ------------------------------------------
@@ -373,3 +375,63 @@ def test_theta_relative_change_by_hand():
     rel0, slope0 = report.theta_relative_change(t, th, 0.0)
     np.testing.assert_array_equal(rel0, [0.0, 0.0])
     assert np.all(np.isnan(slope0))
+
+
+@pytest.mark.parametrize("name", ["m0", "m1", "m2", "d", "Iw", "r", "R", "I0", "I1", "I2"])
+def test_batched_mass_matrix_equals_single_samples(name):
+    """Oracle: a naive loop, batch equals single evaluations. One field batched over three
+    samples (the others shared) gives ``reduced_mass_matrix_of (3, 4, 4)`` whose rows are the
+    scalar-parameter matrices. mutants: the batch size taken from a subset of the fields
+    (``r`` or ``R`` left out), from the wrong axis, or ignored."""
+    base = mm.TABLE1_NOMINAL
+    values = np.array([0.5, 1.0, 2.0]) * float(getattr(base, name))
+    batched = model.reduced_mass_matrix_of(base.replace(**{name: values}))
+    assert batched.shape == (3, 4, 4)
+    for i, v in enumerate(values):
+        single = model.reduced_mass_matrix(np.zeros((1, 5)), base.replace(**{name: float(v)}))
+        np.testing.assert_allclose(batched[i], single[0], rtol=1e-14)
+
+
+def test_applied_torque_statistics_by_hand():
+    """Oracle: hand computation. Wheel torques ``[3, 4]`` (norm 5) on every row but the
+    second-to-last, ``[6, 8]`` (norm 10) there, and ``[300, 400]`` on the last row, which is
+    computed at the final time and never applied: RMS ``sqrt((4 * 25 + 100) / 5)`` over the 5
+    applied rows, total variation ``3 + 4`` (one jump, onto the last applied row). mutants: ``tau[:, :-2]``, ``tau / tau``."""
+    t = np.arange(6) * 0.01
+    res = _series_result(t, np.zeros((1, 6)), np.zeros((1, 6)))
+    res.tau[0, :, 0], res.tau[0, :, 1] = 3.0, 4.0
+    res.tau[0, 4, :2] = [6.0, 8.0]
+    res.tau[0, 5, :2] = [300.0, 400.0]
+    assert metrics.rms_torque(res, metrics.WHEELS)[0] == pytest.approx(math.sqrt((4 * 25 + 100) / 5), rel=1e-14)
+    assert metrics.total_variation(res, metrics.WHEELS)[0] == pytest.approx(3 + 4, rel=1e-14)
+
+
+def test_heading_error_is_wrapped():
+    """Oracle: Eq. (13) ``e3 = phi_r - phi`` wrapped to [-pi, pi): ``phi_r = 3.1``,
+    ``phi = -3.1`` is an error of ``6.2 - 2 pi = -0.0832`` rad, not 6.2. mutants: no
+    wrapping, the window."""
+    t = np.arange(11) * 0.5
+    res = _series_result(t, np.zeros((1, 11)), np.zeros((1, 11)))
+    res.q_vd[..., 2] = 3.1
+    res.x[..., 2] = -3.1
+    assert metrics.rms_heading(res)[0] == pytest.approx(2 * math.pi - 6.2, rel=1e-12)
+    assert metrics.rms_heading(res, 5.0)[0] == pytest.approx(2 * math.pi - 6.2, rel=1e-12)
+
+
+def test_final_state_is_the_last_finite_row_per_sample():
+    """Oracle: the definition. Sample 0 finishes (last row), sample 1 fails after row 3
+    (NaN from row 4: its final state is row 3), a stateless controller gives ``(nbatch, 0)``.
+    mutants: the row index, the finiteness test per row."""
+    t = np.arange(8) * 0.01
+    cs = np.stack([np.arange(16.0).reshape(8, 2), 100 + np.arange(16.0).reshape(8, 2)])
+    cs[1, 4:] = np.nan
+    res = _state_result(t, cs[:1])
+    final = getattr(metrics, "final_state", None) or metrics.final_theta_hat
+    np.testing.assert_array_equal(final(res), [[14.0, 15.0]])
+    both = _state_result(t, cs[:1])
+    both = SimulationResult(**{**{f: getattr(both, f) for f in ("t", "tau", "q_vd", "nu_r", "q_rd")},
+                               "x": np.zeros((2, 8, 9)), "signals": {k: np.concatenate([v, v]) for k, v in both.signals.items()},
+                               "controller_state": cs, "success": np.array([True, False]),
+                               "failed_at_s": np.array([np.nan, 0.035]), "failure": np.zeros(2, np.int8),
+                               "message": ["", "x"], "last_state": np.zeros((2, 9))})
+    np.testing.assert_array_equal(final(both), [[14.0, 15.0], [106.0, 107.0]])

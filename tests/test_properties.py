@@ -323,3 +323,32 @@ def test_symbolic_energy_rate_is_zero_with_zero_input(p, x):
     _, f = deriv(z0)
     power_scale = np.abs(np.einsum("ni,ni->n", z0[:, 5:], f)) + 1.0
     assert np.all(np.abs(dE) <= 1e-5 * power_scale), (dE, power_scale)
+
+
+@SETTINGS
+@given(p=robot_params(), x=states(), u=st.tuples(*[_f(-50, 50)] * 4),
+       d1=st.tuples(*[_f(-10, 10)] * 3), d2=st.tuples(*[_f(-10, 10)] * 2), per_sample=st.booleans())
+def test_reduced_forcing_equals_its_definition(p, x, u, d1, d2, per_sample):
+    """Oracle: Eqs. (7), (8), (10) by definition, with the matrices of Section 6:
+    ``f = [S^T B tau_v - S^T tau_d1 - C11bar nu - S^T F1; tau_r - tau_d2 - M21 S_dot nu - F2]``
+    (``C12 = C21 = C22 = 0``, ``F1 = 0``), built from ``model.S``, ``model.B``,
+    ``model.C11bar``, ``model.M12``, ``model.S_dot``, ``model.F2`` at random states, inputs
+    and disturbances (shared ``(3,)``/``(2,)`` or per sample), equals the ``f`` of
+    ``reduced_dynamics`` (the plant's closed-form hot loop)."""
+    q, nu, qr_dot = x
+    n = q.shape[0]
+    uu = np.tile(np.array(u), (n, 1))
+    td1 = np.tile(np.array(d1), (n, 1)) * (1 + np.arange(n))[:, None] if per_sample else np.array(d1)
+    td2 = np.tile(np.array(d2), (n, 1)) * (1 - np.arange(n))[:, None] if per_sample else np.array(d2)
+    phi, omega = q[:, 2], nu[:, 1]
+    Sm = model.S(phi, p)
+    ST = np.swapaxes(Sm, 1, 2)
+    td1b = np.broadcast_to(td1, (n, 3))
+    top = (np.einsum("nij,njk,nk->ni", ST, model.B(phi, p), uu[:, :2]) - np.einsum("nij,nj->ni", ST, td1b)
+           - np.einsum("nij,nj->ni", model.C11bar(phi, omega, p), nu))
+    M21 = np.swapaxes(model.M12(p, n), 1, 2)
+    bottom = (uu[:, 2:] - np.broadcast_to(td2, (n, 2)) - np.einsum("nij,njk,nk->ni", M21, model.S_dot(phi, omega, p), nu)
+              - model.F2(q[:, 4], p))
+    _, f = model.reduced_dynamics(q, nu, qr_dot, uu, td1, td2, p)
+    want = np.concatenate([top, bottom], axis=1)
+    np.testing.assert_allclose(f, want, rtol=1e-10, atol=1e-9 * _scale(want, uu / p.r))
