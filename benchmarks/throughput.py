@@ -207,12 +207,14 @@ def scaling(quick: bool, repeats: int) -> list[dict]:
 
     def measure(kind, nb, threads, horizon, period=0.01, plant_=plant):
         x0 = _x0(sc, nb)
-        times = _timed(lambda: simulate(plant_, ctrl, ref, x0, horizon=horizon, control_period=period,
-                                        backend="numba", record="metrics", threads=threads), repeats)
+        res = []
+        times = _timed(lambda: res.append(simulate(plant_, ctrl, ref, x0, horizon=horizon, control_period=period,
+                                                   backend="numba", record="metrics", threads=threads)), repeats)
         steps = round(horizon / period)
         med = statistics.median(times)
         out.append({"kind": kind, "nbatch": nb, "threads": threads, "horizon": horizon, "period": period,
-                    "median_s": med, "steps_per_s": nb * steps / med, "ns_per_step": med / (nb * steps) * 1e9})
+                    "median_s": med, "steps_per_s": nb * steps / med, "ns_per_step": med / (nb * steps) * 1e9,
+                    "ok": float(np.mean(res[-1].success))})
 
     sizes = (1, 10, 100, 1000, 10_000) if quick else (1, 10, 100, 1000, 10_000, 100_000)
     for nb in sizes:
@@ -226,7 +228,7 @@ def scaling(quick: bool, repeats: int) -> list[dict]:
         measure("horizon", nb, 1, horizon)
     from mobman.plants import make_plant
 
-    for period in (0.02, 0.01, 0.005, 0.002):
+    for period in (0.01, 0.005, 0.002, 0.001):  # plant dt = period / 2 (2 RK4 sub-steps)
         p = make_plant("paper", sc.schedule("inertia_floor"), sc.disturbance(), dt=period / 2)
         measure("control period", nb, 1, 5.0, period, p)
     return out
@@ -293,15 +295,16 @@ def main() -> None:
           " peak RSS of a fresh process doing only that row)")
 
     rows = _child(["--scaling", *flags])
-    print("\nscaling of the compiled path (metrics only, warm; median wall time)")
+    print("\nscaling of the compiled path (metrics only, warm; median wall time; ok: share of samples that"
+          " completed)")
     if isinstance(rows, dict) and "error" in rows:
         print(f"failed: {rows['error']}")
         return
     print(f"{'varied':<15} {'nbatch':>7} {'threads':>7} {'horizon':>8} {'period':>7} {'wall':>9} "
-          f"{'scenario-steps/s':>17} {'ns/step':>8}")
+          f"{'scenario-steps/s':>17} {'ns/step':>8} {'ok':>5}")
     for r in rows:
         print(f"{r['kind']:<15} {r['nbatch']:>7} {r['threads']:>7} {r['horizon']:>6g} s {r['period']:>7g} "
-              f"{r['median_s']:>8.3f}s {r['steps_per_s']:>17.3e} {r['ns_per_step']:>8.0f}")
+              f"{r['median_s']:>8.3f}s {r['steps_per_s']:>17.3e} {r['ns_per_step']:>8.0f} {r['ok']:>5.0%}")
 
 
 if __name__ == "__main__":

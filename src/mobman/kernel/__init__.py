@@ -1,13 +1,21 @@
 """Compiled closed loop (numba): the whole step loop of :func:`mobman.simulation.simulate`
-(``mode="zoh"``) in one ``@njit(parallel=True, cache=True)`` kernel, ``prange`` over
-samples, no Python per step.
+(``mode="zoh"``) in one compiled kernel per (controller, plant) pair, no Python per step.
 
 Covered: the paper's three controllers (``computed_torque``, ``robust``,
 ``robust_adaptive``; both ``tracking`` modes, ``sign`` or boundary layer) on the paper
 plant and the symbolic rigid-body plant, with per-sample :class:`~mobman.params.ParameterSchedule`
 sinusoids and floors, :class:`~mobman.disturbances.SinusoidalDisturbance`,
-:class:`~mobman.references.UnicycleReference` (closed forms for lines and circles, a
-table of positions otherwise) and :class:`~mobman.references.SinusoidArmReference`.
+:class:`~mobman.references.UnicycleReference` (closed forms for lines and circles, the
+reference's own table of positions otherwise) and :class:`~mobman.references.SinusoidArmReference`;
+recording of every step, every N-th or metrics only (accumulated in the loop).
+
+Design (``shared/conventions/performance.md``): structure of arrays, one row per sample
+or one shared row; everything that depends on time only and is shared by the batch
+(parameters and the plant's mass-matrix inverse and condition, disturbances,
+references) is tabulated once per batch on the stage times and cached with the packed
+arrays; the step loop keeps its small vectors in tuples (no allocation, no array view);
+the kernel releases the GIL and :func:`run` gives disjoint sample ranges to ``threads``
+threads. The compiled code is cached on disk (:mod:`mobman.kernel._build`).
 
 API::
 
@@ -250,7 +258,9 @@ def run(plant, controller, reference, x0, *, nsteps: int, control_period: float,
     ``controller_state (nb, nrec, ns)``, ``rec_index (nrec,)``, ``code (nb,) int8``
     (:class:`~mobman.plants.base.Failure`), ``fail_time (nb,)`` (s, NaN if none),
     ``fail_info (nb, 5)`` (singular: eigenvalues lo, hi; non-finite: [0 state | 1 force,
-    u0..u3]; diverged: [component, value]), ``last_state (nb, 9)``, ``metrics`` =
+    u0..u3]; diverged: [component, value]), ``last_state (nb, 9)``, ``reference`` (when
+    the reference is shared by the batch: ``q_vd``, ``nu_r``, ``nu_r_dot``, ``q_rd``,
+    ``q_rd_dot``, ``q_rd_ddot``, each ``(1, nrec, k)``), ``metrics`` =
     ``({name: (nb,)}, c_last (nb, ns))`` (the metrics of :class:`mobman.simulation.MetricsAccumulator`
     and the controller state at the last instant each sample reached).
     """
@@ -314,7 +324,14 @@ def run(plant, controller, reference, x0, *, nsteps: int, control_period: float,
         col += width
     metrics = {name: MET[:, j] for j, name in enumerate(_pack.METRIC_NAMES)}
     c_last = MET[:, len(_pack.METRIC_NAMES):]
-    return {
+    out = {
         "x": X, "tau": TAU, "signals": signals, "controller_state": CS, "rec_index": rec_index,
         "code": code, "fail_time": ftime, "fail_info": finfo, "last_state": last, "metrics": (metrics, c_last),
     }
+    # the shared reference tables the kernel used, at the recorded instants ((1, nrec, k)),
+    # so the caller need not evaluate the reference again
+    if R["rp_tab"].shape[0] and R["ra_tab"].shape[0]:
+        rp, ra = R["rp_tab"][rec_index], R["ra_tab"][rec_index]
+        out["reference"] = {"q_vd": rp[None, :, 0:3], "nu_r": rp[None, :, 3:5], "nu_r_dot": rp[None, :, 5:7],
+                            "q_rd": ra[None, :, 0:2], "q_rd_dot": ra[None, :, 2:4], "q_rd_ddot": ra[None, :, 4:6]}
+    return out
