@@ -143,7 +143,7 @@ def section_faithful() -> None:
         J = chk["J2_low"] if name == "smooth_adaptive" else paper_J
         t_below = time_inertia_below(J)
         rows.append(f"| {name} | {'yes' if r.success[0] else '**no**'} | {_fmt(float(r.failed_at_s[0]))} | "
-                    f"{r.message[0] or '–'} | {J:.3f} | {t_below:.2f} |")
+                    f"{(r.message[0] or '–').replace('|', chr(92) + '|')} | {J:.3f} | {t_below:.2f} |")
     rows.append("")
     rows.append(f"I2(t) = 1 + sin 0.5t reaches 0 (singular mass matrix) at {time_inertia_reaches(0.0):.2f} s: "
                 "no controller can pass it; the faithful run can at best last until then.")

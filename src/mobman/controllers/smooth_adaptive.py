@@ -105,7 +105,7 @@ class SmoothAdaptiveParams:
     eta1: tuple[float, float] = (0.02, 0.02)  # m/s, rad/s: boundary layer on z
     eta2: tuple[float, float] = (0.5, 0.5)  # rad/s: boundary layer on r
     gamma1: tuple[float, float] = (10000.0, 10000.0)  # N/(m/s)/s, N m/(rad/s)/s: rate of delta1_hat
-    gamma2: tuple[float, float] = (5000.0, 5000.0)  # N m/(rad/s)/s: rate of delta2_hat
+    gamma2: tuple[float, float] = (2000.0, 2000.0)  # N m/(rad/s)/s: rate of delta2_hat
     gamma_p: float = 2000.0  # N m/(rad/s)/s: rate of p_hat
     delta1_max: tuple[float, float] = (20.0, 20.0)  # N, N m: box of delta1_hat
     delta2_max: tuple[float, float] = (20.0, 20.0)  # N m: box of delta2_hat
