@@ -110,7 +110,7 @@ def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, t
     assert p.poll() is None, f"finished before it could be stopped ({n} parts)"
     children = psutil.Process(p.pid).children(recursive=True)
     p.send_signal(signum)
-    out, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=60)
     assert p.returncode == code, err
     if signum != signal.SIGKILL:
         assert err.count("\n") == 1 and "campaign resume" in err, err
@@ -166,7 +166,7 @@ def test_traces_are_decimated_and_progress_is_shown(tmp_path):
     samples done, samples/s, failures and the ETA."""
     spec = write_spec(tmp_path, samples=4, horizon=0.5)
     p = cli("run", str(spec), "--out", str(tmp_path / "run"), "--jobs", "1", "--traces", "10", "--backend", BACKEND)
-    out, err = p.communicate(timeout=120)
+    _, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
     for word in ("samples", "samples/s", "failed", "ETA"):
         assert word in err
@@ -192,7 +192,12 @@ def test_disturbance_families_are_pure_functions_of_time(tmp_path):
     ``magnitude`` over ``width``; band-limited noise: deterministic per seed, time-average
     variance std^2 (sum of K sinusoids of amplitude std sqrt(2/K)); evaluating twice or in
     a batch of one gives the same numbers."""
-    from mobman.campaign.disturbances import BandLimitedNoise, ImpulseDisturbance, StepDisturbance, noise_frequencies
+    from mobman.campaign.disturbances import (
+        BandLimitedNoise,
+        ImpulseDisturbance,
+        StepDisturbance,
+        noise_frequencies,
+    )
 
     st = StepDisturbance(np.array([[1.0, 0, 0, 0, 2.0]]), np.full((1, 5), 0.5))
     assert st(0.49)[0][0, 0] == 0.0 and st(0.5)[0][0, 0] == 1.0 and st(0.7)[1][0, 1] == 2.0

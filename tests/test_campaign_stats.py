@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from mobman.campaign import load_campaign
-from mobman.campaign import stats
+from mobman.campaign import load_campaign, stats
 from mobman.campaign.design import make_design
 
 

@@ -142,8 +142,7 @@ def build_schedule(spec: CampaignSpec, vals: dict) -> ParameterSchedule:
         s = sched.varying.get(p)
         start = {"mean": getattr(sched.base, p), "amplitude": 0.0, "omega": 0.0, "phase": 0.0} if s is None \
             else {f: getattr(s, f) for f in ("mean", "amplitude", "omega", "phase")}
-        for f in start:
-            start[f] = vals.get(f"plant.actual.varying.{p}.{f}", start[f])
+        start = {f: vals.get(f"plant.actual.varying.{p}.{f}", v) for f, v in start.items()}
         n = max((np.size(v) for v in start.values() if np.ndim(v)), default=0)
         if n:  # one field per sample: give all four per sample (same values; the compiled
             # path then never mistakes the schedule for a shared one)
@@ -211,7 +210,7 @@ def build_reference(spec: CampaignSpec, vals: dict):
                     raise MobmanInputError(f"{spec.source}: reference.period_s: required by the figure_eight family")
                 rate = 2.0 * math.pi / np.asarray(period, dtype=float)
                 changes["v"], changes["omega"] = Signal(speed), Signal(0.0, J0_ZERO * rate, rate)
-        scalar = lambda v: float(v) if isinstance(v, (int, float, np.floating)) or (  # noqa: E731
+        scalar = lambda v: float(v) if isinstance(v, (int, float, np.floating)) or (
             isinstance(v, np.ndarray) and v.ndim == 0) else v
         platform = dataclasses.replace(platform, **{k: scalar(v) for k, v in changes.items()})
     arm = base.arm

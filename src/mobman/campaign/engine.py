@@ -533,7 +533,7 @@ def _run_dask(address: str, payload, todo, seeds, values, traces, backend, colle
             t = futures.pop(fut)
             try:
                 result = fut.result()
-            except Exception as exc:  # KilledWorker and friends: the part stays missing
+            except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the part stays missing
                 raise CampaignTaskError(f"task {t.part} failed on the cluster ({type(exc).__name__}: {exc}); "
                                         "completed parts are kept, continue with  mobman campaign resume") from None
             collect(t, result)

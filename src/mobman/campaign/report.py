@@ -263,9 +263,9 @@ def _paired_section(out, figdir, by_cfg, configs, key) -> list[str]:
     lines = ["## Paired differences", ""]
     if len(configs) < 2:
         return lines + ["One controller config: nothing to pair.", ""]
-    lines += ["Every pair of configs on the same samples (both completed): mean of `A - B` with its 95 % "
+    lines += [("Every pair of configs on the same samples (both completed): mean of `A - B` with its 95 % "
               "Student-t interval, median, the share of samples where A is lower (95 % Wilson) and Wilcoxon's "
-              "signed-rank p-value; then how the failures pair up. All pairs and metrics are in `paired.csv`.", ""]
+              "signed-rank p-value; then how the failures pair up. All pairs and metrics are in `paired.csv`."), ""]
     csv_rows, table_rows = [], []
     pairs = list(itertools.combinations(configs, 2))
     for a, b in pairs:
@@ -328,8 +328,8 @@ def _paired_figure(figdir, by_cfg, pairs, key) -> Path:
 
 
 def _ranking_section(by_cfg, configs, key) -> list[str]:
-    lines = ["## Ranking", "", "Configs ordered by the median over completed samples (lowest first); the share of "
-             "samples a config beats every other one on, both completed, in brackets.", ""]
+    lines = ["## Ranking", "", ("Configs ordered by the median over completed samples (lowest first); the share of "
+             "samples a config beats every other one on, both completed, in brackets."), ""]
     rows = []
     for m in key:
         med = []
@@ -359,9 +359,9 @@ def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[
     outputs = [m for m in ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link2_rms_rad", "rms_torque_arm_Nm") if m in key]
     heat: dict[str, np.ndarray] = {}
     if spec.model.design == "saltelli":
-        lines += ["Sobol' indices (SALib, Saltelli design): first order S1 and total ST with 95 % bootstrap "
+        lines += [("Sobol' indices (SALib, Saltelli design): first order S1 and total ST with 95 % bootstrap "
                   "intervals. An output with failed samples (NaN) cannot enter the estimator; the failure "
-                  "indicator (1 = failed) is analysed instead when there are failures.", ""]
+                  "indicator (1 = failed) is analysed instead when there are failures."), ""]
         for c in configs:
             g = by_cfg.get(c.index)
             if g is None or len(g) != spec.nrows_per_config:
@@ -386,9 +386,9 @@ def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[
         what = "total Sobol' index ST"
         outputs_plot = outputs + ["failed"]
     else:
-        lines += ["Spearman rank correlation of each output with each sampled input over the completed "
+        lines += [("Spearman rank correlation of each output with each sampled input over the completed "
                   "samples, with 95 % Fisher-z intervals (variance 1.06/(n-3)); for the failure indicator "
-                  "(1 = failed) over all samples. Largest |rho| first.", ""]
+                  "(1 = failed) over all samples. Largest |rho| first."), ""]
         for c in configs:
             g = by_cfg.get(c.index)
             if g is None:

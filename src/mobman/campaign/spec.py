@@ -348,7 +348,7 @@ class CampaignSpec:
                 self._check_target(group, name)
         both = set(self.targets) & set(self.fixed)
         if both:
-            raise MobmanInputError(f"{source}: {sorted(both)[0]} is both in set and in distributions")
+            raise MobmanInputError(f"{source}: {min(both)} is both in set and in distributions")
         if model.design in ("latin_hypercube", "sobol", "saltelli") and not self.targets:
             raise MobmanInputError(f"{source}: design = {model.design!r} needs at least one entry in distributions")
         self._check_gains()
@@ -405,10 +405,10 @@ class CampaignSpec:
                             "initial.<state>, reference.<field> or reference.arm.<field>.<joint>")
         if group == "distributions":
             dist = self.model.distributions[name]
-            if dist.about == "nominal" and dist.relative != "absolute":
-                if not (parts[:2] == ["plant", "actual"] and (len(parts) == 3 or parts[-1] == "mean")):
-                    raise self._err(f"{where}.about: 'nominal' applies to plant.actual.<param> and "
-                                    "plant.actual.varying.<param>.mean only")
+            plant_value = parts[:2] == ["plant", "actual"] and (len(parts) == 3 or parts[-1] == "mean")
+            if dist.about == "nominal" and dist.relative != "absolute" and not plant_value:
+                raise self._err(f"{where}.about: 'nominal' applies to plant.actual.<param> and "
+                                "plant.actual.varying.<param>.mean only")
 
     def _check_gains(self) -> None:
         for name in self.model.gains:
@@ -447,7 +447,7 @@ class CampaignSpec:
         """Reject a distribution that can give a physically impossible value (a negative
         mass, a wheel radius of 0) before anything runs."""
         for name in self.targets:
-            lo, hi = self.value_bounds(name)
+            lo, _ = self.value_bounds(name)
             lower = self.lower_bound(name)
             if lower is None:
                 continue

@@ -76,7 +76,7 @@ def cvar(x: FloatArray, alpha: float = 0.05) -> float:
     k = alpha * n
     if k <= 1.0:
         return float(x[0])
-    m = int(math.floor(k))
+    m = math.floor(k)
     total = float(np.sum(x[:m]))
     if m < n and k > m:
         total += (k - m) * float(x[m])
