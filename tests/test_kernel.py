@@ -245,3 +245,76 @@ def test_compiled_code_is_cached_on_disk(sc, tmp_path):
     d = cache_dir()
     assert list(d.glob("mobman_kernel_robust_paper_*.py"))
     assert list(d.glob("__pycache__/mobman_kernel_robust_paper_*.nbi")) or list(d.rglob("*robust_paper*.nbi"))
+
+
+def test_a_later_process_loads_the_kernel_from_the_cache(sc):
+    """numba's on-disk cache: a fresh process finds the compiled kernel (no compilation)."""
+    import subprocess
+    import sys
+
+    simulate(sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), sc.x0(), horizon=0.1,
+             backend="numba")
+    code = (
+        "import mobman\n"
+        "from mobman.simulation import simulate\n"
+        "from mobman.kernel._build import _LOADED\n"
+        "sc = mobman.paper_scenario()\n"
+        "simulate(sc.plant('inertia_floor'), sc.controller('robust'), sc.reference(), sc.x0(), horizon=0.1,"
+        " backend='numba')\n"
+        "st = _LOADED[('robust', 'paper')].kernel.stats\n"
+        "print(sum(st.cache_hits.values()), sum(st.cache_misses.values()))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    hits, misses = map(int, out.stdout.split()[-2:])
+    assert hits == 1 and misses == 0
+
+
+_PD_MODULE = '''
+"""A compiled joint PD law with a velocity brake on the platform (test of the registry)."""
+from numba import njit
+
+
+@njit(error_model="numpy")
+def control(t, x, rp, ra, c, par, cdot):
+    e0, e1 = ra[0] - x[3], ra[1] - x[4]
+    tau2 = par[0] * e0 + par[1] * (ra[2] - x[7])
+    tau3 = par[0] * e1 + par[1] * (ra[3] - x[8])
+    f, m = -par[2] * x[5], -par[2] * x[6]
+    half_r, R = 0.05, 0.15
+    return (half_r * (f + m / R), half_r * (f - m / R), tau2, tau3), (e0, e1)
+'''
+
+
+def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
+    """A controller registered with its compiled form runs in the kernel and matches its
+    NumPy law (the oracle)."""
+    import sys
+
+    from mobman.controllers.base import ControlOutput, Controller
+    from mobman.kernel._build import CompiledController
+    from mobman.registry import SignalSpec
+
+    (tmp_path / "mobman_test_pd_law.py").write_text(_PD_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    kp, kd, kv = 40.0, 8.0, 5.0
+
+    def law(t, x, ref, state, nominal, gains):
+        _, ra = ref
+        e = ra.q_rd - x[:, 3:5]
+        tau_r = kp * e + kd * (ra.q_rd_dot - x[:, 7:9])
+        f, m = -kv * x[:, 5], -kv * x[:, 6]
+        tau = np.stack([0.05 * (f + m / 0.15), 0.05 * (f - m / 0.15), tau_r[:, 0], tau_r[:, 1]], axis=1)
+        return ControlOutput(tau, np.zeros((x.shape[0], 0)), {"e_arm": e})
+
+    ctrl = Controller("pd_test", law, sc.nominal, None, signals=(SignalSpec("e_arm", ("e1", "e2"), ("rad", "rad")),))
+    pack = lambda controller, nb: (np.array([[kp, kd, kv]]), np.zeros((nb, 0)))  # noqa: E731
+    kernel.register_controller("pd_test", lambda c: c.name == "pd_test",
+                               CompiledController("pd_test", "mobman_test_pd_law", pack, (("e_arm", 2),)))
+    try:
+        assert kernel.unsupported_reason(sc.plant("inertia_floor"), ctrl, sc.reference(), "zoh") is None
+        fast, slow = both(sc.plant("inertia_floor"), ctrl, sc.reference(), sc.x0(), horizon=1.0)
+        assert rel_error(fast.x, slow.x) <= RTOL and rel_error(fast.tau, slow.tau) <= RTOL
+        assert rel_error(fast.signals["e_arm"], slow.signals["e_arm"]) <= RTOL
+    finally:
+        kernel._CONTROLLERS.pop("pd_test", None)
+        sys.modules.pop("mobman_test_pd_law", None)
