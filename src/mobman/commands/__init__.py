@@ -1,0 +1,1 @@
+"""Subcommands of the mobman CLI: each module has ``register(subparsers)`` (see ``mobman.cli``)."""
