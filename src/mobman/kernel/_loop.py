@@ -87,8 +87,9 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
                     paux, dist, coef_tab, dist_tab):
     """Shared stage tables: ``coef_tab (nsteps, 3 nsub, NCOEF)`` (if non-empty) and
     ``dist_tab (nsteps, 3 nsub, 5)`` at ``t_j, t_j + h/2, t_j + h``."""
-    S = schedule_rows(0, sbase, smean, samp, somega, sphase, svary, sfloor)
-    D = disturbance_rows(0, dist)
+    i0 = np.int64(0)  # not a literal 0: the callees share the kernel's compilation
+    S = schedule_rows(i0, sbase, smean, samp, somega, sphase, svary, sfloor)
+    D = disturbance_rows(i0, dist)
     aux = to_fixed_tuple(paux[0], NAUX)
     for k in range(nsteps):
         tk = k * period

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
@@ -113,10 +114,9 @@ def disturbance(t, i, dist):
 
 
 @njit(error_model="numpy")
-def _signal(t, p, r, o):
-    """value, derivative and integral from 0 of ``mean + amplitude sin(rate t + phase)``
-    with the parameters ``p[r, o:o+4]``."""
-    mean, a, w, ph = p[r, o], p[r, o + 1], p[r, o + 2], p[r, o + 3]
+def _signal(t, mean, a, w, ph):
+    """value, derivative and integral from 0 of ``mean + a sin(w t + ph)`` (scalars only,
+    so that the two calls share one compilation)."""
     arg = w * t + ph
     value = mean + a * math.sin(arg)
     deriv = a * w * math.cos(arg)
@@ -136,8 +136,8 @@ def platform_reference(t, k, i, rpar, rpos):
     row ``k`` of the table ``rpos (1|nbatch, nt, 2)`` passed in from Python.
     """
     r = row(rpar.shape[0], i)
-    v, v_dot, _ = _signal(t, rpar, r, RP_V)
-    w, w_dot, w_int = _signal(t, rpar, r, RP_W)
+    v, v_dot, _ = _signal(t, rpar[r, RP_V], rpar[r, RP_V + 1], rpar[r, RP_V + 2], rpar[r, RP_V + 3])
+    w, w_dot, w_int = _signal(t, rpar[r, RP_W], rpar[r, RP_W + 1], rpar[r, RP_W + 2], rpar[r, RP_W + 3])
     phi0, d = rpar[r, RP_PHI0], rpar[r, RP_D]
     phi = phi0 + w_int
     if rpar[r, RP_CONST] != 0.0:
@@ -161,11 +161,10 @@ def platform_reference(t, k, i, rpar, rpos):
 
 
 @njit(error_model="numpy")
-def _arm1(t, apar, r, j):
-    a, w = apar[r, 0, j], apar[r, 1, j]
-    arg = w * t + apar[r, 2, j]
+def _arm1(t, a, w, ph, offset):
+    arg = w * t + ph
     s, c = math.sin(arg), math.cos(arg)
-    return apar[r, 3, j] + a * s, a * w * c, -a * w * w * s
+    return offset + a * s, a * w * c, -a * w * w * s
 
 
 @njit(error_model="numpy")
@@ -173,8 +172,8 @@ def arm_reference(t, i, apar):
     """``(q_rd (2), q_rd_dot (2), q_rd_ddot (2))`` (a 6-tuple) of ``offset + amplitude
     sin(rate t + phase)``; ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
     r = row(apar.shape[0], i)
-    q0, qd0, qdd0 = _arm1(t, apar, r, 0)
-    q1, qd1, qdd1 = _arm1(t, apar, r, 1)
+    q0, qd0, qdd0 = _arm1(t, apar[r, 0, 0], apar[r, 1, 0], apar[r, 2, 0], apar[r, 3, 0])
+    q1, qd1, qdd1 = _arm1(t, apar[r, 0, 1], apar[r, 1, 1], apar[r, 2, 1], apar[r, 3, 1])
     return (q0, q1, qd0, qd1, qdd0, qdd1)
 
 
@@ -183,13 +182,14 @@ def tabulate_references(nsteps, period, rpar, rpos, apar, rp_tab, ra_tab):
     """Shared reference tables ``rp_tab (nt, 7)``, ``ra_tab (nt, 6)`` (each if non-empty)
     at ``t_k = k * period``. Cached in this file together with everything it calls, so
     numba's per-file cache check covers it."""
+    i0 = np.int64(0)  # not a literal 0: the callees share the kernel's compilation
     for k in range(nsteps + 1):
         tk = k * period
         if rp_tab.shape[0] > 0:
-            rp = platform_reference(tk, k, 0, rpar, rpos)
+            rp = platform_reference(tk, k, i0, rpar, rpos)
             for m in range(7):
                 rp_tab[k, m] = rp[m]
         if ra_tab.shape[0] > 0:
-            ra = arm_reference(tk, 0, apar)
+            ra = arm_reference(tk, i0, apar)
             for m in range(6):
                 ra_tab[k, m] = ra[m]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from mobman.kernel.common import P_G1INV, P_G2INV, P_MU1, P_MU2, robust_output, robust_terms
@@ -42,6 +43,7 @@ def control(t, x, rp, ra, c, par, cdot):
     r0, r1 = terms[1][2], terms[1][3]
     psi1 = (qn * nudn, qn * keq, qn, 1.0)  # Eq. (36)
     psi2 = (qn * keq, qn * nudn, qn, 1.0)  # Eq. (39)
-    _adapt(par, P_MU1, P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), c, 0, cdot)  # Eq. (47)
-    _adapt(par, P_MU2, P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), c, 4, cdot)  # Eq. (48)
+    o = np.int64(0)  # offsets as int64, not literals: one compilation of _adapt for both calls
+    _adapt(par, o + P_MU1, o + P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), c, o, cdot)  # Eq. (47)
+    _adapt(par, o + P_MU2, o + P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), c, o + 4, cdot)  # Eq. (48)
     return out
