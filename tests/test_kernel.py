@@ -17,13 +17,13 @@ import pytest
 
 pytest.importorskip("numba")
 
-import mobman  # noqa: E402
-from mobman import kernel  # noqa: E402
-from mobman.params import ParameterSchedule, Sinusoid  # noqa: E402
-from mobman.plants import make_plant  # noqa: E402
-from mobman.plants.base import Failure  # noqa: E402
-from mobman.references import Reference, SinusoidArmReference, circle  # noqa: E402
-from mobman.simulation import simulate  # noqa: E402
+import mobman
+from mobman import kernel
+from mobman.params import ParameterSchedule, Sinusoid
+from mobman.plants import make_plant
+from mobman.plants.base import Failure
+from mobman.references import Reference, SinusoidArmReference, circle
+from mobman.simulation import simulate
 
 RTOL = 1e-12
 CONTROLLERS = ("computed_torque", "robust", "robust_adaptive")
@@ -290,7 +290,7 @@ def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
     NumPy law (the oracle)."""
     import sys
 
-    from mobman.controllers.base import ControlOutput, Controller
+    from mobman.controllers.base import Controller, ControlOutput
     from mobman.kernel._build import CompiledController
     from mobman.registry import SignalSpec
 
@@ -307,7 +307,7 @@ def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
         return ControlOutput(tau, np.zeros((x.shape[0], 0)), {"e_arm": e})
 
     ctrl = Controller("pd_test", law, sc.nominal, None, signals=(SignalSpec("e_arm", ("e1", "e2"), ("rad", "rad")),))
-    pack = lambda controller, nb: (np.array([[kp, kd, kv]]), np.zeros((nb, 0)))  # noqa: E731
+    pack = lambda controller, nb: (np.array([[kp, kd, kv]]), np.zeros((nb, 0)))
     kernel.register_controller("pd_test", lambda c: c.name == "pd_test",
                                CompiledController("pd_test", "mobman_test_pd_law", pack, (("e_arm", 2),)))
     try:

@@ -33,6 +33,7 @@ Install: ``pip install mobman[fast]`` (numba).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -164,7 +165,7 @@ def unsupported_reason(plant, controller, reference, mode: str = "zoh") -> str |
 # -------------------------------------------------------------------------------------
 
 
-from mobman.kernel._pack import IdentityCache  # noqa: E402
+from mobman.kernel._pack import IdentityCache
 
 _CTRL_CACHE = IdentityCache()
 _PLANT_CACHE = IdentityCache()
@@ -242,7 +243,7 @@ def _launch(kernel, nb: int, args: tuple, threads: int) -> None:
         pool = _POOLS[threads] = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="mobman-kernel")
     nchunk = min(nb, 8 * threads)
     edges = np.linspace(0, nb, nchunk + 1).astype(np.int64)
-    futures = [pool.submit(kernel, int(a), int(b), args) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    futures = [pool.submit(kernel, int(a), int(b), args) for a, b in itertools.pairwise(edges) if b > a]
     for f in futures:
         f.result()
 

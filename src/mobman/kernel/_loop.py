@@ -24,11 +24,16 @@ import math
 
 import numpy as np
 from numba import njit
-
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from mobman.kernel._time import (
-    arm_reference, disturbance_at, disturbance_rows, platform_reference, row, schedule_at, schedule_rows,
+    arm_reference,
+    disturbance_at,
+    disturbance_rows,
+    platform_reference,
+    row,
+    schedule_at,
+    schedule_rows,
 )
 from mobman.kernel.common import wrap_angle as _wrap
 

@@ -159,8 +159,8 @@ def pack_schedule(schedule, nbatch: int) -> dict[str, np.ndarray]:
     sin_parts: dict[str, list[np.ndarray]] = {k: [] for k in ("mean", "amplitude", "omega", "phase")}
     for f in FIELDS:
         s = schedule.varying.get(f)
-        for k in sin_parts:
-            sin_parts[k].append(batch(f"varying.{f}.{k}", getattr(s, k), (), nb) if s is not None else np.zeros(1))
+        for k, parts in sin_parts.items():
+            parts.append(batch(f"varying.{f}.{k}", getattr(s, k), (), nb) if s is not None else np.zeros(1))
     floors = [batch(f"floors.{f}", schedule.floors[f], (), nb) if f in schedule.floors else np.full(1, -np.inf)
               for f in FIELDS]
 

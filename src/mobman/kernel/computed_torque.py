@@ -12,7 +12,17 @@ import math
 from numba import njit
 
 from mobman.kernel.common import (
-    P_GAMMA, P_I2, P_I12, P_J33, P_KAPPA1, P_KAPPA2, P_M2GL2, P_M012, arm, kinematic, paper_signals,
+    P_GAMMA,
+    P_I2,
+    P_I12,
+    P_J33,
+    P_KAPPA1,
+    P_KAPPA2,
+    P_M012,
+    P_M2GL2,
+    arm,
+    kinematic,
+    paper_signals,
     wheel_torques,
 )
 

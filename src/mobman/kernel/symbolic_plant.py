@@ -71,7 +71,7 @@ def _generate() -> str:
     func.name = "mass_forcing"
     ret = func.body[-1]
     if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.List)):  # pragma: no cover
-        raise RuntimeError("unexpected lambdify output: the last statement is not 'return [...]'")
+        raise TypeError("unexpected lambdify output: the last statement is not 'return [...]'")
     # a tuple of floats (numba: no list allocation, homogeneous element type)
     elts = [ast.Constant(float(e.value)) if isinstance(e, ast.Constant) else e for e in ret.value.elts]
     ret.value = ast.Tuple(elts=elts, ctx=ast.Load())
@@ -84,7 +84,7 @@ def _generate() -> str:
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _generated_path() -> Path:
     from mobman.kernel._build import cache_dir
 
