@@ -263,6 +263,10 @@ def section_campaign(out: Path, samples: int | None) -> None:
         k = int((~table[name]["success"]).sum())
         lo, hi = wilson_interval(k, n)
         rows.append(f"| {name} | {k}/{n} | {100 * k / n:.2f} % | {100 * lo:.2f} % – {100 * hi:.2f} % |")
+    fails = {c: int((~table[c]["success"]).sum()) for c in CONTROLLERS}
+    best = min(fails[c] for c in CONTROLLERS[:3])
+    rows += ["", (f"Target: failure rate no higher than the best of the three: {fails['smooth_adaptive']}/{n} vs "
+             f"{best}/{n}: {'yes' if fails['smooth_adaptive'] <= best else '**no**'}.")]
     for title, mask_of in (("each controller's completed samples", lambda c: table[c]["success"]),
                            (f"the {int(all_ok.sum())} samples all four complete", lambda c: all_ok)):
         rows += ["", f"Median / 95th percentile over {title}:", "",
