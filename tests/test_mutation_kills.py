@@ -435,3 +435,108 @@ def test_final_state_is_the_last_finite_row_per_sample():
                                "failed_at_s": np.array([np.nan, 0.035]), "failure": np.zeros(2, np.int8),
                                "message": ["", "x"], "last_state": np.zeros((2, 9))})
     np.testing.assert_array_equal(final(both), [[14.0, 15.0], [106.0, 107.0]])
+
+
+# --- claims' verdicts from hand-made metric rows ---------------------------------------------------
+
+_SS = ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link1_rms_rad", "ss_link2_rms_rad")
+
+
+def _row(ctrl, values, variant="inertia_floor", success=True, failed_at=math.nan, failure=""):
+    return {"controller": ctrl, "variant": variant, "success": success, "failed_at_s": failed_at, "failure": failure,
+            **dict(zip(_SS, values)), "rms_xy_m": 0.5, "tv_torque_wheels": 1.0, "tv_torque_arm": 1.0}
+
+
+def test_improvement_verdict_divides_by_each_baseline():
+    """Oracle: hand-computed ratios. Robust adaptive ``[0.3, 0.3, 0.3, 0.3]`` against
+    computed torque ``[2, 2, 0.5, 0.5]`` and robust ``[1, 1, 1, 0.5]``: ratios to CT 0.15,
+    0.15, 0.6, 0.6 and to robust 0.3, 0.3, 0.3, 0.6; a channel counts when both are < 0.5,
+    so 2 of 4: "partly holds". mutant: ``ra * ct`` for the CT ratio (0.6, 0.6, 0.15, 0.15
+    would also count 2, but different ones; with CT ``[2, 2, 2, 2]`` it counts 0 instead
+    of 3)."""
+    from mobman.reporting import report
+
+    ra = dict(zip(_SS, (0.3,) * 4))
+    verdict, better, _ = report.improvement_verdict(ra, dict(zip(_SS, (2.0, 2.0, 0.5, 0.5))),
+                                                    dict(zip(_SS, (1.0, 1.0, 1.0, 0.5))))
+    assert (verdict, better) == (report.PARTLY_HOLDS, 2)
+    verdict, better, _ = report.improvement_verdict(ra, dict(zip(_SS, (2.0,) * 4)), dict(zip(_SS, (1.0, 1.0, 1.0, 0.5))))
+    assert (verdict, better) == (report.PARTLY_HOLDS, 3)
+
+
+@pytest.mark.parametrize("which", ["ct", "robust"])
+def test_improvement_ratio_of_exactly_one_half_does_not_count(which):
+    """Oracle: the stated reading, "significantly" = *below* 0.5x both baselines: a ratio of
+    exactly 0.5 to either baseline does not count. mutants: ``<`` -> ``<=`` on either ratio."""
+    from mobman.reporting import report
+
+    ra = dict(zip(_SS, (0.5,) * 4))
+    half, far = dict(zip(_SS, (1.0,) * 4)), dict(zip(_SS, (100.0,) * 4))
+    ct, rb = (half, far) if which == "ct" else (far, half)
+    assert report.improvement_verdict(ra, ct, rb)[:2] == (report.DOES_NOT_HOLD, 0)
+
+
+def _claims_table(ra_values=(0.001,) * 4):
+    import pandas as pd
+
+    base = (0.01, 0.02, 0.004, 0.03)
+    return pd.DataFrame([_row("computed_torque", base), _row("robust", base), _row("robust_adaptive", ra_values)])
+
+
+def test_claim_4_without_a_theta_history_cannot_be_judged():
+    """Oracle: the report's rule, no verdict from missing data: a robust adaptive run with an
+    empty ``Theta_hat`` history (``(nt, 0)``) gives "cannot be judged" for claim 4, with
+    the claim's own text and the reason. mutants: the emptiness test (``size == 1``,
+    ``asarray(None)``), the claim text dropped."""
+    from mobman.reporting import report
+
+    t = np.arange(2001) * 0.01
+    out = report.claims(_claims_table(), "inertia_floor", horizon_s=20.0, theta=(t, np.zeros((t.size, 0))))
+    c = next(c for c in out if c.claim == report.CLAIM_TEXT["theta"])
+    assert c.verdict == report.CANNOT_JUDGE
+    assert "Θ̂" in c.evidence
+
+
+def _prediction(mode: str, t_fail: float):
+    from mobman.stability import Joint2Prediction
+
+    fields = {f.name for f in __import__("dataclasses").fields(Joint2Prediction)}
+    kw = {"period_s": 0.01, "mode": mode, "critical_inertia": 0.775 if mode == "zoh" else math.nan, "I2": 1.0,
+          "floor": -math.inf, "t_below_s": t_fail, "t_singular_s": math.inf}
+    pred = Joint2Prediction(**{k: v for k, v in kw.items() if k in fields})
+    return pred
+
+
+@pytest.mark.parametrize("mode, qualified", [("zoh", True), ("continuous", False)])
+def test_theorem2_verdict_is_qualified_only_for_a_sampled_loop(mode, qualified):
+    """Oracle: the verdict's wording rule: "for the sampled loop" only when the faithful
+    variant's robust adaptive loop is zero-order hold, not for the continuous loop of the
+    paper's proof. Faithful rows that finish 20 s, past any predicted failure.
+    mutants: ``pred is not None or ...``, ``sampled or True``."""
+    import pandas as pd
+
+    from mobman.reporting import report
+
+    df = pd.concat([_claims_table(), pd.DataFrame([_row(c, (0.01,) * 4, variant="faithful")
+                                                   for c in ("computed_torque", "robust", "robust_adaptive")])])
+    pred = _prediction(mode, math.inf)
+    out = report.claims(df, "inertia_floor", horizon_s=20.0, faithful={"robust_adaptive": pred})
+    c = next(c for c in out if c.claim == report.CLAIM_TEXT["theorem2"])
+    assert c.verdict == (report.HOLDS + (" for the sampled loop" if qualified else ""))
+
+
+def test_theorem2_without_prediction_and_short_horizon_cannot_be_judged():
+    """Oracle: the report's rule. Faithful rows that all finish a 3 s horizon, shorter than
+    the 5 s steady-state window, with no prediction at all: "cannot be judged", naming the
+    window. mutants: the horizon check dropped, ``t_exp`` computed from a missing
+    prediction."""
+    import pandas as pd
+
+    from mobman.reporting import report
+
+    df = pd.concat([_claims_table(), pd.DataFrame([_row(c, (0.01,) * 4, variant="faithful")
+                                                   for c in ("computed_torque", "robust", "robust_adaptive")])])
+    c = next(c for c in report.claims(df, "inertia_floor", horizon_s=3.0)
+             if c.claim == report.CLAIM_TEXT["theorem2"])
+    assert c.verdict == report.CANNOT_JUDGE
+    assert "steady-state window" in c.evidence
