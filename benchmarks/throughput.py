@@ -16,6 +16,8 @@ Rows:
 
 * compiled (``simulate(..., backend="numba", record="metrics")``), 1 and 2 threads,
   nbatch 10^4, 20 s;
+* compiled with per-sample parameters (a phase of I2(t) per sample: the plant's stage
+  coefficients are computed per sample instead of read from the shared table);
 * compiled, one 20 s scenario with full recording (latency of ``simulate`` and of
   ``mobman.kernel.run``, call overhead included);
 * NumPy batch path (``simulate(..., backend="numpy")``), nbatch 1000;
@@ -44,7 +46,7 @@ import time
 
 import numpy as np
 
-ROWS = ("compiled_1", "compiled_2", "single_full", "numpy_batch", "numpy_naive", "python_control",
+ROWS = ("compiled_1", "compiled_2", "compiled_mc", "single_full", "numpy_batch", "numpy_naive", "python_control",
         "solve_ivp", "mujoco_rollout")
 
 
@@ -107,6 +109,21 @@ def run_row(name: str, quick: bool, repeats: int) -> dict:
                                         threads=threads), repeats)
         work = nb * steps_20s
         note = f"nbatch {nb}, 20 s, metrics only, {threads} thread(s)"
+    elif name == "compiled_mc":
+        from mobman.params import ParameterSchedule, Sinusoid
+        from mobman.plants import make_plant
+
+        nb = 1000 if quick else 10_000
+        base = sc.schedule("inertia_floor")
+        varying = dict(base.varying)
+        varying["I2"] = Sinusoid(1.0, 1.0, 0.5, np.linspace(-0.2, 0.2, nb))
+        mc = make_plant("paper", ParameterSchedule(base=base.base, varying=varying, floors=base.floors),
+                        sc.disturbance())
+        x0 = _x0(sc, nb)
+        times = _timed(lambda: simulate(mc, ctrl, ref, x0, horizon=20.0, backend="numba", record="metrics",
+                                        threads=1), repeats)
+        work = nb * steps_20s
+        note = f"nbatch {nb}, per-sample I2(t) phase (no shared stage table), 1 thread"
     elif name == "single_full":
         from mobman import kernel
 
@@ -278,6 +295,7 @@ def main() -> None:
     print(f"{'method':<34} {'scenario-steps/s':>17} {'(best)':>10} {'per 20 s scenario':>18} {'peak RSS':>10} "
           f"{'ratio':>9}  notes")
     labels = {"compiled_1": "compiled (numba), 1 thread", "compiled_2": "compiled (numba), 2 threads",
+              "compiled_mc": "compiled, per-sample parameters",
               "single_full": "compiled, 1 scenario, full rec.", "numpy_batch": "NumPy batch path",
               "numpy_naive": "naive per-sample NumPy loop", "python_control": "python-control nlsys + i/o resp.",
               "solve_ivp": "scipy solve_ivp RK45", "mujoco_rollout": "MuJoCo rollout (open loop)"}

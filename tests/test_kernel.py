@@ -318,3 +318,17 @@ def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
     finally:
         kernel._CONTROLLERS.pop("pd_test", None)
         sys.modules.pop("mobman_test_pd_law", None)
+
+
+def test_kernel_cache_key_covers_the_generated_module_name(monkeypatch, tmp_path):
+    """Regression: a cached kernel refers to the generated symbolic module by name; the
+    same code under another module name must give another kernel (numba could not rebuild
+    the stale kernel's environment: ModuleNotFoundError)."""
+    from mobman.kernel import _build, symbolic_plant
+
+    ctrl, plant = kernel._CONTROLLERS["robust"][1], kernel._PLANTS["symbolic"][1]
+    before = _build._key(ctrl, plant)
+    other = tmp_path / "mobman_symbolic_plant_other.py"
+    other.write_text(symbolic_plant._generated_path().read_text())
+    monkeypatch.setattr(symbolic_plant, "_generated_path", lambda: other)
+    assert _build._key(ctrl, plant) != before

@@ -99,8 +99,10 @@ def _generated_path() -> Path:
 
 
 def generated_source() -> str:
-    """The generated scalar code (hashed into the kernel's cache key)."""
-    return _generated_path().read_text()
+    """The generated module's name and code, hashed into the kernel's cache key (numba's
+    cached kernel refers to the generated module by name, so the name must be part of it)."""
+    path = _generated_path()
+    return f"{path.stem}\n{path.read_text()}"
 
 
 def _load_generated():
