@@ -1,4 +1,5 @@
-"""Control laws: kinematic (Eq. 14), robust adaptive (Eqs. 41-48) and the two baselines.
+"""Control laws: kinematic (Eq. 14), robust adaptive (Eqs. 41-48), the two baselines and
+mobman's own ``smooth_adaptive`` (docs/smooth_adaptive.md).
 
 Each controller module registers itself in :data:`mobman.registry.CONTROLLERS`
 (``CONTROLLERS[name].build(nominal, gains)``)."""
@@ -13,6 +14,7 @@ from mobman.controllers.robust_adaptive import (
     robust_controller,
     robust_law,
 )
+import mobman.controllers.smooth_adaptive  # noqa: E402,F401  (registers "smooth_adaptive", issue 10)
 
 from mobman.registry import CONTROLLERS  # noqa: E402  (filled by the imports above)
 

@@ -86,6 +86,47 @@ class SmoothAdaptiveParams:
     field may also be given per sample, ``(nbatch,)`` for a scalar and ``(nbatch, 2)`` for
     a pair, so one batch can compare several settings.
 
+    Parameters
+    ----------
+    k1 : float, optional
+        1/s, Eq. (14) (default 10.0).
+    k2 : float, optional
+        1/m^2, Eq. (14) (default 5.0).
+    k3 : float, optional
+        1/m, Eq. (14): 2 sqrt(k2) - d k2, critical damping of the lateral loop (paper: 4) (default 2.972).
+    tracking : str, optional
+        "printed" (Eq. 13 at C) or "axle" (curved references) (default "printed").
+    k : tuple[float, float], optional
+        1/s, r = e_dot + k e (Eq. 21) (default (10.0, 10.0)).
+    kappa1 : tuple[float, float], optional
+        N s/m, N m s: linear velocity feedback (default (50.0, 50.0)).
+    kappa2 : tuple[float, float], optional
+        N m s/rad: linear feedback on r (default (40.0, 40.0)).
+    rho1 : tuple[float, float], optional
+        N, N m: bound of the robust term on z (default (40.0, 40.0)).
+    rho2 : tuple[float, float], optional
+        N m: bound of the robust term on r (default (20.0, 20.0)).
+    eta1 : tuple[float, float], optional
+        m/s, rad/s: boundary layer on z (default (0.02, 0.02)).
+    eta2 : tuple[float, float], optional
+        rad/s: boundary layer on r (default (0.5, 0.5)).
+    gamma1 : tuple[float, float], optional
+        N/(m/s)/s, N m/(rad/s)/s: rate of delta1_hat (default (10000.0, 10000.0)).
+    gamma2 : tuple[float, float], optional
+        N m/(rad/s)/s: rate of delta2_hat (default (2000.0, 2000.0)).
+    gamma_p : float, optional
+        N m/(rad/s)/s: rate of p_hat (default 2000.0).
+    delta1_max : tuple[float, float], optional
+        N, N m: box of delta1_hat (default (20.0, 20.0)).
+    delta2_max : tuple[float, float], optional
+        N m: box of delta2_hat (default (20.0, 20.0)).
+    p_min : float, optional
+        N m: box of p_hat = m2 g l2 (default 0.0).
+    p_max : float, optional
+        N m (default 80.0).
+    period : float, optional
+        s: the update period the projection is exact for (the control period) (default 0.01).
+
     Raises
     ------
     MobmanInputError
@@ -145,7 +186,23 @@ class SmoothAdaptiveParams:
             raise MobmanInputError(f"smooth_adaptive.tracking must be 'printed' or 'axle', got {self.tracking!r}")
 
     def replace(self, **changes) -> SmoothAdaptiveParams:
-        """Return a copy with some fields changed (validated again)."""
+        """Return a copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values by field name (units as in the class docstring).
+
+        Returns
+        -------
+        SmoothAdaptiveParams
+            The new parameters.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown field name or a value that fails the checks.
+        """
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         unknown = set(changes) - set(values)
         if unknown:
