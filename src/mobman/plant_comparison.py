@@ -117,7 +117,11 @@ def compare_plants(out_dir: str | Path, *, plants=("paper", "symbolic", "mujoco"
     out.mkdir(parents=True, exist_ok=True)
     sc = paper_scenario()
     variant = variant or sc.model.default_variant
-    tasks = [(sc, p, c, variant, horizon, backend) for p in plants for c in sc.model.controller.names]
+    from mobman.registry import controller_names
+
+    # the paper's three and every other registered controller (mobman's smooth_adaptive)
+    names = list(sc.model.controller.names) + [c for c in controller_names() if c not in sc.model.controller.names]
+    tasks = [(sc, p, c, variant, horizon, backend) for p in plants for c in names]
     from mobman.parallel import worker_pool
 
     with worker_pool(jobs or 2) as pool:
