@@ -540,3 +540,94 @@ def test_theorem2_without_prediction_and_short_horizon_cannot_be_judged():
              if c.claim == report.CLAIM_TEXT["theorem2"])
     assert c.verdict == report.CANNOT_JUDGE
     assert "steady-state window" in c.evidence
+
+
+# --- the joint-2 prediction for a scenario's variants ----------------------------------------------
+
+
+def _brute_first_time(J, mean, amplitude, omega, phase, floor, strict, t_max, n=400001):
+    """Naive oracle: the first grid time where ``max(s(t), floor)`` is below (``strict``) or
+    at most ``J``; ``inf`` if none on ``[0, t_max]``."""
+    t = np.linspace(0.0, t_max, n)
+    s = np.maximum(mean + amplitude * np.sin(omega * t + phase), floor)
+    hit = np.flatnonzero(s < J if strict else s <= J)
+    return math.inf if hit.size == 0 else float(t[hit[0]])
+
+
+@pytest.mark.parametrize("J, mean, amplitude, omega, phase, floor", [
+    (0.775, 1.0, 1.0, 0.5, 0.0, -math.inf),     # Table 1's I2 and the 100 Hz limit: 6.74 s
+    (0.775, 1.0, 1.0, 0.5, 0.0, 0.9),           # inertia_floor: never
+    (0.775, 1.0, 1.0, 0.5, 0.0, 0.5),           # a floor below the limit: the schedule decides
+    (0.5, 1.0, -0.8, 2.0, 0.3, -math.inf),      # negative amplitude
+    (0.5, 1.0, 0.8, -2.0, 0.3, -math.inf),      # negative rate
+    (1.5, 1.0, 0.3, 1.0, 0.0, -math.inf),       # always below
+    (0.5, 1.0, 0.3, 1.0, 0.0, -math.inf),       # never below
+    (0.8, 1.0, 0.0, 0.0, 0.0, -math.inf),       # a constant above
+])
+def test_first_times_against_a_dense_grid(J, mean, amplitude, omega, phase, floor):
+    """Oracle: a naive loop over a 0.1 ms-spaced grid (tolerance one grid step).
+    ``time_inertia_below`` (strictly below) and ``time_inertia_reaches`` (at most) of the
+    floored schedule ``max(mean + amplitude sin(omega t + phase), floor)``. mutants: the
+    branches for negative amplitude or rate, the constant case, the floor comparisons,
+    the wrap of the phase into the first period."""
+    t_max = 40.0
+    for fn, strict in ((stability.time_inertia_below, True), (stability.time_inertia_reaches, False)):
+        got = fn(J, mean, amplitude, omega, phase, floor=floor)
+        want = _brute_first_time(J, mean, amplitude, omega, phase, floor, strict, t_max)
+        if math.isinf(want):
+            assert math.isinf(got) or got > t_max, (fn.__name__, got)
+        else:
+            assert got == pytest.approx(want, abs=2e-4), fn.__name__
+
+
+def test_touching_the_minimum_reaches_but_is_never_below():
+    """Oracle: the definitions at the boundary. ``1 + sin 0.5t`` touches 0 at ``3 pi``: it
+    *reaches* 0 there (the paper model's singular mass matrix) but is never *below* 0; a
+    floor equal to ``J`` is reached at once and never below. mutants: ``<`` / ``<=`` swapped
+    between the two, the floor test ``f >= j`` / ``f > j``."""
+    assert stability.time_inertia_reaches(0.0) == pytest.approx(3 * math.pi, rel=1e-12)
+    assert math.isinf(stability.time_inertia_below(0.0))
+    assert math.isinf(stability.time_inertia_below(0.5, floor=0.5))
+    assert stability.time_inertia_reaches(0.5, floor=0.5) == pytest.approx(
+        (math.pi + math.asin(0.5)) / 0.5, rel=1e-12)
+
+
+def test_predicted_joint2_loop_of_each_paper_variant():
+    """Oracle: hand computation from the scenario's numbers. ``faithful`` (100 Hz, no
+    floor): limit 0.775 kg m^2 crossed at ``(pi + asin 0.225) / 0.5 = 6.74`` s, singular at
+    ``3 pi``; ``inertia_floor`` (floor 0.9 > 0.775): never below, never singular;
+    ``fast_control`` (1 kHz, floor 0.1): limit 0.0775, below the floor, so never crossed
+    and never singular;
+    ``continuous``: no sampled-loop limit (NaN), never singular. mutants: the floor read
+    from the variant, the schedule's shape, the period, the singularity time."""
+    sc = mm.paper_scenario()
+    p = {v: stability.predict_joint2_loop(sc, "robust_adaptive", v) for v in sc.variants}
+    f = p["faithful"]
+    assert f.critical_inertia == pytest.approx(0.775, rel=1e-9)
+    assert f.t_below_s == pytest.approx((math.pi + math.asin(0.225)) / 0.5, rel=1e-9)
+    assert f.t_singular_s == pytest.approx(3 * math.pi, rel=1e-12)
+    assert f.floor == -math.inf and f.period_s == 0.01 and f.mode == "zoh"
+    g = p["inertia_floor"]
+    assert g.floor == 0.9 and math.isinf(g.t_below_s) and math.isinf(g.t_singular_s)
+    h = p["fast_control"]
+    assert h.critical_inertia == pytest.approx(0.0775, rel=1e-9) and h.period_s == 0.001
+    assert math.isinf(h.t_below_s) and math.isinf(h.t_singular_s)  # floor 0.1 > 0.0775
+    c = p["continuous"]
+    assert math.isnan(c.critical_inertia) and math.isnan(c.t_below_s) and math.isinf(c.t_singular_s)
+
+
+def test_predicted_joint2_loop_of_a_constant_inertia():
+    """Oracle: a constant actual ``I2`` (no ``varying.I2``) is a schedule ``(I2, 0, 0, 0)``:
+    below the limit from t = 0 when ``I2 = 0.5 < 0.775``, never when ``I2 = 1``; never
+    singular. mutants: the constant schedule's shape."""
+    import tomllib
+    from importlib import resources
+
+    from mobman.scenario import parse_scenario
+
+    data = tomllib.loads(resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text())
+    del data["plant"]["actual"]["varying"]["I2"]
+    for I2, below in ((0.5, 0.0), (1.0, math.inf)):
+        data["plant"]["actual"]["I2"] = I2
+        pred = stability.predict_joint2_loop(parse_scenario(data, "s.toml"), "robust_adaptive", "faithful")
+        assert pred.t_below_s == below and math.isinf(pred.t_singular_s)
