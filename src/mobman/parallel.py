@@ -61,6 +61,24 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
                 p.kill()
 
 
+def _context():
+    """The ``forkserver`` start method: a worker is forked from a clean server process,
+    never from a parent that may already run threads (numba's parallel kernels, BLAS);
+    forking such a process can leave a lock held for ever in the child (seen: workers
+    stuck in a futex after the parent had run a compiled batch).
+
+    Returns
+    -------
+    multiprocessing.context.BaseContext
+        The context, with mobman's modules preloaded in the server.
+    """
+    import multiprocessing as mp
+
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["mobman.simulation", "mobman.scenario", "mobman.runner"])
+    return ctx
+
+
 @contextlib.contextmanager
 def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     """Give a process pool whose workers ignore Ctrl-C and stop with the block.
@@ -79,7 +97,7 @@ def worker_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     concurrent.futures.ProcessPoolExecutor
         The pool.
     """
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init)
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init, mp_context=_context())
     try:
         yield pool
     except BaseException:
