@@ -646,6 +646,14 @@ def simulate(
     for where, size in _batch_sizes(plant, controller, reference).items():
         if size not in (1, nb):
             raise MobmanInputError(f"{where} has batch size {size}, x0 has {nb}; expected 1 or {nb}")
+    if getattr(controller.gains, "tracking", "printed") == "axle":
+        d_ref = np.asarray(reference.platform.d, dtype=float)
+        d_nom = np.asarray(controller.nominal.d, dtype=float)
+        if not np.allclose(d_ref, d_nom):  # the axle error dynamics need the virtual robot's d
+            raise MobmanInputError(
+                f"reference.platform.d must equal the controller's nominal d = {d_nom.tolist()} m for "
+                f"tracking='axle' (a virtual robot's trajectory), got {d_ref.tolist()}"
+            )
     dt = getattr(plant, "dt", control_period)
     if mode == "continuous":
         if not isinstance(plant, ReducedODEPlant):
