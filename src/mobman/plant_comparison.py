@@ -139,7 +139,7 @@ def compare_plants(out_dir: str | Path, *, plants=("paper", "symbolic", "mujoco"
     df = pd.DataFrame(rows)
     df.to_csv(out / "plants_metrics.csv", index=False)
     figures.plant_overlay_figure(results, out / "plants_overlay.png",
-                                 title=f"The paper's controllers on three plants (variant {variant})")
+                                 title=f"The paper's three controllers and smooth_adaptive on three plants (variant {variant})")
     elapsed = time.perf_counter() - t0
     (out / "plants.md").write_text(plants_markdown(df, elapsed, variant))
     return df
