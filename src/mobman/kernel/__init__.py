@@ -167,9 +167,11 @@ def unsupported_reason(plant, controller, reference, mode: str = "zoh") -> str |
 
 from mobman.kernel._pack import IdentityCache
 
-_CTRL_CACHE = IdentityCache()
-_PLANT_CACHE = IdentityCache()
-_REF_CACHE = IdentityCache()
+# packed arrays and shared time tables per object (the stage tables of a long run can be
+# tens of MB, so only the last few plants and references are kept)
+_CTRL_CACHE = IdentityCache(16)
+_PLANT_CACHE = IdentityCache(4)
+_REF_CACHE = IdentityCache(4)
 
 
 def _plant_arrays(plant, compiled_plant, module, nb: int, nsteps: int, period: float):
