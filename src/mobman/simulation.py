@@ -36,7 +36,7 @@ from mobman.errors import MobmanInputError
 from mobman.plants.base import (
     Failure, ODEChecks, Plant, ReducedODEPlant, StepReport, check_state, check_substeps, failure_message, rk4_step,
 )
-from mobman.references import Reference
+from mobman.references import Reference, ReferenceTable
 
 THETA_CHANGE_WINDOW_S = 2.0  # s, window of the controller-state change metric (Fig. 5)
 
@@ -682,6 +682,8 @@ def simulate(
 
         raw = kernel.run(plant, controller, reference, x0, nsteps=nsteps, control_period=control_period,
                          record=every, metrics_window_s=metrics_window_s, threads=threads)
+        if progress is not None:
+            progress(nsteps, nsteps)
     else:
         raw = _run_numpy(plant, controller, reference, x0, t, nsteps, control_period, mode, every,
                          metrics_window_s, progress, observer)
@@ -964,7 +966,9 @@ class MetricsAccumulator:
 def _result(raw: dict, plant, controller, reference, t, every, labels, period, mode, backend, horizon) -> SimulationResult:
     rec = raw["rec_index"]
     t_rec = t[rec]
-    table = reference.table(t_rec)
+    ref = raw.get("reference")  # the compiled path returns the tabulated reference it used
+    table = (ReferenceTable(t_rec, ref["q_vd"], ref["nu_r"], ref["nu_r_dot"], ref["q_rd"], ref["q_rd_dot"],
+                            ref["q_rd_ddot"]) if ref is not None else reference.table(t_rec))
     code = np.asarray(raw["code"], dtype=np.int8)
     checks = getattr(plant, "checks", None) or ODEChecks()
     detail = raw.get("detail") or [""] * code.size
