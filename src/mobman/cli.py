@@ -90,8 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
     for parser in (r, u, c):
         parser.add_argument("--backend", choices=("auto", "numpy", "numba"), default="auto",
                             help="simulation backend (default auto: numba when installed)")
-    u.add_argument("--format", choices=("parquet", "nc", "mat", "csv"), default="parquet",
-                   help="time-series format (default parquet: compact, typed, one file per run)")
+    u.add_argument("--format", choices=("parquet", "nc", "mat", "csv"), default=None,
+                   help="time-series format (default parquet, compact and typed, when pyarrow is installed "
+                        "(mobman[export]); csv otherwise)")
     import importlib
 
     for name in COMMAND_MODULES:
@@ -119,6 +120,12 @@ def _run(args) -> int:
     plant = args.plant or scenario.model.plant.model
     scenario.check(variants=variants, plant=plant, horizon=args.horizon)
     runs = [(c, v) for c in scenario.model.controller.names for v in variants]
+    if args.format is None:
+        import importlib.util
+
+        args.format = "parquet" if importlib.util.find_spec("pyarrow") is not None else "csv"
+        if args.format == "csv" and not args.quiet:
+            sys.stderr.write("mobman: note: time series as CSV (pip install 'mobman[export]' for Parquet)\n")
     if args.format != "csv":
         from mobman.export import _require
 
