@@ -37,6 +37,9 @@ def install_sigterm_handler() -> None:
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    import mobman.simulation
+
+    mobman.simulation.QUIET_NOTES = True  # the parent prints the results' notes once
 
 
 def stop_workers(pool: ProcessPoolExecutor) -> None:

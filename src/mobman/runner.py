@@ -176,6 +176,10 @@ def run_scenario(
     out: dict[tuple[str, str], SimulationResult] = {}
 
     def collect(task: RunTask, res: SimulationResult) -> None:
+        if res.backend_note:  # from a worker: one line in this process, once per reason
+            from mobman.simulation import _note_fallback
+
+            _note_fallback(res.backend_note)
         for i, v in enumerate(task.variants):
             out[(task.controller, v)] = res.select(i)
         if on_done is not None:

@@ -131,6 +131,8 @@ class SimulationResult:
         The path that ran.
     horizon : float, optional
         Simulated time (s).
+    backend_note : str, optional
+        Why ``backend="auto"`` took the NumPy path ("" when it did not).
     """
 
     t: FloatArray
@@ -156,6 +158,7 @@ class SimulationResult:
     state_labels: tuple[str, ...] = ()
     backend: str = "numpy"
     horizon: float = 0.0
+    backend_note: str = ""
 
     @property
     def nbatch(self) -> int:
@@ -664,6 +667,7 @@ def simulate(
 
     # -- backend -----------------------------------------------------------------------
     chosen = "numpy"
+    note = ""
     if backend == "auto" and os.environ.get("MOBMAN_BACKEND") in ("numpy", "numba"):
         backend = os.environ["MOBMAN_BACKEND"]  # pin the backend for a whole process
     if backend != "numpy":
@@ -676,6 +680,7 @@ def simulate(
             raise MobmanInputError(f"backend='numba' cannot run this loop: {reason}")
         else:
             _note_fallback(reason)
+            note = reason
     t = np.arange(nsteps + 1) * control_period
     if chosen == "numba":
         from mobman import kernel
@@ -687,7 +692,9 @@ def simulate(
     else:
         raw = _run_numpy(plant, controller, reference, x0, t, nsteps, control_period, mode, every,
                          metrics_window_s, progress, observer)
-    return _result(raw, plant, controller, reference, t, every, labels, control_period, mode, chosen, horizon)
+    res = _result(raw, plant, controller, reference, t, every, labels, control_period, mode, chosen, horizon)
+    res.backend_note = note
+    return res
 
 
 _NOTED: set[str] = set()
@@ -706,9 +713,14 @@ def _kernel_reason(plant, controller, reference, mode) -> str | None:
     return kernel.unsupported_reason(plant, controller, reference, mode)
 
 
+#: Worker processes of a pool set this: their notes travel back in ``backend_note`` and the
+#: parent prints them once (not once per worker).
+QUIET_NOTES = False
+
+
 def _note_fallback(reason: str) -> None:
     """One line on stderr, once per reason and process, when ``auto`` takes the NumPy path."""
-    if reason not in _NOTED:
+    if reason not in _NOTED and not QUIET_NOTES:
         _NOTED.add(reason)
         import sys
 
