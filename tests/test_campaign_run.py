@@ -28,6 +28,17 @@ def reference(tmp_path_factory):
     return spec, d / "run", storage.read_rows(d / "run")
 
 
+@pytest.fixture(scope="module")
+def slow_reference(tmp_path_factory):
+    """As ``reference`` with a 3 s horizon: each chunk takes long enough (about 0.3 s) that a
+    signal sent after the second part always finds the run still going (with 0.5 s the run
+    could finish between the check and the signal on a fast, idle machine)."""
+    d = tmp_path_factory.mktemp("slow_reference")
+    spec = write_spec(d, samples=12, horizon=3.0)
+    mc.run_campaign(spec, d / "run", jobs=1, chunk_size=4, backend=BACKEND)
+    return spec, d / "run", storage.read_rows(d / "run")
+
+
 def test_rows_do_not_depend_on_chunk_size_or_worker_count(reference, tmp_path):
     """Oracle: the single-process run with chunks of 4. Two worker processes with chunks
     of 5, and one chunk holding every sample, give the same rows bit for bit."""
@@ -92,7 +103,7 @@ def test_replay_reports_a_row_that_differs(reference, tmp_path):
 
 @pytest.mark.parametrize("signum, code, jobs", [(signal.SIGINT, 130, 2), (signal.SIGTERM, 143, 1),
                                                 (signal.SIGKILL, -9, 1)], ids=["ctrl-c", "sigterm", "kill-9"])
-def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, tmp_path, signum, code, jobs):
+def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(slow_reference, tmp_path, signum, code, jobs):
     """Oracle: the uninterrupted run. A run is stopped after its first chunks (Ctrl-C with
     two worker processes, SIGTERM or kill -9 in one process): Ctrl-C / SIGTERM print one
     line and exit 130 / 143 with the workers gone; what is on disk is complete chunks
@@ -102,7 +113,7 @@ def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, t
 
     from mobman.commands.campaign import main
 
-    spec, _, rows = reference
+    spec, _, rows = slow_reference
     root = tmp_path / "run"
     p = cli("run", str(spec), "--out", str(root), "--jobs", str(jobs), "--chunk-size", "2", "--backend", BACKEND,
             "--quiet")
