@@ -9,6 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mobman.commands._args import number, whole_number
 from mobman.errors import MissingExtraError, MobmanInputError
 
 
@@ -18,33 +19,10 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _positive_float(name: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number of seconds > 0, got {text!r}") from None
-        if not v > 0 or v != v or v == float("inf"):
-            raise argparse.ArgumentTypeError(f"{name} must be a number of seconds > 0, got {text!r}")
-        return v
-
-    return parse
-
-
 def _folder(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("must name a folder, got an empty path")
     return Path(text)
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"--jobs must be a whole number >= 1, got {text!r}")
-    return v
 
 
 #: Modules that add subcommands: each has ``register(subparsers)`` and sets ``func``.
@@ -62,11 +40,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("reproduce", help="reproduce the paper's Figs. 2-5 with metrics.csv and report.md")
     r.add_argument("--out", type=_folder, default=Path("reproduction"), help="output folder (default: ./reproduction)")
-    r.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s (default: the scenario's 20 s)")
+    r.add_argument("--horizon", type=number("--horizon", what="a number of seconds"), default=None, help="simulated time in s (default: the scenario's 20 s)")
     r.add_argument("--plant", choices=PLANTS, default="paper", help="plant model (default: paper)")
     r.add_argument("--scenario", type=Path, default=None,
                    help="scenario TOML to reproduce instead of the packaged paper scenario")
-    r.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: one per core)")
+    r.add_argument("--jobs", type=whole_number("--jobs"), default=None, help="parallel processes (default: one per core)")
     r.add_argument("--no-timeseries", action="store_true", help="skip the per-run time-series CSV files")
     r.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -75,15 +53,15 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--out", type=_folder, required=True, help="output folder")
     u.add_argument("--variant", action="append", default=None, help="variant(s) to run (default: all)")
     u.add_argument("--plant", choices=PLANTS, default=None, help="override the scenario's plant model")
-    u.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
-    u.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes")
+    u.add_argument("--horizon", type=number("--horizon", what="a number of seconds"), default=None, help="simulated time in s")
+    u.add_argument("--jobs", type=whole_number("--jobs"), default=None, help="parallel processes")
     u.add_argument("--quiet", action="store_true", help="no progress display")
 
     c = sub.add_parser("plants", help="the three controllers on the paper, symbolic and MuJoCo plants")
     c.add_argument("--out", type=_folder, default=Path("plants"), help="output folder (default: ./plants)")
     c.add_argument("--plant", action="append", choices=PLANTS, default=None, help="plant(s) (default: all three)")
-    c.add_argument("--horizon", type=_positive_float("--horizon"), default=None, help="simulated time in s")
-    c.add_argument("--jobs", type=_positive_int, default=None, help="parallel processes (default: 2)")
+    c.add_argument("--horizon", type=number("--horizon", what="a number of seconds"), default=None, help="simulated time in s")
+    c.add_argument("--jobs", type=whole_number("--jobs"), default=None, help="parallel processes (default: 2)")
 
     s = sub.add_parser("scenario", help="print the packaged paper scenario (a starting point for your own)")
     s.add_argument("--check", type=Path, default=None, help="validate this scenario file instead and exit")
@@ -105,11 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _run(args) -> int:
-    from mobman.reporting import figures
-    from mobman.reproduce import run_with_progress, metrics_table
-    from mobman.scenario import load_scenario
-
     from mobman.io import atomic_path, check_output_dir
+    from mobman.reporting import figures
+    from mobman.reproduce import metrics_table, run_with_progress
+    from mobman.scenario import load_scenario
 
     out = check_output_dir(args.out)
     scenario = load_scenario(args.scenario)
@@ -174,9 +151,8 @@ def main(argv: list[str] | None = None) -> int:
 def _dispatch(args) -> int:
     try:
         if args.command == "reproduce":
-            from mobman.reproduce import reproduce
-
             from mobman.io import check_output_dir
+            from mobman.reproduce import reproduce
 
             out = check_output_dir(args.out)
             scenario = None
@@ -192,9 +168,8 @@ def _dispatch(args) -> int:
         if args.command == "run":
             return _run(args)
         if args.command == "plants":
-            from mobman.plant_comparison import compare_plants
-
             from mobman.io import check_output_dir
+            from mobman.plant_comparison import compare_plants
             from mobman.registry import plant_names
 
             df = compare_plants(check_output_dir(args.out), plants=tuple(args.plant or plant_names()),

@@ -7,31 +7,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-
-def _positive(name: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            v = float("nan")
-        if not (v > 0 and v != float("inf")):
-            raise argparse.ArgumentTypeError(f"{name} must be a number > 0, got {text!r}")
-        return v
-
-    return parse
-
-
-def _seconds(name: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            v = float("nan")
-        if not (v >= 0 and v != float("inf")):
-            raise argparse.ArgumentTypeError(f"{name} must be a number of seconds >= 0, got {text!r}")
-        return v
-
-    return parse
+from mobman.commands._args import number
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -56,13 +32,13 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--sample", type=int, action="append", default=None,
                    help="sample index to draw (repeat to put several side by side; default: 0)")
     p.add_argument("--run", default=None, help="run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
-    p.add_argument("--fps", type=_positive("--fps"), default=10.0, help="frames per second (default: 10)")
-    p.add_argument("--speed", type=_positive("--speed"), default=1.0,
+    p.add_argument("--fps", type=number("--fps"), default=10.0, help="frames per second (default: 10)")
+    p.add_argument("--speed", type=number("--speed"), default=1.0,
                    help="simulated seconds per second of playback (default: 1)")
-    p.add_argument("--start", type=_seconds("--start"), default=None, help="first simulated instant, s (default: 0)")
-    p.add_argument("--end", type=_seconds("--end"), default=None, help="last simulated instant, s (default: the end)")
-    p.add_argument("--trail", type=_positive("--trail"), default=None, help="seconds of C's path to draw (default: all)")
-    p.add_argument("--window", type=_positive("--window"), default=5.0,
+    p.add_argument("--start", type=number("--start", inclusive=True, what="a number of seconds"), default=None, help="first simulated instant, s (default: 0)")
+    p.add_argument("--end", type=number("--end", inclusive=True, what="a number of seconds"), default=None, help="last simulated instant, s (default: the end)")
+    p.add_argument("--trail", type=number("--trail"), default=None, help="seconds of C's path to draw (default: all)")
+    p.add_argument("--window", type=number("--window"), default=5.0,
                    help="side of the top view that follows the robot, m (default: 5)")
     p.add_argument("--title", default=None, help="figure title")
     p.set_defaults(func=run)

@@ -11,20 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from mobman.commands._args import whole_number
 from mobman.errors import MissingExtraError, MobmanInputError
-
-
-def _positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = 0
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be a whole number >= 1, got {text!r}")
-        return v
-
-    return parse
 
 
 def _sample_id(text: str) -> int:
@@ -49,9 +37,9 @@ def register(subparsers) -> None:
     r.add_argument("spec", type=Path, help="campaign spec (TOML); see mobman/campaign/examples/paper_uncertainty.toml")
     r.add_argument("--out", type=Path, required=True, help="campaign folder to create")
     _execution_args(r)
-    r.add_argument("--chunk-size", type=_positive_int("--chunk-size"), default=None,
+    r.add_argument("--chunk-size", type=whole_number("--chunk-size"), default=None,
                    help="samples per chunk (default: about 4 chunks per worker, at most 1024); results do not depend on it")
-    r.add_argument("--traces", type=_positive_int("--traces"), default=None, metavar="N",
+    r.add_argument("--traces", type=whole_number("--traces"), default=None, metavar="N",
                    help="also store time series decimated to every N-th control step (default: metrics only)")
     r.add_argument("--backend", choices=("auto", "numpy", "numba"), default="auto",
                    help="simulator backend (default: auto = compiled when available)")
@@ -83,7 +71,7 @@ def register(subparsers) -> None:
 
 
 def _execution_args(p) -> None:
-    p.add_argument("--jobs", type=_positive_int("--jobs"), default=None,
+    p.add_argument("--jobs", type=whole_number("--jobs"), default=None,
                    help="local worker processes (default: every core: one process whose compiled kernel "
                         "runs a thread per core, or one process per core on the NumPy path)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

@@ -6,18 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-
-def _positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = 0
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be a whole number >= 1, got {text!r}")
-        return v
-
-    return parse
+from mobman.commands._args import whole_number
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -42,9 +31,9 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("spec", type=Path, help="tuning spec (TOML), see mobman.tuning")
     p.add_argument("--out", type=Path, required=True, help="output folder (study.db, trials.csv, pareto.png, "
                                                            "best_scenario.toml, report.md)")
-    p.add_argument("--trials", type=_positive_int("--trials"), default=None,
+    p.add_argument("--trials", type=whole_number("--trials"), default=None,
                    help="complete trials to reach (default: the spec's)")
-    p.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="trials run in parallel threads (default: 1)")
+    p.add_argument("--jobs", type=whole_number("--jobs"), default=1, help="trials run in parallel threads (default: 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
