@@ -708,8 +708,6 @@ def _kernel_reason(plant, controller, reference, mode) -> str | None:
         return f"the compiled backend did not import ({exc})"
     if not kernel.available():
         return "numba is not installed (pip install 'mobman[fast]')"
-    if getattr(controller.gains, "coriolis", False) and not getattr(kernel, "SUPPORTS_CORIOLIS", False):
-        return "the compiled laws do not have the coriolis option"
     return kernel.unsupported_reason(plant, controller, reference, mode)
 
 

@@ -151,6 +151,8 @@ def unsupported_reason(plant, controller, reference, mode: str = "zoh") -> str |
         return f"plant {getattr(plant, 'name', type(plant).__name__)!r} has no compiled form"
     if ctrl is None:
         return f"controller {getattr(controller, 'name', type(controller).__name__)!r} has no compiled form"
+    if getattr(getattr(controller, "gains", None), "coriolis", False):
+        return "the compiled laws do not have the coriolis option"
     params = getattr(plant, "params", None)
     if not isinstance(params, ParameterSchedule) or not all(isinstance(s, Sinusoid) for s in params.varying.values()):
         return "the plant's parameters are not a ParameterSchedule of Sinusoids"
