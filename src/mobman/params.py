@@ -18,37 +18,22 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Union
 
 import numpy as np
 import numpy.typing as npt
 
 from mobman.errors import MobmanInputError
+from mobman.schema import field_info, meta
 
-Scalar = Union[float, npt.NDArray[np.float64]]
+Scalar = float | npt.NDArray[np.float64]
 
 G_EARTH = 9.81  # m/s^2, the paper's gravity (Section 6, F2)
 
-#: ``field -> (unit, description)`` for every physical parameter of :class:`RobotParams`.
-PARAMETER_FIELDS: dict[str, tuple[str, str]] = {
-    "m0": ("kg", "platform mass"),
-    "m1": ("kg", "link 1 mass"),
-    "m2": ("kg", "link 2 mass"),
-    "l1": ("m", "link 1 length"),
-    "l2": ("m", "link 2 length"),
-    "r": ("m", "drive-wheel radius"),
-    "R": ("m", "half the track width (the paper's 2R is the wheel separation)"),
-    "d": ("m", "distance from the axle midpoint G to the arm base C"),
-    "Iw": ("kg m^2", "spin inertia of one drive wheel about its axle"),
-    "I0": ("kg m^2", "platform yaw inertia"),
-    "I1": ("kg m^2", "link 1 inertia"),
-    "I2": ("kg m^2", "link 2 inertia"),
-    "g": ("m/s^2", "gravity"),
-}
-_STRICTLY_POSITIVE = {"m0", "r", "R", "g"}
-#: Smallest admissible value of the strictly positive fields: below it the model's
-#: ``1 / r^2`` terms overflow or lose all precision (a wheel radius of 1e-300 m).
-_MINIMUM = {"m0": 1e-6, "r": 1e-6, "R": 1e-6, "g": 1e-6}
+#: Strictly positive sizes (kg, m, m/s^2): below 1e-6 the model's ``1 / r^2`` terms
+#: overflow or lose all precision (a wheel radius of 1e-300 m).
+_SIZE = (1e-6, None)
+#: Masses, lengths and inertias that may be zero (a massless link is the model's limit).
+_NONNEG = (0.0, None)
 
 
 @dataclass(frozen=True)
@@ -100,58 +85,26 @@ class RobotParams:
         above zero or below 1e-6; the message names the field.
     """
 
-    m0: Scalar = 40.0  # kg, platform mass
-    m1: Scalar = 6.0  # kg, link 1 mass
-    m2: Scalar = 4.0  # kg, link 2 mass
-    l1: Scalar = 1.1  # m, link 1 length
-    l2: Scalar = 0.8  # m, link 2 length (F2 lever arm)
-    r: Scalar = 0.1  # m, drive-wheel radius
-    R: Scalar = 0.15  # m, half track (Table 1 gives 2R = 0.3 m)
-    d: Scalar = 0.3  # m, G to C
-    Iw: Scalar = 2.0  # kg m^2, wheel spin inertia
-    I0: Scalar = 2.0  # kg m^2, platform yaw inertia
-    I1: Scalar = 1.0  # kg m^2, link 1 inertia
-    I2: Scalar = 1.0  # kg m^2, link 2 inertia
-    g: Scalar = G_EARTH  # m/s^2
+    m0: Scalar = field(default=40.0, metadata=meta("kg", (), _SIZE, "platform mass"))
+    m1: Scalar = field(default=6.0, metadata=meta("kg", (), _NONNEG, "link 1 mass"))
+    m2: Scalar = field(default=4.0, metadata=meta("kg", (), _NONNEG, "link 2 mass"))
+    l1: Scalar = field(default=1.1, metadata=meta("m", (), _NONNEG, "link 1 length"))
+    l2: Scalar = field(default=0.8, metadata=meta("m", (), _NONNEG, "link 2 length"))
+    r: Scalar = field(default=0.1, metadata=meta("m", (), _SIZE, "drive-wheel radius"))
+    R: Scalar = field(default=0.15, metadata=meta(
+        "m", (), _SIZE, "half the track width (the paper's 2R is the wheel separation)"))
+    d: Scalar = field(default=0.3, metadata=meta(
+        "m", (), _NONNEG, "distance from the axle midpoint G to the arm base C"))
+    Iw: Scalar = field(default=2.0, metadata=meta(
+        "kg m^2", (), _NONNEG, "spin inertia of one drive wheel about its axle"))
+    I0: Scalar = field(default=2.0, metadata=meta("kg m^2", (), _NONNEG, "platform yaw inertia"))
+    I1: Scalar = field(default=1.0, metadata=meta("kg m^2", (), _NONNEG, "link 1 inertia"))
+    I2: Scalar = field(default=1.0, metadata=meta("kg m^2", (), _NONNEG, "link 2 inertia"))
+    g: Scalar = field(default=G_EARTH, metadata=meta("m/s^2", (), _SIZE, "gravity"))
 
     def __post_init__(self) -> None:
         for name in PARAMETER_FIELDS:
-            raw = getattr(self, name)
-            if isinstance(raw, (bool, np.bool_, str, bytes)):
-                raise MobmanInputError(f"params.{name} must be a number ({PARAMETER_FIELDS[name][0]}), got {raw!r}")
-            try:
-                value = np.asarray(raw, dtype=float)
-            except (TypeError, ValueError):
-                raise MobmanInputError(f"params.{name} must be a number ({PARAMETER_FIELDS[name][0]}), got {raw!r}") from None
-            if value.ndim > 1 or (value.ndim == 1 and value.size == 0):
-                raise MobmanInputError(
-                    f"params.{name} must be a scalar or a non-empty 1-D batch array, got shape {value.shape}"
-                )
-            if not np.all(np.isfinite(value)):
-                raise MobmanInputError(f"params.{name} must be finite, got {value.tolist()}")
-            lowest = _MINIMUM.get(name)
-            if lowest is not None:
-                if np.any(value <= 0):
-                    raise MobmanInputError(
-                        f"params.{name} ({PARAMETER_FIELDS[name][1]}) must be > 0 "
-                        f"{PARAMETER_FIELDS[name][0]}, got {value.tolist()}"
-                    )
-                if np.any(value < lowest):
-                    raise MobmanInputError(
-                        f"params.{name} ({PARAMETER_FIELDS[name][1]}) must be >= {lowest:g} "
-                        f"{PARAMETER_FIELDS[name][0]}, got {value.tolist()}"
-                    )
-            elif np.any(value < 0):
-                raise MobmanInputError(
-                    f"params.{name} ({PARAMETER_FIELDS[name][1]}) must be >= 0 "
-                    f"{PARAMETER_FIELDS[name][0]}, got {value.tolist()}"
-                )
-            if value.ndim == 0:
-                object.__setattr__(self, name, float(value))
-            else:
-                value = value.copy()
-                value.setflags(write=False)
-                object.__setattr__(self, name, value)
+            object.__setattr__(self, name, _checked_parameter(name, getattr(self, name)))
 
     def replace(self, **changes: Scalar) -> RobotParams:
         """Return a copy with some fields changed (validated again).
@@ -173,7 +126,8 @@ class RobotParams:
         """
         unknown = sorted(set(changes) - set(PARAMETER_FIELDS))
         if unknown:
-            raise MobmanInputError(f"params has no field {unknown[0]!r}; expected some of {list(PARAMETER_FIELDS)}")
+            raise MobmanInputError(
+                f"params has no field {unknown[0]!r}; expected some of {list(PARAMETER_FIELDS)}")
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, Scalar]:
@@ -188,6 +142,65 @@ class RobotParams:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
+#: ``field -> (unit, description)`` for every physical parameter of :class:`RobotParams`,
+#: read from the fields' metadata (declared once, on the fields).
+PARAMETER_FIELDS: dict[str, tuple[str, str]] = {
+    name: (info.unit, info.doc) for name, info in field_info(RobotParams).items()}
+#: Smallest admissible value of the strictly positive fields (their metadata's low bound).
+_MINIMUM: dict[str, float] = {
+    name: info.bounds[0] for name, info in field_info(RobotParams).items()
+    if info.bounds is not None and info.bounds[0] is not None and info.bounds[0] > 0}
+_STRICTLY_POSITIVE = set(_MINIMUM)
+
+
+def _checked_parameter(name: str, raw: object) -> Scalar:
+    """Return one validated field of :class:`RobotParams` (float or read-only array).
+
+    Parameters
+    ----------
+    name : str
+        The field's name (a key of :data:`PARAMETER_FIELDS`).
+    raw : object
+        The value given: a number or a ``(nbatch,)`` array, in the field's unit.
+
+    Returns
+    -------
+    float or ndarray, shape ``(nbatch,)``
+        A float for a scalar, else a read-only copy.
+
+    Raises
+    ------
+    MobmanInputError
+        As for :class:`RobotParams`; the message names ``params.<name>``.
+    """
+    unit, what = PARAMETER_FIELDS[name]
+    if isinstance(raw, (bool, np.bool_, str, bytes)):
+        raise MobmanInputError(f"params.{name} must be a number ({unit}), got {raw!r}")
+    try:
+        value = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise MobmanInputError(f"params.{name} must be a number ({unit}), got {raw!r}") from None
+    if value.ndim > 1 or (value.ndim == 1 and value.size == 0):
+        raise MobmanInputError(
+            f"params.{name} must be a scalar or a non-empty 1-D batch array, "
+            f"got shape {value.shape}")
+    if not np.all(np.isfinite(value)):
+        raise MobmanInputError(f"params.{name} must be finite, got {value.tolist()}")
+    lowest = _MINIMUM.get(name)
+    if lowest is not None and np.any(value <= 0):
+        raise MobmanInputError(f"params.{name} ({what}) must be > 0 {unit}, got {value.tolist()}")
+    if lowest is not None and np.any(value < lowest):
+        raise MobmanInputError(
+            f"params.{name} ({what}) must be >= {lowest:g} {unit}, got {value.tolist()}")
+    if lowest is None and np.any(value < 0):
+        raise MobmanInputError(f"params.{name} ({what}) must be >= 0 {unit}, got {value.tolist()}")
+    if value.ndim == 0:
+        return float(value)
+    value = value.copy()
+    value.setflags(write=False)
+    return value
+
+
 #: Table 1, nominal column: what every controller is given.
 TABLE1_NOMINAL = RobotParams()
 
@@ -198,7 +211,7 @@ _TABLE1_ACTUAL_CONST = RobotParams(m0=50.0, m1=8.0, m2=2.0, l1=1.2, l2=1.2, I0=2
 
 def _batch_field(name: str, value: object) -> Scalar:
     """A finite float, or a read-only ``(nbatch,)`` float array (validated)."""
-    if isinstance(value, (bool, np.bool_)) or isinstance(value, str):
+    if isinstance(value, (bool, np.bool_, str)):
         raise MobmanInputError(f"{name} must be a number or a 1-D batch array, got {value!r}")
     arr = np.asarray(value, dtype=float) if not isinstance(value, float) else None
     if arr is None:
@@ -206,7 +219,8 @@ def _batch_field(name: str, value: object) -> Scalar:
             raise MobmanInputError(f"{name} must be finite, got {value}")
         return value
     if arr.ndim > 1 or arr.size == 0 and arr.ndim == 1:
-        raise MobmanInputError(f"{name} must be a scalar or a non-empty 1-D batch array, got shape {arr.shape}")
+        raise MobmanInputError(
+            f"{name} must be a scalar or a non-empty 1-D batch array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
     if arr.ndim == 0:
@@ -252,8 +266,7 @@ class Sinusoid:
             object.__setattr__(self, name, _batch_field(f"sinusoid.{name}", getattr(self, name)))
 
     def __call__(self, t: float) -> Scalar:
-        if isinstance(self.omega, float) and isinstance(self.phase, float) and isinstance(self.mean, float) \
-                and isinstance(self.amplitude, float):
+        if all(isinstance(v, float) for v in (self.omega, self.phase, self.mean, self.amplitude)):
             return self.mean + self.amplitude * math.sin(self.omega * t + self.phase)
         return self.mean + self.amplitude * np.sin(self.omega * t + self.phase)
 
@@ -313,18 +326,22 @@ class ParameterSchedule:
             raise MobmanInputError(f"base must be a RobotParams, got {type(self.base).__name__}")
         for group, mapping in (("varying", self.varying), ("floors", self.floors)):
             if not isinstance(mapping, Mapping):
-                raise MobmanInputError(f"{group} must be a mapping of parameter name to value, got {type(mapping).__name__}")
+                raise MobmanInputError(f"{group} must be a mapping of parameter name to value, "
+                                       f"got {type(mapping).__name__}")
             for name in mapping:
                 if name not in PARAMETER_FIELDS:
                     raise MobmanInputError(
-                        f"{group}.{name} is not a parameter; expected one of {sorted(PARAMETER_FIELDS)}"
+                        f"{group}.{name} is not a parameter; "
+                        f"expected one of {sorted(PARAMETER_FIELDS)}"
                     )
         for name, fn in self.varying.items():
             if not isinstance(fn, Sinusoid):
-                raise MobmanInputError(f"varying.{name} must be a Sinusoid, got {type(fn).__name__}")
+                raise MobmanInputError(
+                    f"varying.{name} must be a Sinusoid, got {type(fn).__name__}")
         # read-only copies: the caller's dicts cannot change the schedule later
         object.__setattr__(self, "varying", MappingProxyType(dict(self.varying)))
-        object.__setattr__(self, "floors", MappingProxyType({k: _floor_value(k, v) for k, v in self.floors.items()}))
+        floors = {k: _floor_value(k, v) for k, v in self.floors.items()}
+        object.__setattr__(self, "floors", MappingProxyType(floors))
         self._check_lower_bounds()
 
     def _check_lower_bounds(self) -> None:
@@ -341,7 +358,8 @@ class ParameterSchedule:
             if np.any(bad):
                 worst = float(np.min(lowest))
                 raise MobmanInputError(
-                    f"varying.{name} ({PARAMETER_FIELDS[name][1]}) goes {'to or ' if strict else ''}below zero: "
+                    f"varying.{name} ({PARAMETER_FIELDS[name][1]}) goes "
+                    f"{'to or ' if strict else ''}below zero: "
                     f"lowest value mean - |amplitude| = {worst:.6g} {PARAMETER_FIELDS[name][0]}"
                     + (f" with floor {floor}" if floor is not None else "")
                     + f"; expected {'> 0' if strict else '>= 0'}"
@@ -360,7 +378,8 @@ class ParameterSchedule:
             changes[name] = fn(t)
         for name, floor in self.floors.items():
             value = changes.get(name, getattr(self.base, name))
-            changes[name] = np.maximum(value, floor) if (np.ndim(value) or np.ndim(floor)) else max(value, floor)
+            batched = np.ndim(value) or np.ndim(floor)
+            changes[name] = np.maximum(value, floor) if batched else max(value, floor)
         # object.__setattr__ path: skip re-validation in the integrator's hot loop, the
         # values are finite and the floors non-negative by construction; a negative
         # amplitude swing below zero is caught by the plant's mass-matrix check.
@@ -395,9 +414,11 @@ def _floor_value(name: str, floor: object) -> Scalar:
         raise MobmanInputError(f"floors.{name} must be a number >= 0, got {floor!r}")
     arr = np.asarray(floor, dtype=float)
     # -inf is "no floor" (used for the samples of a batch that have none)
-    if arr.ndim > 1 or np.any(np.isnan(arr)) or np.any(arr == np.inf) or np.any(np.isfinite(arr) & (arr < 0)):
+    negative = np.any(np.isfinite(arr) & (arr < 0))
+    if arr.ndim > 1 or np.any(np.isnan(arr)) or np.any(arr == np.inf) or negative:
         raise MobmanInputError(
-            f"floors.{name} must be a finite value >= 0 (or a 1-D batch of them, -inf for none), got {floor}"
+            f"floors.{name} must be a finite value >= 0 (or a 1-D batch of them, -inf for none), "
+            f"got {floor}"
         )
     if arr.ndim == 0:
         return float(arr)

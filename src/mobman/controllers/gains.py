@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 import numpy.typing as npt
 
 from mobman.errors import MobmanInputError
+from mobman.schema import field_info, meta
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -38,8 +38,9 @@ def check_positive_definite(name: str, value: object, size: int) -> FloatArray:
     ----------
     name : str
         How messages name the value (e.g. ``"gains.kappa1"``).
-    value : array_like, shape ``(size, size)``, ``(nbatch, size, size)``, ``(size,)`` or ``(nbatch, size)``
-        A matrix (shared or per sample), or its diagonal entries.
+    value : array_like
+        Shape ``(size, size)``, ``(nbatch, size, size)``, ``(size,)`` or
+        ``(nbatch, size)``: a matrix (shared or per sample), or its diagonal entries.
     size : int
         Matrix size.
 
@@ -56,9 +57,11 @@ def check_positive_definite(name: str, value: object, size: int) -> FloatArray:
         eigenvalues found.
     """
     arr = _as_float_array(name, value)
-    if arr.shape[-1:] == (size,) and arr.ndim in (1, 2) and not (arr.ndim == 2 and arr.shape == (size, size)):
+    square = arr.shape == (size, size)
+    if arr.shape[-1:] == (size,) and arr.ndim in (1, 2) and not square:
         arr = arr[..., None] * np.eye(size)  # diagonal entries (per sample)
-    if not (arr.shape == (size, size) or (arr.ndim == 3 and arr.shape[1:] == (size, size) and arr.shape[0] > 0)):
+    batch = arr.ndim == 3 and arr.shape[1:] == (size, size) and arr.shape[0] > 0
+    if not (arr.shape == (size, size) or batch):
         raise MobmanInputError(
             f"{name} must be a {size}x{size} matrix or its {size} diagonal entries, "
             f"got shape {arr.shape} (a batch adds a leading axis)"
@@ -100,13 +103,15 @@ def check_vector(name: str, value: object, size: int, *, nonnegative: bool = Fal
     """
     arr = _as_float_array(name, value)
     if not (arr.shape == (size,) or (arr.ndim == 2 and arr.shape[1] == size and arr.shape[0] > 0)):
-        raise MobmanInputError(f"{name} must have {size} entries (or (nbatch, {size})), got shape {arr.shape}")
+        raise MobmanInputError(
+            f"{name} must have {size} entries (or (nbatch, {size})), got shape {arr.shape}")
     if nonnegative and np.any(arr < 0):
         raise MobmanInputError(f"{name} must be >= 0 element-wise, got {arr.tolist()}")
     return _readonly(arr)
 
 
-def check_scalar(name: str, value: object, *, positive: bool = False, nonnegative: bool = False) -> float | FloatArray:
+def check_scalar(name: str, value: object, *, positive: bool = False,
+                 nonnegative: bool = False) -> float | FloatArray:
     """Return a validated scalar gain, shared or per sample.
 
     Parameters
@@ -141,7 +146,8 @@ def check_scalar(name: str, value: object, *, positive: bool = False, nonnegativ
     if not np.all(np.isfinite(arr)):
         raise MobmanInputError(f"{name} must be {what}, got {value!r}")
     if arr.ndim > 1 or (arr.ndim == 1 and arr.size == 0):
-        raise MobmanInputError(f"{name} must be a number or an (nbatch,) array, got shape {arr.shape}")
+        raise MobmanInputError(
+            f"{name} must be a number or an (nbatch,) array, got shape {arr.shape}")
     if positive and np.any(arr <= 0):
         raise MobmanInputError(f"{name} must be a number > 0, got {value!r}")
     if nonnegative and np.any(arr < 0):
@@ -187,6 +193,17 @@ def col(a: float | FloatArray) -> float | FloatArray:
 
 #: Ways of tracking the platform reference (see ``ControllerGains.tracking``).
 TRACKING_MODES = ("printed", "axle")
+_POSITIVE = (0.0, None)  # with exclusive=True: > 0
+_NONNEG = (0.0, None)
+
+
+def _spd(size: int):
+    """The ``check`` of a ``(size, size)`` gain field: symmetric positive definite."""
+
+    def check(name: str, value: object) -> FloatArray:
+        return check_positive_definite(name, value, size)
+
+    return check
 
 
 @dataclass(frozen=True)
@@ -248,35 +265,59 @@ class ControllerGains:
         not a bool, or per-sample fields of different batch sizes.
     """
 
-    k1: float = 10.0
-    k2: float = 5.0
-    k3: float = 4.0
-    k: FloatArray = field(default_factory=lambda: np.diag([5.0, 5.0]))
-    kappa1: FloatArray = field(default_factory=lambda: np.diag([50.0, 50.0]))
-    kappa2: FloatArray = field(default_factory=lambda: np.diag([150.0, 150.0]))
-    Gamma1: FloatArray = field(default_factory=lambda: np.diag([5.0] * 4))
-    Gamma2: FloatArray = field(default_factory=lambda: np.diag([5.0] * 4))
-    mu1: FloatArray = field(default_factory=lambda: np.diag([0.5] * 4))
-    mu2: FloatArray = field(default_factory=lambda: np.diag([0.5] * 4))
-    Theta1_0: FloatArray = field(default_factory=lambda: np.zeros(4))
-    Theta2_0: FloatArray = field(default_factory=lambda: np.zeros(4))
-    Theta1_const: FloatArray = field(default_factory=lambda: np.ones(4))
-    Theta2_const: FloatArray = field(default_factory=lambda: np.ones(4))
-    boundary_layer: float | FloatArray = 0.0
-    tracking: str = "printed"
-    coriolis: bool = False
+    k1: float = field(default=10.0, metadata=meta(
+        "1/s", (), _POSITIVE, "kinematic gain on e1, Eq. (14)", exclusive=True))
+    k2: float = field(default=5.0, metadata=meta(
+        "rad/m^2", (), _POSITIVE, "kinematic gain on v_r e2, Eq. (14)", exclusive=True))
+    k3: float = field(default=4.0, metadata=meta(
+        "1/m", (), _POSITIVE, "kinematic gain on v_r sin e3, Eq. (14)", exclusive=True))
+    k: FloatArray = field(default_factory=lambda: np.diag([5.0, 5.0]), metadata=meta(
+        "1/s", (2, 2), None, "arm filter r = e_dot + k e, Eq. (21)", check=_spd(2)))
+    kappa1: FloatArray = field(default_factory=lambda: np.diag([50.0, 50.0]), metadata=meta(
+        "N s/m, N m s/rad", (2, 2), None, "platform velocity feedback -kappa1 z, Eq. (41)",
+        check=_spd(2)))
+    kappa2: FloatArray = field(default_factory=lambda: np.diag([150.0, 150.0]), metadata=meta(
+        "N m s/rad", (2, 2), None, "arm feedback +kappa2 r, Eq. (42)", check=_spd(2)))
+    Gamma1: FloatArray = field(default_factory=lambda: np.diag([5.0] * 4), metadata=meta(
+        "", (4, 4), None, "adaptation gain of Eq. (47) (used as Gamma1^-1)", check=_spd(4)))
+    Gamma2: FloatArray = field(default_factory=lambda: np.diag([5.0] * 4), metadata=meta(
+        "", (4, 4), None, "adaptation gain of Eq. (48) (used as Gamma2^-1)", check=_spd(4)))
+    mu1: FloatArray = field(default_factory=lambda: np.diag([0.5] * 4), metadata=meta(
+        "", (4, 4), None, "sigma-modification of Eq. (47)", check=_spd(4)))
+    mu2: FloatArray = field(default_factory=lambda: np.diag([0.5] * 4), metadata=meta(
+        "", (4, 4), None, "sigma-modification of Eq. (48)", check=_spd(4)))
+    Theta1_0: FloatArray = field(default_factory=lambda: np.zeros(4), metadata=meta(
+        "", (4,), _NONNEG, "initial Theta1_hat of the robust adaptive law"))
+    Theta2_0: FloatArray = field(default_factory=lambda: np.zeros(4), metadata=meta(
+        "", (4,), _NONNEG, "initial Theta2_hat of the robust adaptive law"))
+    Theta1_const: FloatArray = field(default_factory=lambda: np.ones(4), metadata=meta(
+        "", (4,), _NONNEG, "constant bound Theta1 of the robust baseline (mobman's choice)"))
+    Theta2_const: FloatArray = field(default_factory=lambda: np.ones(4), metadata=meta(
+        "", (4,), _NONNEG, "constant bound Theta2 of the robust baseline (mobman's choice)"))
+    boundary_layer: float | FloatArray = field(default=0.0, metadata=meta(
+        "", (), _NONNEG, "0: sign() as printed; eps > 0: sat(x / eps), unit of z and r"))
+    tracking: str = field(default="printed", metadata=meta(
+        "", (), None, "how the platform reference is tracked (printed at C, or axle)",
+        choices=TRACKING_MODES))
+    coriolis: bool = field(default=False, metadata=meta(
+        "", (), None, "robust laws: add the nominal C11bar nu to Eq. (43)"))
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2", "k3"):
-            object.__setattr__(self, name, check_scalar(f"gains.{name}", getattr(self, name), positive=True))
-        for name, size in (("k", 2), ("kappa1", 2), ("kappa2", 2), ("Gamma1", 4), ("Gamma2", 4), ("mu1", 4), ("mu2", 4)):
-            object.__setattr__(self, name, check_positive_definite(f"gains.{name}", getattr(self, name), size))
-        for name in ("Theta1_0", "Theta2_0", "Theta1_const", "Theta2_const"):
-            object.__setattr__(self, name, check_vector(f"gains.{name}", getattr(self, name), 4, nonnegative=True))
-        object.__setattr__(self, "boundary_layer",
-                           check_scalar("gains.boundary_layer", self.boundary_layer, nonnegative=True))
+        for name, info in _INFO.items():
+            if info.kind != "number":
+                continue
+            value, low = getattr(self, name), (info.bounds or (None, None))[0]
+            if len(info.shape) == 2:
+                value = check_positive_definite(f"gains.{name}", value, info.shape[0])
+            elif len(info.shape) == 1:
+                value = check_vector(f"gains.{name}", value, info.shape[0], nonnegative=low == 0)
+            else:
+                value = check_scalar(f"gains.{name}", value, positive=low == 0 and info.exclusive,
+                                     nonnegative=low == 0 and not info.exclusive)
+            object.__setattr__(self, name, value)
         if self.tracking not in TRACKING_MODES:
-            raise MobmanInputError(f"gains.tracking must be one of {list(TRACKING_MODES)}, got {self.tracking!r}")
+            raise MobmanInputError(
+                f"gains.tracking must be one of {list(TRACKING_MODES)}, got {self.tracking!r}")
         if not isinstance(self.coriolis, (bool, np.bool_)):
             raise MobmanInputError(f"gains.coriolis must be true or false, got {self.coriolis!r}")
         sizes = {np.shape(getattr(self, f.name))[0] for f in fields(self) if f.name in _BATCH_NDIM
@@ -297,12 +338,18 @@ class ControllerGains:
 
     @property
     def Gamma1_inv(self) -> FloatArray:
-        """ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``: ``Gamma1^-1`` of Eq. (47) [reading], read-only."""
+        """ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``: ``Gamma1^-1`` of Eq. (47) [reading].
+
+        Read-only, computed once at construction.
+        """
         return self._Gamma1_inv
 
     @property
     def Gamma2_inv(self) -> FloatArray:
-        """ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``: ``Gamma2^-1`` of Eq. (48) [reading], read-only."""
+        """ndarray, shape ``(4, 4)`` or ``(nbatch, 4, 4)``: ``Gamma2^-1`` of Eq. (48) [reading].
+
+        Read-only, computed once at construction.
+        """
         return self._Gamma2_inv
 
     def replace(self, **changes: object) -> ControllerGains:
@@ -326,14 +373,16 @@ class ControllerGains:
         kw = {f.name: getattr(self, f.name) for f in fields(self)}
         unknown = set(changes) - set(kw)
         if unknown:
-            raise MobmanInputError(f"unknown gain(s) {sorted(unknown)}; expected some of {sorted(kw)}")
+            raise MobmanInputError(
+                f"unknown gain(s) {sorted(unknown)}; expected some of {sorted(kw)}")
         kw.update(changes)
         return ControllerGains(**kw)
 
 
-_BATCH_NDIM = {"k1": 1, "k2": 1, "k3": 1, "boundary_layer": 1, "k": 3, "kappa1": 3, "kappa2": 3,
-               "Gamma1": 3, "Gamma2": 3, "mu1": 3, "mu2": 3, "Theta1_0": 2, "Theta2_0": 2,
-               "Theta1_const": 2, "Theta2_const": 2}
+#: What each gain is (unit, shape, bounds), read from the fields' metadata.
+_INFO = field_info(ControllerGains)
+#: ``field -> ndim of its per-sample form`` (one more axis than its shape) for the numbers.
+_BATCH_NDIM = {name: len(info.shape) + 1 for name, info in _INFO.items() if info.kind == "number"}
 
 #: The paper's Section 6 gains (read-only).
 PAPER_GAINS = ControllerGains()
