@@ -131,7 +131,7 @@ def _comparison_figure(res: dict, path: Path) -> None:
 
 def section_faithful() -> None:
     """Table 1 as printed (variant faithful): when each controller fails, and why."""
-    from mobman.stability import critical_inertia, time_inertia_below, time_inertia_reaches
+    from mobman.sampled_loop import critical_inertia, time_inertia_below, time_inertia_reaches
 
     sc = load_scenario(SCENARIO)
     chk = sa.sampled_loop_check(sa.SmoothAdaptiveParams())
@@ -152,7 +152,7 @@ def section_faithful() -> None:
 
 def section_plants() -> None:
     """The four controllers on the paper, symbolic and MuJoCo plants (default variant)."""
-    from mobman.plant_comparison import run_on_plant
+    from mobman.runner import run_on_plant
 
     sc = load_scenario(SCENARIO)
     v = sc.model.default_variant
