@@ -28,7 +28,7 @@ PKG = SRC / "mobman"
 FLOORS: list[tuple[str, ...]] = [
     ("mobman.errors", "mobman.config", "mobman.scenarios"),
     ("mobman.io", "mobman.registry", "mobman.parallel", "mobman.schema"),
-    ("mobman.params", "mobman.stability"),
+    ("mobman.params", "mobman.sampled_loop", "mobman.stability"),
     ("mobman.model", "mobman.references", "mobman.disturbances"),
     ("mobman.controllers", "mobman.plants"),
     ("mobman.kernel", "mobman.metrics"),
