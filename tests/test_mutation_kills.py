@@ -13,12 +13,14 @@ import pytest
 from scipy.linalg import expm
 
 import mobman as mm
-from mobman import metrics, model, stability
+from mobman import metrics, model
+from mobman import sampled_loop as stability
+from mobman.reporting import loop_prediction
 from mobman.controllers.base import ControlOutput, Controller
 from mobman.plants.base import ODEChecks, ReducedODEPlant
 from mobman.simulation import SimulationResult
 
-# --- the discrete joint-2 loop (mobman.stability) ------------------------------------------
+# --- the discrete joint-2 loop (mobman.sampled_loop) ------------------------------------------
 
 
 @pytest.mark.parametrize("kappa2, k, I_nom, T", [
@@ -498,7 +500,7 @@ def test_claim_4_without_a_theta_history_cannot_be_judged():
 
 
 def _prediction(mode: str, t_fail: float):
-    from mobman.stability import Joint2Prediction
+    from mobman.reporting.loop_prediction import Joint2Prediction
 
     fields = {f.name for f in __import__("dataclasses").fields(Joint2Prediction)}
     kw = {"period_s": 0.01, "mode": mode, "critical_inertia": 0.775 if mode == "zoh" else math.nan, "I2": 1.0,
@@ -601,7 +603,7 @@ def test_predicted_joint2_loop_of_each_paper_variant():
     ``continuous``: no sampled-loop limit (NaN), never singular. mutants: the floor read
     from the variant, the schedule's shape, the period, the singularity time."""
     sc = mm.paper_scenario()
-    p = {v: stability.predict_joint2_loop(sc, "robust_adaptive", v) for v in sc.variants}
+    p = {v: loop_prediction.predict_joint2_loop(sc, "robust_adaptive", v) for v in sc.variants}
     f = p["faithful"]
     assert f.critical_inertia == pytest.approx(0.775, rel=1e-9)
     assert f.t_below_s == pytest.approx((math.pi + math.asin(0.225)) / 0.5, rel=1e-9)
@@ -629,5 +631,5 @@ def test_predicted_joint2_loop_of_a_constant_inertia():
     del data["plant"]["actual"]["varying"]["I2"]
     for I2, below in ((0.5, 0.0), (1.0, math.inf)):
         data["plant"]["actual"]["I2"] = I2
-        pred = stability.predict_joint2_loop(parse_scenario(data, "s.toml"), "robust_adaptive", "faithful")
+        pred = loop_prediction.predict_joint2_loop(parse_scenario(data, "s.toml"), "robust_adaptive", "faithful")
         assert pred.t_below_s == below and math.isinf(pred.t_singular_s)

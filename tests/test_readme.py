@@ -27,7 +27,7 @@ def test_readme_api_example_runs(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_readme_table_is_current(tmp_path):
     """Oracle: `mobman reproduce` today — the README's metrics table must equal the report's."""
-    from mobman.reproduce import reproduce
+    from mobman.commands.reproduce import reproduce
 
     rep = reproduce(tmp_path, progress=False, timeseries=False)
     text = (tmp_path / "report.md").read_text()
@@ -44,7 +44,7 @@ def test_readme_table_is_current(tmp_path):
 @pytest.mark.slow
 def test_readme_plants_table_is_current(tmp_path):
     """Oracle: `mobman plants` today — the README's three-plant table must equal plants.md."""
-    from mobman.plant_comparison import compare_plants
+    from mobman.commands.plants import compare_plants
 
     df = compare_plants(tmp_path)
     text = (tmp_path / "plants.md").read_text()

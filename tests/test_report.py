@@ -2,7 +2,7 @@
 
 Verdicts are pure functions of metric rows (hand-made tables are their oracle); every
 number of the report comes from the scenario (the oracle is the scenario's own values
-fed through :mod:`mobman.stability`); a horizon shorter than a claim's window, a run
+fed through :mod:`mobman.sampled_loop`); a horizon shorter than a claim's window, a run
 that did not finish or a controller the scenario lacks gives "cannot be judged".
 """
 
@@ -33,12 +33,13 @@ from mobman.reporting.report import (
     theta_relative_change,
     tracking_status,
 )
-from mobman.reproduce import metrics_table, reproduce, run_with_progress
+from mobman.commands.reproduce import reproduce, run_with_progress
+from mobman.reporting.loop_prediction import predict_joint2_loop
+from mobman.reporting.reproduction import metrics_table
 from mobman.runner import run_scenario
 from mobman.scenario import paper_scenario, parse_scenario
-from mobman.stability import (
+from mobman.sampled_loop import (
     critical_inertia,
-    predict_joint2_loop,
     time_inertia_below,
     time_inertia_reaches,
 )
@@ -110,7 +111,7 @@ def test_time_inertia_reaches_zero_at_3pi_and_per_sample():
 def test_critical_inertia_per_sample_arrays_and_spectral_radius_one():
     """Oracle: the spectral radius of the ZOH map is 1 at the critical inertia (and < 1
     just above); per-sample arrays equal the scalar calls; ~ Kd T / 2."""
-    from mobman.stability import spectral_radius
+    from mobman.sampled_loop import spectral_radius
 
     for kappa2, k, T in [(150.0, 5.0, 0.01), (100.0, 5.0, 0.01), (150.0, 5.0, 0.001), (50000.0, 5.0, 0.01)]:
         J = critical_inertia(kappa2, k, 1.0, T)
@@ -342,7 +343,7 @@ def test_scenario_without_faithful_variant_reproduces(tmp_path):
 
 
 def test_report_numbers_follow_the_scenario(tmp_path):
-    """Oracle: the scenario's own values through mobman.stability — kappa2 = 100 gives the
+    """Oracle: the scenario's own values through mobman.sampled_loop — kappa2 = 100 gives the
     critical inertia critical_inertia(100, 5, 1, 0.01) = 0.525 kg m^2, crossed at
     time_inertia_below(0.525); the I2 floor 0.5 stated (5 % below it); an I2 phase of
     pi/2 moves the singular time to 2 pi; nothing of the paper's 0.775 / 6.74 / 3 pi remains."""

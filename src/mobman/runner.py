@@ -1,9 +1,18 @@
-"""Run a scenario: every (controller, variant) pair of a :class:`~mobman.scenario.Scenario`.
+"""The runs of one scenario: its (controller, variant) pairs, on a plant of choice.
 
-Variants that share control period, mode and integration step run as one batch (one
-sample per variant, the per-variant parameter floors as batch arrays), so the
-scenario is simulated through the same batch-first path as a Monte Carlo campaign.
-Groups run in parallel processes (``jobs``), one task per (controller, group).
+What ``mobman run``, ``mobman reproduce`` and ``mobman plants`` simulate, nothing more:
+a handful of named runs of one :class:`~mobman.scenario.Scenario`. (A robustness
+campaign, thousands of sampled runs with storage and resume, is
+:mod:`mobman.campaign.engine`; the process pool both use is the generic
+:func:`mobman.parallel.worker_pool`.)
+
+:func:`run_scenario`: variants that share control period, mode and integration step run
+as one batch (one sample per variant, the per-variant parameter floors as batch arrays),
+so the scenario is simulated through the same batch-first path as a Monte Carlo
+campaign; the groups run in parallel processes (``jobs``), one task per
+(controller, group). :func:`run_on_plant` runs one controller on one variant on any
+registered plant, observing MuJoCo's wheel slip and chassis tilt;
+:func:`run_on_plants` runs many such in parallel.
 """
 
 from __future__ import annotations
@@ -104,6 +113,17 @@ def _worker(args: tuple[Scenario, RunTask]) -> SimulationResult:
     return run_task(scenario, task)
 
 
+def _quiet_worker() -> None:
+    """A worker's start: its results' fallback notes are printed by the parent, once."""
+    import mobman.simulation
+
+    mobman.simulation.QUIET_NOTES = True
+
+
+_PRELOAD = ("mobman.runner",)
+"""What the forkserver imports once for every worker (this module, so the simulation)."""
+
+
 def run_scenario(
     scenario: Scenario,
     *,
@@ -193,8 +213,96 @@ def run_scenario(
 
         from mobman.parallel import worker_pool
 
-        with worker_pool(jobs) as pool:
+        with worker_pool(jobs, initializer=_quiet_worker, preload=_PRELOAD) as pool:
             futures = {pool.submit(_worker, (scenario, t)): t for t in tasks}
             for fut in as_completed(futures):
                 collect(futures[fut], fut.result())
     return out
+
+
+def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: str,
+                 horizon: float | None = None, backend: str = "auto"):
+    """Run one controller on one plant for one variant of a scenario.
+
+    A plant with ``slip_and_tilt`` (MuJoCo) is observed at every control instant (and
+    then simulated with the NumPy backend).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario (its schedule, disturbance, reference and ``x0``).
+    plant_name : str
+        Registered plant name (``"paper"``, ``"symbolic"``, ``"mujoco"``).
+    controller : str
+        Name of a controller of the scenario.
+    variant : str
+        Name of a variant of the scenario.
+    horizon : float, optional
+        Simulated time (s); default the scenario's ``horizon_s``.
+    backend : {"auto", "numpy", "numba"}, optional
+        Simulation backend for plants without ``slip_and_tilt``; default ``"auto"``.
+
+    Returns
+    -------
+    result : SimulationResult
+        A batch of one, labelled ``variant``.
+    slip : ndarray, shape ``(nt,)``
+        Lateral slip speed of the axle midpoint G (m/s) at each control instant; NaN
+        for ODE plants, whose constraint holds by construction.
+    tilt : ndarray, shape ``(nt,)``
+        Chassis tilt (rad); NaN for ODE plants.
+    """
+    from mobman.plants import make_plant
+
+    plant = make_plant(plant_name, scenario.schedule(variant), scenario.disturbance(),
+                       dt=scenario.variant(variant).dt_s or scenario.model.plant.dt_s)
+    horizon = horizon or scenario.model.horizon_s
+    nt = int(round(horizon / scenario.control_period(variant))) + 1
+    slip, tilt = np.full(nt, np.nan), np.full(nt, np.nan)
+    observer = None
+    if hasattr(plant, "slip_and_tilt"):
+        def observer(k, t, X):
+            st = plant.slip_and_tilt(X)
+            slip[k] = float(np.asarray(st.lateral_slip).ravel()[0])
+            tilt[k] = float(np.asarray(st.tilt).ravel()[0])
+    res = simulate(plant, scenario.controller(controller), scenario.reference(), scenario.x0(),
+                   horizon=horizon, control_period=scenario.control_period(variant),
+                   mode=scenario.mode(variant), labels=[variant], observer=observer,
+                   backend="numpy" if observer else backend)
+    return res, slip, tilt
+
+
+def _plant_task(args):
+    scenario, plant, ctrl, variant, horizon, backend = args
+    return (plant, ctrl), run_on_plant(scenario, plant, ctrl, variant, horizon, backend)
+
+
+def run_on_plants(scenario: Scenario, pairs: list[tuple[str, str]], variant: str, *,
+                  horizon: float | None = None, jobs: int = 2, backend: str = "auto") -> dict:
+    """Run :func:`run_on_plant` for each ``(plant, controller)`` pair, in ``jobs`` processes.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    pairs : list of tuple of (str, str)
+        ``(plant, controller)`` pairs.
+    variant : str
+        The variant every pair runs.
+    horizon : float, optional
+        Simulated time (s); default the scenario's.
+    jobs : int, optional
+        Worker processes; default 2.
+    backend : {"auto", "numpy", "numba"}, optional
+        Simulation backend; default ``"auto"``.
+
+    Returns
+    -------
+    dict of (str, str) to tuple
+        ``{(plant, controller): (result, slip, tilt)}`` in the order of ``pairs``.
+    """
+    from mobman.parallel import worker_pool
+
+    tasks = [(scenario, p, c, variant, horizon, backend) for p, c in pairs]
+    with worker_pool(jobs, initializer=_quiet_worker, preload=_PRELOAD) as pool:
+        return dict(pool.map(_plant_task, tasks))

@@ -1,10 +1,19 @@
-"""Argument types shared by every ``mobman`` subcommand (one line naming the option on
-bad input, through argparse's ``ArgumentTypeError``)."""
+"""What every ``mobman`` subcommand shares: argument types and common options.
+
+Argument types give one line naming the option on bad input (argparse's
+``ArgumentTypeError``, exit status 2). Nothing heavy is imported here: the parser of
+``mobman --help`` is built from these alone.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
+
+BACKEND_CHOICES = ("auto", "numpy", "numba")
+"""The ``--backend`` choices (:data:`mobman.config.BACKENDS`, repeated so that building
+the parser imports nothing)."""
 
 
 def number(name: str, *, minimum: float = 0.0, inclusive: bool = False, what: str = "a number"):
@@ -34,7 +43,8 @@ def number(name: str, *, minimum: float = 0.0, inclusive: bool = False, what: st
         except ValueError:
             v = math.nan
         if not (math.isfinite(v) and (v >= minimum if inclusive else v > minimum)):
-            raise argparse.ArgumentTypeError(f"{name} must be {what} {relation} {minimum:g}, got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {what} {relation} {minimum:g}, got {text!r}")
         return v
 
     return parse
@@ -64,3 +74,96 @@ def whole_number(name: str):
         return v
 
     return parse
+
+
+def folder(text: str) -> Path:
+    """Parse an output folder: any non-blank path (whether it can be written is checked
+    later, before any work, by :func:`mobman.io.check_output_dir`).
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    pathlib.Path
+        The path.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        An empty or blank path.
+    """
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, got an empty path")
+    return Path(text)
+
+
+def horizon_option(parser: argparse.ArgumentParser, help: str = "simulated time in s") -> None:
+    """Add ``--horizon`` (seconds, > 0; default: the scenario's).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    help : str, optional
+        Its help text.
+    """
+    parser.add_argument("--horizon", type=number("--horizon", what="a number of seconds"),
+                        default=None, help=help)
+
+
+def backend_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--backend {auto,numpy,numba}`` (default ``auto``).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    parser.add_argument("--backend", choices=BACKEND_CHOICES, default="auto",
+                        help="simulation backend (default auto: numba when installed)")
+
+
+def allow_imports_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--allow-imports``: let a scenario file's ``imports = [...]`` run its modules.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    parser.add_argument("--allow-imports", action="store_true",
+                        help="run the Python modules a scenario file names in `imports` "
+                             "(code from the scenario's folder: only for files you trust)")
+
+
+def load_scenario(path: Path, args: argparse.Namespace):
+    """Load a scenario file, passing the command's ``--allow-imports``.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The TOML file.
+    args : argparse.Namespace
+        The parsed command line (``allow_imports`` read if present; default False).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    MobmanInputError
+        A bad file, or ``imports`` without ``--allow-imports`` (one line).
+    """
+    import inspect
+
+    from mobman.scenario import load_scenario as load
+
+    allow = bool(getattr(args, "allow_imports", False))
+    if "allow_imports" in inspect.signature(load).parameters:
+        return load(path, allow_imports=allow)
+    return load(path)  # a scenario module that predates the keyword

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 
 from mobman.metrics import heading_error, link_error, xy_distance
 from mobman.registry import CONTROLLERS, controller_names
-from mobman.simulation import SimulationResult, register_plotter
+from mobman.simulation import SimulationResult
 
 _PALETTE = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
             "tab:olive", "tab:cyan", "tab:gray")
@@ -224,9 +224,27 @@ def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path:
     return path
 
 
-def _plot_result(res: SimulationResult, path, sample: int, title: str | None) -> Path:
-    """``SimulationResult.plot``: the paper's panels for one sample."""
-    return controller_figure(res.select(sample), Path(path), title=title or CONTROLLER_TITLES[res.controller])
+def plot_result(result: SimulationResult, path, sample: int = 0, *, title: str | None = None) -> Path:
+    """Draw the paper's panels (Figs. 2-4 layout) for one sample of a result into a PNG.
 
+    What :meth:`mobman.simulation.SimulationResult.plot` calls (it imports this module
+    only then, so matplotlib is loaded only when a figure is asked for).
 
-register_plotter(_plot_result)
+    Parameters
+    ----------
+    result : SimulationResult
+        A result with recorded time series.
+    path : str or os.PathLike
+        The PNG file (written atomically).
+    sample : int, optional
+        Sample index in ``[-nbatch, nbatch)``; default 0.
+    title : str, optional
+        Figure title; default the controller's registered title.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    return controller_figure(result.select(int(sample) % result.nbatch), Path(path),
+                             title=title or CONTROLLER_TITLES[result.controller])

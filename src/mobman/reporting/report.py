@@ -3,7 +3,7 @@
 Every number in the report comes from the scenario and the run: the windows are
 :data:`mobman.metrics.STEADY_STATE_WINDOW_S` and :data:`mobman.simulation.THETA_CHANGE_WINDOW_S`,
 the thresholds the named constants below, the critical inertia of the joint-2 loop
-:func:`mobman.stability.predict_joint2_loop` of the scenario's gains, control period and
+:func:`mobman.reporting.loop_prediction.predict_joint2_loop` of the scenario's gains, control period and
 ``I2`` schedule, the divergence bounds :class:`mobman.plants.base.ODEChecks`.
 
 A claim is judged only on what can judge it: a horizon shorter than a claim's window, a
@@ -29,12 +29,10 @@ from mobman.params import PARAMETER_FIELDS, Sinusoid
 from mobman.plants.base import ODEChecks
 from mobman.scenario import Scenario
 from mobman.simulation import THETA_CHANGE_WINDOW_S, SimulationResult
-from mobman.stability import (
-    Joint2Prediction,
-    joint2_gains,
-    predict_joint2_loop,
-    time_inertia_reaches,
-)
+from mobman.reporting.loop_prediction import Joint2Prediction, joint2_gains
+from mobman.reporting.loop_prediction import predictions as _predictions
+from mobman.reporting.reproduction import FAITHFUL_VARIANT, FIGURE_NAMES, figure_name
+from mobman.sampled_loop import time_inertia_reaches
 
 #: An x-y error (m) is "visible" above this (1 mm): claims 1-2, "errors persist".
 VISIBLE_XY_M = 1e-3
@@ -52,8 +50,6 @@ TRACKED_HEADING_RAD = 0.05
 #: ... and each link's RMS (rad) below this.
 TRACKED_LINK_RAD = 0.05
 
-#: The variant with the scenario's parameters as given (Table 1 for the paper).
-FAITHFUL_VARIANT = "faithful"
 ADAPTIVE = "robust_adaptive"
 BASELINES = ("computed_torque", "robust")
 BASELINE_LABELS = {"computed_torque": "computed torque", "robust": "robust (constant Θ)"}
@@ -445,16 +441,6 @@ def outcome_table(df: pd.DataFrame, horizon_s: float) -> str:
     return "\n".join(lines)
 
 
-def _predictions(scenario: Scenario, controllers, variant: str) -> dict[str, Joint2Prediction]:
-    from mobman.controllers.gains import ControllerGains
-
-    out = {}
-    for c in controllers:
-        if isinstance(scenario.controller(c).gains, ControllerGains):
-            out[c] = predict_joint2_loop(scenario, c, variant)
-    return out
-
-
 def _floors_text(floors: Mapping[str, object]) -> str:
     return ", ".join(f"{name} at {_g(v)} {unit_text(PARAMETER_FIELDS[name][0])}" for name, v in floors.items()
                      if np.all(np.isfinite(np.asarray(v, dtype=float))))
@@ -561,11 +547,6 @@ def write_report(path: Path, scenario: Scenario, results: Mapping[tuple[str, str
         "## Figures",
         "",
     ]
-    from mobman.reproduce import (  # the reproduction names the figure files
-        FIGURE_NAMES,
-        figure_name,
-    )
-
     figs = [f"`{figure_name(c)}`" for c in ran]
     lines += [
         f"- {', '.join(figs)}: panels (a)-(e) of the paper plus heading error and torques (default variant"
@@ -648,9 +629,9 @@ def _faithful_section(scenario: Scenario, df, plant: str, preds: Mapping[str, Jo
             tb = float(np.min(p.t_below_s))
             s = (f"with Kd = {_g(Kd, '.4g')} N m s and Kp = {_g(Kp, '.4g')} N m, held over T = {p.period_s:g} s; on an inertia J the"
                  f" zero-order-hold error map is stable only for J > {_g(p.critical_inertia, '.4g')} kg m²"
-                 " (`mobman.stability.critical_inertia`, spectral radius of the 2×2 discrete map = 1;"
+                 " (`mobman.sampled_loop.critical_inertia`, spectral radius of the 2×2 discrete map = 1;"
                  f" ≈ Kd T / 2 = {_g(Kd * p.period_s / 2, '.4g')}). ")
-            s += (f"I2(t) drops below that at t = {tb:.2f} s (`mobman.stability.time_inertia_below`)"
+            s += (f"I2(t) drops below that at t = {tb:.2f} s (`mobman.sampled_loop.time_inertia_below`)"
                   if math.isfinite(tb) else "I2(t) never drops below that")
             return s
 

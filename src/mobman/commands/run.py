@@ -1,0 +1,140 @@
+"""``mobman run SCENARIO --out DIR``: every controller and variant of a scenario file.
+
+Writes per run a time series (Parquet by default when pyarrow is installed, else CSV;
+``--format``) and a figure, then ``metrics.csv`` (last but for the comparison figures:
+its presence means the runs' files are complete) and one comparison figure per variant.
+The output folder and the scenario are checked before any simulation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from mobman.commands._args import (
+    allow_imports_option,
+    backend_option,
+    folder,
+    horizon_option,
+    load_scenario,
+    whole_number,
+)
+
+FORMATS = ("parquet", "nc", "mat", "csv")
+"""The ``--format`` choices of the time series."""
+
+
+def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:
+    """Add ``mobman run`` to the command line.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``mobman`` subcommands.
+    plants : list of str
+        The registered plant names (``--plant`` choices).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The subcommand's parser (its ``func`` default is :func:`cmd_run`).
+    """
+    u = subparsers.add_parser("run", help="run every controller and variant of a scenario TOML file")
+    u.add_argument("scenario", type=Path,
+                   help="scenario file (TOML); `mobman scenario` prints the paper's")
+    u.add_argument("--out", type=folder, required=True, help="output folder")
+    u.add_argument("--variant", action="append", default=None, help="variant(s) to run (default: all)")
+    u.add_argument("--plant", choices=plants, default=None, help="override the scenario's plant model")
+    horizon_option(u)
+    u.add_argument("--jobs", type=whole_number("--jobs"), default=None, help="parallel processes")
+    u.add_argument("--quiet", action="store_true", help="no progress display")
+    backend_option(u)
+    u.add_argument("--format", choices=FORMATS, default=None,
+                   help="time-series format (default parquet, compact and typed, when pyarrow is "
+                        "installed (mobman[export]); csv otherwise)")
+    allow_imports_option(u)
+    u.set_defaults(func=cmd_run)
+    return u
+
+
+def _time_series_format(args: argparse.Namespace) -> str:
+    """The format of the time series: ``--format``, else Parquet when pyarrow is there.
+
+    Raises
+    ------
+    MissingExtraError
+        The chosen format's package is not installed.
+    """
+    fmt = args.format
+    if fmt is None:
+        import importlib.util
+
+        fmt = "parquet" if importlib.util.find_spec("pyarrow") is not None else "csv"
+        if fmt == "csv" and not args.quiet:
+            sys.stderr.write(
+                "mobman: note: time series as CSV (pip install 'mobman[export]' for Parquet)\n")
+    if fmt != "csv":
+        from mobman.export import _require
+
+        _require({"parquet": "pyarrow", "nc": "xarray", "mat": "scipy.io"}[fmt], f"--format {fmt}")
+    return fmt
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run ``mobman run``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        0 (failed runs are data: they are named in the last line).
+
+    Raises
+    ------
+    MobmanInputError
+        An output folder that cannot be written, a bad scenario or ``--variant``.
+    """
+    from mobman.commands.reproduce import run_with_progress
+    from mobman.errors import MobmanInputError
+    from mobman.io import atomic_path, check_output_dir
+    from mobman.reporting import figures
+    from mobman.reporting.reproduction import metrics_table
+
+    out = check_output_dir(args.out)
+    scenario = load_scenario(args.scenario, args)
+    variants = args.variant or scenario.variants
+    for v in variants:
+        if v not in scenario.variants:
+            raise MobmanInputError(f"--variant must be one of {scenario.variants}, got {v!r}")
+    plant = args.plant or scenario.model.plant.model
+    scenario.check(variants=variants, plant=plant, horizon=args.horizon)
+    runs = [(c, v) for c in scenario.model.controller.names for v in variants]
+    fmt = _time_series_format(args)
+    results = run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs,
+                                show=not args.quiet, backend=args.backend)
+    out.mkdir(parents=True, exist_ok=True)
+    df = metrics_table(results)
+    for (c, v), res in results.items():
+        if fmt == "csv":
+            res.to_csv(out / f"timeseries_{c}_{v}.csv")
+        else:
+            from mobman.export import write
+
+            write(res, out / f"timeseries_{c}_{v}.{fmt}", fmt)
+        title = f"{figures.CONTROLLER_TITLES.get(c, c)} — {scenario.name}"
+        figures.controller_figure(res, out / f"fig_{c}_{v}.png", title=title)
+    with atomic_path(out / "metrics.csv") as tmp:  # the summary last: the rest is complete
+        df.to_csv(tmp, index=False)
+    for v in variants:
+        figures.comparison_figure({c: results[(c, v)] for c in scenario.model.controller.names},
+                                  out / f"comparison_{v}.png",
+                                  title=f"{scenario.name}, variant {v}, plant {plant}")
+    failed = [f"{c}/{v}" for (c, v), r in results.items() if not r.success[0]]
+    print(f"wrote {out}/metrics.csv and {len(results)} runs"
+          + (f"; failed: {', '.join(failed)}" if failed else ""))
+    return 0
