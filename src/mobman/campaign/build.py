@@ -7,6 +7,16 @@ per target, and the samples' seeds) into a plant whose actual
 (fields of shape ``(nchunk,)`` / ``(nchunk, k)``, the per-sample data model of
 ``mobman.simulate``). Everything is elementwise in the sample axis, so a sample's inputs
 do not depend on which chunk it is in.
+
+The plant's schedule, the scenario's sinusoids and the initial state are set by the one
+target table's setters (:mod:`mobman.uncertainty.apply`, shared with the Gymnasium
+randomisation); this module adds the campaign's own families (steps, impulses, noise,
+reference families). Controllers are built through the scenario
+(:meth:`mobman.scenario.Scenario.controller`) with each config's parameters
+(:meth:`mobman.campaign.spec.CampaignSpec.controller_params`).
+
+The spec is an argument, never an import: :mod:`mobman.campaign.spec` imports this
+module, not the other way round.
 """
 
 from __future__ import annotations
@@ -14,10 +24,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
+from mobman.campaign.design import make_design, sample_streams
 from mobman.campaign.disturbances import (
     BandLimitedNoise,
     ImpulseDisturbance,
@@ -25,92 +37,35 @@ from mobman.campaign.disturbances import (
     SumDisturbance,
     noise_frequencies,
 )
-from mobman.campaign.spec import CHANNELS, INITIAL_FIELDS, JOINTS, CampaignSpec
 from mobman.errors import MobmanInputError
-from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, Sinusoid
+from mobman.uncertainty import JOINTS, channel_vector, initial_state, schedule_with, sinusoidal_disturbance
+
+if TYPE_CHECKING:
+    from mobman.campaign.spec import CampaignSpec, ControllerConfig
 
 FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True)
 class ChunkInputs:
-    """What ``simulate`` needs for one chunk (every controller config shares it)."""
+    """What ``simulate`` needs for one chunk (every controller config shares it).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant with per-sample parameters and disturbance.
+    reference : Reference
+        The reference (per-sample fields where sampled).
+    x0 : ndarray, shape (nchunk, 9)
+        Initial states.
+    nbatch : int
+        Samples in the chunk.
+    """
 
     plant: object
     reference: object
-    x0: FloatArray  # (nchunk, 9)
+    x0: FloatArray
     nbatch: int
-
-
-def _initial_base(spec: CampaignSpec) -> dict[str, float]:
-    im = spec.scenario.model.initial
-    vals = list(im.q) + list(im.nu) + list(im.qr_dot)
-    return dict(zip(INITIAL_FIELDS, vals))  # phi_deg stays in degrees here
-
-
-def _family_vectors(spec: CampaignSpec) -> dict[str, list[float]]:
-    fam = spec.model.disturbance
-    out: dict[str, list[float]] = {}
-    if fam.step is not None:
-        out["step.amplitude"], out["step.time_s"] = list(fam.step.amplitude), list(fam.step.time_s)
-    if fam.impulse is not None:
-        out["impulse.magnitude"], out["impulse.time_s"] = list(fam.impulse.magnitude), list(fam.impulse.time_s)
-    if fam.noise is not None:
-        out["noise.std"] = list(fam.noise.std)
-    return out
-
-
-def _reference_base(spec: CampaignSpec) -> dict[str, float | None]:
-    rf = spec.model.reference
-    plat = spec.scenario.model.reference.platform
-    return {
-        "speed": rf.speed if rf.speed is not None else plat.v.mean,
-        "radius": rf.radius,
-        "period_s": rf.period_s,
-        "x0": rf.x0 if rf.x0 is not None else plat.x0,
-        "y0": rf.y0 if rf.y0 is not None else plat.y0,
-        "phi0_deg": rf.phi0_deg if rf.phi0_deg is not None else plat.phi0_deg,
-    }
-
-
-def base_value(spec: CampaignSpec, name: str, about: str = "base") -> float:
-    """The value target ``name`` has without sampling (``about="nominal"``: the controller's
-    nominal value of that parameter)."""
-    parts = name.split(".")
-    sc = spec.scenario
-    sched = sc.schedule(spec.variant)
-    if parts[:2] == ["plant", "actual"]:
-        if len(parts) == 3:
-            src = sc.nominal if about == "nominal" else sched.base
-            return float(getattr(src, parts[2]))
-        if parts[2] == "varying":
-            p, f = parts[3], parts[4]
-            if about == "nominal":
-                return float(getattr(sc.nominal, p))
-            s = sched.varying.get(p)
-            if s is None:
-                return float(getattr(sched.base, p)) if f == "mean" else 0.0
-            return float(getattr(s, f))
-        if parts[2] == "floors":
-            floor = sched.floors.get(parts[3])
-            return 0.0 if floor is None or not math.isfinite(float(floor)) else float(floor)
-    if parts[0] == "disturbance":
-        if len(parts) == 3:
-            return float(getattr(sc.model.disturbance, parts[1])[CHANNELS.index(parts[2])])
-        vec = _family_vectors(spec)[f"{parts[1]}.{parts[2]}"]
-        return float(vec[CHANNELS.index(parts[3])])
-    if parts[0] == "initial":
-        return float(_initial_base(spec)[parts[1]])
-    if parts[0] == "reference":
-        if parts[1] == "arm":
-            arm = sc.model.reference.arm
-            return float(getattr(arm, parts[2])[JOINTS.index(parts[3])])
-        v = _reference_base(spec)[parts[1]]
-        if v is None:
-            raise MobmanInputError(f"{spec.source}: distributions.{name}.relative: the base has no {parts[1]} to be "
-                                   f"relative to; set [reference] {parts[1]} or use relative = 'absolute'")
-        return float(v)
-    raise MobmanInputError(f"{spec.source}: {name}: unknown target")  # pragma: no cover
 
 
 def _values(spec: CampaignSpec, values: FloatArray) -> dict[str, float | FloatArray]:
@@ -121,98 +76,127 @@ def _values(spec: CampaignSpec, values: FloatArray) -> dict[str, float | FloatAr
     return out
 
 
-def _vector5(base: list[float], vals: dict, prefix: str, n: int) -> FloatArray:
-    """``(5,)`` when nothing is set per sample, else ``(n, 5)``."""
-    keys = [f"{prefix}.{ch}" for ch in CHANNELS]
-    if not any(k in vals for k in keys):
-        return np.array(base, dtype=float)
-    out = np.tile(np.array(base, dtype=float), (n, 1))
-    for i, k in enumerate(keys):
-        if k in vals:
-            out[:, i] = vals[k]
-    return out
+def build_schedule(spec: CampaignSpec, vals: dict):
+    """Return the actual schedule with the ``plant.actual.*`` targets set.
 
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its base scenario and variant).
+    vals : dict
+        Target -> float or ``(n,)`` array.
 
-def build_schedule(spec: CampaignSpec, vals: dict) -> ParameterSchedule:
-    sched = spec.scenario.schedule(spec.variant)
-    base_kw = {p: vals.get(f"plant.actual.{p}", getattr(sched.base, p)) for p in PARAMETER_FIELDS}
-    names = set(sched.varying) | {k.split(".")[3] for k in vals if k.startswith("plant.actual.varying.")}
-    varying = {}
-    for p in sorted(names, key=list(PARAMETER_FIELDS).index):
-        s = sched.varying.get(p)
-        start = {"mean": getattr(sched.base, p), "amplitude": 0.0, "omega": 0.0, "phase": 0.0} if s is None \
-            else {f: getattr(s, f) for f in ("mean", "amplitude", "omega", "phase")}
-        start = {f: vals.get(f"plant.actual.varying.{p}.{f}", v) for f, v in start.items()}
-        n = max((np.size(v) for v in start.values() if np.ndim(v)), default=0)
-        if n:  # one field per sample: give all four per sample (same values; the compiled
-            # path then never mistakes the schedule for a shared one)
-            start = {f: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for f, v in start.items()}
-        varying[p] = Sinusoid(**start)
-    floors = dict(sched.floors)
-    for k, v in vals.items():
-        if k.startswith("plant.actual.floors."):
-            floors[k.split(".")[3]] = v
-    return ParameterSchedule(base=RobotParams(**base_kw), varying=varying, floors=floors)
+    Returns
+    -------
+    ParameterSchedule
+        Per-sample fields where sampled.
+    """
+    return schedule_with(spec.scenario.schedule(spec.variant), vals)
 
 
 def build_disturbance(spec: CampaignSpec, vals: dict, seeds: npt.NDArray[np.uint64]):
-    from mobman.campaign.design import sample_streams
-    from mobman.disturbances import SinusoidalDisturbance
+    """Return the disturbance: the scenario's sinusoids plus the campaign's families.
 
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    vals : dict
+        Target -> float or ``(n,)`` array.
+    seeds : ndarray of uint64, shape (n,)
+        The samples' seeds (the noise phases come from each sample's inner stream).
+
+    Returns
+    -------
+    SinusoidalDisturbance or SumDisturbance
+        ``dist(t) -> (tau_d1 (n, 3), tau_d2 (n, 2))`` (N, N m).
+    """
     n = seeds.size
-    dm = spec.scenario.model.disturbance
-    sin = SinusoidalDisturbance(*(_vector5(getattr(dm, f), vals, f"disturbance.{f}", n)
-                                  for f in ("amplitude", "omega", "phase", "offset")))
+    sin = sinusoidal_disturbance(spec.scenario, vals, n)
     fam = spec.model.disturbance
-    base = _family_vectors(spec)
+    base = spec.context.families
     parts: list = [sin]
 
     def batch(key: str) -> FloatArray:
-        v = _vector5(base[key], vals, f"disturbance.{key}", n)
+        v = channel_vector(base[key], vals, f"disturbance.{key}", n)
         return np.broadcast_to(v, (n, 5)) if v.ndim == 1 else v
 
     if fam.step is not None:
         parts.append(StepDisturbance(batch("step.amplitude"), batch("step.time_s")))
     if fam.impulse is not None:
-        parts.append(ImpulseDisturbance(batch("impulse.magnitude"), batch("impulse.time_s"), fam.impulse.width_s))
+        parts.append(ImpulseDisturbance(batch("impulse.magnitude"), batch("impulse.time_s"),
+                                        fam.impulse.width_s))
     if fam.noise is not None:
         k = fam.noise.components
         phases = np.stack([BandLimitedNoise.draw_phases(sample_streams(s)[1], k) for s in seeds])
-        parts.append(BandLimitedNoise(batch("noise.std"), noise_frequencies(tuple(fam.noise.band_hz), k), phases))
+        freqs = noise_frequencies(tuple(fam.noise.band_hz), k)
+        parts.append(BandLimitedNoise(batch("noise.std"), freqs, phases))
     return sin if len(parts) == 1 else SumDisturbance(tuple(parts))
 
 
-def build_reference(spec: CampaignSpec, vals: dict):
+def _scalar(v):
+    """A float for a Python or NumPy scalar (a 0-d array included); arrays unchanged."""
+    if isinstance(v, (int, float, np.floating)) or (isinstance(v, np.ndarray) and v.ndim == 0):
+        return float(v)
+    return v
+
+
+def _family_rates(spec: CampaignSpec, get) -> dict:
+    """``v`` and ``omega`` signals of the campaign's platform reference family."""
     from mobman.references import J0_ZERO, Signal
 
+    family = spec.model.reference.family
+    speed = get("speed")
+    if family == "line":
+        return {"v": Signal(speed), "omega": Signal(0.0)}
+    if family == "circle":
+        radius = get("radius")
+        if radius is None:
+            raise MobmanInputError(f"{spec.source}: reference.radius: required by the circle family")
+        if np.any(np.asarray(radius) == 0):
+            raise MobmanInputError(f"{spec.source}: reference.radius: must be non-zero (m)")
+        return {"v": Signal(speed), "omega": Signal(np.asarray(speed) / radius)}
+    period = get("period_s")
+    if period is None:
+        raise MobmanInputError(f"{spec.source}: reference.period_s: required by the figure_eight family")
+    rate = 2.0 * math.pi / np.asarray(period, dtype=float)
+    # the figure eight turns with omega_r = J0 rate sin(rate t): zero mean, one lobe each way
+    return {"v": Signal(speed), "omega": Signal(0.0, J0_ZERO * rate, rate)}
+
+
+def build_reference(spec: CampaignSpec, vals: dict):
+    """Return the reference with the ``reference.*`` targets and the family applied.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its ``[reference]`` family).
+    vals : dict
+        Target -> float or ``(n,)`` array.
+
+    Returns
+    -------
+    Reference
+        Platform and arm references, per-sample fields where sampled.
+
+    Raises
+    ------
+    MobmanInputError
+        A circle without a (non-zero) radius, a figure eight without a period.
+    """
     base = spec.scenario.reference()
     rf = spec.model.reference
-    rb = _reference_base(spec)
+    rb = spec.context.reference
     ref_keys = [k for k in vals if k.startswith("reference.") and not k.startswith("reference.arm.")]
     platform = base.platform
     if rf.family != "base" or ref_keys or any(getattr(rf, f) is not None for f in ("x0", "y0", "phi0_deg")):
-        get = lambda f: vals.get(f"reference.{f}", rb[f])
+        def get(f):
+            return vals.get(f"reference.{f}", rb[f])
+
         changes = {"x0": get("x0"), "y0": get("y0"), "phi0": np.radians(get("phi0_deg"))}
         if rf.family != "base":
-            speed = get("speed")
-            if rf.family == "line":
-                changes["v"], changes["omega"] = Signal(speed), Signal(0.0)
-            elif rf.family == "circle":
-                radius = get("radius")
-                if radius is None:
-                    raise MobmanInputError(f"{spec.source}: reference.radius: required by the circle family")
-                if np.any(np.asarray(radius) == 0):
-                    raise MobmanInputError(f"{spec.source}: reference.radius: must be non-zero (m)")
-                changes["v"], changes["omega"] = Signal(speed), Signal(np.asarray(speed) / radius)
-            else:
-                period = get("period_s")
-                if period is None:
-                    raise MobmanInputError(f"{spec.source}: reference.period_s: required by the figure_eight family")
-                rate = 2.0 * math.pi / np.asarray(period, dtype=float)
-                changes["v"], changes["omega"] = Signal(speed), Signal(0.0, J0_ZERO * rate, rate)
-        scalar = lambda v: float(v) if isinstance(v, (int, float, np.floating)) or (
-            isinstance(v, np.ndarray) and v.ndim == 0) else v
-        platform = dataclasses.replace(platform, **{k: scalar(v) for k, v in changes.items()})
+            changes.update(_family_rates(spec, get))
+        platform = dataclasses.replace(platform, **{k: _scalar(v) for k, v in changes.items()})
     arm = base.arm
     arm_changes = {}
     for f in ("amplitude", "rate", "phase", "offset"):
@@ -230,16 +214,47 @@ def build_reference(spec: CampaignSpec, vals: dict):
 
 
 def build_x0(spec: CampaignSpec, vals: dict, n: int) -> FloatArray:
-    base = _initial_base(spec)
-    x0 = np.empty((n, 9))
-    for i, f in enumerate(INITIAL_FIELDS):
-        v = vals.get(f"initial.{f}", base[f])
-        x0[:, i] = np.radians(v) if f == "phi_deg" else v
-    return x0
+    """Return the initial states ``(n, 9)`` with the ``initial.*`` targets set.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    vals : dict
+        Target -> float or ``(n,)`` array (``initial.phi_deg`` in degrees).
+    n : int
+        Samples.
+
+    Returns
+    -------
+    ndarray, shape (n, 9)
+        Canonical states (heading in rad).
+    """
+    return initial_state(spec.scenario, vals, n)
 
 
 def build_chunk(spec: CampaignSpec, values: FloatArray, seeds: npt.NDArray[np.uint64]) -> ChunkInputs:
-    """Plant, reference and ``x0`` for the design rows ``values (nchunk, d)``."""
+    """Return plant, reference and ``x0`` for design rows.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    values : ndarray, shape (nchunk, d)
+        Sampled values, one column per target of ``spec.targets``.
+    seeds : ndarray of uint64, shape (nchunk,)
+        The samples' seeds.
+
+    Returns
+    -------
+    ChunkInputs
+        What ``simulate`` needs for the chunk.
+
+    Raises
+    ------
+    MobmanInputError
+        A sampled value the model rejects.
+    """
     from mobman.plants import make_plant
 
     n = seeds.size
@@ -252,20 +267,41 @@ def build_chunk(spec: CampaignSpec, values: FloatArray, seeds: npt.NDArray[np.ui
     return ChunkInputs(plant, build_reference(spec, vals), build_x0(spec, vals, n), n)
 
 
-def build_controller(spec: CampaignSpec, config):
-    from mobman.controllers import CONTROLLERS
+def build_controller(spec: CampaignSpec, config: ControllerConfig):
+    """Return the controller of one config, built through the base scenario.
 
-    gains = spec.base_gains.replace(**config.gains) if config.gains else spec.base_gains
-    entry = CONTROLLERS[config.controller]
-    factory = getattr(entry, "factory", entry)  # a registry ControllerSpec or a plain factory
-    return factory(spec.scenario.nominal, gains)
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    config : ControllerConfig
+        Controller name and grid values (fields of the controller's own parameter
+        dataclass).
+
+    Returns
+    -------
+    Controller
+        ``scenario.controller(name, params)`` with the scenario's nominal parameters.
+    """
+    return spec.scenario.controller(config.controller, spec.controller_params(config))
 
 
 def check_buildable(spec: CampaignSpec) -> None:
-    """Build every sample's inputs once (cheap: arrays, no simulation) so that a value the
-    model rejects fails the spec before anything runs."""
-    from mobman.campaign.design import make_design
+    """Build every sample's inputs once (cheap: arrays, no simulation).
 
+    A value the model rejects then fails the spec before anything runs; the design is
+    kept on the spec (``spec._design``) for the runner.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+
+    Raises
+    ------
+    MobmanInputError
+        ``<source>: sampled values: <what the model says>``.
+    """
     design = make_design(spec)
     spec._design = design  # reused by the runner
     try:

@@ -20,14 +20,15 @@ base (or nominal) value of the target.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-from scipy import special, stats
+from scipy import stats
 
-from mobman.campaign.spec import CampaignSpec, LogUniform, Normal, TruncNormal, Uniform
+if TYPE_CHECKING:
+    from mobman.campaign.spec import CampaignSpec
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -109,29 +110,45 @@ def saltelli_unit(d: int, n: int, second_order: bool, seed: int) -> FloatArray:
 
 
 def ppf(dist, u: FloatArray) -> FloatArray:
-    """Inverse CDF of ``dist`` at ``u`` (before ``relative``)."""
-    if isinstance(dist, Uniform):
-        return dist.low + u * (dist.high - dist.low)
-    if isinstance(dist, Normal):
-        return dist.mean + dist.std * special.ndtri(u)
-    if isinstance(dist, TruncNormal):
-        a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
-        return np.clip(stats.truncnorm.ppf(u, a, b, loc=dist.mean, scale=dist.std), dist.low, dist.high)
-    if isinstance(dist, LogUniform):
-        lo, hi = math.log(dist.low), math.log(dist.high)
-        return np.exp(lo + u * (hi - lo))
-    raise TypeError(f"unknown distribution {dist!r}")  # pragma: no cover
+    """Return the inverse CDF of a distribution table at unit points (before ``relative``).
+
+    Parameters
+    ----------
+    dist : distribution table
+        A ``[distributions."<target>"]`` table of the spec.
+    u : ndarray, shape (n,)
+        Points in ``(0, 1)``.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Quantiles (:meth:`mobman.uncertainty.distributions.Distribution.ppf`).
+    """
+    return dist.distribution().ppf(u)
 
 
 def transform(spec: CampaignSpec, u: FloatArray) -> FloatArray:
-    """Target values ``(nrows, d)`` from unit points ``u (nrows, d)``."""
+    """Return target values from unit points.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its distributions, in target order).
+    u : ndarray, shape (nrows, d)
+        Unit points.
+
+    Returns
+    -------
+    ndarray, shape (nrows, d)
+        The sampled values, ``factor``/``offset`` applied to the base (or nominal)
+        value of each target.
+    """
     out = np.empty_like(u)
     for j, name in enumerate(spec.targets):
-        dist = spec.model.distributions[name]
-        v = ppf(dist, u[:, j])
-        if dist.relative != "absolute":
-            ref = spec.reference_value(name, dist.about)
-            v = v * ref if dist.relative == "factor" else v + ref
+        d = spec.model.distributions[name].distribution()
+        v = d.ppf(u[:, j])
+        if d.relative != "absolute":
+            v = d.relate(v, spec.reference_value(name, d.about))
         out[:, j] = v
     return out
 

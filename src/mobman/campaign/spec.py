@@ -35,264 +35,93 @@ samples (paired). Every error is one line that names the dotted field::
     [grid.robust_adaptive]         # every combination is one controller config
     kappa2 = [[100.0, 100.0], [150.0, 150.0]]
 
-Targets (what ``set`` and ``distributions`` may name; units those of the scenario):
+Targets (what ``set`` and ``distributions`` may name) are the rows of the one target
+table, :data:`mobman.uncertainty.targets.TARGETS` (its package docstring lists them);
+distributions are :data:`mobman.uncertainty.distributions.KINDS`. Gains (``[gains]``,
+``[grid.<controller>]``) are the numeric fields of each controller's parameter
+dataclass (:func:`mobman.uncertainty.targets.gain_fields`): a
+:class:`~mobman.controllers.gains.ControllerGains` for the paper's controllers, the
+controller's own dataclass (e.g. ``SmoothAdaptiveParams``) for the others.
 
-==========================================================  =================================
-``plant.actual.<p>``                                        constant parameter ``p`` (Table 1)
-``plant.actual.varying.<p>.{mean,amplitude,omega,phase}``   ``a + b sin(w t + phase)`` of ``p``
-``plant.actual.floors.<p>``                                 lower bound of ``p(t)``
-``disturbance.{amplitude,omega,phase,offset}.<ch>``         the scenario's sinusoids
-``disturbance.step.{amplitude,time_s}.<ch>``                step of ``amplitude`` from ``time_s``
-``disturbance.impulse.{magnitude,time_s}.<ch>``             impulse (N s or N m s) at ``time_s``
-``disturbance.noise.std.<ch>``                              band-limited noise standard deviation
-``initial.{x,y,phi_deg,theta1,theta2,v,omega,...}``         initial state
-``reference.{speed,radius,period_s,x0,y0,phi0_deg}``        platform reference family
-``reference.arm.{amplitude,rate,phase,offset}.<joint>``     arm reference (``theta1``, ``theta2``)
-==========================================================  =================================
-
-``<ch>`` is one of ``x, y, phi, theta1, theta2`` (the generalised coordinates).
+This module imports :mod:`mobman.campaign.design` and :mod:`mobman.campaign.build`
+(sizes, the buildability check); neither imports it back.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
 import json
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, field_validator
+from pydantic import ValidationError
 
+from mobman.campaign.design import design_size
+from mobman.campaign.tables import PAPER_BASE, CampaignModel, _strict_number
 from mobman.errors import MobmanInputError
-from mobman.params import PARAMETER_FIELDS
+from mobman.uncertainty import (
+    CHANNELS,
+    INITIAL_FIELDS,
+    JOINTS,
+    KINDS,
+    REFERENCE_FIELDS,
+    SINUSOID_FIELDS,
+    TargetContext,
+    TargetError,
+    base_value,
+    expected,
+    gain_fields,
+    resolve,
+    resolve_gain,
+)
 
-CHANNELS = ("x", "y", "phi", "theta1", "theta2")
-JOINTS = ("theta1", "theta2")
-INITIAL_FIELDS = ("x", "y", "phi_deg", "theta1", "theta2", "v", "omega", "theta1_dot", "theta2_dot")
-SINUSOID_FIELDS = ("mean", "amplitude", "omega", "phase")
-REFERENCE_FAMILIES = ("base", "line", "circle", "figure_eight")
-#: reference targets each family accepts
-REFERENCE_FIELDS = {
-    "base": ("x0", "y0", "phi0_deg"),
-    "line": ("speed", "x0", "y0", "phi0_deg"),
-    "circle": ("speed", "radius", "x0", "y0", "phi0_deg"),
-    "figure_eight": ("speed", "period_s", "x0", "y0", "phi0_deg"),
-}
+__all__ = [
+    "CHANNELS", "DESIGNS", "GAIN_FIELDS", "INITIAL_FIELDS", "JOINTS", "PAPER_BASE",
+    "REFERENCE_FAMILIES", "REFERENCE_FIELDS", "SINUSOID_FIELDS", "CampaignModel", "CampaignSpec",
+    "ControllerConfig", "load_campaign", "parse_campaign",
+]
+
+REFERENCE_FAMILIES = tuple(REFERENCE_FIELDS)
 DESIGNS = ("random", "latin_hypercube", "sobol", "saltelli")
-#: gain names that may be put on a grid (those of :class:`mobman.controllers.gains.ControllerGains`)
-GAIN_FIELDS = ("k1", "k2", "k3", "k", "kappa1", "kappa2", "Gamma1", "Gamma2", "mu1", "mu2",
-               "Theta1_0", "Theta2_0", "Theta1_const", "Theta2_const", "boundary_layer")
-PAPER_BASE = "paper"
 
 
-def _strict_number(value: Any) -> float:
-    """A finite int or float; bools and strings are rejected (TOML ``true`` is not 1)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"must be a number, got {value!r}")  # noqa: TRY004 (pydantic wants ValueError)
-    out = float(value)
-    if not math.isfinite(out):
-        raise ValueError(f"must be finite, got {value!r}")
-    return out
+def _gain_names() -> tuple[str, ...]:
+    """The gains of :class:`~mobman.controllers.gains.ControllerGains`, in field order."""
+    from mobman.controllers.gains import ControllerGains
+
+    return tuple(gain_fields(ControllerGains))
 
 
-def _strict_int(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"must be a whole number, got {value!r}")  # noqa: TRY004
-    return value
-
-
-Number = Annotated[float, BeforeValidator(_strict_number)]
-Int = Annotated[int, BeforeValidator(_strict_int)]
-Vec5 = Annotated[list[Number], Field(min_length=5, max_length=5)]
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class _Dist(_Strict):
-    relative: Literal["absolute", "factor", "offset"] = "absolute"
-    about: Literal["base", "nominal"] = "base"
-
-
-class Uniform(_Dist):
-    """Uniform on ``[low, high]``."""
-
-    dist: Literal["uniform"]
-    low: Number
-    high: Number
-
-    def check(self) -> None:
-        if not self.high > self.low:
-            raise ValueError(f"high must be > low, got low = {self.low}, high = {self.high}")
-
-    def support(self) -> tuple[float, float]:
-        return self.low, self.high
-
-
-class Normal(_Dist):
-    """Normal with ``mean`` and standard deviation ``std``."""
-
-    dist: Literal["normal"]
-    mean: Number
-    std: Number
-
-    def check(self) -> None:
-        if not self.std > 0:
-            raise ValueError(f"std must be > 0, got {self.std}")
-
-    def support(self) -> tuple[float, float]:
-        return -math.inf, math.inf
-
-
-class TruncNormal(_Dist):
-    """Normal (``mean``, ``std``) truncated to ``[low, high]``."""
-
-    dist: Literal["truncnormal"]
-    mean: Number
-    std: Number
-    low: Number
-    high: Number
-
-    def check(self) -> None:
-        if not self.std > 0:
-            raise ValueError(f"std must be > 0, got {self.std}")
-        if not self.high > self.low:
-            raise ValueError(f"high must be > low, got low = {self.low}, high = {self.high}")
-
-    def support(self) -> tuple[float, float]:
-        return self.low, self.high
-
-
-class LogUniform(_Dist):
-    """``log(value)`` uniform on ``[log low, log high]``, ``0 < low < high``."""
-
-    dist: Literal["loguniform"]
-    low: Number
-    high: Number
-
-    def check(self) -> None:
-        if not self.low > 0:
-            raise ValueError(f"low must be > 0, got {self.low}")
-        if not self.high > self.low:
-            raise ValueError(f"high must be > low, got low = {self.low}, high = {self.high}")
-
-    def support(self) -> tuple[float, float]:
-        return self.low, self.high
-
-
-Distribution = Annotated[Uniform | Normal | TruncNormal | LogUniform, Field(discriminator="dist")]
-
-
-class StepModel(_Strict):
-    """A step of ``amplitude`` (N, N, N m, N m, N m) on each channel from ``time_s``."""
-
-    amplitude: Vec5 = Field(default_factory=lambda: [0.0] * 5)
-    time_s: Vec5 = Field(default_factory=lambda: [0.0] * 5)
-
-
-class ImpulseModel(_Strict):
-    """A rectangular pulse of area ``magnitude`` (N s, N m s) and width ``width_s`` at ``time_s``."""
-
-    magnitude: Vec5 = Field(default_factory=lambda: [0.0] * 5)
-    time_s: Vec5 = Field(default_factory=lambda: [0.0] * 5)
-    width_s: Annotated[Number, Field(gt=0)] = 0.01
-
-
-class NoiseModel(_Strict):
-    """Band-limited noise: ``components`` sinusoids evenly spaced in ``band_hz`` with random
-    phases (from the sample's seed), scaled to standard deviation ``std`` per channel."""
-
-    std: Vec5 = Field(default_factory=lambda: [0.0] * 5)
-    band_hz: Annotated[list[Number], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.1, 2.0])
-    components: Annotated[Int, Field(ge=1, le=1024)] = 32
-
-    @field_validator("band_hz")
-    @classmethod
-    def _band(cls, v: list[float]) -> list[float]:
-        if not (0 <= v[0] < v[1]):
-            raise ValueError(f"must be [low, high] with 0 <= low < high (Hz), got {v}")
-        return v
-
-    @field_validator("std")
-    @classmethod
-    def _std(cls, v: list[float]) -> list[float]:
-        if any(s < 0 for s in v):
-            raise ValueError(f"must be >= 0 on every channel, got {v}")
-        return v
-
-
-class DisturbanceFamilies(_Strict):
-    step: StepModel | None = None
-    impulse: ImpulseModel | None = None
-    noise: NoiseModel | None = None
-
-
-class ReferenceFamily(_Strict):
-    """Platform reference family; unset fields come from the base scenario (``x0, y0,
-    phi0_deg``, ``speed`` = its mean ``v_r``)."""
-
-    family: Literal["base", "line", "circle", "figure_eight"] = "base"
-    speed: Number | None = None          # m/s
-    radius: Number | None = None         # m, > 0 turns left
-    period_s: Annotated[Number, Field(gt=0)] | None = None   # s, figure-eight period
-    x0: Number | None = None             # m
-    y0: Number | None = None             # m
-    phi0_deg: Number | None = None       # deg
-
-
-class ReportModel(_Strict):
-    """What ``mobman campaign report`` ranks by (default: steady-state link-2 RMS) and how
-    many worst samples it lists."""
-
-    primary_metric: str = "ss_link2_rms_rad"
-    worst: Annotated[Int, Field(ge=1, le=100)] = 5
-
-
-class CampaignModel(_Strict):
-    name: str = "campaign"
-    description: str = ""
-    base: str = PAPER_BASE
-    variant: str | None = None
-    controllers: Annotated[list[str], Field(min_length=1)] | None = None
-    horizon_s: Annotated[Number, Field(gt=0)] | None = None
-    samples: Annotated[Int, Field(ge=1, le=10_000_000)]
-    design: Literal["random", "latin_hypercube", "sobol", "saltelli"] = "random"
-    second_order: bool = False
-    seed: Annotated[Int, Field(ge=0)] = 0
-    set: dict[str, Number] = Field(default_factory=dict)
-    distributions: dict[str, Distribution] = Field(default_factory=dict)
-    disturbance: DisturbanceFamilies = Field(default_factory=DisturbanceFamilies)
-    reference: ReferenceFamily = Field(default_factory=ReferenceFamily)
-    gains: dict[str, Any] = Field(default_factory=dict)
-    grid: dict[str, dict[str, Annotated[list[Any], Field(min_length=1)]]] = Field(default_factory=dict)
-    report: ReportModel = Field(default_factory=ReportModel)
-
-    @field_validator("distributions")
-    @classmethod
-    def _check_distributions(cls, v: dict) -> dict:
-        for name, dist in v.items():
-            try:
-                dist.check()
-            except ValueError as exc:
-                raise ValueError(f"{name}: {exc}") from None
-        return v
+#: gain names a ``[gains]`` table may set (the numeric ControllerGains fields)
+GAIN_FIELDS = _gain_names()
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """One controller with one combination of the gain grid."""
+    """One controller with one combination of the gain grid.
+
+    Parameters
+    ----------
+    index : int
+        Position in :attr:`CampaignSpec.configs`.
+    controller : str
+        Registered controller name.
+    gains : dict
+        The grid values of this config (overrides of the controller's base parameters).
+    """
 
     index: int
     controller: str
-    gains: dict[str, Any]  # the grid values of this config (overrides of the base gains)
+    gains: dict[str, Any]
 
     @property
     def label(self) -> str:
+        """str: ``controller[name=value, ...]`` (the controller's name without a grid)."""
         if not self.gains:
             return self.controller
         inner = ", ".join(f"{k}={_short(v)}" for k, v in self.gains.items())
@@ -300,6 +129,7 @@ class ControllerConfig:
 
 
 def _short(v: Any) -> str:
+    """A gain value in a label: ``5`` for a scalar or an equal-entried vector."""
     arr = np.asarray(v, dtype=float)
     if arr.ndim == 0:
         return f"{float(arr):g}"
@@ -308,16 +138,87 @@ def _short(v: Any) -> str:
     return "[" + ",".join(f"{x:g}" for x in arr.ravel()) + "]"
 
 
+def _family_vectors(model: CampaignModel) -> dict[str, list[float]]:
+    """``"step.amplitude"`` (and so on) -> the per-channel values of the families present."""
+    fam = model.disturbance
+    out: dict[str, list[float]] = {}
+    if fam.step is not None:
+        out["step.amplitude"], out["step.time_s"] = list(fam.step.amplitude), list(fam.step.time_s)
+    if fam.impulse is not None:
+        out["impulse.magnitude"] = list(fam.impulse.magnitude)
+        out["impulse.time_s"] = list(fam.impulse.time_s)
+    if fam.noise is not None:
+        out["noise.std"] = list(fam.noise.std)
+    return out
+
+
+def _reference_base(model: CampaignModel, scenario) -> dict[str, float | None]:
+    """The platform reference fields before sampling (``None``: the base has none)."""
+    rf = model.reference
+    plat = scenario.model.reference.platform
+    return {
+        "speed": rf.speed if rf.speed is not None else plat.v.mean,
+        "radius": rf.radius,
+        "period_s": rf.period_s,
+        "x0": rf.x0 if rf.x0 is not None else plat.x0,
+        "y0": rf.y0 if rf.y0 is not None else plat.y0,
+        "phi0_deg": rf.phi0_deg if rf.phi0_deg is not None else plat.phi0_deg,
+    }
+
+
+def _check_gain_value(value: Any) -> None:
+    """Every leaf of a (nested) list is a strict number (raises ``ValueError``)."""
+    if isinstance(value, list):
+        for x in value:
+            _check_gain_value(x)
+    else:
+        _strict_number(value)
+
+
+def _tupled(value: Any) -> Any:
+    """TOML arrays as tuples (what a frozen parameter dataclass stores)."""
+    return tuple(_tupled(v) for v in value) if isinstance(value, list) else value
+
+
 class CampaignSpec:
     """A validated campaign: its model, the base scenario, targets and controller configs.
 
-    ``targets`` lists the sampled dotted paths in design order (the columns of the design);
-    ``fixed`` the ``set`` values.
+    Parameters
+    ----------
+    model : CampaignModel
+        The validated TOML tables.
+    scenario : Scenario
+        The base scenario.
+    source : str
+        Where the spec came from (prefixed to every message).
+    base_text : str
+        The base scenario's TOML text (kept in a campaign folder).
+    spec_text : str
+        The spec's text (its fingerprint).
+
+    Attributes
+    ----------
+    targets : list of str
+        The sampled targets in design order (the columns of the design).
+    fixed : dict of str to float
+        The ``set`` values.
+    context : TargetContext
+        What the target table needs to resolve targets and give base values.
+    base_gains : ControllerGains
+        The base scenario's gains with ``[gains]`` applied.
+    configs : list of ControllerConfig
+        Every controller with every combination of its grid.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown variant, controller, target or gain, a horizon that is not a whole
+        number of control periods, a value out of its admissible range; one line that
+        starts with ``source`` and names the field.
     """
 
-    def __init__(self, model: CampaignModel, scenario, source: str, base_text: str, spec_text: str) -> None:
-        from mobman.controllers import CONTROLLERS
-
+    def __init__(self, model: CampaignModel, scenario, source: str, base_text: str,
+                 spec_text: str) -> None:
         self.model = model
         self.scenario = scenario
         self.source = source
@@ -326,115 +227,177 @@ class CampaignSpec:
         sm = scenario.model
         self.variant = model.variant or sm.default_variant
         if self.variant not in sm.variants:
-            raise MobmanInputError(f"{source}: variant must be one of {sorted(sm.variants)}, got {self.variant!r}")
-        self.controllers = list(model.controllers or sm.controller.names)
-        for c in self.controllers:
-            if c not in CONTROLLERS:
-                raise MobmanInputError(f"{source}: controllers: unknown controller {c!r}; expected one of {sorted(CONTROLLERS)}")
-        if len(set(self.controllers)) != len(self.controllers):
-            raise MobmanInputError(f"{source}: controllers: each controller once, got {self.controllers}")
+            raise self._err(f"variant must be one of {sorted(sm.variants)}, got {self.variant!r}")
+        self._check_controllers(list(model.controllers or sm.controller.names))
         self.horizon = float(model.horizon_s or sm.horizon_s)
         self.control_period = scenario.control_period(self.variant)
         ratio = self.horizon / self.control_period
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-            raise MobmanInputError(
-                f"{source}: horizon_s must be a whole multiple of the control period {self.control_period} s, "
-                f"got {self.horizon}"
-            )
+            raise self._err(f"horizon_s must be a whole multiple of the control period "
+                            f"{self.control_period} s, got {self.horizon}")
+        self.context = TargetContext(scenario, self.variant, _family_vectors(model),
+                                     _reference_base(model, scenario), model.reference.family,
+                                     label="base scenario")
         self.targets = list(model.distributions)
         self.fixed = dict(model.set)
+        self._resolved = {}
         for group, names in (("distributions", self.targets), ("set", list(self.fixed))):
             for name in names:
                 self._check_target(group, name)
         both = set(self.targets) & set(self.fixed)
         if both:
-            raise MobmanInputError(f"{source}: {min(both)} is both in set and in distributions")
+            raise self._err(f"{min(both)} is both in set and in distributions")
         if model.design in ("latin_hypercube", "sobol", "saltelli") and not self.targets:
-            raise MobmanInputError(f"{source}: design = {model.design!r} needs at least one entry in distributions")
+            raise self._err(f"design = {model.design!r} needs at least one entry in distributions")
         self._check_gains()
         self.configs = self._configs()
         self._check_supports()
 
     # -- validation -------------------------------------------------------------------
     def _err(self, msg: str) -> MobmanInputError:
+        """A one-line error that starts with the spec's source."""
         return MobmanInputError(f"{self.source}: {msg}")
 
+    def _check_controllers(self, names: list[str]) -> None:
+        """Every controller registered, each once (sets :attr:`controllers`)."""
+        from mobman.controllers import CONTROLLERS
+
+        for c in names:
+            if c not in CONTROLLERS:
+                raise self._err(f"controllers: unknown controller {c!r}; expected one of {sorted(CONTROLLERS)}")
+        if len(set(names)) != len(names):
+            raise self._err(f"controllers: each controller once, got {names}")
+        self.controllers = names
+
     def _check_target(self, group: str, name: str) -> None:
-        parts = name.split(".")
+        """Resolve one ``set``/``distributions`` name against the target table."""
         where = f"{group}.{name}"
-        sm = self.scenario.model
-        ok = False
-        if parts[:2] == ["plant", "actual"]:
-            rest = parts[2:]
-            if len(rest) == 1 and rest[0] in PARAMETER_FIELDS:
-                if rest[0] in sm.plant.actual.varying:
-                    raise self._err(f"{where}: {rest[0]} varies in time in the base scenario; "
-                                    f"target plant.actual.varying.{rest[0]}.mean instead")
-                ok = True
-            elif len(rest) == 3 and rest[0] == "varying" and rest[1] in PARAMETER_FIELDS and rest[2] in SINUSOID_FIELDS or len(rest) == 2 and rest[0] == "floors" and rest[1] in PARAMETER_FIELDS:
-                ok = True
-        elif parts[0] == "disturbance":
-            rest = parts[1:]
-            fam = self.model.disturbance
-            if len(rest) == 2 and rest[0] in ("amplitude", "omega", "phase", "offset") and rest[1] in CHANNELS:
-                ok = True
-            elif len(rest) == 3 and rest[2] in CHANNELS and (
-                    (rest[0] == "step" and rest[1] in ("amplitude", "time_s"))
-                    or (rest[0] == "impulse" and rest[1] in ("magnitude", "time_s"))
-                    or (rest[0] == "noise" and rest[1] == "std")):
-                if getattr(fam, rest[0]) is None:
-                    raise self._err(f"{where}: needs a [disturbance.{rest[0]}] table")
-                ok = True
-        elif parts[0] == "initial":
-            ok = len(parts) == 2 and parts[1] in INITIAL_FIELDS
-        elif parts[0] == "reference":
-            rest = parts[1:]
-            if len(rest) == 1 and rest[0] in REFERENCE_FIELDS["figure_eight"] + ("radius",):
-                fam = self.model.reference.family
-                if rest[0] not in REFERENCE_FIELDS[fam]:
-                    raise self._err(f"{where}: the {fam!r} reference family has no {rest[0]!r}; "
-                                    f"expected one of {list(REFERENCE_FIELDS[fam])}")
-                ok = True
-            elif len(rest) == 3 and rest[0] == "arm" and rest[1] in ("amplitude", "rate", "phase", "offset") \
-                    and rest[2] in JOINTS:
-                ok = True
-        if not ok:
-            raise self._err(f"{where}: unknown target; expected plant.actual.<param>, "
-                            "plant.actual.varying.<param>.<mean|amplitude|omega|phase>, plant.actual.floors.<param>, "
-                            "disturbance.<amplitude|omega|phase|offset>.<channel>, disturbance.step|impulse|noise..., "
-                            "initial.<state>, reference.<field> or reference.arm.<field>.<joint>")
+        try:
+            target = resolve(name, self.context, "sample")
+        except TargetError as exc:
+            if exc.unknown:
+                raise self._err(f"{where}: unknown target; expected {expected('sample')}") from None
+            raise self._err(f"{where}: {exc}") from None
+        self._resolved[name] = target
         if group == "distributions":
             dist = self.model.distributions[name]
-            plant_value = parts[:2] == ["plant", "actual"] and (len(parts) == 3 or parts[-1] == "mean")
-            if dist.about == "nominal" and dist.relative != "absolute" and not plant_value:
+            if dist.about == "nominal" and dist.relative != "absolute" and not target.takes_nominal:
                 raise self._err(f"{where}.about: 'nominal' applies to plant.actual.<param> and "
                                 "plant.actual.varying.<param>.mean only")
 
+    def params_type(self, controller: str) -> type:
+        """Return the parameter dataclass of a registered controller.
+
+        Parameters
+        ----------
+        controller : str
+            Registered name.
+
+        Returns
+        -------
+        type
+            Its ``params_type`` (:class:`~mobman.controllers.gains.ControllerGains` for the
+            paper's controllers).
+        """
+        from mobman.controllers import CONTROLLERS
+        from mobman.controllers.gains import ControllerGains
+
+        return getattr(CONTROLLERS[controller], "params_type", ControllerGains)
+
     def _check_gains(self) -> None:
+        """``[gains]`` names ControllerGains fields, each grid a field of its controller's
+        parameter dataclass, and every value builds (sets :attr:`base_gains`)."""
+        from mobman.controllers.gains import ControllerGains
+
         for name in self.model.gains:
-            if name not in GAIN_FIELDS:
-                raise self._err(f"gains.{name}: unknown gain; expected one of {list(GAIN_FIELDS)}")
+            try:
+                resolve_gain(name, ControllerGains)
+            except TargetError as exc:
+                raise self._err(f"gains.{name}: {exc}") from None
         for ctrl, grid in self.model.grid.items():
             if ctrl not in self.controllers:
                 raise self._err(f"grid.{ctrl}: not one of the campaign's controllers {self.controllers}")
             for name in grid:
-                if name not in GAIN_FIELDS:
-                    raise self._err(f"grid.{ctrl}.{name}: unknown gain; expected one of {list(GAIN_FIELDS)}")
+                try:
+                    resolve_gain(name, self.params_type(ctrl))
+                except TargetError as exc:
+                    raise self._err(f"grid.{ctrl}.{name}: {exc}") from None
         try:
-            base = self.scenario.gains.replace(**self.model.gains)
+            self.base_gains = self.scenario.gains.replace(**self.model.gains)
         except MobmanInputError as exc:
             raise self._err(f"gains: {exc}") from None
-        self.base_gains = base
+        self._base_params: dict[str, Any] = {}
         for ctrl, grid in self.model.grid.items():
             for name, values in grid.items():
                 for i, value in enumerate(values):
                     try:
-                        _check_gain_value(name, value)
-                        base.replace(**{name: value})
+                        _check_gain_value(value)
+                        self.controller_params(ControllerConfig(0, ctrl, {name: value}))
                     except (MobmanInputError, ValueError, TypeError) as exc:
-                        raise self._err(f"grid.{ctrl}.{name}[{i}]: {str(exc).removeprefix('gains.' + name + ' ')}") from None
+                        msg = str(exc).removeprefix(f"gains.{name} ")
+                        raise self._err(f"grid.{ctrl}.{name}[{i}]: {msg}") from None
+
+    def base_params(self, controller: str) -> Any:
+        """Return a controller's parameters before its grid.
+
+        A :class:`~mobman.controllers.gains.ControllerGains` controller gets
+        :attr:`base_gains`; another controller what its factory makes of them (the
+        smooth adaptive law takes ``k1, k2, k3`` and ``tracking`` and its own defaults
+        for the rest), or the base scenario's parameters for it when its factory takes
+        only its own dataclass.
+
+        Parameters
+        ----------
+        controller : str
+            Registered name.
+
+        Returns
+        -------
+        object
+            An instance of the controller's ``params_type``.
+        """
+        from mobman.controllers import CONTROLLERS
+        from mobman.controllers.gains import ControllerGains
+
+        if self.params_type(controller) is ControllerGains:
+            return self.base_gains
+        if controller not in self._base_params:
+            entry = CONTROLLERS[controller]
+            factory = getattr(entry, "factory", entry)
+            try:
+                params = factory(self.scenario.nominal, self.base_gains).gains
+            except (MobmanInputError, TypeError):
+                params = self.scenario.controller(controller).gains
+            self._base_params[controller] = params
+        return self._base_params[controller]
+
+    def controller_params(self, config: ControllerConfig) -> Any:
+        """Return the parameters of one controller config (its grid values applied).
+
+        Parameters
+        ----------
+        config : ControllerConfig
+            The config.
+
+        Returns
+        -------
+        object
+            An instance of the controller's ``params_type``.
+
+        Raises
+        ------
+        MobmanInputError
+            A grid value its parameter dataclass rejects.
+        """
+        base = self.base_params(config.controller)
+        if not config.gains:
+            return base
+        if hasattr(base, "replace"):  # ControllerGains validates again
+            return base.replace(**config.gains)
+        return dataclasses.replace(base, **{k: _tupled(v) for k, v in config.gains.items()})
 
     def _configs(self) -> list[ControllerConfig]:
+        """One config per controller and combination of its grid, in spec order."""
         out: list[ControllerConfig] = []
         for ctrl in self.controllers:
             grid = self.model.grid.get(ctrl, {})
@@ -454,55 +417,84 @@ class CampaignSpec:
             bound, strict = lower
             if lo < bound or (strict and lo <= bound):
                 raise self._err(f"distributions.{name}: can give {lo:.6g}, below the smallest admissible "
-                                f"value ({'>' if strict else '>='} {bound:g}); use a truncnormal or a narrower range")
+                                f"value ({'>' if strict else '>='} {bound:g}); use a truncnormal or a "
+                                "narrower range")
 
     def lower_bound(self, name: str) -> tuple[float, bool] | None:
-        parts = name.split(".")
-        if parts[:2] == ["plant", "actual"]:
-            if len(parts) == 3:
-                return 0.0, parts[2] in ("m0", "r", "R", "g")
-            if parts[2] == "floors":
-                return 0.0, False
-            if parts[2] == "varying" and parts[4] == "omega":
-                return None
-        if parts[0] == "disturbance" and parts[1] == "noise":
-            return 0.0, False
-        if parts[0] == "disturbance" and parts[-2] == "time_s":
-            return 0.0, False
-        if name == "reference.period_s":
-            return 0.0, True
-        return None
+        """Return the smallest admissible value of a target.
+
+        Parameters
+        ----------
+        name : str
+            A target of the spec.
+
+        Returns
+        -------
+        tuple of (float, bool) or None
+            ``(bound, strict)`` (strict: the bound itself is excluded); ``None`` when
+            any value is admissible.
+        """
+        return self._resolved[name].lower
 
     def value_bounds(self, name: str) -> tuple[float, float]:
-        """Range of the sampled value of target ``name`` (after ``relative``)."""
+        """Return the range of the sampled value of a target (after ``relative``).
+
+        Parameters
+        ----------
+        name : str
+            A sampled target.
+
+        Returns
+        -------
+        tuple of float
+            ``(lowest, highest)``, infinite where the distribution is unbounded.
+        """
         dist = self.model.distributions[name]
-        lo, hi = dist.support()
-        if dist.relative == "absolute":
-            return lo, hi
-        ref = self.reference_value(name, dist.about)
-        if dist.relative == "factor":
-            a, b = lo * ref, hi * ref
-            return (min(a, b), max(a, b)) if math.isfinite(a) and math.isfinite(b) else (-math.inf, math.inf)
-        if dist.relative == "offset":
-            return lo + ref, hi + ref
-        return lo, hi
+        d = dist.distribution()
+        ref = 0.0 if d.relative == "absolute" else self.reference_value(name, d.about)
+        return d.value_bounds(ref)
 
     # -- values -----------------------------------------------------------------------
     def reference_value(self, name: str, about: str = "base") -> float:
-        """The value of target ``name`` in the base scenario (``about="base"``) or in the
-        controller's nominal parameters (``about="nominal"``)."""
-        from mobman.campaign.build import base_value
+        """Return the value of a target without sampling.
 
-        return base_value(self, name, about)
+        Parameters
+        ----------
+        name : str
+            A target.
+        about : str
+            ``base``: the base scenario's value; ``nominal``: the controller's nominal
+            value of that parameter.
+
+        Returns
+        -------
+        float
+            The value, in the target's unit.
+
+        Raises
+        ------
+        MobmanInputError
+            A reference field the base does not set (it cannot be relative).
+        """
+        target = self._resolved.get(name) or resolve(name, self.context, "sample")
+        try:
+            return base_value(self.context, target, about)
+        except TargetError as exc:
+            raise self._err(f"distributions.{name}.relative: {exc}") from None
 
     @property
     def nrows_per_config(self) -> int:
-        from mobman.campaign.design import design_size
-
+        """int: Design rows per controller config."""
         return design_size(self)
 
     def fingerprint(self) -> str:
-        """Hash of the spec and base scenario text: a resumed campaign must have the same."""
+        """Return a hash of the spec and base scenario text (a resumed campaign must match).
+
+        Returns
+        -------
+        str
+            16 hex digits of SHA-256.
+        """
         h = hashlib.sha256()
         h.update(self.spec_text.encode())
         h.update(b"\0")
@@ -510,34 +502,35 @@ class CampaignSpec:
         return h.hexdigest()[:16]
 
     def describe(self) -> dict:
+        """Return what the campaign runs, as JSON-ready data.
+
+        Returns
+        -------
+        dict
+            Name, base, variant, horizon, design, sizes, targets, fixed values, configs.
+        """
         return {
-            "name": self.model.name, "base": self.model.base, "variant": self.variant, "horizon_s": self.horizon,
-            "control_period_s": self.control_period, "design": self.model.design, "samples": self.model.samples,
-            "rows_per_config": self.nrows_per_config, "seed": self.model.seed, "targets": self.targets,
-            "fixed": self.fixed,
+            "name": self.model.name, "base": self.model.base, "variant": self.variant,
+            "horizon_s": self.horizon, "control_period_s": self.control_period,
+            "design": self.model.design, "samples": self.model.samples,
+            "rows_per_config": self.nrows_per_config, "seed": self.model.seed,
+            "targets": self.targets, "fixed": self.fixed,
             "configs": [{"index": c.index, "controller": c.controller, "label": c.label,
                          "gains": json.loads(json.dumps(c.gains))} for c in self.configs],
         }
 
 
-def _check_gain_value(name: str, value: Any) -> None:
-    def walk(v: Any) -> None:
-        if isinstance(v, list):
-            for x in v:
-                walk(x)
-        else:
-            _strict_number(v)
-
-    walk(value)
+_TAG_LIST = ", ".join(repr(k) for k in KINDS)
+_TAG_WORDS = ", ".join(list(KINDS)[:-1]) + " or " + list(KINDS)[-1]
 
 
 def _format_error(source: str, exc: ValidationError) -> str:
+    """One line for pydantic's first error (an unknown key first: it explains the rest)."""
     errors = exc.errors()
-    # an unknown key (a typo) explains the other errors of its table: report it first
     err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = [str(p) for p in err["loc"]]
     # drop the discriminator tag pydantic inserts for a tagged union (e.g. '...uniform.low')
-    if len(loc) >= 3 and loc[0] == "distributions" and loc[2] in ("uniform", "normal", "truncnormal", "loguniform"):
+    if len(loc) >= 3 and loc[0] == "distributions" and loc[2] in KINDS:
         loc.pop(2)
     where = ".".join(loc)
     msg = err["msg"].removeprefix("Value error, ")
@@ -547,10 +540,11 @@ def _format_error(source: str, exc: ValidationError) -> str:
     if typ == "missing":
         return f"{source}: {where}: required"
     if typ == "union_tag_invalid":
-        return f"{source}: {where}.dist: must be one of 'uniform', 'normal', 'truncnormal', 'loguniform', got {err['input'].get('dist')!r}" \
-            if isinstance(err.get("input"), dict) else f"{source}: {where}: {msg}"
+        if isinstance(err.get("input"), dict):
+            return f"{source}: {where}.dist: must be one of {_TAG_LIST}, got {err['input'].get('dist')!r}"
+        return f"{source}: {where}: {msg}"
     if typ == "union_tag_not_found":
-        return f"{source}: {where}.dist: required (uniform, normal, truncnormal or loguniform)"
+        return f"{source}: {where}.dist: required ({_TAG_WORDS})"
     if typ == "value_error":
         return f"{source}: {where}: {msg}"
     got = err.get("input")
@@ -558,39 +552,89 @@ def _format_error(source: str, exc: ValidationError) -> str:
     return f"{source}: {where}: {msg}, got {shown}"
 
 
+def _parse_base(data: dict, source: str, base_dir: Path | None, allow_imports: bool):
+    """The base scenario from parsed TOML (``allow_imports`` passed where it is known)."""
+    import inspect
+
+    from mobman.scenario import parse_scenario
+
+    kwargs: dict[str, Any] = {"base_dir": base_dir}
+    if "allow_imports" in inspect.signature(parse_scenario).parameters:
+        kwargs["allow_imports"] = allow_imports
+    return parse_scenario(data, source, **kwargs)
+
+
+def _base_text(model: CampaignModel, source: str, base_dir: Path | None) -> tuple[str, Path | None]:
+    """The base scenario's TOML text and folder (``None`` for the packaged paper scenario)."""
+    from importlib import resources
+
+    from mobman.scenario import PAPER_SCENARIO
+
+    if model.base == PAPER_BASE:
+        return resources.files("mobman.scenarios").joinpath(PAPER_SCENARIO).read_text(), None
+    path = Path(model.base)
+    if not path.is_absolute():
+        path = (base_dir or Path.cwd()) / path
+    try:
+        return path.read_text(), path.parent
+    except OSError as exc:
+        raise MobmanInputError(f"{source}: base: scenario file {str(path)!r} cannot be read: "
+                               f"{exc.strerror}") from None
+
+
 def parse_campaign(data: dict, source: str = "<campaign>", *, base_dir: Path | None = None,
                    spec_text: str | None = None, base_text: str | None = None,
-                   check: bool = True) -> CampaignSpec:
-    """Validate a campaign given as a dict (parsed TOML). ``base_dir``: where a relative
-    ``base`` file is looked up; ``base_text``: the base scenario's TOML text (used instead
-    of reading ``base``, e.g. the copy kept in a campaign folder); ``check=False`` skips
-    building every sample's inputs (done once when the campaign was created)."""
-    from mobman.scenario import PAPER_SCENARIO, parse_scenario
+                   check: bool = True, allow_imports: bool = False) -> CampaignSpec:
+    """Validate a campaign given as a dict (parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The spec.
+    source : str
+        Where it came from (prefixed to messages).
+    base_dir : Path, optional
+        Where a relative ``base`` file is looked up (default: the working directory).
+    spec_text : str, optional
+        The spec's text (default: ``data`` as sorted JSON).
+    base_text : str, optional
+        The base scenario's TOML text, used instead of reading ``base`` (e.g. the copy
+        kept in a campaign folder).
+    check : bool
+        Build every sample's inputs once (skipped when the campaign was created already).
+    allow_imports : bool
+        Let the base scenario import its plug-ins (``imports = [...]``).
+
+    Returns
+    -------
+    CampaignSpec
+        The validated spec (``spec.data`` is ``data``).
+
+    Raises
+    ------
+    MobmanInputError
+        Any invalid field, an unreadable or invalid base scenario, a sampled value the
+        model rejects; one line.
+    """
+    from mobman.campaign.build import check_buildable
+    from mobman.scenario import PAPER_SCENARIO
 
     try:
         model = CampaignModel.model_validate(data)
     except ValidationError as exc:
         raise MobmanInputError(_format_error(source, exc)) from None
+    scenario_dir = None
     if base_text is None:
-        if model.base == PAPER_BASE:
-            from importlib import resources
-
-            base_text = resources.files("mobman.scenarios").joinpath(PAPER_SCENARIO).read_text()
-        else:
-            path = Path(model.base)
-            if not path.is_absolute():
-                path = (base_dir or Path.cwd()) / path
-            try:
-                base_text = path.read_text()
-            except OSError as exc:
-                raise MobmanInputError(f"{source}: base: scenario file {str(path)!r} cannot be read: {exc.strerror}") from None
+        base_text, scenario_dir = _base_text(model, source, base_dir)
+    elif model.base != PAPER_BASE:
+        scenario_dir = (base_dir or Path.cwd()) / Path(model.base).parent
     base_source = "mobman/scenarios/" + PAPER_SCENARIO if model.base == PAPER_BASE else model.base
     try:
         base_data = tomllib.loads(base_text)
     except tomllib.TOMLDecodeError as exc:
         raise MobmanInputError(f"{source}: base: {base_source} is not valid TOML: {exc}") from None
     try:
-        scenario = parse_scenario(base_data, base_source)
+        scenario = _parse_base(base_data, base_source, scenario_dir, allow_imports)
     except MobmanInputError as exc:
         raise MobmanInputError(f"{source}: base: {exc}") from None
     if spec_text is None:
@@ -598,14 +642,30 @@ def parse_campaign(data: dict, source: str = "<campaign>", *, base_dir: Path | N
     spec = CampaignSpec(model, scenario, source, base_text, spec_text)
     spec.data = data
     if check:
-        from mobman.campaign.build import check_buildable
-
         check_buildable(spec)
     return spec
 
 
-def load_campaign(path: str | Path) -> CampaignSpec:
-    """Read and validate a campaign spec TOML file (a relative ``base`` is relative to it)."""
+def load_campaign(path: str | Path, *, allow_imports: bool = False) -> CampaignSpec:
+    """Read and validate a campaign spec TOML file (a relative ``base`` is relative to it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file.
+    allow_imports : bool
+        Let the base scenario import its plug-ins.
+
+    Returns
+    -------
+    CampaignSpec
+        The validated spec.
+
+    Raises
+    ------
+    MobmanInputError
+        An unreadable file, invalid TOML, or any error of :func:`parse_campaign`.
+    """
     path = Path(path)
     try:
         text = path.read_text()
@@ -615,4 +675,5 @@ def load_campaign(path: str | Path) -> CampaignSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MobmanInputError(f"{path}: not valid TOML: {exc}") from None
-    return parse_campaign(data, str(path), base_dir=path.parent, spec_text=text)
+    return parse_campaign(data, str(path), base_dir=path.parent, spec_text=text,
+                          allow_imports=allow_imports)

@@ -65,7 +65,7 @@ try:
 except ImportError:  # pragma: no cover - exercised by the install-hint test
     raise MissingExtraError("gymnasium", "gym", "mobman.envs") from None
 
-from mobman.envs import randomization as rnd
+from mobman.envs.randomization import Randomization, apply
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -184,7 +184,7 @@ class PaperTrackingEnv(gym.Env):
             if hasattr(randomize, "targets") and hasattr(randomize, "model") and hasattr(randomize, "scenario"):
                 self._campaign = randomize  # a mobman.campaign.spec.CampaignSpec
             else:
-                self._randomization = rnd.Randomization.parse(randomize, scenario)
+                self._randomization = Randomization.parse(randomize, scenario)
         if render_mode not in (None, "rgb_array"):
             raise MobmanInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
@@ -215,8 +215,8 @@ class PaperTrackingEnv(gym.Env):
         if self._randomization is not None:
             r = self._randomization
             u = self.np_random.random(len(r.targets))
-            vals = r.values(u, rnd.base_values(sc, v, r.targets))
-        schedule, disturbance, x0 = rnd.apply(sc, v, vals)
+            vals = r.values(u, r.references(sc, v))
+        schedule, disturbance, x0 = apply(sc, v, vals)
         plant = make_plant(self.plant_name, schedule, disturbance, dt=dt)
         return plant, sc.reference(), x0, {"sample_values": vals}
 
