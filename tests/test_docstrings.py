@@ -58,10 +58,14 @@ CORE_MODULES = [
     "mobman.io",
     "mobman.parallel",
     "mobman.errors",
-    "mobman.stability",
+    "mobman.sampled_loop",
     "mobman.runner",
     "mobman.scenario",
-    "mobman.plant_comparison",
+    "mobman.commands.plants",
+    "mobman.commands.reproduce",
+    "mobman.reporting.plants",
+    "mobman.reporting.loop_prediction",
+    "mobman.reporting.reproduction",
     "mobman.simulation",
 ]
 PACKAGES = ["mobman.controllers", "mobman.plants"]
