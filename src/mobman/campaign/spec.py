@@ -552,8 +552,25 @@ def _format_error(source: str, exc: ValidationError) -> str:
     return f"{source}: {where}: {msg}, got {shown}"
 
 
-def _parse_base(data: dict, source: str, base_dir: Path | None, allow_imports: bool):
-    """The base scenario from parsed TOML (``allow_imports`` passed where it is known)."""
+def parse_base_scenario(data: dict, source: str, base_dir: Path | None, allow_imports: bool):
+    """Return a scenario from parsed TOML, with plug-ins refused unless allowed.
+
+    Parameters
+    ----------
+    data : dict
+        The scenario's tables.
+    source : str
+        Its name in messages.
+    base_dir : Path or None
+        Its folder (where its plug-ins are).
+    allow_imports : bool
+        Let it import its plug-ins (passed on where the scenario loader knows it).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+    """
     import inspect
 
     from mobman.scenario import parse_scenario
@@ -634,7 +651,7 @@ def parse_campaign(data: dict, source: str = "<campaign>", *, base_dir: Path | N
     except tomllib.TOMLDecodeError as exc:
         raise MobmanInputError(f"{source}: base: {base_source} is not valid TOML: {exc}") from None
     try:
-        scenario = _parse_base(base_data, base_source, scenario_dir, allow_imports)
+        scenario = parse_base_scenario(base_data, base_source, scenario_dir, allow_imports)
     except MobmanInputError as exc:
         raise MobmanInputError(f"{source}: base: {exc}") from None
     if spec_text is None:

@@ -35,6 +35,9 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="complete trials to reach (default: the spec's)")
     p.add_argument("--jobs", type=whole_number("--jobs"), default=1, help="trials run in parallel threads (default: 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--allow-imports", action="store_true",
+                   help="let the campaign's base scenario import the plug-in modules it names "
+                        "(imports = [...]); they run as Python code")
     p.set_defaults(func=run)
     return p
 
@@ -54,7 +57,8 @@ def run(args) -> int:
     """
     from mobman.tuning import tune
 
-    r = tune(args.spec, args.out, trials=args.trials, jobs=args.jobs, progress=not args.quiet)
+    r = tune(args.spec, args.out, trials=args.trials, jobs=args.jobs, progress=not args.quiet,
+             allow_imports=getattr(args, "allow_imports", False))
     change = (r.baseline.objective - r.best.objective) / r.baseline.objective * 100 if r.baseline.objective else 0.0
     print(f"{r.trials} trials; best objective {r.best.objective:.4g} against {r.baseline.objective:.4g} with the "
           f"paper's gains ({abs(change):.1f} % {'lower' if change >= 0 else 'higher'}); wrote {r.out}/report.md, "

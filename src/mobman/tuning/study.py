@@ -1,0 +1,167 @@
+"""The Optuna study: its SQLite storage, the search loop and resuming."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from mobman.errors import MissingExtraError, MobmanInputError
+from mobman.io import check_output_dir
+from mobman.tuning.outputs import TuneResult, write_outputs
+from mobman.tuning.scoring import Evaluator, Score, gain_value, paper_value
+from mobman.tuning.spec import TuneSpec, load_tune, params_type
+
+
+
+def _optuna():
+    """The optuna module, or the install hint of the ``tune`` extra."""
+    try:
+        import optuna
+    except ImportError:
+        raise MissingExtraError("optuna", "tune", "mobman tune") from None
+    return optuna
+
+
+def _sampler(optuna, kind: str, seed: int):
+    """The spec's sampler, seeded (TPE models the searched gains jointly)."""
+    if kind == "tpe":
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True)
+    if kind == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed)
+    return optuna.samplers.RandomSampler(seed=seed)
+
+
+def sqlite_url(path: str | Path) -> str:
+    """Return the SQLAlchemy address of a SQLite file, built from the path, not pasted into it.
+
+    A folder named ``tu%41`` or ``a?b`` must stay that folder: pasting the path into
+    ``sqlite:///...`` would let SQLAlchemy read ``%41`` as a quoted ``A`` and ``?`` as
+    the start of a query string. :class:`sqlalchemy.engine.URL` quotes the database
+    part (``%`` -> ``%25``, ``?`` -> ``%3F``, ``{`` -> ``%7B``: Optuna fills its URL
+    template with ``str.format``, so a brace must not reach it either).
+
+    Parameters
+    ----------
+    path : str or Path
+        The database file (made absolute).
+
+    Returns
+    -------
+    str
+        ``sqlite:///<quoted absolute path>``.
+
+    Raises
+    ------
+    MobmanInputError
+        The address does not read back as the same path (an SQLAlchemy that cannot
+        quote it).
+    """
+    from sqlalchemy.engine import URL, make_url
+
+    db = str(Path(path).resolve())
+    url = URL.create("sqlite", database=db).render_as_string(hide_password=False)
+    if make_url(url).database != db:
+        raise MobmanInputError(f"--out: SQLite cannot address {db!r} (SQLAlchemy reads it back as "
+                               f"{make_url(url).database!r}); choose another folder name")
+    return url
+
+
+def study_storage(path: str | Path):
+    """Return Optuna's storage in a SQLite file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The database file (``<out>/study.db``).
+
+    Returns
+    -------
+    optuna.storages.RDBStorage
+        The storage; the file is created when missing.
+    """
+    return _optuna().storages.RDBStorage(sqlite_url(path))
+
+
+def tune(spec: TuneSpec | str | Path, out: str | Path, *, trials: int | None = None, jobs: int = 1,
+         progress: bool = False, allow_imports: bool = False) -> TuneResult:
+    """Run (or resume) a tuning study and write its outputs.
+
+    Parameters
+    ----------
+    spec : TuneSpec, str or Path
+        The spec, or its TOML file.
+    out : str or Path
+        Output folder (``study.db`` there is resumed).
+    trials : int, optional
+        Complete trials to reach (default: the spec's).
+    jobs : int
+        Trials run in parallel threads.
+    progress : bool
+        Show Optuna's progress bar and log.
+    allow_imports : bool
+        Let the campaign's base scenario import its plug-ins (a spec given as a file).
+
+    Returns
+    -------
+    TuneResult
+        Baseline, best, Pareto front.
+
+    Raises
+    ------
+    MissingExtraError
+        Optuna is not installed.
+    MobmanInputError
+        An invalid spec, an output folder that cannot be written, or a ``study.db``
+        holding a study of another spec under the same name.
+    """
+    optuna = _optuna()
+    if not isinstance(spec, TuneSpec):
+        spec = load_tune(spec, allow_imports=allow_imports)
+    out = check_output_dir(out)
+    out.mkdir(parents=True, exist_ok=True)
+    m = spec.model
+    target = int(trials or m.trials)
+    t0 = time.perf_counter()
+    evaluator = Evaluator(spec)
+    if not progress:
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = study_storage(out / "study.db")
+    fingerprint = json.dumps({"spec": m.model_dump(exclude={"trials"}),
+                              "campaign": spec.campaign.spec_text}, sort_keys=True, default=str)
+    study = optuna.create_study(study_name=m.name, storage=storage, directions=["minimize", "minimize"],
+                                sampler=_sampler(optuna, m.sampler, m.seed), load_if_exists=True)
+    if study.user_attrs.get("fingerprint", fingerprint) != fingerprint:
+        raise MobmanInputError(f"{out / 'study.db'} holds a study of another spec named {m.name!r}; "
+                               "use another --out or name")
+    if "baseline" not in study.user_attrs:
+        _start(study, spec, evaluator, fingerprint)
+    cls = params_type(m.controller)
+
+    def objective(trial) -> tuple[float, float]:
+        overrides = {g: gain_value(g, trial.suggest_float(g, r.low, r.high, log=r.log), cls)
+                     for g, r in m.search.items()}
+        s = evaluator.score(overrides)
+        trial.set_user_attr("objective", s.objective)
+        trial.set_user_attr("failures", s.failures)
+        return s.error, s.chattering
+
+    complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
+    if target > complete:
+        study.optimize(objective, n_trials=target - complete, n_jobs=jobs, show_progress_bar=progress)
+    return write_outputs(spec, study, out, wall_s=time.perf_counter() - t0)
+
+
+def _start(study, spec: TuneSpec, evaluator: Evaluator, fingerprint: str) -> None:
+    """A new study: score the base scenario's gains (the baseline) and enqueue them as the
+    first trial when they lie in the search box."""
+    m = spec.model
+    b: Score = evaluator.score({})
+    study.set_user_attr("fingerprint", fingerprint)
+    study.set_user_attr("baseline", {"error": b.error, "chattering": b.chattering,
+                                     "objective": b.objective, "failures": b.failures})
+    base = spec.campaign.base_params(m.controller)
+    paper = {g: paper_value(base, g) for g in m.search}
+    if all(v is not None and r.low <= v <= r.high for v, r in zip(paper.values(), m.search.values())):
+        study.enqueue_trial(paper, user_attrs={"paper_gains": True})
