@@ -29,9 +29,14 @@ Scalar = float | npt.NDArray[np.float64]
 
 G_EARTH = 9.81  # m/s^2, the paper's gravity (Section 6, F2)
 
-#: Strictly positive sizes (kg, m, m/s^2): below 1e-6 the model's ``1 / r^2`` terms
-#: overflow or lose all precision (a wheel radius of 1e-300 m).
+#: Strictly positive sizes (m): below 1e-6 the model's ``1 / r^2`` terms overflow or
+#: lose all precision (a wheel radius of 1e-300 m).
 _SIZE = (1e-6, None)
+#: Strictly positive quantities (kg, m/s^2): ``> 0`` in a scenario file; the Python API
+#: also refuses values below :data:`_TINY`.
+_POSITIVE = (0.0, None)
+#: Smallest admissible value of every strictly positive field (Python API).
+_TINY = 1e-6
 #: Masses, lengths and inertias that may be zero (a massless link is the model's limit).
 _NONNEG = (0.0, None)
 
@@ -85,7 +90,8 @@ class RobotParams:
         above zero or below 1e-6; the message names the field.
     """
 
-    m0: Scalar = field(default=40.0, metadata=meta("kg", (), _SIZE, "platform mass"))
+    m0: Scalar = field(default=40.0, metadata=meta(
+        "kg", (), _POSITIVE, "platform mass", exclusive=True))
     m1: Scalar = field(default=6.0, metadata=meta("kg", (), _NONNEG, "link 1 mass"))
     m2: Scalar = field(default=4.0, metadata=meta("kg", (), _NONNEG, "link 2 mass"))
     l1: Scalar = field(default=1.1, metadata=meta("m", (), _NONNEG, "link 1 length"))
@@ -100,7 +106,8 @@ class RobotParams:
     I0: Scalar = field(default=2.0, metadata=meta("kg m^2", (), _NONNEG, "platform yaw inertia"))
     I1: Scalar = field(default=1.0, metadata=meta("kg m^2", (), _NONNEG, "link 1 inertia"))
     I2: Scalar = field(default=1.0, metadata=meta("kg m^2", (), _NONNEG, "link 2 inertia"))
-    g: Scalar = field(default=G_EARTH, metadata=meta("m/s^2", (), _SIZE, "gravity"))
+    g: Scalar = field(default=G_EARTH, metadata=meta(
+        "m/s^2", (), _POSITIVE, "gravity", exclusive=True))
 
     def __post_init__(self) -> None:
         for name in PARAMETER_FIELDS:
@@ -148,8 +155,9 @@ PARAMETER_FIELDS: dict[str, tuple[str, str]] = {
     name: (info.unit, info.doc) for name, info in field_info(RobotParams).items()}
 #: Smallest admissible value of the strictly positive fields (their metadata's low bound).
 _MINIMUM: dict[str, float] = {
-    name: info.bounds[0] for name, info in field_info(RobotParams).items()
-    if info.bounds is not None and info.bounds[0] is not None and info.bounds[0] > 0}
+    name: max(info.bounds[0], _TINY) for name, info in field_info(RobotParams).items()
+    if info.bounds is not None and info.bounds[0] is not None
+    and (info.bounds[0] > 0 or info.exclusive)}
 _STRICTLY_POSITIVE = set(_MINIMUM)
 
 

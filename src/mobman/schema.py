@@ -238,7 +238,7 @@ def _matrix_validator(info: FieldInfo) -> Callable[[object], list]:
     and says both admissible forms.
     """
     n = info.shape[0]
-    forms = f"a {n}x{n} matrix (list of {n} rows) or its {n} diagonal entries"
+    forms = f"a {n}x{n} matrix or its {n} diagonal entries"
 
     def number(x: object) -> bool:
         return isinstance(x, (int, float)) and not isinstance(x, bool)
@@ -247,20 +247,24 @@ def _matrix_validator(info: FieldInfo) -> Callable[[object], list]:
         # pydantic turns a ValueError (not a TypeError) into its one-line ValidationError
         rows = list(value) if isinstance(value, (list, tuple)) else None
         if rows is None:
-            raise ValueError(f"must be {forms}, got {value!r}")
+            raise ValueError(f"must be {forms} (a list), got {value!r}")
         if all(number(x) for x in rows):
-            flat = rows
+            flat, shape = rows, (len(rows),)
         elif all(isinstance(r, (list, tuple)) and all(number(x) for x in r) for r in rows):
             flat = [x for r in rows for x in r]
-            if len(rows) != n or any(len(r) != n for r in rows):
-                raise ValueError(f"must be {forms}, got {value!r}")
+            lengths = sorted({len(r) for r in rows})
+            if len(lengths) > 1:
+                raise ValueError(f"must be {forms}, got rows of lengths {lengths}")
+            shape = (len(rows), lengths[0] if lengths else 0)
         else:
-            raise ValueError(f"must be numbers ({forms}), got {value!r}")
+            raise ValueError(f"must be numbers, got {value!r}")
         if not all(math.isfinite(x) for x in flat):
             raise ValueError(f"must be finite numbers, got {value!r}")
-        if all(number(x) for x in rows) and len(rows) != n:
-            raise ValueError(f"must be {forms}, got {len(rows)} entries {value!r}")
-        return [float(x) for x in rows] if flat is rows else [[float(x) for x in r] for r in rows]
+        if shape not in ((n,), (n, n)):
+            raise ValueError(f"must be {forms}, got shape {shape}")
+        if len(shape) == 1:
+            return [float(x) for x in rows]
+        return [[float(x) for x in r] for r in rows]
 
     return validate
 
@@ -450,7 +454,9 @@ def format_error(source: str, exc: Any) -> str:
     if err["type"] == "extra_forbidden":
         return f"{source}: unknown key '{loc}'"
     if err["type"] == "value_error":
-        return f"{source}: {loc}: {msg.removeprefix('Value error, ')}"
+        text = msg.removeprefix("Value error, ")
+        # a whole-model check has no location: its message names the key itself
+        return f"{source}: {loc}: {text}" if loc else f"{source}: {text}"
     got = err.get("input")
     shown = repr(got) if not isinstance(got, dict) else "a table"
     return f"{source}: {loc}: {msg}, got {shown}"

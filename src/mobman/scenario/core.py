@@ -1,0 +1,436 @@
+"""The validated scenario: builders for every object of the closed loop.
+
+:class:`Scenario` wraps a :class:`~mobman.scenario.models.ScenarioModel` and runs every
+cross-field check at load time; its methods build the plant, controllers, reference and
+initial state of a variant.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from mobman.controllers import Controller
+from mobman.controllers.gains import ControllerGains
+from mobman.disturbances import SinusoidalDisturbance
+from mobman.errors import MissingExtraError, MobmanInputError
+from mobman.params import ParameterSchedule
+from mobman.plants.base import check_substeps
+from mobman.references import Reference
+from mobman.registry import CONTROLLERS, PLANTS, controller_names, plant_names
+from mobman.scenario.models import GainsModel, ScenarioModel, VariantModel
+from mobman.scenario.plugins import Plugin, is_own_module, load_plugins
+from mobman.schema import build_dataclass, format_error
+
+
+class Scenario:
+    """A validated scenario with builders for every object of the closed loop.
+
+    Every cross-field check (a variant's control period against its plant step and the
+    horizon, the actual schedule with each variant's floors, every controller's
+    parameters) runs here, at load time.
+
+    Parameters
+    ----------
+    model : ScenarioModel
+        The validated schema.
+    source : str, optional
+        Where it came from (file name), prefixed to messages.
+    base_dir : pathlib.Path, optional
+        The scenario's folder, where its plug-in files are.
+    plugins : tuple of Plugin, optional
+        Its plug-ins (:func:`~mobman.scenario.plugins.resolve_plugins`), found and
+        hashed; default none.
+    plugins_run : bool, optional
+        Whether they have run (their controllers and plants are registered); False for a
+        scenario loaded for a check only (``run_plugins=False``). Default True.
+
+    Attributes
+    ----------
+    plugins : tuple of Plugin
+        ``Plugin(module, path, sha256)`` per plug-in, for campaigns to record.
+    unverified : tuple of str
+        Controller and plant names of the scenario that are not registered because its
+        plug-ins did not run: their parameters were not checked.
+
+    Raises
+    ------
+    MobmanInputError
+        A ``default_variant`` that is not a variant, or any failed check; the message
+        starts with ``source``.
+    """
+
+    def __init__(self, model: ScenarioModel, source: str = "<scenario>",
+                 base_dir: Path | None = None, *, plugins: tuple[Plugin, ...] = (),
+                 plugins_run: bool = True) -> None:
+        if model.default_variant not in model.variants:
+            raise MobmanInputError(
+                f"{source}: default_variant must name one of the variants "
+                f"{sorted(model.variants)}, got {model.default_variant!r}"
+            )
+        self.model = model
+        self.source = source
+        self.base_dir = base_dir
+        self.plugins = tuple(plugins)
+        self.plugins_run = plugins_run
+        known = set(controller_names()) | set(plant_names())
+        self.unverified = tuple(n for n in (*model.controller.names, model.plant.model)
+                                if n not in known)
+        try:
+            self.gains = model.controller.gains.build().replace(
+                tracking=model.controller.tracking, coriolis=model.controller.coriolis)
+            self.nominal = model.nominal.build()
+            model.plant.actual.build()  # validate the schedule now, not mid-run
+            self._params = self._all_params()
+            for v in model.variants:  # every cross-field check at load time
+                self._check_variant(v)
+        except MobmanInputError as exc:
+            raise MobmanInputError(f"{source}: {exc}") from None
+
+    def _all_params(self) -> dict[str, object]:
+        """Every registered controller's parameters, built (and so validated) once."""
+        return {name: self._build_params(name) for name in self.model.controller.names
+                if name not in self.unverified}
+
+    def _check_variant(self, name: str) -> None:
+        """The cross-field checks of one variant (steps, horizon, mode, floors).
+
+        Raises
+        ------
+        MobmanInputError
+            A period that is not a whole multiple of its step, a horizon that is not a
+            whole multiple of the period, a continuous mode on a plant without an
+            integration step, or floors the schedule rejects.
+        """
+        vm = self.model.variants[name]
+        period = self.control_period(name)
+        dt = vm.dt_s or self.model.plant.dt_s
+        if vm.control_period_s is None and vm.dt_s is None:
+            try:
+                check_substeps(self.model.control_period_s, self.model.plant.dt_s)
+            except MobmanInputError:
+                base_period, base_dt = self.model.control_period_s, self.model.plant.dt_s
+                raise MobmanInputError(
+                    f"control_period_s {base_period} s must be a whole multiple of plant.dt_s "
+                    f"{base_dt} s (ratio {base_period / base_dt:.6g})"
+                ) from None
+        plant = self.model.plant.model
+        # an ODE plant is one the registry builds with an integration step (has_dt)
+        if self.mode(name) == "continuous" and plant not in self.unverified \
+                and not PLANTS[plant].has_dt:
+            raise MobmanInputError(
+                f"variants.{name}.mode: 'continuous' needs an ODE plant, plant.model is {plant!r}")
+        try:
+            check_substeps(period, dt)
+        except MobmanInputError:
+            raise MobmanInputError(
+                f"variants.{name}: control_period_s {period} s must be a whole multiple of "
+                f"dt_s {dt} s (ratio {period / dt:.6g})"
+            ) from None
+        try:
+            check_substeps(self.model.horizon_s, period, name="control period")
+        except MobmanInputError:
+            raise MobmanInputError(
+                f"variants.{name}: horizon_s {self.model.horizon_s} s must be a whole multiple "
+                f"of the control period {period} s"
+            ) from None
+        self.model.plant.actual.build(vm.floors)
+
+    def _build_params(self, name: str) -> object:
+        """One controller's parameters: ``controller.params.<name>`` over the gains for
+        the paper's controllers, else the controller's own parameter table (its
+        dataclass's schema, :func:`mobman.schema.build_dataclass`)."""
+        spec = CONTROLLERS[name]
+        given = self.model.controller.params.get(name)
+        ctrl = self.model.controller
+        if spec.params_type is ControllerGains:
+            if not given:
+                return self.gains
+            try:
+                gm = GainsModel.model_validate({**ctrl.gains.model_dump(), **given})
+            except ValidationError as exc:
+                raise MobmanInputError(format_error(f"controller.params.{name}", exc)) from None
+            return gm.build().replace(tracking=ctrl.tracking, coriolis=ctrl.coriolis)
+        return build_dataclass(f"controller.params.{name}", spec.params_type, given or {})
+
+    def __getstate__(self) -> dict:
+        """The state sent to a worker process: the built parameters are left out (their
+        classes may live in a plug-in the worker has not loaded yet; rebuilt there)."""
+        state = dict(self.__dict__)
+        state.pop("_params", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """In a worker process: run the plug-ins again (the same bytes: their SHA-256 is
+        checked) so that their controllers are registered, then rebuild the parameters."""
+        self.__dict__.update(state)
+        if self.plugins_run:
+            own = [m for m in self.model.imports if is_own_module(m)]
+            load_plugins(self.plugins, self.source, own=own)
+        self._params = self._all_params()
+
+    @property
+    def name(self) -> str:
+        """str: the scenario's name."""
+        return self.model.name
+
+    @property
+    def variants(self) -> list[str]:
+        """list of str: the variant names, in file order."""
+        return list(self.model.variants)
+
+    @property
+    def controllers(self) -> list[str]:
+        """list of str: the controllers to run (``controller.names``)."""
+        return list(self.model.controller.names)
+
+    def variant(self, name: str) -> VariantModel:
+        """Return the overrides of one variant.
+
+        Parameters
+        ----------
+        name : str
+            Variant name.
+
+        Returns
+        -------
+        VariantModel
+            Its table.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant (the message lists the choices).
+        """
+        try:
+            return self.model.variants[name]
+        except KeyError:
+            raise MobmanInputError(
+                f"variant must be one of {sorted(self.model.variants)}, got {name!r}") from None
+
+    def control_period(self, variant: str) -> float:
+        """Return the control period of a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        float
+            The variant's ``control_period_s``, else the scenario's (s).
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
+        return self.variant(variant).control_period_s or self.model.control_period_s
+
+    def dt(self, variant: str) -> float:
+        """Return the plant integration step of a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        float
+            The variant's ``dt_s``, else ``plant.dt_s`` (s).
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
+        return self.variant(variant).dt_s or self.model.plant.dt_s
+
+    def mode(self, variant: str) -> str:
+        """Return the controller mode of a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        str
+            ``"zoh"`` or ``"continuous"``: the variant's, else the scenario's.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
+        return self.variant(variant).mode or self.model.mode
+
+    def schedule(self, variant: str) -> ParameterSchedule:
+        """Return the plant's actual parameters for a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name.
+
+        Returns
+        -------
+        ParameterSchedule
+            ``plant.actual`` with the variant's floors over its own.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant.
+        """
+        return self.model.plant.actual.build(self.variant(variant).floors)
+
+    def disturbance(self) -> SinusoidalDisturbance:
+        """Return the scenario's disturbance.
+
+        Returns
+        -------
+        SinusoidalDisturbance
+            ``(5,)`` fields shared by the batch.
+        """
+        return self.model.disturbance.build()
+
+    def reference(self) -> Reference:
+        """Return the scenario's reference.
+
+        With ``controller.tracking = "axle"`` the platform reference is a virtual robot's
+        trajectory: ``d`` is set to the nominal ``d``.
+
+        Returns
+        -------
+        Reference
+            Platform and arm references.
+        """
+        ref = self.model.reference.build()
+        if self.model.controller.tracking == "axle":  # a virtual robot's trajectory (same d)
+            platform = dataclasses.replace(ref.platform, d=self.nominal.d)
+            ref = dataclasses.replace(ref, platform=platform)
+        return ref
+
+    def x0(self) -> np.ndarray:
+        """Return the initial state.
+
+        Returns
+        -------
+        ndarray, shape ``(9,)``
+            ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``
+            (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+        """
+        return self.model.initial.build()
+
+    def controller(self, name: str, gains=None) -> Controller:
+        """Build a registered controller with the scenario's nominal parameters and its parameters.
+
+        Parameters
+        ----------
+        name : str
+            Registered controller name.
+        gains : object, optional
+            Parameters overriding the scenario's (an instance of the controller's
+            ``params_type``, e.g. :class:`ControllerGains`).
+
+        Returns
+        -------
+        Controller
+            The controller.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown controller, or ``gains`` of another type.
+        """
+        spec = CONTROLLERS[name]
+        params = gains if gains is not None else self._params.get(name) or self._build_params(name)
+        return spec.build(self.nominal, params)
+
+    def check(self, *, variants: list[str] | None = None, plant: str | None = None,
+              horizon: float | None = None) -> None:
+        """Run every check that ``mobman run`` makes before simulating, without simulating.
+
+        Each controller can be built, no (variant, controller) run has an absurd step
+        count or recording size (:func:`mobman.simulation.check_run_size`), and the
+        plant's optional dependency is installed. Nothing is imported on the scenario's
+        behalf: the controllers and plant of plug-ins that did not run
+        (:attr:`unverified`) are left out.
+
+        Parameters
+        ----------
+        variants : list of str, optional
+            Variants to check; default all.
+        plant : str, optional
+            Registered plant name; default the scenario's ``plant.model``.
+        horizon : float, optional
+            Simulated time (s); default the scenario's ``horizon_s``.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant, controller or plant, a horizon or period that is not a
+            whole multiple of the next step, or an absurd run size.
+        MissingExtraError
+            The plant needs an optional dependency that is not installed.
+        """
+        from mobman.simulation import check_run_size
+
+        horizon = horizon or self.model.horizon_s
+        for v in variants or self.variants:
+            self.variant(v)
+            period, dt = self.control_period(v), self.dt(v)
+            nsteps = check_substeps(horizon, period, name="control period")
+            substeps = check_substeps(period, dt)
+            for c in self.controllers:
+                if c in self.unverified:
+                    continue
+                ctrl = self.controller(c)
+                width = 13 + sum(sp.size for sp in ctrl.signals) + ctrl.state_size
+                try:
+                    check_run_size(1, nsteps, substeps, width, 1)
+                except MobmanInputError as exc:
+                    raise MobmanInputError(f"{self.source}: variants.{v}: {exc}") from None
+        name = plant or self.model.plant.model
+        if name in self.unverified:
+            return
+        spec = PLANTS[name]
+        # optional dependency: say so now, not after the other runs (find_spec of a
+        # top-level name looks on the path, it imports nothing)
+        if spec.extra and importlib.util.find_spec(spec.extra) is None:
+            raise MissingExtraError(spec.extra, spec.extra, f"plant {name!r}")
+
+    def plant(self, variant: str, model: str | None = None):
+        """Build the plant for a variant.
+
+        Parameters
+        ----------
+        variant : str
+            Variant name (its floors and ``dt_s``).
+        model : str, optional
+            Registered plant name; default the scenario's ``plant.model``.
+
+        Returns
+        -------
+        Plant
+            The plant with the variant's schedule and the scenario's disturbance.
+
+        Raises
+        ------
+        MobmanInputError
+            An unknown variant or plant.
+        """
+        from mobman.plants import make_plant
+
+        return make_plant(model or self.model.plant.model, self.schedule(variant),
+                          self.disturbance(), dt=self.dt(variant))
+
+
