@@ -89,7 +89,7 @@ def test_round_trip_netcdf_engines(engine, result, tmp_path, monkeypatch):
 
     if importlib.util.find_spec({"netcdf4": "netCDF4", "h5netcdf": "h5py"}[engine]) is None:
         pytest.skip(f"{engine} not installed")
-    monkeypatch.setattr(export, "_netcdf_engine", lambda: engine)
+    monkeypatch.setattr(export.deps, "netcdf_engine", lambda: engine)
     back = export.read(export.write({"a": result, "b": result.select(0)}, tmp_path / "runs.nc"))
     assert_same_result(result, back["a"])
     assert_same_result(result.select(0), back["b"])

@@ -10,10 +10,10 @@ import pytest
 
 ct = pytest.importorskip("control")
 
-import mobman as mm  # noqa: E402
-from mobman import interop  # noqa: E402
-from mobman.errors import MissingExtraError, MobmanInputError  # noqa: E402
-from mobman.plants import make_plant  # noqa: E402
+import mobman as mm
+from mobman import control_interop as interop
+from mobman.errors import MissingExtraError, MobmanInputError
+from mobman.plants import make_plant
 
 VARIANT = "continuous"  # the paper scenario's continuous-time variant (1 ms RK4 step)
 
@@ -52,11 +52,23 @@ def test_input_output_response_matches_the_continuous_simulator():
     runs = {}
     for dt in (0.001, 0.0005):
         plant = make_plant("paper", sc.schedule(VARIANT), sc.disturbance(), dt=dt)
-        runs[dt] = mm.simulate(plant, ctrl, sc.reference(), sc.x0(), horizon=horizon, control_period=0.01,
-                               mode="continuous")
+        runs[dt] = mm.simulate(
+            plant,
+            ctrl,
+            sc.reference(),
+            sc.x0(),
+            horizon=horizon,
+            control_period=0.01,
+            mode="continuous",
+        )
     s = interop.as_nlsys(sc.plant(VARIANT), ctrl, sc.reference())
-    resp = ct.input_output_response(s.closed_loop, runs[0.001].t, X0=s.initial_state(sc.x0()),
-                                    solve_ivp_method="RK45", solve_ivp_kwargs=dict(rtol=1e-10, atol=1e-10))
+    resp = ct.input_output_response(
+        s.closed_loop,
+        runs[0.001].t,
+        X0=s.initial_state(sc.x0()),
+        solve_ivp_method="RK45",
+        solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-10},
+    )
     exact = resp.states[:9].T
     err_h = np.abs(exact - runs[0.001].x[0]).max(axis=0)
     err_h2 = np.abs(exact - runs[0.0005].x[0]).max(axis=0)
@@ -66,7 +78,9 @@ def test_input_output_response_matches_the_continuous_simulator():
     assert err_h.max() < 1e-5  # rad/s on theta2_dot, the largest
     # the adaptive estimates and the torques follow as well
     np.testing.assert_allclose(resp.states[9:].T, runs[0.001].controller_state[0], atol=1e-5)
-    np.testing.assert_allclose(resp.outputs[9:, :-1].T, runs[0.001].tau[0, :-1], rtol=1e-4, atol=1e-3)
+    np.testing.assert_allclose(
+        resp.outputs[9:, :-1].T, runs[0.001].tau[0, :-1], rtol=1e-4, atol=1e-3
+    )
 
 
 def test_static_controller_has_no_states():
@@ -83,9 +97,14 @@ def test_static_controller_has_no_states():
 
 def test_several_controllers_give_one_loop_each():
     sc = mm.paper_scenario()
-    loops = interop.as_nlsys(sc.plant(VARIANT), [sc.controller("computed_torque"), _controller(sc)], sc.reference())
+    loops = interop.as_nlsys(
+        sc.plant(VARIANT), [sc.controller("computed_torque"), _controller(sc)], sc.reference()
+    )
     assert list(loops) == ["computed_torque", "robust_adaptive"]
-    assert loops["computed_torque"].closed_loop.nstates == 9 and loops["robust_adaptive"].closed_loop.nstates == 17
+    assert (
+        loops["computed_torque"].closed_loop.nstates == 9
+        and loops["robust_adaptive"].closed_loop.nstates == 17
+    )
     with pytest.raises(MobmanInputError, match="controllers must have distinct names"):
         interop.as_nlsys(sc.plant(VARIANT), [_controller(sc), _controller(sc)], sc.reference())
 
@@ -100,3 +119,13 @@ def test_errors(monkeypatch):
     sc = mm.paper_scenario()
     with pytest.raises(MissingExtraError, match=r"pip install 'mobman\[control\]'"):
         interop.as_nlsys(sc.plant(VARIANT), _controller(sc), sc.reference())
+
+
+def test_the_former_module_name_is_an_alias():
+    """Oracle: ``mobman.control_interop`` itself; the README's and the docs' former name
+    ``mobman.interop`` gives the very same objects, every public name of them."""
+    import mobman.interop as alias
+
+    assert sorted(alias.__all__) == sorted(interop.__all__)
+    for name in interop.__all__:
+        assert getattr(alias, name) is getattr(interop, name), name

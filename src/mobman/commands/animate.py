@@ -24,20 +24,29 @@ def register(subparsers) -> argparse.ArgumentParser:
         The subcommand's parser (its ``func`` default is :func:`run`).
     """
     p = subparsers.add_parser(
-        "animate", help="animate a saved result: robot from above beside the arm's side view (.gif, .mp4)",
-        description="Animate a saved result (.parquet, .nc, .mat, .csv) to a GIF or an MP4 (MP4 needs mobman[anim]).",
+        "animate",
+        help="animate a saved result: robot from above beside the arm's side view (.gif, .mp4)",
+        description="Animate a saved result (.parquet, .nc, .mat, .csv) to a GIF or an MP4 "
+                    "(MP4 needs mobman[anim]).",
     )
-    p.add_argument("result", type=Path, help="result file written by mobman (.parquet, .nc, .mat, .csv)")
+    p.add_argument("result", type=Path,
+                   help="result file written by mobman (.parquet, .nc, .mat, .csv)")
     p.add_argument("--out", type=Path, required=True, help="animation file: .gif or .mp4")
     p.add_argument("--sample", type=int, action="append", default=None,
                    help="sample index to draw (repeat to put several side by side; default: 0)")
-    p.add_argument("--run", default=None, help="run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
-    p.add_argument("--fps", type=number("--fps"), default=10.0, help="frames per second (default: 10)")
+    p.add_argument("--run", default=None,
+                   help="run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
+    p.add_argument("--fps", type=number("--fps"), default=10.0,
+                   help="frames per second (default: 10)")
     p.add_argument("--speed", type=number("--speed"), default=1.0,
                    help="simulated seconds per second of playback (default: 1)")
-    p.add_argument("--start", type=number("--start", inclusive=True, what="a number of seconds"), default=None, help="first simulated instant, s (default: 0)")
-    p.add_argument("--end", type=number("--end", inclusive=True, what="a number of seconds"), default=None, help="last simulated instant, s (default: the end)")
-    p.add_argument("--trail", type=number("--trail"), default=None, help="seconds of C's path to draw (default: all)")
+    seconds = {"inclusive": True, "what": "a number of seconds"}
+    p.add_argument("--start", type=number("--start", **seconds), default=None,
+                   help="first simulated instant, s (default: 0)")
+    p.add_argument("--end", type=number("--end", **seconds), default=None,
+                   help="last simulated instant, s (default: the end)")
+    p.add_argument("--trail", type=number("--trail"), default=None,
+                   help="seconds of C's path to draw (default: all)")
     p.add_argument("--window", type=number("--window"), default=5.0,
                    help="side of the top view that follows the robot, m (default: 5)")
     p.add_argument("--title", default=None, help="figure title")
@@ -56,11 +65,19 @@ def run(args) -> int:
     Returns
     -------
     int
-        Exit status 0 (bad input raises :class:`~mobman.errors.MobmanInputError`).
+        Exit status 0.
+
+    Raises
+    ------
+    MobmanInputError
+        Bad input (a missing file, a bad sample, run, interval or suffix).
+    MissingExtraError
+        An MP4 without ``mobman[anim]``.
     """
     from mobman.animation import animate
 
-    path = animate(args.result, args.out, samples=args.sample, run=args.run, fps=args.fps, speed=args.speed,
-                   start=args.start, end=args.end, trail_s=args.trail, window_m=args.window, title=args.title)
+    path = animate(args.result, args.out, samples=args.sample, run=args.run, fps=args.fps,
+                   speed=args.speed, start=args.start, end=args.end, trail_s=args.trail,
+                   window_m=args.window, title=args.title)
     print(f"wrote {path}")
     return 0

@@ -26,17 +26,24 @@ def register(subparsers) -> argparse.ArgumentParser:
     argparse.ArgumentParser
         The subcommand's parser (its ``func`` default is :func:`run`).
     """
-    from mobman.export import FORMATS
+    from mobman.export import FORMAT_TABLE, FORMATS
 
+    # the suffixes and choices come from the one format table (mobman.export.formats)
+    suffixes = ", ".join(f.suffixes[0] for f in FORMAT_TABLE)
     p = subparsers.add_parser(
-        "export", help="convert a saved result (.parquet, .nc, .mat, .csv) or a campaign folder to another format",
+        "export",
+        help=f"convert a saved result ({suffixes}) or a campaign folder to another format",
         description=__doc__.split("\n\n")[0].strip("`"),
     )
-    p.add_argument("result", type=Path, help="result file written by mobman (.parquet, .nc, .mat, .csv) or a "
-                                             "campaign folder")
-    p.add_argument("--out", type=Path, required=True, help="output file; its suffix picks the format")
-    p.add_argument("--format", choices=FORMATS, default=None, help="output format (default: from the suffix of --out)")
-    p.add_argument("--run", default=None, help="keep only this run of a multi-run file (e.g. robust_adaptive/inertia_floor)")
+    p.add_argument("result", type=Path,
+                   help=f"result file written by mobman ({suffixes}) or a campaign folder")
+    p.add_argument("--out", type=Path, required=True,
+                   help="output file; its suffix picks the format")
+    p.add_argument("--format", choices=FORMATS, default=None,
+                   help="output format (default: from the suffix of --out)")
+    p.add_argument("--run", default=None,
+                   help="keep only this run of a multi-run file "
+                        "(e.g. robust_adaptive/inertia_floor)")
     p.add_argument("--sample", type=int, action="append", default=None,
                    help="keep only this sample index (repeat for several; default: all)")
     p.set_defaults(func=run)
@@ -59,6 +66,12 @@ def select(obj, run: str | None, samples: list[int] | None):
     -------
     SimulationResult or dict
         The selection.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown run, ``--run`` for a single result, ``--sample`` without ``--run`` for
+        several runs, or a sample out of range.
     """
     from mobman.errors import MobmanInputError
 
@@ -94,15 +107,25 @@ def run(args) -> int:
     int
         Exit status 0 (bad input raises :class:`~mobman.errors.MobmanInputError`).
     """
-    from mobman import export
     from mobman.errors import MobmanInputError
+    from mobman.export import (
+        format_of,
+        is_campaign_dir,
+        read,
+        require_format,
+        write,
+        write_campaign,
+    )
 
-    if export.is_campaign_dir(args.result):
+    # the output's format and its libraries are checked before the input is read
+    require_format(format_of(args.out, args.format))
+    if is_campaign_dir(args.result):
         if args.run is not None or args.sample is not None:
-            raise MobmanInputError("--run and --sample apply to result files, not to a campaign folder")
-        print(f"wrote {export.write_campaign(args.result, args.out, args.format)}")
+            raise MobmanInputError(
+                "--run and --sample apply to result files, not to a campaign folder")
+        print(f"wrote {write_campaign(args.result, args.out, args.format)}")
         return 0
-    res = select(export.read(args.result), args.run, args.sample)
-    path = export.write(res, args.out, args.format)
+    res = select(read(args.result), args.run, args.sample)
+    path = write(res, args.out, args.format)
     print(f"wrote {path}")
     return 0

@@ -1,0 +1,166 @@
+"""Write and read results and campaigns, in the format a path names.
+
+Each function looks its format up in :data:`mobman.export.formats.FORMAT_TABLE`, checks
+the format's libraries before writing anything, creates the target's folder and sweeps
+the temporaries that killed exports left in it, then calls the format's writer (which
+writes atomically through :func:`mobman.io.atomic_path`).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from mobman.errors import MobmanInputError
+from mobman.export.campaign import campaign_table
+from mobman.export.deps import prepare_target
+from mobman.export.flatten import run_items, unflatten
+from mobman.export.formats import format_named, format_of, require_format
+
+
+def write(result_or_results, path: str | os.PathLike, format: str | None = None) -> Path:
+    """Write a result, or a dict of results, to one file.
+
+    Parameters
+    ----------
+    result_or_results : SimulationResult or dict
+        A result, or ``{name | (controller, variant): result}`` (one ``run`` column,
+        NetCDF groups or a MATLAB ``runs`` struct).
+    path : str or path-like
+        The file to write (atomically; its folder is created).
+    format : str, optional
+        One of :data:`~mobman.export.FORMATS` (``parquet``, ``nc``, ``mat``, ``csv``);
+        default from the suffix of ``path``.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown format or suffix, or results that cannot be written (bad keys, shapes).
+    MissingExtraError
+        The format's library is not installed (with its install hint).
+    """
+    path = Path(path)
+    fmt = require_format(format_of(path, format))
+    items, is_dict = run_items(result_or_results)
+    prepare_target(path)
+    fmt.write(items, is_dict, path)
+    return path
+
+
+def read_flat(path: str | os.PathLike, format: str | None = None):
+    """Read a file written by :func:`write` into :class:`FlatResult` objects.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    format : str, optional
+        One of :data:`~mobman.export.FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    FlatResult or dict
+        One view, or ``{key: FlatResult}`` for a file that holds a dict.
+
+    Raises
+    ------
+    MobmanInputError
+        A missing file, an unknown format, or a file mobman did not write.
+    """
+    path = Path(path)
+    fmt = format_named(format_of(path, format))
+    if not path.exists():
+        raise MobmanInputError(f"result file {str(path)!r} does not exist")
+    is_dict, runs = fmt.read(path)
+    if is_dict:
+        return {key: flat for key, flat in runs.values()}
+    return next(iter(runs.values()))[1]
+
+
+def read(path: str | os.PathLike, format: str | None = None):
+    """Read a file written by :func:`write`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    format : str, optional
+        One of :data:`~mobman.export.FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    SimulationResult or dict
+        The result, or the dict of results that was written (same keys).
+
+    Raises
+    ------
+    MobmanInputError
+        As :func:`read_flat`.
+    """
+    flat = read_flat(path, format)
+    if isinstance(flat, dict):
+        return {k: unflatten(f) for k, f in flat.items()}
+    return unflatten(flat)
+
+
+def write_campaign(root: str | os.PathLike, path: str | os.PathLike,
+                   format: str | None = None) -> Path:
+    """Export a campaign folder to one file.
+
+    Parameters
+    ----------
+    root : str or path-like
+        The campaign folder.
+    path : str or path-like
+        The file to write (atomically): the rows table (Parquet, CSV), a ``(config,
+        sample)`` Dataset (NetCDF) or MATLAB matrices (``.mat``).
+    format : str, optional
+        One of :data:`~mobman.export.FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown format or suffix, or a folder that is not a campaign.
+    MissingExtraError
+        The format's library is not installed.
+    """
+    path = Path(path)
+    fmt = require_format(format_of(path, format))
+    rows, meta = campaign_table(root)
+    prepare_target(path)
+    fmt.write_campaign(rows, meta, path)
+    return path
+
+
+def read_campaign(path: str | os.PathLike, format: str | None = None):
+    """Read a file written by :func:`write_campaign`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    format : str, optional
+        One of :data:`~mobman.export.FORMATS`; default from the suffix.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The campaign's rows with their original column types, sorted by config, sample.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown format, or a file that is not a campaign export.
+    """
+    path = Path(path)
+    return format_named(format_of(path, format)).read_campaign(path)
