@@ -120,3 +120,32 @@ def test_missing_optuna(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "optuna", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'mobman\[tune\]'"):
         tuning.tune(tuning.parse_tune(SPEC), tmp_path)
+
+
+@pytest.mark.parametrize("folder", ["tu%41", "a?b", "c{d}#e"])
+def test_study_lands_in_exactly_the_folder_named(tmp_path, folder):
+    """Oracle: the file system. A folder name with ``%41`` (a quoted ``A``), ``?`` (a query
+    string) or braces (Optuna's URL template) is that folder: the SQLite address is built
+    from the path, not pasted into a string."""
+    from sqlalchemy.engine import make_url
+
+    out = tmp_path / folder
+    assert make_url(tuning.study.sqlite_url(out / "study.db")).database == str((out / "study.db").resolve())
+    r = tuning.tune(tuning.parse_tune({**SPEC, "trials": 1}), out)
+    assert r.trials == 1
+    assert (out / "study.db").is_file() and (out / "report.md").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [folder]  # no tuA/, no a/
+    # the study reads back from there: resuming adds one trial to the one stored
+    assert tuning.tune(tuning.parse_tune({**SPEC, "trials": 2}), out).trials == 2
+
+
+def test_tune_command_has_allow_imports():
+    import argparse
+
+    from mobman.commands import tune as tune_cmd
+
+    parser = argparse.ArgumentParser(prog="mobman")
+    tune_cmd.register(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["tune", "s.toml", "--out", "o", "--allow-imports"])
+    assert args.allow_imports is True
+    assert parser.parse_args(["tune", "s.toml", "--out", "o"]).allow_imports is False

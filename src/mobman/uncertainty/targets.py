@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 
 from mobman.errors import MobmanInputError
-from mobman.params import PARAMETER_FIELDS
+from mobman.params import PARAMETER_FIELDS, RobotParams
+from mobman.schema import field_info
 
 #: generalised coordinates a disturbance acts on, and the unit of a force on each
 CHANNELS = ("x", "y", "phi", "theta1", "theta2")
@@ -63,9 +64,6 @@ REFERENCE_FIELDS = {
 }
 #: fields of the arm's sinusoidal reference
 ARM_FIELDS = ("amplitude", "rate", "phase", "offset")
-#: parameters that must stay strictly above zero (the model divides by them); fallback
-#: until RobotParams carries ``bounds`` metadata
-_STRICT = ("m0", "r", "R", "g")
 
 #: the words each placeholder of a pattern stands for
 VOCABULARY: dict[str, tuple[str, ...]] = {
@@ -357,6 +355,19 @@ def _in_family(ctx: TargetContext, w: Words) -> None:
         raise TargetError(f"the {fam!r} reference family has no {f!r}; expected one of {list(REFERENCE_FIELDS[fam])}")
 
 
+def _param_lower(w: Words) -> tuple[float, bool] | None:
+    """The smallest admissible value of parameter ``<param>``, from RobotParams' ``bounds``.
+
+    A parameter bounded below by a positive number (a wheel radius of at least 1e-6 m)
+    or with an exclusive bound of 0 (a mass) must stay above zero: reported as ``> 0``.
+    """
+    info = field_info(RobotParams)[w["param"]]
+    low = info.bounds[0] if info.bounds is not None else None
+    if low is None:
+        return None
+    return (0.0, True) if low > 0 or info.exclusive else (float(low), False)
+
+
 def _param_unit(w: Words) -> str:
     """The unit of parameter ``<param>``."""
     return PARAMETER_FIELDS[w["param"]][0]
@@ -389,7 +400,7 @@ _ZERO = (0.0, False)
 #: Every target, in the order messages list them.
 TARGETS: tuple[TargetKind, ...] = (
     TargetKind("plant.actual.<param>", "constant parameter (Table 1)", _BOTH, _param, _param_unit,
-               lower=lambda w: (0.0, w["param"] in _STRICT), nominal=lambda w: True, check=_constant_only),
+               lower=_param_lower, nominal=lambda w: True, check=_constant_only),
     TargetKind("plant.actual.varying.<param>.<sinusoid>", "field of mean + amplitude sin(omega t + phase)",
                _BOTH, _varying, _wave_unit, nominal=lambda w: w["sinusoid"] == "mean"),
     TargetKind("plant.actual.floors.<param>", "lower bound of p(t)", _BOTH, _floor, _param_unit,
@@ -523,22 +534,13 @@ class GainField:
     doc: str = ""
 
 
-def _default(f: dataclasses.Field) -> Any:
-    """A field's default value (``None`` when it has none)."""
-    if f.default is not dataclasses.MISSING:
-        return f.default
-    if f.default_factory is not dataclasses.MISSING:
-        return f.default_factory()
-    return None
-
-
 @functools.cache
 def gain_fields(cls: type) -> dict[str, GainField]:
     """Return the numeric fields of a parameter dataclass, in field order.
 
-    Shapes, units and bounds come from each field's metadata (``shape``, ``unit``,
-    ``bounds``, ``doc``); where a field carries no ``shape``, from ``numpy.shape`` of
-    its default. Strings and booleans (``tracking``, ``coriolis``) are not gains.
+    Shapes, units and bounds are those of the field metadata
+    (:func:`mobman.schema.field_info`: ``numpy.shape`` of the default where a field
+    declares no shape). Strings and booleans (``tracking``, ``coriolis``) are not gains.
 
     Parameters
     ----------
@@ -552,17 +554,15 @@ def gain_fields(cls: type) -> dict[str, GainField]:
         Field name -> its description.
     """
     out: dict[str, GainField] = {}
-    for f in dataclasses.fields(cls):
-        default = _default(f)
-        if default is None or isinstance(default, (bool, str, np.bool_)):
+    for name, info in field_info(cls).items():
+        default = info.default
+        if default is dataclasses.MISSING or isinstance(default, (bool, str, np.bool_)):
             continue
         try:
-            shape = np.shape(np.asarray(default, dtype=float))
+            np.asarray(default, dtype=float)
         except (TypeError, ValueError):
             continue
-        meta = f.metadata
-        out[f.name] = GainField(f.name, tuple(meta.get("shape", shape)), str(meta.get("unit", "")),
-                                meta.get("bounds"), str(meta.get("doc", "")))
+        out[name] = GainField(name, tuple(info.shape), info.unit, info.bounds, info.doc)
     return out
 
 
