@@ -99,6 +99,10 @@ def check_names(modules: Sequence[str], source: str) -> None:
         a keyword), or a name given twice; one line.
     """
     for name in modules:
+        if isinstance(name, str) and name.endswith(".py"):
+            raise MobmanInputError(
+                f"{source}: imports: {name!r} is not a module name; write "
+                f"{name.removesuffix('.py')!r} for the file {name} beside the scenario")
         parts = name.split(".") if isinstance(name, str) else [""]
         if not all(p.isidentifier() and not keyword.iskeyword(p) for p in parts):
             raise MobmanInputError(
