@@ -25,8 +25,10 @@ def _vector(name: str, value: object, size: int) -> FloatArray:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise MobmanInputError(f"{name} must be {size} numbers, got {value!r}") from None
-    if arr.dtype != float or not (arr.shape == (size,) or (arr.ndim == 2 and arr.shape[1] == size and arr.shape[0] > 0)):
-        raise MobmanInputError(f"{name} must have shape ({size},) or (nbatch, {size}), got {arr.shape}")
+    batch = arr.ndim == 2 and arr.shape[1] == size and arr.shape[0] > 0
+    if arr.dtype != float or not (arr.shape == (size,) or batch):
+        raise MobmanInputError(
+            f"{name} must have shape ({size},) or (nbatch, {size}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
     arr.setflags(write=False)
@@ -81,7 +83,8 @@ class SinusoidalDisturbance:
         Raises :class:`~mobman.errors.MobmanInputError` when the ``(nbatch, 5)`` fields
         have different batch sizes.
         """
-        sizes = {getattr(self, k).shape[0] for k in ("amplitude", "omega", "phase", "offset") if getattr(self, k).ndim == 2}
+        sizes = {getattr(self, k).shape[0] for k in ("amplitude", "omega", "phase", "offset")
+                 if getattr(self, k).ndim == 2}
         if len(sizes) > 1:
             raise MobmanInputError(f"disturbance fields have different batch sizes {sorted(sizes)}")
         return sizes.pop() if sizes else None

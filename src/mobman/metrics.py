@@ -1,22 +1,167 @@
-"""Metrics: pure functions of a :class:`~mobman.simulation.SimulationResult`.
+"""Metrics: one definition of each, evaluated on a recorded result or inside the loop.
 
-Every function returns one value per sample, shape ``(nbatch,)``. Time series are
-NaN after a sample failed; the whole-run metrics use what the sample completed and a
+:data:`METRICS` is the table of every metric mobman reports: its name, its unit, the
+quantity it measures, how it reduces over time and over which instants. Three places
+compute the same table and are tested against each other (``tests/test_recording.py``):
+
+* :func:`series_metrics` -- from the time series of a :class:`~mobman.simulation.SimulationResult`
+  (the oracle: plain NumPy reductions over the recorded rows);
+* :class:`MetricsAccumulator` -- the NumPy loop's running sums, one control instant at
+  a time (memory does not grow with the horizon, so ``record="metrics"`` works);
+* the compiled kernel's accumulator (:mod:`mobman.kernel`), which writes the columns
+  :data:`METRIC_NAMES` in this order.
+
+Every function returns one value per sample, shape ``(nbatch,)``. Time series are NaN
+after a sample failed; the whole-run metrics use what the sample completed and a
 steady-state window that the sample did not reach gives NaN (its ``success`` says why).
+
+The pointwise quantities (:data:`TRACKING`) are written once and used by both the series
+and the running path, so the two differ only in the order of the sums (1e-12 relative).
 """
 
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from mobman.simulation import THETA_CHANGE_WINDOW_S, SimulationResult, wrap_angle
+if TYPE_CHECKING:  # the result type only; metrics sit below the simulator
+    from mobman.simulation import SimulationResult
 
 FloatArray = npt.NDArray[np.float64]
 
 STEADY_STATE_WINDOW_S = 5.0  # s, final window for the ss_* metrics
+THETA_CHANGE_WINDOW_S = 2.0  # s, window of the controller-state change metric (Fig. 5)
+
+#: Torque channels of ``tau = [tau_right, tau_left, tau_1, tau_2]``.
+WHEELS = slice(0, 2)
+ARM = slice(2, 4)
+
+
+def wrap_angle(a: FloatArray) -> FloatArray:
+    """Return an angle wrapped to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    a : ndarray
+        Angles (rad), any shape.
+
+    Returns
+    -------
+    ndarray
+        ``(a + pi) mod 2 pi - pi`` (rad), same shape.
+    """
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+# ---- the pointwise quantities ---------------------------------------------------------
+# Each maps (x, q_vd, q_rd) -- canonical state (..., 9), reference pose of C (..., 3) and
+# joint reference (..., 2), broadcast against each other -- to one value per row (...,).
+
+
+def _xy(x: FloatArray, q_vd: FloatArray, q_rd: FloatArray) -> FloatArray:
+    return np.hypot(q_vd[..., 0] - x[..., 0], q_vd[..., 1] - x[..., 1])
+
+
+def _heading(x: FloatArray, q_vd: FloatArray, q_rd: FloatArray) -> FloatArray:
+    return wrap_angle(q_vd[..., 2] - x[..., 2])
+
+
+def _link1(x: FloatArray, q_vd: FloatArray, q_rd: FloatArray) -> FloatArray:
+    return q_rd[..., 0] - x[..., 3]
+
+
+def _link2(x: FloatArray, q_vd: FloatArray, q_rd: FloatArray) -> FloatArray:
+    return q_rd[..., 1] - x[..., 4]
+
+
+TRACKING: dict[str, Callable[[FloatArray, FloatArray, FloatArray], FloatArray]] = {
+    "xy": _xy, "heading": _heading, "link1": _link1, "link2": _link2,
+}
+"""Tracking quantities by name: ``f(x, q_vd, q_rd)`` -> one value per row.
+
+``xy`` is ``|C_r - C|`` (m), ``heading`` ``e3 = phi_r - phi`` wrapped (rad, Eq. 13),
+``link1``/``link2`` ``q_rd - q_r`` of that joint (rad, Eqs. 20-23)."""
+
+TORQUES: dict[str, slice] = {"wheels": WHEELS, "arm": ARM}
+"""Torque quantities by name: the channels of ``tau`` whose Euclidean norm is measured."""
+
+REDUCTIONS = ("rms", "max", "tv", "change")
+"""How a metric reduces over time: root mean square, maximum of the absolute value, total
+variation ``sum_k sum_i |tau_i(k+1) - tau_i(k)|``, or the norm of the controller state's
+change over the final window."""
+
+WINDOWS = ("run", "steady", "applied", "final")
+"""Over which instants: ``run`` every instant the sample reached; ``steady`` the last
+``window_s`` seconds (NaN for a sample that did not complete them); ``applied`` the
+applied torques (the output at the final time is never applied); ``final`` the last
+:data:`THETA_CHANGE_WINDOW_S` seconds."""
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One metric: what it measures and how it reduces.
+
+    Parameters
+    ----------
+    name : str
+        Column name (``metrics.csv``, ``SimulationResult.metrics``); the unit is its suffix
+        where it has one.
+    unit : str
+        SI unit of the value ("" for the controller-state change, whose unit is the
+        state's).
+    quantity : str
+        A key of :data:`TRACKING` or :data:`TORQUES`, or ``"state"`` (the controller state).
+    reduce : str
+        One of :data:`REDUCTIONS`.
+    window : str
+        One of :data:`WINDOWS`.
+    doc : str
+        One line saying what it is.
+    """
+
+    name: str
+    unit: str
+    quantity: str
+    reduce: str
+    window: str
+    doc: str
+
+
+METRICS: tuple[Metric, ...] = (
+    Metric("ss_xy_rms_m", "m", "xy", "rms", "steady", "RMS distance of C to its reference"),
+    Metric("ss_xy_max_m", "m", "xy", "max", "steady", "largest distance of C to its reference"),
+    Metric("ss_heading_rms_rad", "rad", "heading", "rms", "steady", "RMS heading error e3"),
+    Metric("ss_link1_rms_rad", "rad", "link1", "rms", "steady", "RMS link-1 tracking error"),
+    Metric("ss_link2_rms_rad", "rad", "link2", "rms", "steady", "RMS link-2 tracking error"),
+    Metric("rms_xy_m", "m", "xy", "rms", "run", "RMS distance of C to its reference"),
+    Metric("max_xy_m", "m", "xy", "max", "run", "largest distance of C to its reference"),
+    Metric("rms_heading_rad", "rad", "heading", "rms", "run", "RMS heading error e3"),
+    Metric("rms_link1_rad", "rad", "link1", "rms", "run", "RMS link-1 tracking error"),
+    Metric("rms_link2_rad", "rad", "link2", "rms", "run", "RMS link-2 tracking error"),
+    Metric("rms_torque_wheels_Nm", "N m", "wheels", "rms", "applied",
+           "RMS of the norm of the wheel torques"),
+    Metric("rms_torque_arm_Nm", "N m", "arm", "rms", "applied",
+           "RMS of the norm of the joint torques"),
+    Metric("tv_torque_wheels", "N m", "wheels", "tv", "applied",
+           "total variation of the wheel torques (chattering)"),
+    Metric("tv_torque_arm", "N m", "arm", "tv", "applied",
+           "total variation of the joint torques (chattering)"),
+    Metric("state_change_last2s", "", "state", "change", "final",
+           "how far the controller state moved over the last 2 s (Theta_hat, Fig. 5)"),
+)
+"""Every metric, in column order (the kernel writes its columns in this order too)."""
+
+METRIC_NAMES: tuple[str, ...] = tuple(m.name for m in METRICS)
+"""The names of :data:`METRICS`, in column order."""
+
+METRIC_UNITS: dict[str, str] = {m.name: m.unit for m in METRICS}
+"""Every metric of :func:`summary_metrics` with its unit."""
+
 
 
 def _rms(a: FloatArray, axis: int = -1) -> FloatArray:
@@ -51,7 +196,7 @@ def xy_distance(res: SimulationResult) -> FloatArray:
         ``|C_r - C|`` (m), from the state and the reference ``q_vd``; NaN after a
         sample failed.
     """
-    return np.hypot(res.q_vd[..., 0] - res.x[..., 0], res.q_vd[..., 1] - res.x[..., 1])
+    return _xy(res.x, res.q_vd, res.q_rd)
 
 
 def heading_error(res: SimulationResult) -> FloatArray:
@@ -69,7 +214,7 @@ def heading_error(res: SimulationResult) -> FloatArray:
     ndarray, shape ``(nbatch, nt)``
         ``phi_r - phi`` wrapped to ``[-pi, pi)`` (rad).
     """
-    return wrap_angle(res.q_vd[..., 2] - res.x[..., 2])
+    return _heading(res.x, res.q_vd, res.q_rd)
 
 
 def link_error(res: SimulationResult, joint: int) -> FloatArray:
@@ -92,7 +237,8 @@ def link_error(res: SimulationResult, joint: int) -> FloatArray:
     return res.q_rd[..., joint] - res.x[..., 3 + joint]
 
 
-def _stat(res: SimulationResult, series: FloatArray, window_s: float | None, kind: str) -> FloatArray:
+def _stat(res: SimulationResult, series: FloatArray, window_s: float | None,
+          kind: str) -> FloatArray:
     mask = _window(res, window_s)
     part = series[:, mask]
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
@@ -248,9 +394,6 @@ def total_variation(res: SimulationResult, channels: slice) -> FloatArray:
     return np.nansum(np.abs(np.diff(tau, axis=1)), axis=(1, 2))
 
 
-WHEELS = slice(0, 2)
-ARM = slice(2, 4)
-
 
 def final_state(res: SimulationResult) -> FloatArray:
     """Return the last finite controller state of every sample.
@@ -309,16 +452,45 @@ def state_change(res: SimulationResult, window_s: float = THETA_CHANGE_WINDOW_S)
 
 theta_hat_change = state_change
 
-#: Every metric of :func:`summary_metrics` with its unit.
-METRIC_UNITS = {
-    "ss_xy_rms_m": "m", "ss_xy_max_m": "m", "ss_heading_rms_rad": "rad", "ss_link1_rms_rad": "rad",
-    "ss_link2_rms_rad": "rad", "rms_xy_m": "m", "max_xy_m": "m", "rms_heading_rad": "rad",
-    "rms_link1_rad": "rad", "rms_link2_rad": "rad", "rms_torque_wheels_Nm": "N m", "rms_torque_arm_Nm": "N m",
-    "tv_torque_wheels": "N m", "tv_torque_arm": "N m", "state_change_last2s": "",
-}
+def metric_from_series(metric: Metric, res: SimulationResult,
+                       window_s: float = STEADY_STATE_WINDOW_S) -> FloatArray:
+    """Return one metric of :data:`METRICS` computed from the recorded time series.
+
+    Parameters
+    ----------
+    metric : Metric
+        The definition (an entry of :data:`METRICS`).
+    res : SimulationResult
+        A result recorded with ``record="full"`` (or every N steps).
+    window_s : float, optional
+        Steady-state window of the ``steady`` metrics (s); default
+        ``STEADY_STATE_WINDOW_S`` (5 s).
+
+    Returns
+    -------
+    ndarray, shape ``(nbatch,)``
+        The metric, in ``metric.unit``.
+
+    Raises
+    ------
+    ValueError
+        A definition whose quantity, reduction and window do not go together.
+    """
+    if metric.quantity in TRACKING and metric.reduce in ("rms", "max"):
+        series = TRACKING[metric.quantity](res.x, res.q_vd, res.q_rd)
+        window = window_s if metric.window == "steady" else None
+        return _stat(res, series, window, metric.reduce)
+    if metric.quantity in TORQUES and metric.reduce == "rms":
+        return rms_torque(res, TORQUES[metric.quantity])
+    if metric.quantity in TORQUES and metric.reduce == "tv":
+        return total_variation(res, TORQUES[metric.quantity])
+    if metric.quantity == "state" and metric.reduce == "change":
+        return state_change(res)
+    raise ValueError(f"metric {metric.name!r}: no series reduction for {metric}")
 
 
-def series_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW_S) -> dict[str, FloatArray]:
+def series_metrics(res: SimulationResult,
+                   window_s: float = STEADY_STATE_WINDOW_S) -> dict[str, FloatArray]:
     """Return every metric computed from the recorded time series.
 
     The oracle of the in-loop accumulation that ``res.metrics`` holds (the two agree on a
@@ -338,23 +510,7 @@ def series_metrics(res: SimulationResult, window_s: float = STEADY_STATE_WINDOW_
         The metrics of :data:`METRIC_UNITS` plus ``final_<label>`` for each controller
         state label.
     """
-    cols = {
-        "ss_xy_rms_m": rms_xy(res, window_s),
-        "ss_xy_max_m": max_xy(res, window_s),
-        "ss_heading_rms_rad": rms_heading(res, window_s),
-        "ss_link1_rms_rad": rms_link(res, 0, window_s),
-        "ss_link2_rms_rad": rms_link(res, 1, window_s),
-        "rms_xy_m": rms_xy(res),
-        "max_xy_m": max_xy(res),
-        "rms_heading_rad": rms_heading(res),
-        "rms_link1_rad": rms_link(res, 0),
-        "rms_link2_rad": rms_link(res, 1),
-        "rms_torque_wheels_Nm": rms_torque(res, WHEELS),
-        "rms_torque_arm_Nm": rms_torque(res, ARM),
-        "tv_torque_wheels": total_variation(res, WHEELS),
-        "tv_torque_arm": total_variation(res, ARM),
-        "state_change_last2s": state_change(res),
-    }
+    cols = {m.name: metric_from_series(m, res, window_s) for m in METRICS}
     final = final_state(res)
     for j, lab in enumerate(res.state_labels):
         cols[f"final_{lab}"] = final[:, j]
@@ -380,7 +536,10 @@ def summary_metrics(res: SimulationResult, window_s: float | None = None) -> lis
         Per sample: ``controller``, ``plant``, ``label``, ``success``, ``failed_at_s``,
         ``failure`` (the sample's message) and every metric as a float.
     """
-    cols = res.metrics if window_s is None and res.metrics else series_metrics(res, window_s or STEADY_STATE_WINDOW_S)
+    if window_s is None and res.metrics:
+        cols = res.metrics
+    else:
+        cols = series_metrics(res, window_s or STEADY_STATE_WINDOW_S)
     rows = []
     for i in range(res.nbatch):
         row = {
@@ -394,3 +553,176 @@ def summary_metrics(res: SimulationResult, window_s: float | None = None) -> lis
         row.update({k: float(v[i]) for k, v in cols.items()})
         rows.append(row)
     return rows
+
+
+# ---- the running form (the NumPy loop) --------------------------------------------------
+
+
+def _sum_of_squares(a: FloatArray, channels: slice) -> FloatArray:
+    """``sum_i a[:, i]**2`` over ``channels``, added left to right (the kernel's order)."""
+    s = a[:, channels.start] ** 2
+    for j in range(channels.start + 1, channels.stop):
+        s = s + a[:, j] ** 2
+    return s
+
+
+def _sum_of_finite(a: FloatArray, channels: slice) -> FloatArray:
+    """``sum_i a[:, i]`` over ``channels`` with NaN read as 0 (a failed sample's rows)."""
+    s = np.nan_to_num(a[:, channels.start])
+    for j in range(channels.start + 1, channels.stop):
+        s = s + np.nan_to_num(a[:, j])
+    return s
+
+
+class MetricsAccumulator:
+    """The metrics of :data:`METRICS` accumulated one control instant at a time.
+
+    Memory does not grow with the horizon (the oracle: :func:`series_metrics` of a full
+    recording, ``tests/test_recording.py``). ``update(k, x, ref_k, tau, c, active)`` at
+    every control instant ``k = 0..N`` (the row a full recording would hold); samples not
+    ``active`` are skipped (their series are NaN). Only the running sums the table needs
+    are kept: per tracking quantity and window a sum of squares (``rms``) or a running
+    maximum (``max``), per torque quantity a sum of squared norms and a total variation.
+
+    Parameters
+    ----------
+    nb : int
+        Batch size.
+    t : ndarray, shape ``(N + 1,)``
+        All control instants (s).
+    window_s : float
+        Steady-state window (s).
+    ns : int
+        Size of the controller state.
+    """
+
+    def __init__(self, nb: int, t: FloatArray, window_s: float, ns: int) -> None:
+        self.N = t.size - 1
+        # the same instants as _window / state_change of the series form (1e-12 s guard
+        # against t_k = k * period landing a rounding error below the window's start)
+        self.in_window = t >= t[-1] - window_s - 1e-12
+        self.k0_state = int(np.searchsorted(t, t[-1] - THETA_CHANGE_WINDOW_S - 1e-12))
+        tracked = [m for m in METRICS if m.quantity in TRACKING]
+        self.quantities = tuple(dict.fromkeys(m.quantity for m in tracked))
+        self.count = {"run": np.zeros(nb), "steady": np.zeros(nb)}
+        self.squares = {(m.quantity, m.window): np.zeros(nb) for m in tracked if m.reduce == "rms"}
+        self.maxima = {(m.quantity, m.window): np.full(nb, np.nan)
+                       for m in tracked if m.reduce == "max"}
+        self.torques = tuple(dict.fromkeys(m.quantity for m in METRICS if m.quantity in TORQUES))
+        self.n_tau = np.zeros(nb)
+        self.tau_squares = {q: np.zeros(nb) for q in self.torques}
+        self.tau_variation = {q: np.zeros(nb) for q in self.torques}
+        self.prev_tau = np.full((nb, 4), np.nan)
+        self.c_k0 = np.full((nb, ns), np.nan)
+        self.c_last = np.full((nb, ns), np.nan)
+        self.c_final = np.full((nb, ns), np.nan)
+
+    def update(self, k: int, x: FloatArray, ref_k, tau: FloatArray, c: FloatArray,
+               active) -> None:
+        """Add control instant ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Index of the instant, ``0..N``.
+        x : ndarray, shape ``(nbatch, 9)``
+            Canonical state at ``t_k``.
+        ref_k : tuple of (PlatformReferenceSample, ArmReferenceSample)
+            The reference at ``t_k``.
+        tau : ndarray, shape ``(nbatch, 4)``
+            Torques computed at ``t_k`` (N m); the one at ``k = N`` is not applied and
+            not counted.
+        c : ndarray, shape ``(nbatch, ns)``
+            Controller state used at ``t_k``.
+        active : ndarray of bool, shape ``(nbatch,)``
+            Samples still running.
+        """
+        a = slice(None) if active.all() else active
+        rp, ra = ref_k
+        q_vd = np.broadcast_to(rp.q_vd, x[:, :3].shape)
+        q_rd = np.broadcast_to(ra.q_rd, x[:, 3:5].shape)
+        values = {q: TRACKING[q](x, q_vd, q_rd)[a] for q in self.quantities}
+        windows = ("run", "steady") if self.in_window[k] else ("run",)
+        for w in windows:
+            self.count[w][a] += 1
+        for (q, w), s in self.squares.items():
+            if w in windows:
+                s[a] += values[q] ** 2
+        for (q, w), m in self.maxima.items():
+            if w in windows:
+                m[a] = np.fmax(m[a], values[q])
+        if k < self.N:  # applied torques only
+            ta = tau[a]
+            self.n_tau[a] += 1
+            for q in self.torques:
+                self.tau_squares[q][a] += _sum_of_squares(ta, TORQUES[q])
+            if k > 0:
+                dtau = np.abs(ta - self.prev_tau[a])
+                for q in self.torques:
+                    self.tau_variation[q][a] += _sum_of_finite(dtau, TORQUES[q])
+            self.prev_tau[a] = ta
+        if k == self.k0_state:
+            self.c_k0[a] = c[a]
+        if k == self.N:
+            self.c_final[a] = c[a]
+        self.c_last[a] = c[a]
+
+    def value(self, metric: Metric) -> FloatArray:
+        """Return one metric from the running sums.
+
+        Parameters
+        ----------
+        metric : Metric
+            An entry of :data:`METRICS`.
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch,)``
+            The metric (NaN for a ``steady`` one of a sample that did not complete the
+            window, and for a state change without controller state).
+
+        Raises
+        ------
+        ValueError
+            A definition whose quantity, reduction and window do not go together.
+        """
+        key = (metric.quantity, metric.window)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            done = self.count["steady"] == self.in_window.sum()  # completed the window
+            if metric.reduce == "rms" and metric.window == "steady":
+                n = np.maximum(self.count["steady"], 1)
+                return np.where(done, np.sqrt(self.squares[key] / n), np.nan)
+            if metric.reduce == "max" and metric.window == "steady":
+                return np.where(done, self.maxima[key], np.nan)
+            if metric.reduce == "rms" and metric.window == "run":
+                return _rms_of_sum(self.squares[key], self.count["run"])
+            if metric.reduce == "max" and metric.window == "run":
+                return self.maxima[key]
+            if metric.quantity in TORQUES and metric.reduce == "rms":
+                return _rms_of_sum(self.tau_squares[metric.quantity], self.n_tau)
+            if metric.quantity in TORQUES and metric.reduce == "tv":
+                return self.tau_variation[metric.quantity]
+            if metric.quantity == "state" and metric.reduce == "change":
+                if self.c_final.shape[1]:
+                    return np.linalg.norm(self.c_final - self.c_k0, axis=1)
+                return np.full(self.c_final.shape[0], np.nan)
+        raise ValueError(f"metric {metric.name!r}: no running reduction for {metric}")
+
+    def result(self) -> tuple[dict[str, FloatArray], FloatArray]:
+        """Return the accumulated metrics.
+
+        Returns
+        -------
+        metrics : dict of str to ndarray, shape ``(nbatch,)``
+            The metrics of :data:`METRICS` in column order (the ``ss_*`` ones NaN for a
+            sample that did not complete the window).
+        c_last : ndarray, shape ``(nbatch, ns)``
+            The last controller state each sample reached.
+        """
+        return {m.name: self.value(m) for m in METRICS}, self.c_last
+
+
+def _rms_of_sum(s: FloatArray, n: FloatArray) -> FloatArray:
+    """``sqrt(s / n)`` where ``n > 0``, NaN where no instant was counted."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, np.sqrt(s / np.where(n > 0, n, 1)), np.nan)

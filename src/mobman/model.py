@@ -415,7 +415,9 @@ def C11bar(phi: FloatArray, omega: FloatArray, p: RobotParams) -> FloatArray:
 
 
 def reduced_mass_matrix(q: FloatArray, p: RobotParams) -> FloatArray:
-    """Return the coupled reduced mass matrix ``Mbar = [[M11bar, S^T M12], [M21 S, M22]]`` (Eqs. 8-10).
+    """Return the coupled reduced mass matrix ``Mbar`` (Eqs. 8-10).
+
+    ``Mbar = [[M11bar, S^T M12], [M21 S, M22]]``.
 
     Closed form of the products of Eq. (9) with Section 6's matrices (worked out by
     hand; ``tests/test_model.py`` checks it against :func:`M11bar` and the definitions
@@ -471,7 +473,8 @@ def reduced_mass_matrix_of(p: RobotParams, nbatch: int | None = None) -> FloatAr
         ``Mbar``, ``b = nbatch``.
     """
     if nbatch is None:
-        nbatch = max([np.shape(getattr(p, f))[0] for f in ("m0", "m1", "m2", "d", "Iw", "r", "R", "I0", "I1", "I2")
+        fields = ("m0", "m1", "m2", "d", "Iw", "r", "R", "I0", "I1", "I2")
+        nbatch = max([np.shape(getattr(p, f))[0] for f in fields
                       if np.ndim(getattr(p, f))] or [1])
     return reduced_mass_matrix(np.empty((nbatch, 0)), p)
 
@@ -520,15 +523,19 @@ def reduced_forcing(
     td2 = np.asarray(tau_d2)
     d1x, d1y, d1p = td1[..., 0], td1[..., 1], td1[..., 2]
     f = np.empty((n, 4))
-    f[:, 0] = (inv_r * (u[:, 0] + u[:, 1]) - (c * d1x + s * d1y)) - (-gamma * w * w)  # S^T (B tau_v - tau_d1) - C11bar nu
-    f[:, 1] = (inv_r * p.R * (u[:, 0] - u[:, 1]) - (p.d * (c * d1y - s * d1x) + d1p)) - gamma * w * v
+    # S^T (B tau_v - tau_d1) - C11bar nu
+    f[:, 0] = (inv_r * (u[:, 0] + u[:, 1]) - (c * d1x + s * d1y)) - (-gamma * w * w)
+    f[:, 1] = ((inv_r * p.R * (u[:, 0] - u[:, 1]) - (p.d * (c * d1y - s * d1x) + d1p))
+               - gamma * w * v)
     f[:, 2] = u[:, 2] - td2[..., 0]  # tau_r - tau_d2
     f[:, 3] = (u[:, 3] - td2[..., 1]) - p.m2 * p.g * p.l2 * np.sin(q[:, 4])  # - F2
     return f
 
 
 def reduced_bias(q: FloatArray, nu: FloatArray, qr_dot: FloatArray, p: RobotParams) -> FloatArray:
-    """Return the velocity and gravity terms ``h`` of ``Mbar [nu_dot; qr_ddot] + h = tau`` (Eqs. 8, 10).
+    """Return the velocity and gravity terms ``h`` of ``Mbar [nu_dot; qr_ddot] + h = tau``.
+
+    Eqs. (8) and (10).
 
     ``h = [C11bar nu + S^T (C12 qr_dot + F1); M21 S_dot nu + C21 S nu + C22 qr_dot + F2]``
     with Section 6's ``C12 = C21 = C22 = 0``, ``F1 = 0``. In closed form (checked
@@ -608,7 +615,9 @@ def reduced_dynamics(
     tau_d2: FloatArray,
     p: RobotParams,
 ) -> tuple[FloatArray, FloatArray]:
-    """Return the paper plant as ``Mbar [nu_dot; qr_ddot] = f`` (Eq. 7 times ``S^T``, Eqs. 8 and 10).
+    """Return the paper plant as ``Mbar [nu_dot; qr_ddot] = f``.
+
+    Eq. (7) times ``S^T``, Eqs. (8) and (10).
 
     This is the function every ODE plant implements (see :mod:`mobman.plants.base`).
 

@@ -45,9 +45,11 @@ def _field(name: str, value: object, shape: tuple[int, ...] = ()) -> float | Flo
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise MobmanInputError(f"{name} must be a number, got {value!r}") from None
-    ok = arr.shape == shape or (arr.ndim == len(shape) + 1 and arr.shape[1:] == shape and arr.shape[0] > 0)
+    ok = arr.shape == shape or (arr.ndim == len(shape) + 1 and arr.shape[1:] == shape
+                                and arr.shape[0] > 0)
     if not ok:
-        want = f"{shape} or (nbatch, {', '.join(map(str, shape))})" if shape else "a number or an (nbatch,) array"
+        want = (f"{shape} or (nbatch, {', '.join(map(str, shape))})" if shape
+                else "a number or an (nbatch,) array")
         raise MobmanInputError(f"{name} must have shape {want}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise MobmanInputError(f"{name} must be finite, got {arr.tolist()}")
@@ -239,10 +241,12 @@ class UnicycleReference:
 
     def __post_init__(self) -> None:
         for name in ("x0", "y0", "phi0", "d"):
-            object.__setattr__(self, name, _field(f"reference.platform.{name}", getattr(self, name)))
+            object.__setattr__(self, name,
+                               _field(f"reference.platform.{name}", getattr(self, name)))
         for name in ("v", "omega"):
             if not isinstance(getattr(self, name), Signal):
-                raise MobmanInputError(f"reference.platform.{name} must be a Signal, got {type(getattr(self, name)).__name__}")
+                raise MobmanInputError(f"reference.platform.{name} must be a Signal, "
+                                       f"got {type(getattr(self, name)).__name__}")
 
     @property
     def closed_form(self) -> bool:
@@ -310,7 +314,10 @@ class UnicycleReference:
         return xa0 + bx + ix, ya0 + by + iy
 
     def _integrate(self, a, b):
-        """``int_a^b v_r [cos phi_r, sin phi_r]`` by one Gauss-Legendre panel (``b - a <= 0.01 s``)."""
+        """``int_a^b v_r [cos phi_r, sin phi_r]`` by one Gauss-Legendre panel.
+
+        The panels are short (``b - a <= 0.01 s``).
+        """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
         half, mid = 0.5 * (b - a), 0.5 * (b + a)
@@ -351,7 +358,8 @@ class UnicycleReference:
         return PlatformReferenceSample(
             q_vd=np.stack(np.broadcast_arrays(x, y, ph), axis=-1),
             nu_r=np.stack(np.broadcast_arrays(self.v.value(t), self.omega.value(t)), axis=-1),
-            nu_r_dot=np.stack(np.broadcast_arrays(self.v.derivative(t), self.omega.derivative(t)), axis=-1),
+            nu_r_dot=np.stack(np.broadcast_arrays(self.v.derivative(t),
+                                                  self.omega.derivative(t)), axis=-1),
         )
 
     def table(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -379,13 +387,15 @@ class UnicycleReference:
         """
         t = np.asarray(t, dtype=float)
         x, y, ph = self._c_point(t)
-        parts = [x, y, ph, self.v.value(t), self.omega.value(t), self.v.derivative(t), self.omega.derivative(t)]
+        parts = [x, y, ph, self.v.value(t), self.omega.value(t), self.v.derivative(t),
+                 self.omega.derivative(t)]
         parts = np.broadcast_arrays(*[np.atleast_2d(np.asarray(p, dtype=float)) for p in parts])
         out = np.stack(parts, axis=-1)  # (b, nt, 7)
         return out[..., :3], out[..., 3:5], out[..., 5:7]
 
 
-def straight_line(v_r: float = 0.5, x0: float = 2.0, y0: float = 2.0, phi0: float = math.pi / 4) -> UnicycleReference:
+def straight_line(v_r: float = 0.5, x0: float = 2.0, y0: float = 2.0,
+                  phi0: float = math.pi / 4) -> UnicycleReference:
     """Return the paper's reference: a straight line at constant speed (Section 6).
 
     Parameters
@@ -418,7 +428,8 @@ def _number(name: str, value: object, unit: str) -> float | FloatArray:
     return _field(name, value)
 
 
-def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: float = 0.0) -> UnicycleReference:
+def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0,
+           phi0: float = 0.0) -> UnicycleReference:
     """Return a circle at constant speed.
 
     Parameters
@@ -446,10 +457,12 @@ def circle(v_r: float, radius: float, x0: float = 0.0, y0: float = 0.0, phi0: fl
     v_r, radius = _number("v_r", v_r, "m/s"), _number("radius", radius, "m")
     if np.any(np.asarray(radius) == 0):
         raise MobmanInputError(f"radius must be non-zero (m), got {radius!r}")
-    return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(v_r / np.asarray(radius) if np.ndim(radius) else v_r / radius))
+    omega = v_r / np.asarray(radius) if np.ndim(radius) else v_r / radius
+    return UnicycleReference(x0, y0, phi0, Signal(v_r), Signal(omega))
 
 
-def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0, phi0: float = 0.0) -> UnicycleReference:
+def figure_eight(v_r: float, period: float, x0: float = 0.0, y0: float = 0.0,
+                 phi0: float = 0.0) -> UnicycleReference:
     """Return a figure-eight at constant speed.
 
     ``omega_r = a Omega sin(Omega t)`` with ``a = J0_ZERO`` and ``Omega = 2 pi / period``:
@@ -536,14 +549,15 @@ class SinusoidArmReference:
 
     def __post_init__(self) -> None:
         for name in ("amplitude", "rate", "phase", "offset"):
-            object.__setattr__(self, name, _field(f"reference.arm.{name}", getattr(self, name), (2,)))
+            object.__setattr__(self, name,
+                               _field(f"reference.arm.{name}", getattr(self, name), (2,)))
 
     def _parts(self, t):
         if np.ndim(t):  # grid (nt,) -> (b, nt, 2)
-            f = lambda a: np.atleast_2d(a)[:, None, :]  # noqa: E731
+            f = lambda a: np.atleast_2d(a)[:, None, :]
             tt = np.asarray(t)[None, :, None]
         else:
-            f = lambda a: a  # noqa: E731
+            f = lambda a: a
             tt = t
         a, w = f(self.amplitude), f(self.rate)
         arg = w * tt + f(self.phase)
@@ -646,9 +660,11 @@ class Reference:
 
     def __post_init__(self) -> None:
         if not isinstance(self.platform, UnicycleReference):
-            raise MobmanInputError(f"reference.platform must be a UnicycleReference, got {type(self.platform).__name__}")
+            raise MobmanInputError("reference.platform must be a UnicycleReference, "
+                                   f"got {type(self.platform).__name__}")
         if not isinstance(self.arm, SinusoidArmReference):
-            raise MobmanInputError(f"reference.arm must be a SinusoidArmReference, got {type(self.arm).__name__}")
+            raise MobmanInputError("reference.arm must be a SinusoidArmReference, "
+                                   f"got {type(self.arm).__name__}")
 
     def __call__(self, t: float) -> tuple[PlatformReferenceSample, ArmReferenceSample]:
         return self.platform(t), self.arm(t)

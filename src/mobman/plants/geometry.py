@@ -32,9 +32,9 @@ link 2    turns about a horizontal axis at the outer end of link 1, perpendicula
           link 1 (``theta2 = 0`` hanging straight down, positive swinging the tip
           outwards/upwards in the vertical plane that contains link 1), so gravity
           acts on joint 2 only, as in the paper's F2; the axis is ``-y`` of link 1's
-          frame (``e_link1 x z``), so a positive ``tau_2`` lifts the tip outwards. Mass ``m2`` with its centre of
-          mass at ``l2`` from joint 2 (the paper's lever arm in F2 = m2 g l2 sin
-          theta2), inertia about its centre of mass ``I2`` about both axes
+          frame (``e_link1 x z``), so a positive ``tau_2`` lifts the tip outwards. Mass
+          ``m2`` with its centre of mass at ``l2`` from joint 2 (the paper's lever arm in
+          F2 = m2 g l2 sin theta2), inertia about its centre of mass ``I2`` about both axes
           perpendicular to the link, ``link_axial_inertia`` about its length.
 ========  ==========================================================================
 
@@ -162,7 +162,8 @@ class Geometry:
             v = np.asarray(getattr(p, name), dtype=float)
             if v.ndim != 0:
                 raise MobmanInputError(
-                    f"Geometry.from_params needs scalar parameters, got params.{name} of shape {v.shape}"
+                    "Geometry.from_params needs scalar parameters, "
+                    f"got params.{name} of shape {v.shape}"
                 )
             values[name] = float(v)
         geom = cls(**values, **assumptions)

@@ -1,0 +1,782 @@
+"""The closed-loop simulator: plant, controller and reference wired together.
+
+One batch-first code path (a single run is a batch of one)::
+
+    for k in 0 .. N-1:                       t_k = k * control_period
+        x_k   = plant.measure(X_k)           canonical state (nbatch, 9)
+        out_k = controller(t_k, x_k, reference(t_k), c_k)        sampled at t_k
+        X_k+1 = plant.advance(t_k, X_k, out_k.tau, control_period)  zero-order hold;
+                                              the plant integrates on its own finer step
+                                              and evaluates actual parameters and
+                                              disturbances continuously
+        c_k+1 = c_k + control_period * out_k.state_dot
+
+``mode="continuous"`` instead evaluates the controller at every RK4 stage of an ODE
+plant and integrates its state with the plant's (the idealised continuous-time loop
+the paper's proofs assume).
+
+Failures are data: a sample whose plant reports a failure stops there; its
+``success`` is False, ``failed_at_s`` and ``message`` say when and why, its time
+series are NaN from the first control instant it did not reach, and its last good
+state is kept in ``last_state``. The other samples run to the end.
+
+The package: this module holds the public API (:func:`simulate`,
+:class:`SimulationResult`, :func:`initial_state`, :func:`check_run_size`); the argument
+checks are in ``_checks``, the NumPy loop (the reference implementation) in ``_loop``,
+the metrics it accumulates are defined once in :mod:`mobman.metrics`. The compiled path
+(:mod:`mobman.kernel`, numba) is imported only when it runs, and the figures
+(:mod:`mobman.reporting.figures`, matplotlib) only when :meth:`SimulationResult.plot` is
+called, so importing the simulator is cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from mobman.config import BACKENDS, settings
+from mobman.controllers.base import Controller
+from mobman.errors import MobmanInputError
+from mobman.metrics import THETA_CHANGE_WINDOW_S, MetricsAccumulator, wrap_angle
+from mobman.plants.base import (
+    Failure,
+    ODEChecks,
+    Plant,
+    ReducedODEPlant,
+    check_substeps,
+    failure_message,
+)
+from mobman.references import Reference, ReferenceTable
+from mobman.simulation._checks import (
+    MAX_MEMORY_FRACTION,
+    MAX_PLANT_STEPS,
+    _as_batch_state,
+    _batch_sizes,
+    _bytes,
+    _physical_memory,
+    _record_every,
+)
+from mobman.simulation._loop import _run_numpy
+
+FloatArray = npt.NDArray[np.float64]
+
+STATE_LABELS = ("x", "y", "phi", "theta1", "theta2", "v", "omega", "theta1_dot", "theta2_dot")
+STATE_UNITS = ("m", "m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s")
+TORQUE_LABELS = ("tau_right", "tau_left", "tau_1", "tau_2")
+TORQUE_UNITS = ("N m",) * 4
+
+@dataclass
+class SimulationResult:
+    """A closed-loop batch: recorded time series, per-sample outcomes and metrics.
+
+    The time series are kept at the recorded control instants.
+
+    Returned by :func:`simulate`. With ``record="metrics"`` the series have ``nt = 0``;
+    the time series of a failed sample are NaN from the first control instant it did not
+    reach. The paper's signals are also attributes: ``nu_d``, ``e_platform``, ``e_arm``,
+    ``z``, ``r``, ``tau_bar_v``, and ``theta_hat`` is the robust adaptive law's state.
+
+    Parameters
+    ----------
+    t : ndarray, shape ``(nt,)``
+        Recorded control instants (s).
+    x : ndarray, shape ``(nbatch, nt, 9)``
+        Canonical state (:data:`STATE_LABELS`, :data:`STATE_UNITS`).
+    tau : ndarray, shape ``(nbatch, nt, 4)``
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m) held over ``[t_k, t_k+1)``; the row
+        at the final time is the output there, not applied.
+    signals : dict of str to ndarray, shape ``(nbatch, nt, k)``
+        What the controller declares (``signal_specs`` gives labels and units).
+    controller_state : ndarray, shape ``(nbatch, nt, ns)``
+        The controller state used at ``t_k`` (``state_labels``).
+    q_vd : ndarray, shape ``(b, nt, 3)``
+        Reference pose of C (m, m, rad); ``b = 1`` when the batch shares one reference,
+        else nbatch.
+    nu_r : ndarray, shape ``(b, nt, 2)``
+        Reference ``[v_r, omega_r]`` (m/s, rad/s).
+    q_rd : ndarray, shape ``(b, nt, 2)``
+        Joint reference (rad).
+    success : ndarray of bool, shape ``(nbatch,)``
+        True for the samples that reached the horizon without a plant failure.
+    failed_at_s : ndarray, shape ``(nbatch,)``
+        Time of the failure (s); NaN where none.
+    failure : ndarray of int8, shape ``(nbatch,)``
+        :class:`mobman.plants.base.Failure` codes (``OK`` where none).
+    message : list of str
+        One line per sample saying why it failed (empty where it did not).
+    last_state : ndarray, shape ``(nbatch, 9)``
+        Last good canonical state of each sample.
+    metrics : dict of str to ndarray, shape ``(nbatch,)``, optional
+        Metrics accumulated in the loop (:data:`mobman.metrics.METRIC_UNITS` plus
+        ``final_<label>`` per controller-state label).
+    controller : str, optional
+        Controller name.
+    plant : str, optional
+        Plant name.
+    labels : list of str, optional
+        One label per sample (variant names in a scenario run).
+    control_period : float, optional
+        Control period (s).
+    mode : {"zoh", "continuous"}, optional
+        Controller mode.
+    signal_specs : tuple of SignalSpec, optional
+        Labels and units of ``signals``.
+    state_labels : tuple of str, optional
+        Labels of the controller state.
+    backend : {"numpy", "numba"}, optional
+        The path that ran.
+    horizon : float, optional
+        Simulated time (s).
+    backend_note : str, optional
+        Why ``backend="auto"`` took the NumPy path ("" when it did not).
+    """
+
+    t: FloatArray
+    x: FloatArray
+    tau: FloatArray
+    signals: dict[str, FloatArray]
+    controller_state: FloatArray
+    q_vd: FloatArray
+    nu_r: FloatArray
+    q_rd: FloatArray
+    success: npt.NDArray[np.bool_]
+    failed_at_s: FloatArray
+    failure: npt.NDArray[np.int8]
+    message: list[str]
+    last_state: FloatArray
+    metrics: dict[str, FloatArray] = field(default_factory=dict)
+    controller: str = ""
+    plant: str = ""
+    labels: list[str] = field(default_factory=list)
+    control_period: float = 0.01
+    mode: str = "zoh"
+    signal_specs: tuple = ()
+    state_labels: tuple[str, ...] = ()
+    backend: str = "numpy"
+    horizon: float = 0.0
+    backend_note: str = ""
+
+    @property
+    def nbatch(self) -> int:
+        """int: the number of samples."""
+        return self.success.shape[0]
+
+    @property
+    def q(self) -> FloatArray:
+        """ndarray, shape ``(nbatch, nt, 5)``: generalised coordinates ``q``.
+
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+        """
+        return self.x[..., :5]
+
+    @property
+    def nu(self) -> FloatArray:
+        """ndarray, shape ``(nbatch, nt, 2)``: platform velocity ``[v, omega]`` (m/s, rad/s)."""
+        return self.x[..., 5:7]
+
+    def signal(self, name: str) -> FloatArray:
+        """Return one recorded controller signal.
+
+        Parameters
+        ----------
+        name : str
+            Signal name (e.g. ``"nu_d"``).
+
+        Returns
+        -------
+        ndarray, shape ``(nbatch, nt, k)``
+            ``signals[name]``.
+
+        Raises
+        ------
+        MobmanInputError
+            The controller does not emit it (the message lists what it emits).
+        """
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise MobmanInputError(
+                f"controller {self.controller!r} does not emit {name!r}; "
+                f"it emits {sorted(self.signals)}"
+            ) from None
+
+    nu_d = property(lambda self: self.signal("nu_d"),
+                    doc="ndarray, shape ``(nbatch, nt, 2)``: "
+                        "desired velocity ``nu_d`` of Eq. (14) (m/s, rad/s).")
+    e_platform = property(lambda self: self.signal("e_platform"),
+                          doc="ndarray, shape ``(nbatch, nt, 3)``: "
+                              "platform errors ``[e1, e2, e3]`` of Eq. (13) (m, m, rad).")
+    e_arm = property(lambda self: self.signal("e_arm"),
+                     doc="ndarray, shape ``(nbatch, nt, 2)``: "
+                         "arm errors ``q_rd - q_r`` of Eq. (20) (rad).")
+    z = property(lambda self: self.signal("z"),
+                 doc="ndarray, shape ``(nbatch, nt, 2)``: "
+                     "velocity error ``z = nu - nu_d`` of Eq. (16) (m/s, rad/s).")
+    r = property(lambda self: self.signal("r"),
+                 doc="ndarray, shape ``(nbatch, nt, 2)``: "
+                     "filtered arm error ``r = e_dot + k e`` of Eq. (21) (rad/s).")
+    tau_bar_v = property(lambda self: self.signal("tau_bar_v"),
+                         doc="ndarray, shape ``(nbatch, nt, 2)``: "
+                             "reduced platform input ``tau_bar_v`` of Eq. (41) (N, N m).")
+
+    @property
+    def theta_hat(self) -> FloatArray:
+        """ndarray, shape ``(nbatch, nt, ns)``: the controller state.
+
+        The adaptive estimates ``[Theta1_hat, Theta2_hat]`` of the robust adaptive law
+        (Eqs. 47-48, Fig. 5); ``ns = 0`` for a static law.
+        """
+        return self.controller_state
+
+    def reference_of(self, i: int) -> tuple[FloatArray, FloatArray]:
+        """Return the references of one sample.
+
+        Parameters
+        ----------
+        i : int
+            Sample index.
+
+        Returns
+        -------
+        q_vd : ndarray, shape ``(nt, 3)``
+            Reference pose of C (m, m, rad).
+        q_rd : ndarray, shape ``(nt, 2)``
+            Joint reference (rad).
+        """
+        b = self.q_vd.shape[0]
+        return self.q_vd[i if b > 1 else 0], self.q_rd[i if self.q_rd.shape[0] > 1 else 0]
+
+    def to_pandas(self):  # -> pandas.DataFrame
+        """Return the series as a long table, one row per (sample, time).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``sample``, ``label``, ``t``, the state (:data:`STATE_LABELS`), the
+            reference (``x_r``, ``y_r``, ``phi_r``, ``theta1_d``, ``theta2_d``), ``e_x``,
+            ``e_y``, the torques (:data:`TORQUE_LABELS`), the controller's signals (their
+            labels, prefixed with the signal name on a clash) and state; SI units.
+        """
+        import pandas as pd
+
+        nb, nt = self.nbatch, self.t.size
+        cols: dict[str, FloatArray] = {
+            "sample": np.repeat(np.arange(nb), nt),
+            "label": np.repeat(np.asarray(self.labels or [str(i) for i in range(nb)],
+                                          dtype=object), nt),
+            "t": np.tile(self.t, nb),
+        }
+        for i, name in enumerate(STATE_LABELS):
+            cols[name] = self.x[..., i].ravel()
+        q_vd = np.broadcast_to(self.q_vd, (nb, nt, 3))
+        q_rd = np.broadcast_to(self.q_rd, (nb, nt, 2))
+        for i, name in enumerate(("x_r", "y_r", "phi_r")):
+            cols[name] = q_vd[..., i].ravel()
+        for i, name in enumerate(("theta1_d", "theta2_d")):
+            cols[name] = q_rd[..., i].ravel()
+        cols["e_x"] = (q_vd[..., 0] - self.x[..., 0]).ravel()
+        cols["e_y"] = (q_vd[..., 1] - self.x[..., 1]).ravel()
+        for i, name in enumerate(TORQUE_LABELS):
+            cols[name] = self.tau[..., i].ravel()
+        for spec in self.signal_specs:
+            arr = self.signals[spec.name]
+            for j, lab in enumerate(spec.labels):
+                key = lab if lab not in cols else f"{spec.name}_{lab}"
+                cols[key] = arr[..., j].ravel()
+        for j, lab in enumerate(self.state_labels):
+            cols[lab] = self.controller_state[..., j].ravel()
+        return pd.DataFrame(cols)
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`to_pandas` to ``path`` (CSV), atomically.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file.
+        """
+        from mobman.io import atomic_path
+
+        with atomic_path(path) as tmp:
+            self.to_pandas().to_csv(tmp, index=False)
+
+    def plot(self, path, sample: int = 0, *, title: str | None = None):
+        """Draw the paper's panels (Figs. 2-4 layout) for one sample into ``path`` (PNG).
+
+        Drawn by :func:`mobman.reporting.figures.plot_result`, imported here when called
+        (the one documented upward lookup of the simulation layer: matplotlib is loaded
+        only when a figure is asked for, never by ``import mobman``).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The PNG file.
+        sample : int, optional
+            Sample index in ``[-nbatch, nbatch)``; default 0.
+        title : str, optional
+            Figure title.
+
+        Returns
+        -------
+        object
+            What the plotter returns (the path written).
+
+        Raises
+        ------
+        MobmanInputError
+            ``sample`` not an integer in range, or a result recorded with
+            ``record="metrics"``.
+        """
+        if isinstance(sample, (bool, np.bool_)) or not isinstance(sample, (int, np.integer)) \
+                or not -self.nbatch <= sample < self.nbatch:
+            raise MobmanInputError(
+                f"sample must be an integer in [0, {self.nbatch}), got {sample!r}")
+        if self.t.size == 0:
+            raise MobmanInputError(
+                "plot needs recorded time series; this result was run with record='metrics'")
+        # by name, not an import statement: the reporting layer sits above this one
+        figures = importlib.import_module("mobman.reporting.figures")
+        draw = getattr(figures, "plot_result", None)
+        if draw is None:  # the reporting layer of before issue 13 registered a plotter
+            return _PLOTTER(self, path, int(sample) % self.nbatch, title)
+        return draw(self, path, int(sample) % self.nbatch, title=title)
+
+    def select(self, index: int | list[int]) -> SimulationResult:
+        """Return some samples as a new result.
+
+        Parameters
+        ----------
+        index : int or list of int
+            Sample indices.
+
+        Returns
+        -------
+        SimulationResult
+            A batch of ``len(index)`` (1 for an int); shared references stay shared.
+
+        Raises
+        ------
+        MobmanInputError
+            A string or a bool, or an index that is not an integer in ``[-nbatch, nbatch)``.
+        """
+        if isinstance(index, (str, bytes, bool, np.bool_)):
+            raise MobmanInputError(
+                f"index must be sample numbers in [0, {self.nbatch}), got {index!r}")
+        idx = [index] if isinstance(index, (int, np.integer)) else list(index)
+        for i in idx:
+            if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)) \
+                    or not -self.nbatch <= i < self.nbatch:
+                raise MobmanInputError(f"index must be in [0, {self.nbatch}), got {i}")
+        kw = {f: getattr(self, f) for f in self.__dataclass_fields__}
+        for name in ("x", "tau", "controller_state", "success", "failed_at_s", "failure",
+                     "last_state"):
+            kw[name] = getattr(self, name)[idx]
+        for name in ("q_vd", "nu_r", "q_rd"):
+            arr = getattr(self, name)
+            kw[name] = arr[idx] if arr.shape[0] > 1 else arr
+        kw["signals"] = {k: v[idx] for k, v in self.signals.items()}
+        kw["metrics"] = {k: v[idx] for k, v in self.metrics.items()}
+        kw["message"] = [self.message[i] for i in idx]
+        kw["labels"] = [self.labels[i] for i in idx] if self.labels else [str(i) for i in idx]
+        return SimulationResult(**kw)
+
+    def summary(self) -> list[str]:
+        """Return one line per sample: ``"<label>: ok"`` or when and why it failed.
+
+        Returns
+        -------
+        list of str
+            The lines.
+        """
+        out = []
+        for i in range(self.nbatch):
+            label = self.labels[i] if self.labels else str(i)
+            if self.success[i]:
+                out.append(f"{label}: ok")
+            else:
+                out.append(f"{label}: FAILED at {self.failed_at_s[i]:.3f} s: {self.message[i]}")
+        return out
+
+
+_PLOTTER: Callable | None = None
+
+
+def register_plotter(fn: Callable) -> None:
+    """Set the function behind :meth:`SimulationResult.plot` (transitional).
+
+    Used by a :mod:`mobman.reporting.figures` that has no ``plot_result`` function yet;
+    :meth:`SimulationResult.plot` prefers ``plot_result`` when it exists.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(result, path, sample, title)``.
+    """
+    global _PLOTTER
+    _PLOTTER = fn
+
+
+def initial_state(q0, nu0=(0.0, 0.0), qr_dot0=(0.0, 0.0)) -> FloatArray:
+    """Return the canonical state from its three parts.
+
+    Parameters
+    ----------
+    q0 : array_like, shape ``(5,)``
+        ``[x, y, phi, theta1, theta2]`` (m, m, rad, rad, rad).
+    nu0 : array_like, shape ``(2,)``, optional
+        ``[v, omega]`` (m/s, rad/s); default zeros.
+    qr_dot0 : array_like, shape ``(2,)``, optional
+        Joint rates (rad/s); default zeros.
+
+    Returns
+    -------
+    ndarray, shape ``(9,)``
+        ``[x, y, phi, theta1, theta2, v, omega, theta1_dot, theta2_dot]``.
+
+    Raises
+    ------
+    MobmanInputError
+        A part that is not numbers of its shape.
+    """
+    parts = []
+    for name, v, n in (("q0", q0, 5), ("nu0", nu0, 2), ("qr_dot0", qr_dot0, 2)):
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise MobmanInputError(f"{name} must be {n} numbers, got {v!r}") from None
+        if a.shape != (n,):
+            raise MobmanInputError(f"{name} must have shape ({n},), got {a.shape}")
+        parts.append(a)
+    return np.concatenate(parts)
+
+
+def check_run_size(nbatch: int, nsteps: int, substeps: int, width: int, every: int) -> None:
+    """Refuse a run whose plant step count or recording memory is absurd, before allocating.
+
+    Parameters
+    ----------
+    nbatch : int
+        Samples.
+    nsteps : int
+        Control steps.
+    substeps : int
+        Plant integration steps per control step.
+    width : int
+        Recorded values per sample and instant.
+    every : int
+        Decimation of the recording (0: metrics only).
+
+    Raises
+    ------
+    MobmanInputError
+        More than :data:`MAX_PLANT_STEPS` integration steps per sample, or a recording
+        larger than :data:`MAX_MEMORY_FRACTION` of the physical memory; the message gives
+        the count or the memory needed.
+    """
+    plant_steps = nsteps * substeps
+    nrec = (nsteps // every + 1) if every else 0
+    need = nbatch * nrec * width * 8
+    if plant_steps > MAX_PLANT_STEPS:
+        full = nbatch * (nsteps + 1) * width * 8
+        raise MobmanInputError(
+            f"horizon / plant step: {nsteps:.3g} control steps, {plant_steps:.3g} integration "
+            "steps per sample "
+            f"exceed the limit {MAX_PLANT_STEPS:.0e} (a full recording would need {_bytes(full)}); "
+            "horizon or dt_s out of range?"
+        )
+    avail = _physical_memory()
+    if need > MAX_MEMORY_FRACTION * avail:
+        raise MobmanInputError(
+            f"recording {nbatch} samples x {nrec} instants x {width} values needs "
+            f"{need / 2**30:.3g} GiB, more than half of this machine's {avail / 2**30:.3g} GiB; "
+            "use record='metrics' or a decimation (record=N)"
+        )
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    reference: Reference,
+    x0: FloatArray,
+    *,
+    horizon: float = 20.0,
+    control_period: float = 0.01,
+    mode: str = "zoh",
+    record: str | int = "full",
+    metrics_window_s: float = 5.0,
+    backend: str = "auto",
+    threads: int | None = None,
+    labels: list[str] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    observer: Callable[[int, float, FloatArray], None] | None = None,
+) -> SimulationResult:
+    """Simulate the closed loop for ``horizon`` seconds.
+
+    The loop of the module docstring. Per-sample parts (parameters, disturbances,
+    reference, gains, initial state) must have batch size 1 (shared) or ``nbatch``.
+    Every argument is checked before any work.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (:func:`mobman.plants.make_plant`).
+    controller : Controller
+        The controller (:func:`mobman.registry.make_controller`).
+    reference : Reference
+        Platform and arm references.
+    x0 : array_like, shape ``(9,)`` or ``(nbatch, 9)``
+        Canonical initial state ``[x, y, phi, theta1, theta2, v, omega, theta1_dot,
+        theta2_dot]`` (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    horizon : float, optional
+        Simulated time (s), a whole number of control periods; default 20.
+    control_period : float, optional
+        The zero-order-hold period (``mode="zoh"``, the paper's 0.01 s) or the logging
+        period (``mode="continuous"``) (s); a whole multiple of the plant step.
+    mode : {"zoh", "continuous"}, optional
+        ``"zoh"`` (default): sampled controller; ``"continuous"``: the controller at every
+        RK4 stage of an ODE plant.
+    record : {"full", "metrics"} or int, optional
+        ``"full"`` (every control instant, default), ``N`` >= 1 (every N-th instant and
+        the last) or ``"metrics"`` (no time series).
+    metrics_window_s : float, optional
+        Steady-state window of the in-loop metrics (s); default 5.
+    backend : {"auto", "numpy", "numba"}, optional
+        ``"numpy"`` (the reference implementation), ``"numba"`` (compiled, extra
+        ``mobman[fast]``) or ``"auto"`` (numba when installed and the plant and
+        controller have a compiled form, otherwise NumPy with a one-line note; the
+        environment variable ``MOBMAN_BACKEND=numpy|numba``, read once per process by
+        :func:`mobman.config.settings`, pins what ``auto`` means).
+    threads : int, optional
+        Numba threads.
+    labels : list of str, optional
+        One label per sample.
+    progress : callable, optional
+        ``progress(done, total)`` during the NumPy loop.
+    observer : callable, optional
+        ``observer(k, t_k, X_k)`` with the plant-internal state at every control instant
+        (NumPy path only; e.g. to record MuJoCo's wheel slip); it must not modify ``X_k``.
+
+    Returns
+    -------
+    SimulationResult
+        Series, per-sample outcomes (``success``, ``failed_at_s``, ``message``) and metrics.
+
+    Raises
+    ------
+    MobmanInputError
+        Plant and controller swapped or of the wrong type, a reference that is not a
+        :class:`~mobman.references.Reference`, an unknown mode, backend or record, a
+        period, horizon or window that is not a positive number, a horizon that is not
+        a whole number of periods or a period not a whole number of plant steps, a bad
+        ``x0``, labels of another length, parts of another batch size, ``"continuous"``
+        with a plant that is not an ODE plant, ``backend="numba"`` where the compiled
+        path cannot run, or an absurd run size (:func:`check_run_size`).
+    """
+    every, nsteps, x0 = _validate(plant, controller, reference, x0, horizon, control_period,
+                                  mode, record, metrics_window_s, backend, labels)
+    chosen, note = _choose_backend(backend, plant, controller, reference, mode, observer)
+    t = np.arange(nsteps + 1) * control_period
+    if chosen == "numba":
+        from mobman import kernel  # numba loads here, when the compiled path runs
+
+        raw = kernel.run(plant, controller, reference, x0, nsteps=nsteps,
+                         control_period=control_period, record=every,
+                         metrics_window_s=metrics_window_s, threads=threads)
+        if progress is not None:
+            progress(nsteps, nsteps)
+    else:
+        raw = _run_numpy(plant, controller, reference, x0, t, nsteps, control_period, mode,
+                         every, metrics_window_s, progress, observer)
+    res = _result(raw, plant, controller, reference, t, labels, control_period, mode, chosen)
+    res.backend_note = note
+    return res
+
+
+def _validate(plant, controller, reference, x0, horizon, control_period, mode, record,
+              metrics_window_s, backend, labels) -> tuple[int, int, FloatArray]:
+    """Check every argument of :func:`simulate` before any work.
+
+    Returns
+    -------
+    every : int
+        Decimation of the recording (0: metrics only).
+    nsteps : int
+        Control steps of the horizon.
+    x0 : ndarray, shape ``(nbatch, 9)``
+        The initial states as a batch.
+
+    Raises
+    ------
+    MobmanInputError
+        What :func:`simulate` lists.
+    """
+    if isinstance(plant, Controller) and not isinstance(controller, Controller):
+        raise MobmanInputError(
+            "plant and controller are swapped: simulate(plant, controller, reference, x0, ...)")
+    if not isinstance(plant, Plant):
+        raise MobmanInputError(
+            f"plant must be a plant (mobman.make_plant(...)), got {type(plant).__name__}")
+    if not isinstance(controller, Controller):
+        raise MobmanInputError("controller must be a Controller (mobman.make_controller(...)), "
+                               f"got {type(controller).__name__}")
+    if not isinstance(reference, Reference):
+        raise MobmanInputError(
+            f"reference must be a mobman.Reference, got {type(reference).__name__}")
+    if mode not in ("zoh", "continuous"):
+        raise MobmanInputError(f"mode must be 'zoh' or 'continuous', got {mode!r}")
+    if backend not in BACKENDS:
+        raise MobmanInputError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+    for name, value in (("control_period", control_period), ("horizon", horizon),
+                        ("metrics_window_s", metrics_window_s)):
+        if isinstance(value, (bool, np.bool_)) \
+                or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise MobmanInputError(f"{name} must be a number of seconds, got {value!r}")
+        if not (math.isfinite(value) and value > 0):
+            raise MobmanInputError(f"{name} must be > 0 s, got {value}")
+    every = _record_every(record)
+    nsteps = check_substeps(horizon, control_period, name="control period")
+    x0 = _as_batch_state(x0)
+    nb = x0.shape[0]
+    if labels is not None and len(labels) != nb:
+        raise MobmanInputError(f"labels must have {nb} entries, got {len(labels)}")
+    for where, size in _batch_sizes(plant, controller, reference).items():
+        if size not in (1, nb):
+            raise MobmanInputError(
+                f"{where} has batch size {size}, x0 has {nb}; expected 1 or {nb}")
+    if getattr(controller.gains, "tracking", "printed") == "axle":
+        d_ref = np.asarray(reference.platform.d, dtype=float)
+        d_nom = np.asarray(controller.nominal.d, dtype=float)
+        if not np.allclose(d_ref, d_nom):  # the axle error dynamics need the virtual robot's d
+            raise MobmanInputError(
+                f"reference.platform.d must equal the controller's nominal d = "
+                f"{d_nom.tolist()} m for tracking='axle' (a virtual robot's trajectory), "
+                f"got {d_ref.tolist()}"
+            )
+    dt = getattr(plant, "dt", control_period)
+    if mode == "continuous" and not isinstance(plant, ReducedODEPlant):
+        raise MobmanInputError(
+            f"mode='continuous' needs an ODE plant, got {getattr(plant, 'name', plant)!r}")
+    substeps = check_substeps(control_period, dt) if isinstance(plant, ReducedODEPlant) else 1
+    width = 9 + 4 + sum(sp.size for sp in controller.signals) + controller.state_size
+    check_run_size(nb, nsteps, substeps, width, every)
+    return every, nsteps, x0
+
+
+def _choose_backend(backend, plant, controller, reference, mode, observer) -> tuple[str, str]:
+    """The path that runs (``"numpy"`` or ``"numba"``) and why ``auto`` fell back ("").
+
+    ``backend="auto"`` means what the process's pin says
+    (:attr:`mobman.config.Settings.backend_pin`, from ``MOBMAN_BACKEND``) when there is one.
+
+    Raises
+    ------
+    MobmanInputError
+        ``backend="numba"`` where the compiled path cannot run this loop.
+    """
+    if backend == "auto" and settings().backend_pin is not None:
+        backend = settings().backend_pin  # pinned for the whole process
+    if backend == "numpy":
+        return "numpy", ""
+    reason = _kernel_reason(plant, controller, reference, mode)
+    if observer is not None:
+        reason = reason or "an observer needs the NumPy path"
+    if reason is None:
+        return "numba", ""
+    if backend == "numba":
+        raise MobmanInputError(f"backend='numba' cannot run this loop: {reason}")
+    _note_fallback(reason)
+    return "numpy", reason
+
+
+_NOTED: set[str] = set()  # reasons already printed: one note per reason and process
+
+
+def _kernel_reason(plant, controller, reference, mode) -> str | None:
+    """Why the compiled path cannot run this loop (``None``: it can)."""
+    try:
+        from mobman import kernel
+    except ImportError as exc:  # the kernel package itself failed to import
+        return f"the compiled backend did not import ({exc})"
+    if not kernel.available():
+        return "numba is not installed (pip install 'mobman[fast]')"
+    return kernel.unsupported_reason(plant, controller, reference, mode)
+
+
+#: Worker processes of a pool set this: their notes travel back in ``backend_note`` and the
+#: parent prints them once (not once per worker).
+QUIET_NOTES = False
+
+
+def _note_fallback(reason: str) -> None:
+    """One line on stderr, once per reason and process, when ``auto`` takes the NumPy path."""
+    if reason not in _NOTED and not QUIET_NOTES:
+        _NOTED.add(reason)
+        import sys
+
+        sys.stderr.write(f"mobman: note: using the NumPy path ({reason})\n")
+
+
+def _result(raw: dict, plant, controller, reference, t, labels, period, mode,
+            backend) -> SimulationResult:
+    """The :class:`SimulationResult` of a loop's raw arrays (either path's).
+
+    Failure codes become messages here, after the loop (the compiled path returns codes,
+    times and the values a message needs, never strings).
+    """
+    rec = raw["rec_index"]
+    t_rec = t[rec]
+    ref = raw.get("reference")  # the compiled path returns the tabulated reference it used
+    if ref is not None:
+        table = ReferenceTable(t_rec, ref["q_vd"], ref["nu_r"], ref["nu_r_dot"], ref["q_rd"],
+                               ref["q_rd_dot"], ref["q_rd_ddot"])
+    else:
+        table = reference.table(t_rec)
+    code = np.asarray(raw["code"], dtype=np.int8)
+    checks = getattr(plant, "checks", None) or ODEChecks()
+    detail = raw.get("detail") or [""] * code.size
+    message = [
+        (detail[i] or failure_message(int(code[i]), float(raw["fail_time"][i]),
+                                      raw["fail_info"][i], checks))
+        if code[i] != Failure.OK else ""
+        for i in range(code.size)
+    ]
+    metrics, c_last = raw["metrics"]
+    metrics = dict(metrics)
+    for j, lab in enumerate(controller.state_labels):
+        metrics[f"final_{lab}"] = c_last[:, j]
+    failed_at = np.where(code != Failure.OK, raw["fail_time"], np.nan)
+    return SimulationResult(
+        t=t_rec, x=raw["x"], tau=raw["tau"], signals=raw["signals"],
+        controller_state=raw["controller_state"], q_vd=table.q_vd, nu_r=table.nu_r,
+        q_rd=table.q_rd, success=code == Failure.OK, failed_at_s=failed_at, failure=code,
+        message=message, last_state=raw["last_state"], metrics=metrics,
+        controller=controller.name, plant=getattr(plant, "name", type(plant).__name__),
+        labels=list(labels or []), control_period=period, mode=mode,
+        signal_specs=tuple(controller.signals), state_labels=tuple(controller.state_labels),
+        backend=backend, horizon=float(t[-1]),
+    )
+
+
+__all__ = [
+    "BACKENDS",
+    "MAX_MEMORY_FRACTION",
+    "MAX_PLANT_STEPS",
+    "STATE_LABELS",
+    "STATE_UNITS",
+    "THETA_CHANGE_WINDOW_S",
+    "TORQUE_LABELS",
+    "TORQUE_UNITS",
+    "MetricsAccumulator",
+    "SimulationResult",
+    "check_run_size",
+    "check_substeps",
+    "initial_state",
+    "register_plotter",
+    "simulate",
+    "wrap_angle",
+]
