@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 import pytest
-from test_campaign_support import assert_same_rows, cli, wait_for_parts, write_spec
+from test_campaign_support import assert_same_rows, cli, cli_paused, wait_for_file, write_spec
 
 import mobman.campaign as mc
 from mobman.campaign import storage
@@ -24,17 +24,6 @@ def reference(tmp_path_factory):
     """An uninterrupted run: one process, chunks of 4 (12 samples x 3 configs, 0.5 s)."""
     d = tmp_path_factory.mktemp("reference")
     spec = write_spec(d, samples=12, horizon=0.5)
-    mc.run_campaign(spec, d / "run", jobs=1, chunk_size=4, backend=BACKEND)
-    return spec, d / "run", storage.read_rows(d / "run")
-
-
-@pytest.fixture(scope="module")
-def slow_reference(tmp_path_factory):
-    """As ``reference`` with a 3 s horizon: each chunk takes long enough (about 0.3 s) that a
-    signal sent after the second part always finds the run still going (with 0.5 s the run
-    could finish between the check and the signal on a fast, idle machine)."""
-    d = tmp_path_factory.mktemp("slow_reference")
-    spec = write_spec(d, samples=12, horizon=3.0)
     mc.run_campaign(spec, d / "run", jobs=1, chunk_size=4, backend=BACKEND)
     return spec, d / "run", storage.read_rows(d / "run")
 
@@ -95,7 +84,14 @@ def test_replay_reports_a_row_that_differs(reference, tmp_path):
     part = copy / "rows" / storage.part_name(0, 0)
     tab = pa.parquet.read_table(part).to_pandas()
     tab.loc[tab["sample"] == 1, "ss_link2_rms_rad"] += 1e-15
-    storage.write_table(part, pa.Table.from_pandas(tab, preserve_index=False))
+    digest = storage.write_table(part, pa.Table.from_pandas(tab, preserve_index=False))
+    # recorded as if a process had computed it (e.g. on another machine): the checksum
+    # passes, only the replay can tell the numbers differ
+    manifest = storage.read_json(copy / storage.MANIFEST_FILE)
+    for rec in manifest["parts"]:
+        if rec["file"] == f"rows/{part.name}":
+            rec["sha256"] = digest
+    storage.write_json(copy / storage.MANIFEST_FILE, manifest)
     p = cli("replay", str(copy), "1", "--config", "0", "--no-figure", "--no-timeseries")
     out, _ = p.communicate(timeout=120)
     assert p.returncode == 1 and "DIFFERS from its row in ss_link2_rms_rad" in out
@@ -103,22 +99,22 @@ def test_replay_reports_a_row_that_differs(reference, tmp_path):
 
 @pytest.mark.parametrize("signum, code, jobs", [(signal.SIGINT, 130, 2), (signal.SIGTERM, 143, 1),
                                                 (signal.SIGKILL, -9, 1)], ids=["ctrl-c", "sigterm", "kill-9"])
-def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(slow_reference, tmp_path, signum, code, jobs):
-    """Oracle: the uninterrupted run. A run is stopped after its first chunks (Ctrl-C with
-    two worker processes, SIGTERM or kill -9 in one process): Ctrl-C / SIGTERM print one
-    line and exit 130 / 143 with the workers gone; what is on disk is complete chunks
-    only, no manifest; ``resume`` then ends with exactly the uninterrupted rows, none
-    lost or duplicated."""
+def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, tmp_path, signum, code, jobs):
+    """Oracle: the uninterrupted run. A run is stopped once its second part is stored
+    (Ctrl-C with two worker processes, SIGTERM or kill -9 in one process; the run waits at
+    that point until the signal arrives, so the test does not race it on a loaded
+    machine): Ctrl-C / SIGTERM print one line and exit 130 / 143 with the workers gone;
+    what is on disk is the two complete, recorded parts, no temporary, no manifest;
+    ``resume`` then ends with exactly the uninterrupted rows, none lost or duplicated."""
     import psutil
 
     from mobman.commands.campaign import main
 
-    spec, _, rows = slow_reference
+    spec, _, rows = reference
     root = tmp_path / "run"
-    p = cli("run", str(spec), "--out", str(root), "--jobs", str(jobs), "--chunk-size", "2", "--backend", BACKEND,
-            "--quiet")
-    n = wait_for_parts(root, 2, p)
-    assert p.poll() is None, f"finished before it could be stopped ({n} parts)"
+    p, ready, _ = cli_paused(tmp_path, 2, "stored", "run", str(spec), "--out", str(root), "--jobs", str(jobs),
+                             "--chunk-size", "2", "--backend", BACKEND, "--quiet")
+    wait_for_file(ready, p)
     children = psutil.Process(p.pid).children(recursive=True)
     p.send_signal(signum)
     _, err = p.communicate(timeout=60)
@@ -128,10 +124,11 @@ def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(slow_referen
         psutil.wait_procs(children, timeout=10)
         assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
     done = storage.completed_parts(root)
-    assert 0 < len(done) < 18 and not (root / storage.MANIFEST_FILE).exists()
+    assert len(done) == 2 and not (root / storage.MANIFEST_FILE).exists()
+    assert len(storage.ledger(root)) == 2
     summary = mc.resume_campaign(root, jobs=1)
-    assert summary.tasks_run == 18 - len(done)
-    assert not list((root / "rows").glob(".tmp-*"))
+    assert summary.tasks_run == 18 - len(done) and not summary.repaired
+    assert not list((root / "rows").glob(".*.tmp"))
     again = storage.read_rows(root)
     assert_same_rows(again, rows)
     assert not again.duplicated(["sample", "config"]).any()

@@ -146,12 +146,64 @@ def cli(*args: str, **kw) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
 
 
-def wait_for_parts(root: Path, n: int, proc: subprocess.Popen, timeout: float = 60.0) -> int:
-    """Block until ``root/rows`` holds at least ``n`` parts (or the process ends)."""
+#: ``python -c PAUSED READY GO N WHERE mobman-args...``: the real command line
+#: (``mobman.cli.main``) with one seam: when the N-th rows part is stored and recorded
+#: (WHERE = "stored"), or written to its temporary name and not yet renamed (WHERE = "tmp"),
+#: the process creates READY and waits until GO exists (or a signal arrives). A test then
+#: acts at a known point of the run, however loaded the machine is, instead of racing it.
+PAUSED = r"""
+import sys, time
+from pathlib import Path
+import mobman.campaign.storage as storage
+ready, go, n, where = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+count = [0]
+write, record = storage._write_parquet, storage.record_part
+
+def pause():
+    ready.write_text("ready")
+    while not go.exists():
+        time.sleep(0.01)
+
+def paused_write(table, path):
+    write(table, path)
+    if where == "tmp" and Path(path).parent.name == "rows":
+        count[0] += 1
+        if count[0] == n:
+            pause()
+
+def paused_record(root, rec):
+    record(root, rec)
+    if where == "stored" and rec.file.startswith("rows/"):
+        count[0] += 1
+        if count[0] == n:
+            pause()
+
+storage._write_parquet, storage.record_part = paused_write, paused_record
+from mobman.cli import main
+sys.exit(main(sys.argv[5:]))
+"""
+
+
+def cli_paused(tmp: Path, n: int, where: str, *args: str) -> tuple[subprocess.Popen, Path, Path]:
+    """``mobman campaign ARGS`` in a subprocess that pauses at the ``n``-th rows part.
+
+    Returns the process, the READY file it creates when it pauses and the GO file that
+    lets it continue (see :data:`PAUSED`).
+    """
+    ready, go = tmp / f"ready-{n}-{where}", tmp / f"go-{n}-{where}"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-c", PAUSED, str(ready), str(go), str(n), where, "campaign",
+                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    return proc, ready, go
+
+
+def wait_for_file(path: Path, proc: subprocess.Popen, timeout: float = 300.0) -> None:
+    """Block until ``path`` exists (the event a paused process signals); fail if the process ends."""
     t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        parts = list((root / "rows").glob("part-*.parquet")) if (root / "rows").is_dir() else []
-        if len(parts) >= n or proc.poll() is not None:
-            return len(parts)
-        time.sleep(0.02)
-    raise TimeoutError(f"{root}: fewer than {n} parts after {timeout} s")
+    while not path.exists():
+        if proc.poll() is not None:
+            out, err = proc.communicate()
+            raise AssertionError(f"the process ended (exit {proc.returncode}) before {path.name}: {err[-2000:]}")
+        if time.monotonic() - t0 > timeout:
+            raise TimeoutError(f"no {path} after {timeout} s")
+        time.sleep(0.01)

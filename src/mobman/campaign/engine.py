@@ -1,76 +1,73 @@
 """Running a campaign: chunks of samples through the batch simulator, on local processes
-or a Dask cluster, every chunk's rows written atomically as soon as it is done.
+or a Dask cluster, every chunk's rows written atomically, with their checksum, as soon as
+it is done.
 
-One *task* is one chunk of samples (``chunk_size`` consecutive sample ids) for one
-controller config. Its rows depend only on the samples' stored values and seeds, never on
-the chunk it is in, the worker that ran it or the order of completion, so a campaign
-gives the same rows with any chunk size, worker count or scheduler, and ``resume`` only
-runs the tasks whose part file is missing.
+A campaign folder is created once (:func:`create_campaign`: the design, the spec, the
+backend of every config, the plug-ins by content hash) and then executed, possibly many
+times (:func:`execute`): each execution holds the folder's lock, checks every part on
+disk against its record, recomputes what is missing or damaged and writes the manifest
+last. The work of one task is in :mod:`mobman.campaign.tasks`; the cluster in
+:mod:`mobman.campaign.cluster`.
 """
 
 from __future__ import annotations
 
-import functools
-import inspect
-import json
 import math
 import os
 import signal
-import sys
+import threading
 import time
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
-import numpy.typing as npt
 
-from mobman.campaign import storage
+import mobman.io as mio
+import mobman.campaign.storage as storage
 from mobman.campaign.build import build_chunk, build_controller
-from mobman.campaign.spec import CampaignSpec, parse_campaign
-from mobman.errors import MissingExtraError, MobmanInputError
-
-FloatArray = npt.NDArray[np.float64]
+from mobman.campaign.errors import (
+    CampaignInterrupted,
+    CampaignStorageError,
+    CampaignTaskError,
+)
+from mobman.campaign.progress import Progress
+from mobman.campaign.spec import CampaignSpec
+from mobman.campaign.tasks import SpecPayload, Task, parse_stored, plan_tasks, pool_task, run_task, worker_init
+from mobman.errors import MobmanInputError
 
 DEFAULT_MAX_CHUNK = 1024
-
-
-class CampaignInterrupted(Exception):
-    """Ctrl-C (``signum`` SIGINT, exit 130) or SIGTERM (exit 143) stopped the run; the
-    completed parts are on disk and ``resume`` continues."""
-
-    def __init__(self, signum: int, done: int, total: int) -> None:
-        self.signum = signum
-        self.exit_code = 128 + signum
-        name = "interrupted" if signum == signal.SIGINT else "terminated"
-        super().__init__(f"{name}: {done} of {total} tasks complete")
-
-
-class CampaignTaskError(RuntimeError):
-    """A task could not be computed (e.g. a Dask worker was lost too often)."""
-
-
-@dataclass(frozen=True)
-class Task:
-    """Samples ``[start, stop)`` for controller config ``config`` (chunk ``chunk``)."""
-
-    chunk: int
-    config: int
-    start: int
-    stop: int
-
-    @property
-    def part(self) -> str:
-        return storage.part_name(self.chunk, self.config)
-
-    @property
-    def size(self) -> int:
-        return self.stop - self.start
+"""Largest default chunk (samples): bounds a worker's memory and the work lost to a kill."""
 
 
 @dataclass
 class RunSummary:
+    """What one execution of a campaign did.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    tasks_run, tasks_total : int
+        Tasks computed in this execution, and of the campaign.
+    rows : int
+        Rows of the complete campaign.
+    failures : int
+        Failed runs among them.
+    wall_s : float
+        Wall time of this execution (s).
+    runs_per_s : float
+        Runs computed per second in this execution.
+    complete : bool
+        Whether the manifest was written.
+    repaired : list of str
+        Parts found missing or damaged and recomputed.
+    extra : dict
+        ``{"manifest": ...}``.
+    """
+
     root: Path
     tasks_run: int
     tasks_total: int
@@ -79,174 +76,245 @@ class RunSummary:
     wall_s: float
     runs_per_s: float
     complete: bool
+    repaired: list[str] = field(default_factory=list)
     extra: dict = field(default_factory=dict)
 
 
-# --- the work of one task (runs in a worker) ------------------------------------------
-
-def _metrics_of(res) -> dict[str, FloatArray]:
-    metrics = getattr(res, "metrics", None)
-    if metrics is not None:
-        return {k: np.asarray(v, dtype=float) for k, v in metrics.items()}
-    from mobman.metrics import summary_metrics  # simulators without record="metrics"
-
-    rows = summary_metrics(res)
-    skip = {"controller", "plant", "label", "success", "failed_at_s", "failure"}
-    return {k: np.array([r[k] for r in rows], dtype=float) for k in rows[0] if k not in skip}
-
-
-def simulate_chunk(spec: CampaignSpec, inputs, config, *, record="metrics", threads: int | None = None,
-                   backend: str = "auto"):
-    """``mobman.simulate`` on one chunk for one controller config."""
-    from mobman.simulation import simulate
-
-    params = inspect.signature(simulate).parameters
-    kw: dict = {"horizon": spec.horizon, "control_period": spec.control_period,
-                "mode": spec.scenario.mode(spec.variant)}
-    if "record" in params:
-        kw["record"] = record
-        if "backend" in params:
-            kw["backend"] = backend
-        if "threads" in params and threads is not None:
-            kw["threads"] = threads
-    return simulate(inputs.plant, build_controller(spec, config), inputs.reference, inputs.x0, **kw)
-
-
-def _failure_names(codes: npt.NDArray) -> list[str]:
-    from mobman.plants.base import Failure
-
-    out = []
-    for c in codes:
-        c = int(c)
-        try:
-            out.append("" if c == 0 else Failure(c).name.lower())
-        except ValueError:
-            out.append(f"code {c}")
-    return out
-
-
-def rows_table(spec: CampaignSpec, config, samples, seeds, values, res, wall_s: float):
-    """The Parquet rows of one task (one per sample)."""
-    pa = storage.pyarrow()
-    n = samples.size
-    cols: dict[str, object] = {
-        "sample": pa.array(samples, pa.int64()),
-        "seed": pa.array(seeds, pa.uint64()),
-        "config": pa.array(np.full(n, config.index), pa.int16()),
-        "controller": pa.array([config.controller] * n, pa.string()),
-        "config_label": pa.array([config.label] * n, pa.string()),
-    }
-    for j, name in enumerate(spec.targets):
-        cols[name] = pa.array(values[:, j], pa.float64())
-    code = np.asarray(res.failure).astype(np.int8)
-    cols["success"] = pa.array(np.asarray(res.success, dtype=bool), pa.bool_())
-    cols["failed_at_s"] = pa.array(np.asarray(res.failed_at_s, dtype=float), pa.float64())
-    cols["failure"] = pa.array(_failure_names(code), pa.string())
-    cols["failure_code"] = pa.array(code, pa.int8())
-    cols["message"] = pa.array([str(m) for m in res.message], pa.string())
-    for k, v in _metrics_of(res).items():
-        cols[k] = pa.array(v, pa.float64())
-    cols["backend"] = pa.array([str(getattr(res, "backend", "numpy"))] * n, pa.string())
-    cols["wall_s"] = pa.array(np.full(n, wall_s / max(n, 1)), pa.float64())
-    return pa.table(cols)
-
-
-def traces_table(config, samples, res):
-    """Long table of a decimated recording: one row per (sample, recorded time)."""
-    pa = storage.pyarrow()
-    from mobman.simulation import STATE_LABELS
-
-    nb, nt = res.x.shape[0], res.t.size
-    cols = {"sample": pa.array(np.repeat(samples, nt), pa.int64()),
-            "config": pa.array(np.full(nb * nt, config.index), pa.int16()),
-            "t": pa.array(np.tile(res.t, nb), pa.float64())}
-    for i, name in enumerate(STATE_LABELS):
-        cols[name] = pa.array(res.x[..., i].ravel(), pa.float64())
-    for i, name in enumerate(("tau_right", "tau_left", "tau_1", "tau_2")):
-        cols[name] = pa.array(res.tau[..., i].ravel(), pa.float64())
-    return pa.table(cols)
-
-
-def run_task(spec: CampaignSpec, task: Task, seeds, values, *, threads: int | None = None,
-             traces: int | None = None, backend: str = "auto"):
-    """Rows (and traces when asked) of one task: ``(rows, traces_or_None)`` Arrow tables."""
-    config = spec.configs[task.config]
-    samples = np.arange(task.start, task.stop, dtype=np.int64)
-    t0 = time.perf_counter()
-    inputs = build_chunk(spec, values, seeds)
-    res = simulate_chunk(spec, inputs, config, record=traces if traces else "metrics", threads=threads,
-                         backend=backend)
-    wall = time.perf_counter() - t0
-    rows = rows_table(spec, config, samples, seeds, values, res, wall)
-    return rows, (traces_table(config, samples, res) if traces else None)
-
-
-# --- rebuilding the spec inside a worker -----------------------------------------------
-
-@dataclass(frozen=True)
-class SpecPayload:
-    """What a worker needs to rebuild the spec (small, picklable)."""
-
-    data: dict
-    base_text: str
-    source: str
-    spec_text: str
-    fingerprint: str
-
-    @classmethod
-    def of(cls, spec: CampaignSpec, data: dict) -> SpecPayload:
-        return cls(data, spec.base_text, spec.source, spec.spec_text, spec.fingerprint())
-
-    def build(self) -> CampaignSpec:
-        return _cached_spec(self)
-
-
-@functools.lru_cache(maxsize=4)
-def _spec_cache(fingerprint: str, blob: str, base_text: str, source: str, spec_text: str) -> CampaignSpec:
-    return parse_campaign(json.loads(blob), source, base_text=base_text, spec_text=spec_text, check=False)
-
-
-def _cached_spec(p: SpecPayload) -> CampaignSpec:
-    # key order matters (it is the order of the design columns): never sort it
-    return _spec_cache(p.fingerprint, json.dumps(p.data), p.base_text, p.source, p.spec_text)
-
-
-def _worker_init() -> None:
-    """Local pool workers: Ctrl-C is the parent's business; die with the parent."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-        except OSError:  # pragma: no cover
-            pass
-
-
-def _pool_task(payload: SpecPayload, task: Task, seeds, values, threads, traces, backend):
-    return run_task(payload.build(), task, seeds, values, threads=threads, traces=traces, backend=backend)
-
-
-# --- the driver --------------------------------------------------------------------------
-
-def plan_tasks(nrows: int, nconfigs: int, chunk_size: int) -> list[Task]:
-    tasks = []
-    for c, start in enumerate(range(0, nrows, chunk_size)):
-        stop = min(start + chunk_size, nrows)
-        for k in range(nconfigs):
-            tasks.append(Task(c, k, start, stop))
-    return tasks
-
-
 def default_chunk_size(nrows: int, workers: int) -> int:
-    """About four tasks per worker and config, at most :data:`DEFAULT_MAX_CHUNK` samples."""
+    """About four tasks per worker and config, at most :data:`DEFAULT_MAX_CHUNK` samples.
+
+    Parameters
+    ----------
+    nrows : int
+        Samples per config.
+    workers : int
+        Worker processes.
+
+    Returns
+    -------
+    int
+        Samples per chunk, >= 1.
+    """
     return max(1, min(DEFAULT_MAX_CHUNK, math.ceil(nrows / (4 * max(1, workers)))))
 
 
+# --- the backend of every config ---------------------------------------------------------------
+
+def resolve_backends(spec: CampaignSpec, requested: str, seeds, values) -> list[str]:
+    """The backend each config runs on in this process: ``"numba"`` or ``"numpy"``.
+
+    Why fixed per campaign: the compiled and the NumPy loop agree to about 1e-15, not bit
+    for bit, so a campaign whose parts came from both would not replay equal to its rows.
+    The answer depends on the request, on ``MOBMAN_BACKEND`` (read through
+    :func:`mobman.config.settings`), on whether numba imports and on whether the compiled
+    kernel covers the config's loop; it is recorded when the campaign is created and
+    compared on every resume.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    requested : {"auto", "numpy", "numba"}
+        What the user asked for (``"auto"`` follows ``MOBMAN_BACKEND`` if set).
+    seeds : numpy.ndarray, shape (nrows,)
+        The design's seeds (the first sample builds the loops that are checked).
+    values : numpy.ndarray, shape (nrows, ntargets)
+        The design's values.
+
+    Returns
+    -------
+    list of str
+        One backend per config.
+
+    Raises
+    ------
+    MobmanInputError
+        ``requested == "numba"`` and the kernel cannot run a config (one line naming it).
+    """
+    from mobman.config import settings
+
+    pin = settings().backend_pin
+    effective = pin if requested == "auto" and pin else requested
+    n = len(spec.configs)
+    if effective == "numpy" or not len(seeds):
+        return ["numpy"] * n
+    reasons = _kernel_reasons(spec, seeds, values)
+    if effective == "numba":
+        for c, why in zip(spec.configs, reasons):
+            if why is not None:
+                raise MobmanInputError(f"--backend numba cannot run config {c.index} ({c.label}): {why}")
+    return ["numba" if why is None else "numpy" for why in reasons]
+
+
+def _kernel_reasons(spec: CampaignSpec, seeds, values) -> list[str | None]:
+    """Per config, why the compiled kernel cannot run its loop (None: it can)."""
+    try:
+        from mobman import kernel
+
+        if not kernel.available():
+            return ["numba is not installed (pip install 'mobman[fast]')"] * len(spec.configs)
+        inputs = build_chunk(spec, values[:1], seeds[:1])
+        mode = spec.scenario.mode(spec.variant)
+        return [kernel.unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference, mode)
+                for c in spec.configs]
+    except ImportError as exc:  # the kernel package itself failed to import
+        return [f"the compiled backend did not import ({exc})"] * len(spec.configs)
+
+
+def _describe_backends(backends: list[str]) -> str:
+    """``numba`` when every config agrees, else ``config 0 numba, config 1 numpy, ...``."""
+    if len(set(backends)) == 1:
+        return backends[0]
+    return ", ".join(f"config {i} {b}" for i, b in enumerate(backends))
+
+
+def _check_backends(root: Path, spec: CampaignSpec, meta: dict, seeds, values, allow_change: bool,
+                    note: Callable[[str], None]) -> list[str]:
+    """The recorded backends, or this process's after an allowed change (then recorded)."""
+    want = list(meta["backends"])
+    now = resolve_backends(spec, meta["backend"], seeds, values)
+    if now == want:
+        return want
+    if not allow_change:
+        raise MobmanInputError(
+            f"{root} was computed with backend {_describe_backends(want)} and this process would use "
+            f"{_describe_backends(now)} (MOBMAN_BACKEND or the installed numba differ); the new rows would "
+            "differ from the stored ones in the last digits: resume it where it ran, or pass "
+            "--allow-backend-change")
+    note(f"backend changed from {_describe_backends(want)} to {_describe_backends(now)} "
+         "(--allow-backend-change); the rows record which one computed them")
+    meta["backends"] = now
+    meta.setdefault("backend_changes", []).append(
+        {"from": want, "to": now, "at": datetime.now(UTC).isoformat(timespec="seconds")})
+    storage.write_json(root / storage.CAMPAIGN_FILE, meta)
+    return now
+
+
+# --- plug-ins by content hash -----------------------------------------------------------------------
+
+def _plugins_of(spec: CampaignSpec) -> list[dict]:
+    """The base scenario's plug-ins as ``{"module", "path", "sha256"}`` (empty without).
+
+    mobman's own modules (``imports = ["mobman...."]``) run no foreign code and change
+    with every upgrade: they are neither recorded nor refused.
+    """
+    from mobman.scenario.plugins import is_own_module
+
+    return [{"module": str(p.module), "path": str(p.path), "sha256": str(p.sha256)}
+            for p in getattr(spec.scenario, "plugins", ()) or () if not is_own_module(str(p.module))]
+
+
+def check_plugins(root: Path, meta: dict, allow_imports: bool) -> None:
+    """Refuse to load a campaign's plug-ins unless allowed, and any that changed.
+
+    Why: a campaign folder may come from someone else, and a plug-in is code. Nothing is
+    imported unless the user says so (``--allow-imports``), and then only the files
+    whose SHA-256 is the one recorded when the campaign was created. A base scenario
+    that imports a module ``campaign.json`` does not record is refused as well (a
+    hand-edited folder).
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder (named in messages).
+    meta : dict
+        Its ``campaign.json``.
+    allow_imports : bool
+        Whether the user allowed plug-ins to load.
+
+    Raises
+    ------
+    MobmanInputError
+        Plug-ins without ``allow_imports``, a plug-in file missing or changed, or an
+        import without a record (one line naming it).
+    """
+    plugins = meta.get("plugins") or []
+    try:
+        imports = tomllib.loads(meta.get("base_text") or "").get("imports", []) or []
+    except tomllib.TOMLDecodeError:
+        imports = []
+    from mobman.scenario.plugins import is_own_module
+
+    recorded = {p["module"] for p in plugins}
+    unrecorded = [m for m in imports if m not in recorded and not is_own_module(str(m))]
+    if unrecorded:
+        raise MobmanInputError(f"{root}: the base scenario imports {unrecorded[0]!r}, which "
+                               f"{storage.CAMPAIGN_FILE} does not record with its hash; refusing to load it")
+    if not plugins:
+        return
+    if not allow_imports:
+        names = ", ".join(sorted(recorded))
+        raise MobmanInputError(f"{root}: the campaign's base scenario imports plug-ins ({names}), which run "
+                               "code; pass --allow-imports (allow_imports=True) to load them")
+    for p in plugins:
+        try:
+            digest = storage.sha256_of(Path(p["path"]))
+        except OSError as exc:
+            raise MobmanInputError(f"{root}: plug-in {p['module']} ({p['path']}) cannot be read "
+                                   f"({exc.strerror or exc})") from None
+        if digest != p["sha256"]:
+            raise MobmanInputError(f"{root}: plug-in {p['module']} ({p['path']}) changed since the campaign "
+                                   "was created (its SHA-256 differs); refusing to load it")
+
+
+# --- creating and opening a folder -----------------------------------------------------------------
+
 def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: int | None = None,
-                    jobs: int | None = None, traces: int | None = None, backend: str = "auto") -> dict:
-    """Write ``campaign.json`` and ``design.parquet`` into a new folder ``root``."""
+                    jobs: int | None = None, traces: int | None = None, backend: str = "auto",
+                    locked: bool = False) -> dict:
+    """Write ``design.parquet`` and ``campaign.json`` into a new campaign folder.
+
+    Everything that can be refused is checked before anything is written: the options,
+    the output folder (writable, not a file, not ``/proc``), the backend of every config.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    data : dict
+        The spec's tables (stored so the folder can rebuild the spec).
+    root : pathlib.Path
+        The folder (created; it must not hold a campaign yet).
+    chunk_size : int, optional
+        Samples per chunk (default :func:`default_chunk_size`).
+    jobs : int, optional
+        Workers the default chunk size is planned for.
+    traces : int, optional
+        Also store every ``traces``-th control step.
+    backend : {"auto", "numpy", "numba"}, optional
+        Requested backend (resolved per config by :func:`resolve_backends`).
+    locked : bool, optional
+        The caller holds the folder lock already.
+
+    Returns
+    -------
+    dict
+        The campaign's metadata (``campaign.json``).
+
+    Raises
+    ------
+    MobmanInputError
+        A bad option, an unwritable folder, a folder that holds a campaign, a backend
+        that cannot run (one line).
+    CampaignLocked
+        Another process holds the folder.
+    """
+    if chunk_size is not None and chunk_size < 1:
+        raise MobmanInputError(f"chunk size must be >= 1, got {chunk_size}")
+    if traces is not None and traces < 1:
+        raise MobmanInputError(f"traces must be >= 1 control steps, got {traces}")
+    if backend not in ("auto", "numpy", "numba"):
+        raise MobmanInputError(f"backend must be one of ['auto', 'numpy', 'numba'], got {backend!r}")
     root = Path(root)
+    if locked:
+        return _create(spec, data, root, chunk_size, jobs, traces, backend)
+    mio.check_output_dir(root)
+    with storage.folder_lock(root, "create_campaign"):
+        return _create(spec, data, root, chunk_size, jobs, traces, backend)
+
+
+def _create(spec, data, root: Path, chunk_size, jobs, traces, backend) -> dict:
+    """:func:`create_campaign` once the folder is locked."""
     if (root / storage.CAMPAIGN_FILE).exists():
         raise MobmanInputError(f"{root} already holds a campaign; continue it with  mobman campaign resume {root}")
     pa = storage.pyarrow()
@@ -256,144 +324,330 @@ def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: i
 
         design = make_design(spec)
     nrows = len(design)
-    if chunk_size is not None and chunk_size < 1:
-        raise MobmanInputError(f"chunk size must be >= 1, got {chunk_size}")
-    if traces is not None and traces < 1:
-        raise MobmanInputError(f"traces must be >= 1 control steps, got {traces}")
+    backends = resolve_backends(spec, backend, np.asarray(design.seed, dtype=np.uint64),
+                                np.ascontiguousarray(design.values, dtype=float))
     chunk = chunk_size or default_chunk_size(nrows, jobs or os.cpu_count() or 1)
     cols = {"sample": pa.array(design.sample, pa.int64()), "seed": pa.array(design.seed, pa.uint64())}
     for j, name in enumerate(design.targets):
         cols[name] = pa.array(design.values[:, j], pa.float64())
-    root.mkdir(parents=True, exist_ok=True)
-    storage.write_table(root / storage.DESIGN_FILE, pa.table(cols))
+    source = Path(spec.source)
     meta = {
         "format": storage.FORMAT_VERSION,
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "fingerprint": spec.fingerprint(),
         "source": spec.source,
+        "spec_dir": str(source.resolve().parent) if source.is_file() else None,
         "spec_text": spec.spec_text,
         "spec_data": data,
         "base_text": spec.base_text,
+        "plugins": _plugins_of(spec),
         "rows_per_config": nrows,
         "chunk_size": chunk,
         "traces": traces,
         "backend": backend,
+        "backends": backends,
         "mobman_version": _version(),
         **{k: v for k, v in spec.describe().items() if k not in ("rows_per_config",)},
     }
-    storage.write_json(root / storage.CAMPAIGN_FILE, meta)
+    try:
+        meta["design_sha256"] = storage.write_table(root / storage.DESIGN_FILE, pa.table(cols))
+        storage.write_json(root / storage.CAMPAIGN_FILE, meta)  # last: its presence means created
+    except OSError as exc:
+        raise MobmanInputError(f"{root}: cannot write the campaign ({storage.os_reason(exc)})") from None
     return meta
 
 
 def _version() -> str:
-    from mobman import __version__
+    """The installed mobman's version (recorded in ``campaign.json``)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-    return __version__
+    try:
+        return version("mobman")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "unknown"
 
 
-def open_campaign(root: Path) -> tuple[CampaignSpec, dict]:
-    """The spec of an existing campaign folder (from its own copies of spec and base)."""
+def open_campaign(root: Path, *, allow_imports: bool = False) -> tuple[CampaignSpec, dict]:
+    """The spec of an existing campaign folder, from its own copies of spec and base scenario.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    allow_imports : bool, optional
+        Let the base scenario's plug-ins load (only if their hashes match,
+        :func:`check_plugins`).
+
+    Returns
+    -------
+    tuple
+        ``(spec, meta)``: the :class:`CampaignSpec` and ``campaign.json``.
+
+    Raises
+    ------
+    MobmanInputError
+        Not a campaign folder, an unsupported format, refused plug-ins, or a spec that
+        no longer matches its fingerprint (one line).
+    """
+    root = Path(root)
     meta = storage.check_campaign_dir(root)
-    spec = parse_campaign(meta["spec_data"], meta["source"], base_text=meta["base_text"],
-                          spec_text=meta["spec_text"], check=False)
+    check_plugins(root, meta, allow_imports)
+    spec = parse_stored(meta["spec_data"], meta["source"], meta["base_text"], meta["spec_text"],
+                        spec_dir=meta.get("spec_dir"), allow_imports=allow_imports and bool(meta.get("plugins")))
     if spec.fingerprint() != meta["fingerprint"]:
         raise MobmanInputError(f"{root}/{storage.CAMPAIGN_FILE}: fingerprint does not match its spec")
     return spec, meta
 
 
-def _design_arrays(root: Path, spec: CampaignSpec):
+def design_arrays(root: Path, spec: CampaignSpec):
+    """The design's seeds ``(nrows,)`` (uint64) and values ``(nrows, ntargets)``, verified.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    spec : CampaignSpec
+        Its spec (the target columns).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(seeds, values)``.
+
+    Raises
+    ------
+    CampaignDamaged
+        ``design.parquet`` missing or changed.
+    """
     df = storage.read_design(root)
     seeds = df["seed"].to_numpy(dtype=np.uint64)
     values = df[list(spec.targets)].to_numpy(dtype=float) if spec.targets else np.empty((len(df), 0))
     return seeds, np.ascontiguousarray(values)
 
 
+# --- executing -------------------------------------------------------------------------------------
+
+def _expected(all_tasks: list[Task], traces: int | None) -> dict[str, int | None]:
+    """Every part a complete campaign has: rows (their sample count) and traces (any)."""
+    out: dict[str, int | None] = {t.rows_file: t.size for t in all_tasks}
+    if traces:
+        out.update({t.traces_file: None for t in all_tasks})
+    return out
+
+
+def _prepare(root: Path, all_tasks: list[Task], traces, note, *,
+             count_failures: bool) -> tuple[list[Task], list[str], int]:
+    """Check the parts on disk; return ``(todo, repaired, failures in the good parts)``.
+
+    Missing and damaged parts are named (one line), removed with anything unrecorded
+    (so no reader uses them meanwhile) and put back into the to-do list; a complete
+    campaign that needs a repair loses its manifest first (it no longer is complete)
+    and keeps its records in the ledger.
+    """
+    check = storage.check_parts(root, _expected(all_tasks, traces))
+    problem = check.problem(root)
+    if problem is not None:
+        note(f"{problem}; recomputing {'it' if len(check.bad) == 1 else 'them'}")
+    stale = check.bad + check.unrecorded
+    manifest = root / storage.MANIFEST_FILE
+    if stale and manifest.is_file():
+        recs = storage.records(root)
+        storage.rewrite_ledger(root, [recs[rel] for rel in check.ok])
+        manifest.unlink()
+    for rel in stale:
+        (root / rel).unlink(missing_ok=True)
+    ok = set(check.ok)
+    todo = [t for t in all_tasks if t.rows_file not in ok or (traces and t.traces_file not in ok)]
+    failures = 0
+    todo_set = set(todo) if count_failures else set(all_tasks)  # the count is for the display only
+    for t in all_tasks:
+        if t not in todo_set:
+            ok_col = storage.read_table(root / t.rows_file, columns=["success"]).column("success")
+            failures += len(ok_col) - sum(ok_col.to_pylist())
+    return todo, check.bad, failures
+
+
+def _store(root: Path, rel: str, table) -> None:
+    """Write one part atomically, then record its row count and SHA-256 in the ledger."""
+    digest = storage.write_table(root / rel, table)
+    storage.record_part(root, storage.PartRecord(rel, table.num_rows, digest))
+
+
+def _raise_terminated(signum, frame) -> None:  # noqa: ARG001
+    """SIGTERM handler for library use: raise, so the run stops its workers and its files."""
+    from mobman.parallel import Terminated
+
+    raise Terminated()
+
+
 def execute(root: Path, *, jobs: int | None = None, scheduler: str | None = None, progress: bool = True,
-            on_task_done: Callable[[Task], None] | None = None) -> RunSummary:
-    """Run every task of the campaign in ``root`` whose part file is missing, then write
-    the manifest. Ctrl-C / SIGTERM raise :class:`CampaignInterrupted` after stopping the
-    workers; what was complete stays on disk."""
+            on_task_done: Callable[[Task], None] | None = None, allow_imports: bool = False,
+            allow_backend_change: bool = False, on_note: Callable[[str], None] | None = None,
+            locked: bool = False) -> RunSummary:
+    """Compute every task of the campaign in ``root`` that is missing or damaged, then
+    write the manifest.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    jobs : int, optional
+        Local worker processes (default: one process when every config runs compiled, its
+        kernel threads on every core; else one process per core).
+    scheduler : str, optional
+        A Dask scheduler address instead of local processes.
+    progress : bool, optional
+        Draw the progress display on stderr.
+    on_task_done : callable, optional
+        Called with each task once its part is stored and recorded.
+    allow_imports : bool, optional
+        Let the base scenario's plug-ins load (hashes checked).
+    allow_backend_change : bool, optional
+        Continue under another backend than the one recorded (the rows say which).
+    on_note : callable, optional
+        Receives one-line notes (a repaired part, a backend change); default: none.
+    locked : bool, optional
+        The caller holds the folder lock already.
+
+    Returns
+    -------
+    RunSummary
+        What this execution did.
+
+    Raises
+    ------
+    CampaignInterrupted
+        Ctrl-C or SIGTERM, after the workers were stopped; complete parts are kept.
+    CampaignLocked
+        Another process runs the folder.
+    CampaignStorageError
+        A part could not be written (a full disk); complete parts are kept.
+    CampaignTaskError
+        A task failed on a cluster.
+    MobmanInputError
+        Not a campaign folder, refused plug-ins, a changed backend (one line).
+    """
     root = Path(root)
-    spec, meta = open_campaign(root)
-    storage.clean_temporaries(root)
-    nrows = meta["rows_per_config"]
+    args = (jobs, scheduler, progress, on_task_done, allow_imports, allow_backend_change, on_note)
+    if locked:
+        return _execute(root, *args)
+    if not root.is_dir():
+        storage.check_campaign_dir(root)  # not a campaign folder: one line, nothing created
+    with storage.folder_lock(root):
+        return _execute(root, *args)
+
+
+def _execute(root, jobs, scheduler, progress, on_task_done, allow_imports, allow_backend_change,
+             on_note) -> RunSummary:
+    """:func:`execute` once the folder is locked."""
+    note = on_note or (lambda line: None)
+    spec, meta = open_campaign(root, allow_imports=allow_imports)
+    storage.sweep(root)
+    nrows, traces = meta["rows_per_config"], meta.get("traces")
     all_tasks = plan_tasks(nrows, len(spec.configs), meta["chunk_size"])
-    done = storage.completed_parts(root)
-    todo = [t for t in all_tasks if t.part not in done]
-    seeds, values = _design_arrays(root, spec)
-    traces = meta.get("traces")
-    backend = meta.get("backend", "auto")
-    payload = SpecPayload.of(spec, meta["spec_data"])
+    todo, repaired, failures_before = _prepare(root, all_tasks, traces, note, count_failures=progress)
+    if not todo and (root / storage.MANIFEST_FILE).is_file():  # complete and verified: nothing to do
+        manifest = storage.read_json(root / storage.MANIFEST_FILE)
+        return RunSummary(root, 0, len(all_tasks), manifest["rows"], manifest["failures"], 0.0, float("nan"),
+                          True, [], {"manifest": manifest})
+    seeds, values = design_arrays(root, spec)
+    backends = (_check_backends(root, spec, meta, seeds, values, allow_backend_change, note) if todo
+                else list(meta["backends"]))
+    payload = SpecPayload.of(spec, meta, allow_imports and bool(meta.get("plugins")))
     t0 = time.perf_counter()
-    failures_before = _count_failures(root) if done else 0
-    reporter = _Progress(len(all_tasks) - len(todo), len(all_tasks), sum(t.size for t in all_tasks if t.part in done),
-                         nrows, len(spec.configs), failures_before, show=progress)
-    written = 0
+    todo_set = set(todo)
+    done_runs = sum(t.size for t in all_tasks if t not in todo_set)
+    reporter = Progress(len(all_tasks) - len(todo), len(all_tasks), done_runs, nrows, len(spec.configs),
+                        failures_before, show=progress and bool(todo))
 
     def collect(task: Task, result) -> None:
-        nonlocal written
         rows, tr = result
-        if tr is not None:
-            storage.write_table(root / storage.TRACES_DIR / task.part, tr)
-        storage.write_table(root / storage.ROWS_DIR / task.part, rows)
-        written += 1
+        try:
+            if tr is not None:
+                _store(root, task.traces_file, tr)
+            _store(root, task.rows_file, rows)
+        except OSError as exc:
+            raise storage.storage_error(exc, root, task.rows_file) from None
         reporter.advance(task.size, int(rows.num_rows - sum(rows.column("success").to_pylist())))
         if on_task_done is not None:
             on_task_done(task)
 
-    old_term = signal.getsignal(signal.SIGTERM)
+    from mobman.parallel import Terminated
 
-    def on_term(signum, frame):
-        raise _Signal(signal.SIGTERM)
-
-    signal.signal(signal.SIGTERM, on_term)
+    # Library callers (no mobman.cli.main) may have SIGTERM at its default, which kills the
+    # driver at once and leaves the workers running: turn it into an exception meanwhile.
+    main = threading.current_thread() is threading.main_thread()
+    old_term = signal.getsignal(signal.SIGTERM) if main else None
+    if main and old_term in (signal.SIG_DFL, None):
+        signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         with reporter:
-            try:
-                if scheduler is not None:
-                    _run_dask(scheduler, payload, todo, seeds, values, traces, backend, collect)
-                else:
-                    _run_local(jobs, payload, spec, todo, seeds, values, traces, backend, collect)
-            except KeyboardInterrupt:
-                raise _Signal(signal.SIGINT) from None
-    except _Signal as sig:
-        raise CampaignInterrupted(sig.signum, len(all_tasks) - len(todo) + written, len(all_tasks)) from None
+            if scheduler is not None:
+                from mobman.campaign.cluster import run_on_cluster
+
+                run_on_cluster(scheduler, payload, todo, seeds, values, traces, backends, collect)
+            else:
+                _run_local(jobs, payload, spec, todo, seeds, values, traces, backends, collect)
+    except (KeyboardInterrupt, Terminated) as exc:
+        # counted from the ledger: the signal may have landed between a part's record
+        # and the bookkeeping of ``collect``
+        recorded = storage.ledger(root)
+        done = sum(t.rows_file in recorded for t in all_tasks)
+        signum = signal.SIGINT if isinstance(exc, KeyboardInterrupt) else signal.SIGTERM
+        raise CampaignInterrupted(signum, done, len(all_tasks)) from None
     finally:
-        signal.signal(signal.SIGTERM, old_term)
+        if main and old_term in (signal.SIG_DFL, None):
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
     wall = time.perf_counter() - t0
     manifest = finalize(root, spec, meta, all_tasks, wall)
     return RunSummary(root, len(todo), len(all_tasks), manifest["rows"], manifest["failures"], wall,
-                      (sum(t.size for t in todo) / wall) if wall > 0 else float("nan"), True,
-                      {"manifest": manifest})
-
-
-class _Signal(BaseException):
-    def __init__(self, signum: int) -> None:
-        self.signum = signum
-
-
-def _count_failures(root: Path) -> int:
-    try:
-        df = storage.read_rows(root, columns=["success"])
-    except MobmanInputError:
-        return 0
-    return int((~df["success"]).sum())
+                      (sum(t.size for t in todo) / wall) if wall > 0 and todo else float("nan"), True,
+                      repaired, {"manifest": manifest})
 
 
 def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], wall: float) -> dict:
-    """Check every part is there with the right rows and write ``manifest.json`` last."""
-    pa = storage.pyarrow()
-    parts, rows, failures, compute = [], 0, 0, 0.0
+    """Verify every part once more and write ``manifest.json`` last.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    spec : CampaignSpec
+        Its spec.
+    meta : dict
+        Its ``campaign.json``.
+    all_tasks : list of Task
+        Every task of the campaign.
+    wall : float
+        Wall time of this execution (s).
+
+    Returns
+    -------
+    dict
+        The manifest: row and failure counts, compute time, every part's rows and SHA-256.
+
+    Raises
+    ------
+    CampaignTaskError
+        A part is not what its task needs (wrong samples) or not verified.
+    """
+    expected = _expected(all_tasks, meta.get("traces"))
+    check = storage.check_parts(root, expected, complete=False)
+    if len(check.ok) != len(expected):
+        bad = sorted(set(expected) - set(check.ok))
+        raise CampaignTaskError(f"{root}: {len(bad)} parts are not verified after the run, e.g. {bad[0]}")
+    recs = storage.ledger(root)
+    rows = failures = 0
+    compute = 0.0
     for t in all_tasks:
-        path = root / storage.ROWS_DIR / t.part
-        tab = pa.parquet.read_table(path, columns=["sample", "success", "wall_s"])
-        if tab.num_rows != t.size or tab.column("sample").to_pylist() != list(range(t.start, t.stop)):
-            raise CampaignTaskError(f"{path}: expected samples {t.start}..{t.stop - 1}, found {tab.num_rows} rows")
+        tab = storage.read_table(root / t.rows_file, columns=["sample", "success", "wall_s"])
+        if tab.column("sample").to_pylist() != list(range(t.start, t.stop)):
+            raise CampaignTaskError(f"{root / t.rows_file}: expected samples {t.start}..{t.stop - 1}, found "
+                                    f"{tab.num_rows} rows")
         ok = tab.column("success").to_pylist()
         failures += len(ok) - sum(ok)
         compute += float(np.sum(tab.column("wall_s").to_numpy()))
         rows += tab.num_rows
-        parts.append({"file": f"{storage.ROWS_DIR}/{t.part}", "rows": tab.num_rows})
     manifest = {
         "format": storage.FORMAT_VERSION,
         "complete": True,
@@ -405,197 +659,64 @@ def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], 
         "failures": failures,
         "compute_s": compute,
         "last_session_wall_s": wall,
-        "parts": parts,
+        "backends": meta["backends"],
+        "parts": [{"file": rel, "rows": recs[rel].rows, "sha256": recs[rel].sha256} for rel in expected],
     }
-    storage.write_json(root / storage.MANIFEST_FILE, manifest)
+    try:
+        storage.write_json(root / storage.MANIFEST_FILE, manifest)
+    except OSError as exc:
+        raise storage.storage_error(exc, root, storage.MANIFEST_FILE) from None
     return manifest
 
 
-def compiled_in_process(spec: CampaignSpec, backend: str, seeds, values) -> bool:
-    """Whether every config of the campaign runs on the compiled backend: then the
-    default is one process whose kernel threads use every core (no worker start-up, one
-    copy of the simulator in memory), else a pool of one process per core."""
-    if backend == "numpy" or not len(seeds):
-        return False
-    try:
-        from mobman import kernel
+def compiled_in_process(backends: list[str]) -> bool:
+    """Whether every config runs compiled: then the default is one process whose kernel
+    threads use every core (no worker start-up, one copy of the simulator in memory),
+    else a pool of one process per core.
 
-        if not kernel.available():
-            return False
-        inputs = build_chunk(spec, values[:1], seeds[:1])
-        return all(kernel.unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference,
-                                             spec.scenario.mode(spec.variant)) is None for c in spec.configs)
-    except Exception:  # noqa: BLE001 - any doubt: the process pool, which always works
-        return False
+    Parameters
+    ----------
+    backends : list of str
+        The backend of each config.
+
+    Returns
+    -------
+    bool
+        True when all are ``"numba"``.
+    """
+    return bool(backends) and all(b == "numba" for b in backends)
 
 
-def _run_local(jobs, payload, spec, todo, seeds, values, traces, backend, collect) -> None:
-    if jobs is None and compiled_in_process(spec, backend, seeds, values):
+def _run_local(jobs, payload, spec, todo, seeds, values, traces, backends, collect) -> None:
+    """Run ``todo`` in this process or on :func:`mobman.parallel.worker_pool`."""
+    if jobs is None and compiled_in_process(backends):
         jobs = 1  # the compiled kernel's threads take every core
     jobs = jobs or os.cpu_count() or 1
     if jobs <= 1 or len(todo) <= 1:
         for t in todo:
             collect(t, run_task(spec, t, seeds[t.start:t.stop], values[t.start:t.stop], traces=traces,
-                                backend=backend))
+                                backend=backends[t.config]))
         return
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    from mobman.parallel import worker_pool
 
     threads = max(1, (os.cpu_count() or 1) // jobs)
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=_mp_context(), initializer=_worker_init)
-    pending = {}
-    try:
-        queue = list(todo)
-        limit = 2 * jobs  # bounded in flight: memory is bounded by the chunks being run
-
-        def submit() -> None:
+    queue = list(todo)
+    limit = 2 * jobs  # bounded in flight: memory is bounded by the chunks being run
+    pending: dict = {}
+    preload = ["mobman.campaign.tasks", "mobman.simulation", "pyarrow", "pyarrow.parquet"]
+    with worker_pool(min(jobs, len(todo)), initializer=worker_init, preload=preload) as pool:
+        while queue or pending:
             while queue and len(pending) < limit:
                 t = queue.pop(0)
-                pending[pool.submit(_pool_task, payload, t, seeds[t.start:t.stop], values[t.start:t.stop],
-                                    threads, traces, backend)] = t
-
-        submit()
-        while pending:
+                pending[pool.submit(pool_task, payload, t, seeds[t.start:t.stop], values[t.start:t.stop],
+                                    threads, traces, backends[t.config])] = t
             finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in finished:
-                t = pending.pop(fut)
-                collect(t, fut.result())
-            submit()
-    except BaseException:
-        _kill_pool(pool)
-        raise
-    else:
-        pool.shutdown(wait=True)
+                collect(pending.pop(fut), fut.result())
 
 
-def _mp_context():
-    """Workers are forked from a fork server that has imported the simulator once (no
-    simulation ever ran in it, so no compiled-code thread pool is forked); ``spawn``
-    where there is no fork server."""
-    import multiprocessing as mp
-
-    try:
-        ctx = mp.get_context("forkserver")
-    except ValueError:  # pragma: no cover - platforms without fork
-        return mp.get_context("spawn")
-    ctx.set_forkserver_preload(["mobman.campaign.engine", "mobman.simulation", "mobman.plants.paper",
-                                "pyarrow", "pyarrow.parquet"])
-    return ctx
-
-
-def _kill_pool(pool) -> None:
-    """Stop a process pool now: cancel what is queued, terminate what runs."""
-    procs = list(getattr(pool, "_processes", {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        if p.is_alive():
-            p.terminate()
-    for p in procs:
-        p.join(timeout=5)
-
-
-def _dask_task(payload: SpecPayload, task: Task, seeds, values, traces, backend):
-    return run_task(payload.build(), task, seeds, values, threads=1, traces=traces, backend=backend)
-
-
-def check_scheduler(address: str) -> None:
-    """Fail fast, with one line, when ``distributed`` is missing or nothing listens at a
-    ``tcp://host:port`` scheduler address (before any folder is created)."""
-    try:
-        import distributed  # noqa: F401
-    except ImportError:
-        raise MissingExtraError("distributed", "dask", "--scheduler (running on a Dask cluster)") from None
-    import socket
-    from urllib.parse import urlsplit
-
-    parts = urlsplit(address if "://" in address else f"tcp://{address}")
-    if parts.scheme in ("tcp", "tls") and parts.hostname and parts.port:
-        try:
-            socket.create_connection((parts.hostname, parts.port), timeout=5).close()
-        except OSError as exc:
-            raise MobmanInputError(f"--scheduler: nothing answers at {address!r} ({exc.strerror or exc})") from None
-
-
-def _run_dask(address: str, payload, todo, seeds, values, traces, backend, collect) -> None:
-    check_scheduler(address)
-    from distributed import Client, as_completed
-
-    try:
-        client = Client(address, timeout=30)
-    except OSError as exc:
-        raise MobmanInputError(f"--scheduler: cannot reach the Dask scheduler at {address!r}: {exc}") from None
-    futures = {}
-    try:
-        for t in todo:
-            fut = client.submit(_dask_task, payload, t, seeds[t.start:t.stop], values[t.start:t.stop], traces, backend,
-                                key=f"mobman-campaign-{payload.fingerprint}-{t.part}", pure=False, retries=2)
-            futures[fut] = t
-        for fut in as_completed(list(futures)):
-            t = futures.pop(fut)
-            try:
-                result = fut.result()
-            except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the part stays missing
-                raise CampaignTaskError(f"task {t.part} failed on the cluster ({type(exc).__name__}: {exc}); "
-                                        "completed parts are kept, continue with  mobman campaign resume") from None
-            collect(t, result)
-            fut.release()
-    finally:
-        if futures:
-            client.cancel(list(futures), force=True)
-        client.close()
-
-
-# --- progress ----------------------------------------------------------------------------
-
-class _Progress:
-    """samples done, samples/s, failures so far and ETA (rich, on stderr)."""
-
-    def __init__(self, tasks_done: int, tasks_total: int, runs_done: int, nrows: int, nconfigs: int,
-                 failures: int, *, show: bool) -> None:
-        self.total_runs = nrows * nconfigs
-        self.done_runs = 0
-        self.base_runs = runs_done
-        self.failures = failures
-        self.show = show
-        self.nconfigs = nconfigs
-        self._bar = None
-        self._t0 = time.perf_counter()
-        self._tasks_done = tasks_done
-        self._tasks_total = tasks_total
-
-    def __enter__(self):
-        if self.show:
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-            self._bar = Progress(
-                TextColumn("campaign"), BarColumn(),
-                TextColumn("{task.fields[runs]}"), TextColumn("{task.fields[rate]}"),
-                TextColumn("{task.fields[fail]}"), TextColumn("ETA"), TimeRemainingColumn(),
-                console=Console(stderr=True), transient=False,
-            )
-            self._bar.__enter__()
-            self._id = self._bar.add_task("runs", total=self._tasks_total, completed=self._tasks_done,
-                                          runs="", rate="", fail="")
-            self._refresh()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._bar is not None:
-            self._bar.__exit__(*exc)
-
-    def advance(self, samples: int, failures: int) -> None:
-        self.done_runs += samples
-        self.failures += failures
-        self._tasks_done += 1
-        if self._bar is not None:
-            self._refresh()
-
-    def _refresh(self) -> None:
-        el = time.perf_counter() - self._t0
-        rate = self.done_runs / el if el > 0 and self.done_runs else 0.0
-        self._bar.update(
-            self._id, completed=self._tasks_done,
-            runs=f"{(self.base_runs + self.done_runs) / self.nconfigs:,.0f}/{self.total_runs / self.nconfigs:,.0f} samples",
-            rate=f"{rate / self.nconfigs:,.0f} samples/s ({rate:,.0f} runs/s)",
-            fail=f"{self.failures} failed",
-        )
+__all__ = ["CampaignInterrupted", "CampaignStorageError", "CampaignTaskError", "RunSummary", "Task",
+           "check_plugins", "create_campaign", "design_arrays", "execute", "finalize", "open_campaign",
+           "resolve_backends"]

@@ -1,10 +1,11 @@
 """Replay one sample of a campaign alone: bit-for-bit its row, then its full time series.
 
 The sample is rebuilt from its stored values and seed as a batch of one and simulated
-twice: with ``record="metrics"`` as in the campaign (its row must come out identical,
-every float compared by its 64-bit pattern, NaN equal to NaN), and with
-``record="full"`` for the time-series CSV and the paper-style figure
-(:meth:`mobman.SimulationResult.plot`).
+twice, on the backend its row records: with ``record="metrics"`` as in the campaign (its
+row must come out identical, every float compared by its 64-bit pattern, NaN equal to
+NaN), and with ``record="full"`` for the time-series CSV and the paper-style figure
+(:meth:`mobman.simulation.SimulationResult.plot`). The stored rows are read only after
+their part's checksum matched its record, so a damaged part is named, not compared.
 """
 
 from __future__ import annotations
@@ -14,17 +15,41 @@ from pathlib import Path
 
 import numpy as np
 
-from mobman.campaign import storage
+import mobman.campaign.storage as storage
 from mobman.campaign.build import build_chunk
-from mobman.campaign.engine import Task, _design_arrays, open_campaign, rows_table, simulate_chunk
+from mobman.campaign.engine import design_arrays, open_campaign
+from mobman.campaign.errors import CampaignDamaged
+from mobman.campaign.tasks import rows_table, simulate_chunk
 from mobman.errors import MobmanInputError
 
-#: columns that are measurements of the run, not results (excluded from the comparison)
 TIMING_COLUMNS = ("wall_s",)
+"""Columns that are measurements of the run, not results (left out of the comparison)."""
 
 
 @dataclass
 class ReplayResult:
+    """The replay of one sample for one controller config.
+
+    Parameters
+    ----------
+    sample : int
+        Sample id.
+    config : int
+        Config index.
+    label : str
+        Config label.
+    matches : bool
+        Whether the replayed row equals the stored one bit for bit.
+    mismatches : list of str
+        Columns that differ (or why there is nothing to compare).
+    figure, timeseries : pathlib.Path or None
+        Files written.
+    success : bool
+        Whether the replayed run completed.
+    message : str
+        Its failure message ("" when it completed).
+    """
+
     sample: int
     config: int
     label: str
@@ -37,7 +62,18 @@ class ReplayResult:
 
 
 def same_bits(a, b) -> bool:
-    """Equal values column by column (floats by bit pattern, any NaN equal to any NaN)."""
+    """Whether two arrays are equal, floats by bit pattern (any NaN equal to any NaN).
+
+    Parameters
+    ----------
+    a, b : array_like
+        Values of one column.
+
+    Returns
+    -------
+    bool
+        Same shape and same values.
+    """
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape:
         return False
@@ -49,13 +85,26 @@ def same_bits(a, b) -> bool:
 
 
 def compare_rows(new: dict, old: dict) -> list[str]:
-    """Names of the columns whose values differ (timing columns ignored)."""
+    """Names of the columns whose values differ between two rows (timing columns aside).
+
+    A column only one side has is equal if it is null there (the union of the parts'
+    schemas fills a config's missing state metrics with nulls).
+
+    Parameters
+    ----------
+    new, old : dict
+        Column -> value.
+
+    Returns
+    -------
+    list of str
+        Sorted column names.
+    """
     bad = []
     for k in sorted(set(new) | set(old)):
         if k in TIMING_COLUMNS:
             continue
         if k not in new or k not in old:
-            # a column only one side has is fine if it is null there (schema union)
             v = new.get(k, old.get(k))
             if v is None or (isinstance(v, float) and np.isnan(v)):
                 continue
@@ -66,47 +115,87 @@ def compare_rows(new: dict, old: dict) -> list[str]:
 
 
 def _nan(v):
+    """``None`` (a null of Parquet) as NaN."""
     return np.nan if v is None else v
 
 
-def replay_sample(root: Path, sample: int, *, config: int | None = None, out: Path | None = None,
-                  figure: bool = True, timeseries: bool = True) -> list[ReplayResult]:
-    """Replay ``sample`` for ``config`` (default: every controller config)."""
+def replay_sample(root: Path, sample: int, *, config: int | str | None = None, out: Path | None = None,
+                  figure: bool = True, timeseries: bool = True,
+                  allow_imports: bool = False) -> list[ReplayResult]:
+    """Replay ``sample`` for ``config`` (default: every controller config).
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    sample : int
+        Sample id, ``0 <= sample < rows_per_config``.
+    config : int or str, optional
+        Config index, label or controller name.
+    out : pathlib.Path, optional
+        Folder of the figure and CSV (default ``root/replay/sample-SAMPLE``).
+    figure, timeseries : bool, optional
+        Write the figure and the time-series CSV (default both).
+    allow_imports : bool, optional
+        Let the base scenario's plug-ins load (their hashes checked).
+
+    Returns
+    -------
+    list of ReplayResult
+        One per config replayed.
+
+    Raises
+    ------
+    MobmanInputError
+        A bad sample or config, refused plug-ins (one line).
+    CampaignDamaged
+        The design or the sample's part is missing or damaged (one line naming it).
+    """
     root = Path(root)
-    spec, meta = open_campaign(root)
+    spec, meta = open_campaign(root, allow_imports=allow_imports)
     nrows = meta["rows_per_config"]
     if not (isinstance(sample, (int, np.integer)) and 0 <= sample < nrows):
         raise MobmanInputError(f"SAMPLE must be a sample id in 0..{nrows - 1}, got {sample!r}")
     configs = spec.configs if config is None else [_config(spec, config)]
-    seeds, values = _design_arrays(root, spec)
+    seeds, values = design_arrays(root, spec)
     s, v = seeds[sample:sample + 1], values[sample:sample + 1]
     stored = _stored_rows(root, meta, sample)
     out = Path(out) if out is not None else root / "replay" / f"sample-{sample}"
     results = []
     for cfg in configs:
-        inputs = build_chunk(spec, v, s)
-        res = simulate_chunk(spec, inputs, cfg, record="metrics", backend=meta.get("backend", "auto"))
-        new = rows_table(spec, cfg, np.array([sample]), s, v, res, 0.0).to_pylist()[0]
         old = stored.get(cfg.index)
-        mism = ["(no stored row: the campaign has not run this task yet)"] if old is None else compare_rows(new, old)
+        backend = str(old["backend"]) if old is not None else meta["backends"][cfg.index]
+        res = simulate_chunk(spec, build_chunk(spec, v, s), cfg, record="metrics", backend=backend)
+        new = rows_table(spec, cfg, np.array([sample]), s, v, res, 0.0).to_pylist()[0]
+        mism = (["(no stored row: the campaign has not run this task yet)"] if old is None
+                else compare_rows(new, old))
         rr = ReplayResult(sample, cfg.index, cfg.label, not mism, mism, success=bool(new["success"]),
                           message=str(new["message"]))
         if figure or timeseries:
-            full = simulate_chunk(spec, build_chunk(spec, v, s), cfg, record="full", backend=meta.get("backend", "auto"))
-            out.mkdir(parents=True, exist_ok=True)
-            stem = f"sample{sample}_config{cfg.index}_{cfg.controller}"
-            if timeseries:
-                rr.timeseries = out / f"timeseries_{stem}.csv"
-                storage.atomic_write(rr.timeseries, lambda p, res=full: res.to_csv(p))
-            if figure:
-                rr.figure = out / f"fig_{stem}.png"
-                title = f"{cfg.label}, sample {sample} of {spec.model.name}"
-                storage.atomic_write(rr.figure, lambda p, res=full, title=title: _plot(res, p, title))
+            full = simulate_chunk(spec, build_chunk(spec, v, s), cfg, record="full", backend=backend)
+            _write_outputs(rr, full, out, f"sample{sample}_config{cfg.index}_{cfg.controller}",
+                           f"{cfg.label}, sample {sample} of {spec.model.name}", figure, timeseries)
         results.append(rr)
     return results
 
 
+def _write_outputs(rr: ReplayResult, full, out: Path, stem: str, title: str, figure: bool,
+                   timeseries: bool) -> None:
+    """Write the replay's time-series CSV and figure; note them in ``rr``.
+
+    Both writers are atomic themselves (:func:`mobman.io.atomic_path`).
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    if timeseries:
+        rr.timeseries = out / f"timeseries_{stem}.csv"
+        full.to_csv(rr.timeseries)
+    if figure:
+        rr.figure = out / f"fig_{stem}.png"
+        _plot(full, rr.figure, title)
+
+
 def _plot(res, path: Path, title: str) -> None:
+    """The paper-style figure of sample 0 of ``res`` (matplotlib's Agg backend, no display)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,27 +203,41 @@ def _plot(res, path: Path, title: str) -> None:
 
 
 def _config(spec, config):
+    """The config named by an index, a label or a controller name (one line if none)."""
     if isinstance(config, str):
         for c in spec.configs:
             if c.label == config or c.controller == config:
                 return c
-        raise MobmanInputError(f"--config must be one of {[c.label for c in spec.configs]} or an index, got {config!r}")
+        raise MobmanInputError(f"--config must be one of {[c.label for c in spec.configs]} or an index, "
+                               f"got {config!r}")
     if not 0 <= config < len(spec.configs):
         raise MobmanInputError(f"--config must be in 0..{len(spec.configs) - 1}, got {config}")
     return spec.configs[config]
 
 
 def _stored_rows(root: Path, meta: dict, sample: int) -> dict[int, dict]:
-    pa = storage.pyarrow()
+    """The stored rows of ``sample``, per config, from its chunk's verified parts.
+
+    Raises
+    ------
+    CampaignDamaged
+        One of the chunk's parts is missing (in a complete campaign) or damaged.
+    """
     chunk = sample // meta["chunk_size"]
+    size = min((chunk + 1) * meta["chunk_size"], meta["rows_per_config"]) - chunk * meta["chunk_size"]
+    expected = {f"{storage.ROWS_DIR}/{storage.part_name(chunk, k)}": size for k in range(len(meta["configs"]))}
+    check = storage.check_parts(root, expected)
+    problem = check.problem(root)
+    if problem is not None:
+        raise CampaignDamaged(f"{problem}; mobman campaign resume {root} recomputes it")
     out = {}
-    for p in sorted((root / storage.ROWS_DIR).glob(f"part-c{chunk:05d}-k*.parquet")):
-        tab = pa.parquet.read_table(p)
-        idx = tab.column("sample").to_pylist().index(sample) if sample in tab.column("sample").to_pylist() else None
-        if idx is not None:
-            row = tab.slice(idx, 1).to_pylist()[0]
+    for rel in check.ok:
+        tab = storage.read_table(root / rel)
+        ids = tab.column("sample").to_pylist()
+        if sample in ids:
+            row = tab.slice(ids.index(sample), 1).to_pylist()[0]
             out[int(row["config"])] = row
     return out
 
 
-__all__ = ["ReplayResult", "Task", "compare_rows", "replay_sample", "same_bits"]
+__all__ = ["ReplayResult", "compare_rows", "replay_sample", "same_bits"]

@@ -13,7 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mobman.campaign import stats, storage
+import mobman.campaign.stats as stats
+import mobman.campaign.storage as storage
+import mobman.io as mio
 from mobman.campaign.engine import open_campaign
 from mobman.errors import MobmanInputError
 
@@ -59,14 +61,42 @@ def metric_columns(df, spec) -> list[str]:
     return [c for c in df.columns if c not in NON_METRICS and c not in spec.targets]
 
 
-def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0) -> Path:
-    """Write ``report.md`` (and ``figures/``, ``summary.csv``, ``paired.csv``) for the
-    campaign in ``root``; returns the report's path."""
+def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0,
+                 allow_imports: bool = False) -> Path:
+    """Write ``report.md`` (and ``figures/``, ``summary.csv``, ``paired.csv``) of a campaign.
+
+    The rows are read only from parts whose checksum matches their record: a complete
+    campaign with a missing or damaged part is refused (one line naming it), never
+    summarised over fewer samples.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    out : pathlib.Path, optional
+        Where to write (default ``root``).
+    bootstrap_seed : int, optional
+        Seed of the Sobol' indices' bootstrap intervals.
+    allow_imports : bool, optional
+        Let the base scenario's plug-ins load (their hashes checked).
+
+    Returns
+    -------
+    pathlib.Path
+        ``report.md``, written last (atomically).
+
+    Raises
+    ------
+    MobmanInputError
+        Not a campaign folder, no rows, refused plug-ins, a bad ``report.primary_metric``.
+    CampaignDamaged
+        A part missing or damaged (one line naming it).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     root = Path(root)
-    spec, meta = open_campaign(root)
+    spec, meta = open_campaign(root, allow_imports=allow_imports)
     out = Path(out) if out is not None else root
     figdir = out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
@@ -82,35 +112,43 @@ def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0
     # the failure rate, not in the statistics of the metrics
     df.loc[~df["success"], metrics] = np.nan
     by_cfg = {k: g.sort_values("sample").reset_index(drop=True) for k, g in df.groupby("config")}
-    cmd_dir = str(root)
-    lines: list[str] = []
-    add = lines.append
-
-    # -- header -----------------------------------------------------------------------------
-    add(f"# Campaign `{spec.model.name}`")
-    add("")
-    if spec.model.description:
-        add(spec.model.description)
-        add("")
-    nrows = meta["rows_per_config"]
-    if not complete:
-        done = len(df) / max(len(configs), 1)
-        add(f"**Partial campaign**: no manifest yet, {len(df)} of {nrows * len(configs)} rows "
-            f"(about {done:.0f} samples per config); `mobman campaign resume {cmd_dir}` completes it.")
-        add("")
-    add(f"Base scenario `{spec.model.base}` variant `{spec.variant}`, horizon {spec.horizon:g} s, control period "
-        f"{spec.control_period:g} s; design `{spec.model.design}` with {nrows} samples per controller config "
-        f"(root seed {spec.model.seed}); {len(configs)} controller configs on the same samples (paired); "
-        f"backend {', '.join(sorted(df['backend'].dropna().unique()))}.")
-    add("")
+    lines = _header_section(spec, meta, df, root, complete)
     lines += _inputs_section(spec)
+    lines += _failures_section(by_cfg, configs)
+    lines += _metrics_section(out, figdir, by_cfg, configs, metrics, key)
+    lines += _paired_section(out, figdir, by_cfg, configs, key)
+    lines += _ranking_section(by_cfg, configs, key)
+    lines += _sensitivity_section(spec, out, figdir, by_cfg, configs, key, bootstrap_seed)
+    lines += _worst_section(spec, by_cfg, configs, primary, root)
+    lines += ["---", f"Rows: `{storage.ROWS_DIR}/` (Parquet, one row per sample and config, each part "
+              "checked against its SHA-256); written by `mobman campaign report`."]
+    report = out / "report.md"
+    mio.write_text(report, "\n".join(lines) + "\n")
+    return report
 
-    # -- failures -----------------------------------------------------------------------------
-    add("## Failures")
-    add("")
-    add("Failure rate with its 95 % Wilson score interval; a failed sample stopped at the time and "
-        "for the cause recorded in its row.")
-    add("")
+
+def _header_section(spec, meta: dict, df, root: Path, complete: bool) -> list[str]:
+    """Title, description, the partial-campaign note and the one-paragraph set-up."""
+    lines = [f"# Campaign `{spec.model.name}`", ""]
+    if spec.model.description:
+        lines += [spec.model.description, ""]
+    nrows, nconf = meta["rows_per_config"], len(spec.configs)
+    if not complete:
+        done = len(df) / max(nconf, 1)
+        lines += [f"**Partial campaign**: no manifest yet, {len(df)} of {nrows * nconf} rows "
+                  f"(about {done:.0f} samples per config); `mobman campaign resume {root}` completes it.", ""]
+    lines += [f"Base scenario `{spec.model.base}` variant `{spec.variant}`, horizon {spec.horizon:g} s, "
+              f"control period {spec.control_period:g} s; design `{spec.model.design}` with {nrows} samples "
+              f"per controller config (root seed {spec.model.seed}); {nconf} controller configs on the same "
+              f"samples (paired); backend {', '.join(sorted(df['backend'].dropna().unique()))}.", ""]
+    return lines
+
+
+def _failures_section(by_cfg, configs) -> list[str]:
+    """Failure rate per config with its Wilson interval, causes and median failure time."""
+    lines = ["## Failures", "",
+             "Failure rate with its 95 % Wilson score interval; a failed sample stopped at the time and "
+             "for the cause recorded in its row.", ""]
     rows = []
     for c in configs:
         g = by_cfg.get(c.index)
@@ -123,15 +161,16 @@ def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0
         ft = g.loc[~g["success"], "failed_at_s"]
         rows.append([f"`{c.label}`", f"{k}/{n}", _pct(k / n), f"{_pct(lo)} – {_pct(hi)}", cause,
                      _fmt(float(ft.median())) if len(ft) else "–"])
-    lines += _table(["config", "failed", "rate", "95 % Wilson", "causes", "median failure time (s)"], rows)
-    add("")
+    header = ["config", "failed", "rate", "95 % Wilson", "causes", "median failure time (s)"]
+    return lines + _table(header, rows) + [""]
 
-    # -- per-metric statistics ----------------------------------------------------------------
-    add("## Metrics per controller config")
-    add("")
-    add(f"Over the samples that completed: mean, standard deviation, median, 95th percentile, worst case and "
-        f"CVaR {int(ALPHA * 100)} % (mean of the worst 5 %). Every metric is in `summary.csv`.")
-    add("")
+
+def _metrics_section(out: Path, figdir: Path, by_cfg, configs, metrics, key) -> list[str]:
+    """Per-metric statistics (key metrics as tables, all in ``summary.csv``) and the ECDFs."""
+    lines = ["## Metrics per controller config", "",
+             f"Over the samples that completed: mean, standard deviation, median, 95th percentile, worst "
+             f"case and CVaR {int(ALPHA * 100)} % (mean of the worst 5 %). Every metric is in `summary.csv`.",
+             ""]
     summary_rows = []
     for m in metrics:
         table_rows = []
@@ -141,33 +180,23 @@ def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0
                 continue
             d = stats.describe(g[m].to_numpy(dtype=float), ALPHA)
             summary_rows.append({"config": c.index, "label": c.label, "metric": m, **d})
-            table_rows.append([f"`{c.label}`", str(d["n"])] + [_fmt(d[s]) for s in
-                                                             ("mean", "std", "median", "p95", "worst", "cvar")])
+            table_rows.append([f"`{c.label}`", str(d["n"])]
+                              + [_fmt(d[s]) for s in ("mean", "std", "median", "p95", "worst", "cvar")])
         if m in key and table_rows:
-            add(f"### `{m}`")
-            add("")
+            lines += [f"### `{m}`", ""]
             lines += _table(["config", "n", "mean", "std", "median", "p95", "worst", "CVaR 5 %"], table_rows)
-            add("")
+            lines.append("")
     _write_csv(out / "summary.csv", summary_rows)
     ecdf_path = _ecdf_figure(figdir, by_cfg, configs, key)
-    add(f"![ECDFs]({ecdf_path.relative_to(out)})")
-    add("")
+    return lines + [f"![ECDFs]({ecdf_path.relative_to(out)})", ""]
 
-    # -- paired differences ---------------------------------------------------------------------
-    lines += _paired_section(out, figdir, by_cfg, configs, key)
 
-    # -- ranking --------------------------------------------------------------------------------
-    lines += _ranking_section(by_cfg, configs, key)
-
-    # -- sensitivity ----------------------------------------------------------------------------
-    lines += _sensitivity_section(spec, out, figdir, by_cfg, configs, key, bootstrap_seed)
-
-    # -- worst samples --------------------------------------------------------------------------
-    add("## Worst samples")
-    add("")
-    add(f"Per config, the failed samples first (earliest failure first), then the largest `{primary}`; "
-        "each line replays the sample alone, bit for bit, with its full time series and figure.")
-    add("")
+def _worst_section(spec, by_cfg, configs, primary: str, root: Path) -> list[str]:
+    """Per config the failed samples (earliest first), then the largest ``primary``, each
+    with the command that replays it."""
+    lines = ["## Worst samples", "",
+             f"Per config, the failed samples first (earliest failure first), then the largest `{primary}`; "
+             "each line replays the sample alone, bit for bit, with its full time series and figure.", ""]
     for c in configs:
         g = by_cfg.get(c.index)
         if g is None:
@@ -175,18 +204,14 @@ def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0
         failed = g[~g["success"]].sort_values("failed_at_s")
         ok = g[g["success"]].sort_values(primary, ascending=False)
         worst = list(failed.itertuples()) + list(ok.itertuples())
-        add(f"**`{c.label}`**")
-        add("")
+        lines += [f"**`{c.label}`**", ""]
         for r in worst[: spec.model.report.worst]:
             what = (f"failed at {r.failed_at_s:.3f} s ({r.failure}: {r.message})" if not r.success
                     else f"{primary} = {_fmt(getattr(r, primary))}")
-            add(f"- sample {r.sample}: {what} — `mobman campaign replay {cmd_dir} {r.sample} --config {c.index}`")
-        add("")
-    add("---")
-    add(f"Rows: `{storage.ROWS_DIR}/` (Parquet, one row per sample and config); written by `mobman campaign report`.")
-    report = out / "report.md"
-    storage.atomic_write_text(report, "\n".join(lines) + "\n")
-    return report
+            lines.append(f"- sample {r.sample}: {what} — "
+                         f"`mobman campaign replay {root} {r.sample} --config {c.index}`")
+        lines.append("")
+    return lines
 
 
 def _inputs_section(spec) -> list[str]:
@@ -218,7 +243,8 @@ def _inputs_section(spec) -> list[str]:
 def _write_csv(path: Path, rows: list[dict]) -> None:
     import pandas as pd
 
-    storage.atomic_write(path, lambda p: pd.DataFrame(rows).to_csv(p, index=False))
+    with mio.atomic_path(path) as tmp:
+        pd.DataFrame(rows).to_csv(tmp, index=False)
 
 
 def _ecdf_figure(figdir: Path, by_cfg, configs, metrics) -> Path:
@@ -254,7 +280,8 @@ def _ecdf_figure(figdir: Path, by_cfg, configs, metrics) -> Path:
     fig.suptitle("Empirical CDF per metric (completed samples)", fontsize=11)
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
     path = figdir / "ecdf.png"
-    storage.atomic_write(path, lambda p: fig.savefig(p, dpi=110))
+    with mio.atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return path
 
@@ -322,7 +349,8 @@ def _paired_figure(figdir, by_cfg, pairs, key) -> Path:
     fig.suptitle("Paired ratios between configs (< 0: A lower)", fontsize=10)
     fig.tight_layout()
     path = figdir / "paired.png"
-    storage.atomic_write(path, lambda p: fig.savefig(p, dpi=110))
+    with mio.atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return path
 
@@ -438,6 +466,7 @@ def _heat_figure(figdir, heat, names, outputs, what) -> Path:
         ax.set_title(label, fontsize=8)
     fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label=what)
     path = figdir / "sensitivity.png"
-    storage.atomic_write(path, lambda p: fig.savefig(p, dpi=110, bbox_inches="tight"))
+    with mio.atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
     plt.close(fig)
     return path

@@ -1,8 +1,11 @@
 """``mobman campaign run|resume|replay|report|check``: robustness campaigns.
 
-Exit codes: 0 done; 1 a replay that does not match its row, or a task lost on a cluster;
-2 bad input (one line naming the field); 130 Ctrl-C; 143 SIGTERM (completed chunks are
-kept, ``mobman campaign resume DIR`` continues).
+Exit codes: 0 done; 1 a replay that does not match its row, a task lost on a cluster, a
+folder in use by another process (one line naming it) or a write that failed (a full
+disk: one line, completed parts kept); 2 bad input (one line naming the field), a part
+missing or damaged (one line naming it: ``resume`` recomputes it), refused plug-ins or a
+changed backend; 130 Ctrl-C; 143 SIGTERM (completed chunks are kept,
+``mobman campaign resume DIR`` continues).
 """
 
 from __future__ import annotations
@@ -11,11 +14,28 @@ import argparse
 import sys
 from pathlib import Path
 
-from mobman.commands._args import whole_number
+from mobman.commands._args import allow_imports_option, whole_number
 from mobman.errors import MissingExtraError, MobmanInputError
 
 
 def _sample_id(text: str) -> int:
+    """Parse a sample id (an integer >= 0) for ``replay``.
+
+    Parameters
+    ----------
+    text : str
+        The argument.
+
+    Returns
+    -------
+    int
+        The id.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not an integer >= 0.
+    """
     try:
         v = int(text)
     except ValueError:
@@ -26,29 +46,43 @@ def _sample_id(text: str) -> int:
 
 
 def register(subparsers) -> None:
-    """Add ``campaign`` and its sub-commands to ``subparsers`` (of the ``mobman`` parser)."""
-    p = subparsers.add_parser("campaign", help="robustness campaigns over sampled uncertainty (run, resume, replay, report)",
-                              description="Robustness campaigns: a TOML spec of distributions over the actual plant, "
-                                          "disturbances, initial state, references and gain grids, run on paired "
-                                          "samples in chunks, stored as Parquet.")
+    """Add ``campaign`` and its sub-commands to ``subparsers`` (of the ``mobman`` parser).
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``mobman`` parser's sub-commands.
+    """
+    p = subparsers.add_parser(
+        "campaign", help="robustness campaigns over sampled uncertainty (run, resume, replay, report)",
+        description="Robustness campaigns: a TOML spec of distributions over the actual plant, "
+                    "disturbances, initial state, references and gain grids, run on paired "
+                    "samples in chunks, stored as Parquet parts that carry their checksums.")
     sub = p.add_subparsers(dest="campaign_command", required=True)
 
     r = sub.add_parser("run", help="run a campaign spec into a new folder")
-    r.add_argument("spec", type=Path, help="campaign spec (TOML); see mobman/campaign/examples/paper_uncertainty.toml")
+    r.add_argument("spec", type=Path,
+                   help="campaign spec (TOML); see mobman/campaign/examples/paper_uncertainty.toml")
     r.add_argument("--out", type=Path, required=True, help="campaign folder to create")
     _execution_args(r)
     r.add_argument("--chunk-size", type=whole_number("--chunk-size"), default=None,
-                   help="samples per chunk (default: about 4 chunks per worker, at most 1024); results do not depend on it")
+                   help="samples per chunk (default: about 4 chunks per worker, at most 1024); "
+                        "results do not depend on it")
     r.add_argument("--traces", type=whole_number("--traces"), default=None, metavar="N",
                    help="also store time series decimated to every N-th control step (default: metrics only)")
     r.add_argument("--backend", choices=("auto", "numpy", "numba"), default="auto",
-                   help="simulator backend (default: auto = compiled when available)")
+                   help="simulator backend (default: auto = compiled when available); recorded in the "
+                        "folder, a resume keeps it")
     r.add_argument("--report", action="store_true", help="write report.md when done")
     r.set_defaults(func=cmd_run)
 
-    s = sub.add_parser("resume", help="continue a stopped campaign (Ctrl-C, kill -9, a lost worker)")
+    s = sub.add_parser("resume", help="continue a stopped campaign (Ctrl-C, kill -9, a lost worker) and "
+                                      "recompute missing or damaged parts")
     s.add_argument("dir", type=Path, help="campaign folder")
     _execution_args(s)
+    s.add_argument("--allow-backend-change", action="store_true",
+                   help="continue on another backend than the one the folder records (MOBMAN_BACKEND, "
+                        "numba installed or not); its rows then differ in the last digits")
     s.add_argument("--report", action="store_true", help="write report.md when done")
     s.set_defaults(func=cmd_resume)
 
@@ -59,31 +93,58 @@ def register(subparsers) -> None:
     y.add_argument("--out", type=Path, default=None, help="output folder (default: DIR/replay/sample-SAMPLE)")
     y.add_argument("--no-figure", action="store_true", help="skip the figure")
     y.add_argument("--no-timeseries", action="store_true", help="skip the time-series CSV")
+    allow_imports_option(y)
     y.set_defaults(func=cmd_replay)
 
     t = sub.add_parser("report", help="write report.md and figures for a campaign folder")
     t.add_argument("dir", type=Path, help="campaign folder")
+    allow_imports_option(t)
     t.set_defaults(func=cmd_report)
 
     c = sub.add_parser("check", help="validate a campaign spec and print what it would run")
     c.add_argument("spec", type=Path, help="campaign spec (TOML)")
+    allow_imports_option(c)
     c.set_defaults(func=cmd_check)
 
 
 def _execution_args(p) -> None:
+    """Options of ``run`` and ``resume``: ``--jobs``, ``--scheduler``, ``--quiet``, ``--allow-imports``."""
     p.add_argument("--jobs", type=whole_number("--jobs"), default=None,
                    help="local worker processes (default: every core: one process whose compiled kernel "
                         "runs a thread per core, or one process per core on the NumPy path)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run the chunks on a Dask distributed scheduler, e.g. tcp://host:8786 (extra mobman[dask])")
+                   help="run the chunks on a Dask distributed scheduler, e.g. tcp://host:8786 "
+                        "(extra mobman[dask])")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    allow_imports_option(p)
+
+
+def _note(line: str) -> None:
+    """Print a one-line note of a run (a repaired part, a backend change) on stderr."""
+    sys.stderr.write(f"mobman: note: {line}\n")
 
 
 def _guard(fn):
-    """One line on stderr and the documented exit code for every expected failure."""
+    """Give ``fn`` one line on stderr and the documented exit code for every expected failure.
+
+    Parameters
+    ----------
+    fn : callable
+        A ``cmd_*`` function of ``args``.
+
+    Returns
+    -------
+    callable
+        The guarded function.
+    """
 
     def wrapped(args) -> int:
-        from mobman.campaign import CampaignInterrupted, CampaignTaskError
+        from mobman.campaign.errors import (
+            CampaignInterrupted,
+            CampaignLocked,
+            CampaignStorageError,
+            CampaignTaskError,
+        )
 
         try:
             return fn(args)
@@ -93,11 +154,9 @@ def _guard(fn):
         except CampaignInterrupted as exc:
             where = getattr(args, "out", None) or getattr(args, "dir", None)
             sys.stderr.write(f"mobman: {exc}; continue with  mobman campaign resume {where}\n")
+            _forget_signal()
             return exc.exit_code
-        except KeyboardInterrupt:
-            sys.stderr.write("mobman: interrupted\n")
-            return 130
-        except CampaignTaskError as exc:
+        except (CampaignTaskError, CampaignLocked, CampaignStorageError) as exc:
             sys.stderr.write(f"mobman: error: {exc}\n")
             return 1
 
@@ -106,90 +165,133 @@ def _guard(fn):
     return wrapped
 
 
+def _forget_signal() -> None:
+    """Clear the record of the signal this command has just reported.
+
+    Why: :func:`mobman.cli.main` prints a line of its own for any signal it recorded, to
+    catch one that a library swallowed; a campaign's interrupt was not swallowed but
+    reported here with the ``resume`` command to run, and a second line would only
+    repeat it. Re-installing the handlers (the same ones) is how the record is cleared.
+    A Ctrl-C outside the run itself (while the spec loads) is left to ``main``.
+    """
+    from mobman.parallel import install_signal_handlers
+
+    install_signal_handlers()
+
+
 def _summary_line(summary, spec_configs: int) -> str:
+    """The one summary line of a run on stdout."""
     n = summary.rows // max(spec_configs, 1)
     return (f"wrote {summary.root}: {summary.rows} rows ({n} samples x {spec_configs} configs), "
-            f"{summary.failures} failed; this session ran {summary.tasks_run} of {summary.tasks_total} tasks in "
-            f"{summary.wall_s:.1f} s ({summary.runs_per_s / max(spec_configs, 1):,.0f} samples/s)")
+            f"{summary.failures} failed; this session ran {summary.tasks_run} of {summary.tasks_total} "
+            f"tasks in {summary.wall_s:.1f} s ({summary.runs_per_s / max(spec_configs, 1):,.0f} samples/s)")
 
 
 @_guard
 def cmd_run(args) -> int:
-    from mobman.campaign import create_campaign, execute, load_campaign, write_report
+    """``mobman campaign run SPEC --out DIR``: check everything, create the folder, run it."""
+    import mobman.campaign.storage as storage
+    import mobman.io as mio
+    from mobman.campaign.engine import create_campaign, execute
+    from mobman.campaign.tasks import load_spec
 
-    spec = load_campaign(args.spec)
+    spec = load_spec(args.spec, allow_imports=args.allow_imports)
     if args.scheduler is not None:
-        from mobman.campaign.engine import check_scheduler
+        from mobman.campaign.cluster import check_scheduler
 
         check_scheduler(args.scheduler)
-    create_campaign(spec, spec.data, args.out, chunk_size=args.chunk_size, jobs=args.jobs, traces=args.traces,
-                    backend=args.backend)
-    summary = execute(args.out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet)
+    mio.check_output_dir(args.out)
+    with storage.folder_lock(args.out):
+        create_campaign(spec, spec.data, args.out, chunk_size=args.chunk_size, jobs=args.jobs,
+                        traces=args.traces, backend=args.backend, locked=True)
+        summary = execute(args.out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
+                          allow_imports=args.allow_imports, on_note=_note, locked=True)
     print(_summary_line(summary, len(spec.configs)))
     if args.report:
-        print(f"report: {write_report(args.out)}")
+        from mobman.campaign.report import write_report
+
+        print(f"report: {write_report(args.out, allow_imports=args.allow_imports)}")
     return 0
 
 
 @_guard
 def cmd_resume(args) -> int:
-    from mobman.campaign import execute, write_report
-    from mobman.campaign.storage import MANIFEST_FILE, check_campaign_dir
+    """``mobman campaign resume DIR``: verify every part, recompute what is missing or damaged."""
+    from mobman.campaign.engine import execute
 
-    meta = check_campaign_dir(args.dir)
-    if (args.dir / MANIFEST_FILE).is_file():
-        print(f"{args.dir}: complete already (manifest present); nothing to do")
+    summary = execute(args.dir, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
+                      allow_imports=args.allow_imports, allow_backend_change=args.allow_backend_change,
+                      on_note=_note)
+    if summary.tasks_run == 0:
+        print(f"{args.dir}: complete already (manifest present, every part verified); nothing to do")
     else:
-        summary = execute(args.dir, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet)
-        print(_summary_line(summary, len(meta["configs"])))
+        print(_summary_line(summary, summary.extra["manifest"]["configs"]))
     if args.report:
-        print(f"report: {write_report(args.dir)}")
+        from mobman.campaign.report import write_report
+
+        print(f"report: {write_report(args.dir, allow_imports=args.allow_imports)}")
     return 0
 
 
 @_guard
 def cmd_replay(args) -> int:
+    """``mobman campaign replay DIR SAMPLE``: exit 1 when a replayed row differs from its row."""
     from mobman.campaign.replay import replay_sample
 
     config = args.config
     if config is not None and config.lstrip("-").isdigit():
         config = int(config)
     results = replay_sample(args.dir, args.sample, config=config, out=args.out, figure=not args.no_figure,
-                            timeseries=not args.no_timeseries)
+                            timeseries=not args.no_timeseries, allow_imports=args.allow_imports)
     bad = 0
     for r in results:
         state = "ok" if r.success else f"failed: {r.message}"
-        verdict = "equals its row bit for bit" if r.matches else f"DIFFERS from its row in {', '.join(r.mismatches)}"
+        verdict = ("equals its row bit for bit" if r.matches
+                   else f"DIFFERS from its row in {', '.join(r.mismatches)}")
         files = ", ".join(str(p) for p in (r.figure, r.timeseries) if p is not None)
-        print(f"sample {r.sample} config {r.config} ({r.label}): {state}; {verdict}" + (f"; wrote {files}" if files else ""))
+        print(f"sample {r.sample} config {r.config} ({r.label}): {state}; {verdict}"
+              + (f"; wrote {files}" if files else ""))
         bad += not r.matches
     return 1 if bad else 0
 
 
 @_guard
 def cmd_report(args) -> int:
-    from mobman.campaign import write_report
+    """``mobman campaign report DIR``: write report.md (verified rows only)."""
+    from mobman.campaign.report import write_report
 
-    print(f"wrote {write_report(args.dir)}")
+    print(f"wrote {write_report(args.dir, allow_imports=args.allow_imports)}")
     return 0
 
 
 @_guard
 def cmd_check(args) -> int:
-    from mobman.campaign import load_campaign
+    """``mobman campaign check SPEC``: validate the spec and print what it would run."""
+    from mobman.campaign.tasks import load_spec
 
-    spec = load_campaign(args.spec)
+    spec = load_spec(args.spec, allow_imports=args.allow_imports)
     n = spec.nrows_per_config
-    print(f"{args.spec}: ok ({spec.model.name}: {n} samples x {len(spec.configs)} configs = {n * len(spec.configs)} runs "
-          f"of {spec.horizon:g} s; {len(spec.targets)} sampled inputs; design {spec.model.design})")
+    print(f"{args.spec}: ok ({spec.model.name}: {n} samples x {len(spec.configs)} configs = "
+          f"{n * len(spec.configs)} runs of {spec.horizon:g} s; {len(spec.targets)} sampled inputs; "
+          f"design {spec.model.design})")
     for c in spec.configs:
         print(f"  config {c.index}: {c.label}")
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m mobman.commands.campaign ...``) until the lead wires
-    ``register`` into ``mobman.cli``."""
+    """Stand-alone entry: ``python -m mobman.commands.campaign campaign ...``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
     parser = argparse.ArgumentParser(prog="mobman")
     subs = parser.add_subparsers(dest="command", required=True)
     register(subs)
