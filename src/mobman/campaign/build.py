@@ -38,7 +38,13 @@ from mobman.campaign.disturbances import (
     noise_frequencies,
 )
 from mobman.errors import MobmanInputError
-from mobman.uncertainty import JOINTS, channel_vector, initial_state, schedule_with, sinusoidal_disturbance
+from mobman.uncertainty import (
+    JOINTS,
+    channel_vector,
+    initial_state,
+    schedule_with,
+    sinusoidal_disturbance,
+)
 
 if TYPE_CHECKING:
     from mobman.campaign.spec import CampaignSpec, ControllerConfig
@@ -124,8 +130,11 @@ def build_disturbance(spec: CampaignSpec, vals: dict, seeds: npt.NDArray[np.uint
     if fam.step is not None:
         parts.append(StepDisturbance(batch("step.amplitude"), batch("step.time_s")))
     if fam.impulse is not None:
-        parts.append(ImpulseDisturbance(batch("impulse.magnitude"), batch("impulse.time_s"),
-                                        fam.impulse.width_s))
+        parts.append(
+            ImpulseDisturbance(
+                batch("impulse.magnitude"), batch("impulse.time_s"), fam.impulse.width_s
+            )
+        )
     if fam.noise is not None:
         k = fam.noise.components
         phases = np.stack([BandLimitedNoise.draw_phases(sample_streams(s)[1], k) for s in seeds])
@@ -152,13 +161,17 @@ def _family_rates(spec: CampaignSpec, get) -> dict:
     if family == "circle":
         radius = get("radius")
         if radius is None:
-            raise MobmanInputError(f"{spec.source}: reference.radius: required by the circle family")
+            raise MobmanInputError(
+                f"{spec.source}: reference.radius: required by the circle family"
+            )
         if np.any(np.asarray(radius) == 0):
             raise MobmanInputError(f"{spec.source}: reference.radius: must be non-zero (m)")
         return {"v": Signal(speed), "omega": Signal(np.asarray(speed) / radius)}
     period = get("period_s")
     if period is None:
-        raise MobmanInputError(f"{spec.source}: reference.period_s: required by the figure_eight family")
+        raise MobmanInputError(
+            f"{spec.source}: reference.period_s: required by the figure_eight family"
+        )
     rate = 2.0 * math.pi / np.asarray(period, dtype=float)
     # the figure eight turns with omega_r = J0 rate sin(rate t): zero mean, one lobe each way
     return {"v": Signal(speed), "omega": Signal(0.0, J0_ZERO * rate, rate)}
@@ -187,9 +200,16 @@ def build_reference(spec: CampaignSpec, vals: dict):
     base = spec.scenario.reference()
     rf = spec.model.reference
     rb = spec.context.reference
-    ref_keys = [k for k in vals if k.startswith("reference.") and not k.startswith("reference.arm.")]
+    ref_keys = [
+        k for k in vals if k.startswith("reference.") and not k.startswith("reference.arm.")
+    ]
     platform = base.platform
-    if rf.family != "base" or ref_keys or any(getattr(rf, f) is not None for f in ("x0", "y0", "phi0_deg")):
+    if (
+        rf.family != "base"
+        or ref_keys
+        or any(getattr(rf, f) is not None for f in ("x0", "y0", "phi0_deg"))
+    ):
+
         def get(f):
             return vals.get(f"reference.{f}", rb[f])
 
@@ -233,7 +253,9 @@ def build_x0(spec: CampaignSpec, vals: dict, n: int) -> FloatArray:
     return initial_state(spec.scenario, vals, n)
 
 
-def build_chunk(spec: CampaignSpec, values: FloatArray, seeds: npt.NDArray[np.uint64]) -> ChunkInputs:
+def build_chunk(
+    spec: CampaignSpec, values: FloatArray, seeds: npt.NDArray[np.uint64]
+) -> ChunkInputs:
     """Return plant, reference and ``x0`` for design rows.
 
     Parameters
@@ -310,4 +332,6 @@ def check_buildable(spec: CampaignSpec) -> None:
             build_controller(spec, cfg)
     except MobmanInputError as exc:
         msg = str(exc)
-        raise MobmanInputError(msg if msg.startswith(spec.source) else f"{spec.source}: sampled values: {msg}") from None
+        raise MobmanInputError(
+            msg if msg.startswith(spec.source) else f"{spec.source}: sampled values: {msg}"
+        ) from None

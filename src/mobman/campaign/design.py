@@ -106,7 +106,9 @@ def saltelli_unit(d: int, n: int, second_order: bool, seed: int) -> FloatArray:
     problem = {"num_vars": d, "names": [f"u{i}" for i in range(d)], "bounds": [[0.0, 1.0]] * d}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # SALib warns when n is not a power of 2
-        return np.asarray(sobol_sample(problem, n, calc_second_order=second_order, seed=seed), dtype=float)
+        return np.asarray(
+            sobol_sample(problem, n, calc_second_order=second_order, seed=seed), dtype=float
+        )
 
 
 def ppf(dist, u: FloatArray) -> FloatArray:

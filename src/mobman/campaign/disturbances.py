@@ -109,9 +109,13 @@ class BandLimitedNoise:
         f = np.array(self.frequencies, dtype=float)
         ph = np.array(self.phases, dtype=float)
         if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)):
-            raise MobmanInputError(f"noise.frequencies must be a non-empty 1-D array of Hz, got shape {f.shape}")
+            raise MobmanInputError(
+                f"noise.frequencies must be a non-empty 1-D array of Hz, got shape {f.shape}"
+            )
         if ph.shape != (std.shape[0], f.size, 5):
-            raise MobmanInputError(f"noise.phases must have shape {(std.shape[0], f.size, 5)}, got {ph.shape}")
+            raise MobmanInputError(
+                f"noise.phases must have shape {(std.shape[0], f.size, 5)}, got {ph.shape}"
+            )
         object.__setattr__(self, "std", std)
         object.__setattr__(self, "frequencies", f)
         object.__setattr__(self, "phases", ph)

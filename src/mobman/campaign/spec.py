@@ -81,9 +81,20 @@ from mobman.uncertainty import (
 )
 
 __all__ = [
-    "CHANNELS", "DESIGNS", "GAIN_FIELDS", "INITIAL_FIELDS", "JOINTS", "PAPER_BASE",
-    "REFERENCE_FAMILIES", "REFERENCE_FIELDS", "SINUSOID_FIELDS", "CampaignModel", "CampaignSpec",
-    "ControllerConfig", "load_campaign", "parse_campaign",
+    "CHANNELS",
+    "DESIGNS",
+    "GAIN_FIELDS",
+    "INITIAL_FIELDS",
+    "JOINTS",
+    "PAPER_BASE",
+    "REFERENCE_FAMILIES",
+    "REFERENCE_FIELDS",
+    "SINUSOID_FIELDS",
+    "CampaignModel",
+    "CampaignSpec",
+    "ControllerConfig",
+    "load_campaign",
+    "parse_campaign",
 ]
 
 REFERENCE_FAMILIES = tuple(REFERENCE_FIELDS)
@@ -217,8 +228,9 @@ class CampaignSpec:
         starts with ``source`` and names the field.
     """
 
-    def __init__(self, model: CampaignModel, scenario, source: str, base_text: str,
-                 spec_text: str) -> None:
+    def __init__(
+        self, model: CampaignModel, scenario, source: str, base_text: str, spec_text: str
+    ) -> None:
         self.model = model
         self.scenario = scenario
         self.source = source
@@ -233,11 +245,18 @@ class CampaignSpec:
         self.control_period = scenario.control_period(self.variant)
         ratio = self.horizon / self.control_period
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio):
-            raise self._err(f"horizon_s must be a whole multiple of the control period "
-                            f"{self.control_period} s, got {self.horizon}")
-        self.context = TargetContext(scenario, self.variant, _family_vectors(model),
-                                     _reference_base(model, scenario), model.reference.family,
-                                     label="base scenario")
+            raise self._err(
+                f"horizon_s must be a whole multiple of the control period "
+                f"{self.control_period} s, got {self.horizon}"
+            )
+        self.context = TargetContext(
+            scenario,
+            self.variant,
+            _family_vectors(model),
+            _reference_base(model, scenario),
+            model.reference.family,
+            label="base scenario",
+        )
         self.targets = list(model.distributions)
         self.fixed = dict(model.set)
         self._resolved = {}
@@ -264,7 +283,9 @@ class CampaignSpec:
 
         for c in names:
             if c not in CONTROLLERS:
-                raise self._err(f"controllers: unknown controller {c!r}; expected one of {sorted(CONTROLLERS)}")
+                raise self._err(
+                    f"controllers: unknown controller {c!r}; expected one of {sorted(CONTROLLERS)}"
+                )
         if len(set(names)) != len(names):
             raise self._err(f"controllers: each controller once, got {names}")
         self.controllers = names
@@ -282,8 +303,10 @@ class CampaignSpec:
         if group == "distributions":
             dist = self.model.distributions[name]
             if dist.about == "nominal" and dist.relative != "absolute" and not target.takes_nominal:
-                raise self._err(f"{where}.about: 'nominal' applies to plant.actual.<param> and "
-                                "plant.actual.varying.<param>.mean only")
+                raise self._err(
+                    f"{where}.about: 'nominal' applies to plant.actual.<param> and "
+                    "plant.actual.varying.<param>.mean only"
+                )
 
     def params_type(self, controller: str) -> type:
         """Return the parameter dataclass of a registered controller.
@@ -316,7 +339,9 @@ class CampaignSpec:
                 raise self._err(f"gains.{name}: {exc}") from None
         for ctrl, grid in self.model.grid.items():
             if ctrl not in self.controllers:
-                raise self._err(f"grid.{ctrl}: not one of the campaign's controllers {self.controllers}")
+                raise self._err(
+                    f"grid.{ctrl}: not one of the campaign's controllers {self.controllers}"
+                )
             for name in grid:
                 try:
                     resolve_gain(name, self.params_type(ctrl))
@@ -416,9 +441,11 @@ class CampaignSpec:
                 continue
             bound, strict = lower
             if lo < bound or (strict and lo <= bound):
-                raise self._err(f"distributions.{name}: can give {lo:.6g}, below the smallest admissible "
-                                f"value ({'>' if strict else '>='} {bound:g}); use a truncnormal or a "
-                                "narrower range")
+                raise self._err(
+                    f"distributions.{name}: can give {lo:.6g}, below the smallest admissible "
+                    f"value ({'>' if strict else '>='} {bound:g}); use a truncnormal or a "
+                    "narrower range"
+                )
 
     def lower_bound(self, name: str) -> tuple[float, bool] | None:
         """Return the smallest admissible value of a target.
@@ -510,13 +537,26 @@ class CampaignSpec:
             Name, base, variant, horizon, design, sizes, targets, fixed values, configs.
         """
         return {
-            "name": self.model.name, "base": self.model.base, "variant": self.variant,
-            "horizon_s": self.horizon, "control_period_s": self.control_period,
-            "design": self.model.design, "samples": self.model.samples,
-            "rows_per_config": self.nrows_per_config, "seed": self.model.seed,
-            "targets": self.targets, "fixed": self.fixed,
-            "configs": [{"index": c.index, "controller": c.controller, "label": c.label,
-                         "gains": json.loads(json.dumps(c.gains))} for c in self.configs],
+            "name": self.model.name,
+            "base": self.model.base,
+            "variant": self.variant,
+            "horizon_s": self.horizon,
+            "control_period_s": self.control_period,
+            "design": self.model.design,
+            "samples": self.model.samples,
+            "rows_per_config": self.nrows_per_config,
+            "seed": self.model.seed,
+            "targets": self.targets,
+            "fixed": self.fixed,
+            "configs": [
+                {
+                    "index": c.index,
+                    "controller": c.controller,
+                    "label": c.label,
+                    "gains": json.loads(json.dumps(c.gains)),
+                }
+                for c in self.configs
+            ],
         }
 
 
@@ -541,7 +581,8 @@ def _format_error(source: str, exc: ValidationError) -> str:
         return f"{source}: {where}: required"
     if typ == "union_tag_invalid":
         if isinstance(err.get("input"), dict):
-            return f"{source}: {where}.dist: must be one of {_TAG_LIST}, got {err['input'].get('dist')!r}"
+            got = err["input"].get("dist")
+            return f"{source}: {where}.dist: must be one of {_TAG_LIST}, got {got!r}"
         return f"{source}: {where}: {msg}"
     if typ == "union_tag_not_found":
         return f"{source}: {where}.dist: required ({_TAG_WORDS})"
@@ -595,13 +636,21 @@ def _base_text(model: CampaignModel, source: str, base_dir: Path | None) -> tupl
     try:
         return path.read_text(), path.parent
     except OSError as exc:
-        raise MobmanInputError(f"{source}: base: scenario file {str(path)!r} cannot be read: "
-                               f"{exc.strerror}") from None
+        raise MobmanInputError(
+            f"{source}: base: scenario file {str(path)!r} cannot be read: {exc.strerror}"
+        ) from None
 
 
-def parse_campaign(data: dict, source: str = "<campaign>", *, base_dir: Path | None = None,
-                   spec_text: str | None = None, base_text: str | None = None,
-                   check: bool = True, allow_imports: bool = False) -> CampaignSpec:
+def parse_campaign(
+    data: dict,
+    source: str = "<campaign>",
+    *,
+    base_dir: Path | None = None,
+    spec_text: str | None = None,
+    base_text: str | None = None,
+    check: bool = True,
+    allow_imports: bool = False,
+) -> CampaignSpec:
     """Validate a campaign given as a dict (parsed TOML).
 
     Parameters
@@ -687,10 +736,13 @@ def load_campaign(path: str | Path, *, allow_imports: bool = False) -> CampaignS
     try:
         text = path.read_text()
     except OSError as exc:
-        raise MobmanInputError(f"campaign file {str(path)!r} cannot be read: {exc.strerror}") from None
+        raise MobmanInputError(
+            f"campaign file {str(path)!r} cannot be read: {exc.strerror}"
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MobmanInputError(f"{path}: not valid TOML: {exc}") from None
-    return parse_campaign(data, str(path), base_dir=path.parent, spec_text=text,
-                          allow_imports=allow_imports)
+    return parse_campaign(
+        data, str(path), base_dir=path.parent, spec_text=text, allow_imports=allow_imports
+    )

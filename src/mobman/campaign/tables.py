@@ -83,7 +83,9 @@ class _Dist(_Strict):
             Its kind, parameters, ``relative`` and ``about``.
         """
         kind = self.dist  # type: ignore[attr-defined]
-        return Distribution(kind, {k: getattr(self, k) for k in KINDS[kind]}, self.relative, self.about)
+        return Distribution(
+            kind, {k: getattr(self, k) for k in KINDS[kind]}, self.relative, self.about
+        )
 
     def check(self) -> None:
         """Check the parameters against each other (raises ``ValueError``)."""
@@ -98,8 +100,9 @@ def _dist_model(kind: str) -> type[_Dist]:
     """The schema of one distribution table, generated from its row of ``KINDS``."""
     fields_: dict[str, Any] = {"dist": (Literal[kind], ...)}
     fields_.update({p: (Number, ...) for p in KINDS[kind]})
-    return create_model(f"{kind.title()}Table", __base__=_Dist, __doc__=f"A {kind} distribution table.",
-                        **fields_)
+    return create_model(
+        f"{kind.title()}Table", __base__=_Dist, __doc__=f"A {kind} distribution table.", **fields_
+    )
 
 
 #: distribution name -> the schema of its table
@@ -115,7 +118,8 @@ class StepModel(_Strict):
 
 
 class ImpulseModel(_Strict):
-    """A rectangular pulse of area ``magnitude`` (N s, N m s) and width ``width_s`` (s) at ``time_s``."""
+    """A rectangular pulse of area ``magnitude`` (N s, N m s) and width ``width_s`` (s) at
+    ``time_s`` (s) on each channel."""
 
     magnitude: Vec5 = Field(default_factory=_zeros5)
     time_s: Vec5 = Field(default_factory=_zeros5)
@@ -128,7 +132,8 @@ class NoiseModel(_Strict):
 
     std: Vec5 = Field(default_factory=_zeros5)
     band_hz: Annotated[list[Number], Field(min_length=2, max_length=2)] = Field(
-        default_factory=lambda: [0.1, 2.0])
+        default_factory=lambda: [0.1, 2.0]
+    )
     components: Annotated[Int, Field(ge=1, le=1024)] = 32
 
     @field_validator("band_hz")
@@ -161,12 +166,12 @@ class ReferenceFamily(_Strict):
     phi0_deg``, ``speed`` = its mean ``v_r``)."""
 
     family: Literal["base", "line", "circle", "figure_eight"] = "base"
-    speed: Number | None = None          # m/s
-    radius: Number | None = None         # m, > 0 turns left
-    period_s: Annotated[Number, Field(gt=0)] | None = None   # s, figure-eight period
-    x0: Number | None = None             # m
-    y0: Number | None = None             # m
-    phi0_deg: Number | None = None       # deg
+    speed: Number | None = None  # m/s
+    radius: Number | None = None  # m, > 0 turns left
+    period_s: Annotated[Number, Field(gt=0)] | None = None  # s, figure-eight period
+    x0: Number | None = None  # m
+    y0: Number | None = None  # m
+    phi0_deg: Number | None = None  # deg
 
 
 class ReportModel(_Strict):
@@ -195,7 +200,9 @@ class CampaignModel(_Strict):
     disturbance: DisturbanceFamilies = Field(default_factory=DisturbanceFamilies)
     reference: ReferenceFamily = Field(default_factory=ReferenceFamily)
     gains: dict[str, Any] = Field(default_factory=dict)
-    grid: dict[str, dict[str, Annotated[list[Any], Field(min_length=1)]]] = Field(default_factory=dict)
+    grid: dict[str, dict[str, Annotated[list[Any], Field(min_length=1)]]] = Field(
+        default_factory=dict
+    )
     report: ReportModel = Field(default_factory=ReportModel)
 
     @field_validator("distributions")

@@ -23,21 +23,40 @@ def register(subparsers) -> argparse.ArgumentParser:
         The subcommand's parser (its ``func`` default is :func:`run`).
     """
     p = subparsers.add_parser(
-        "tune", help="tune controller gains with Optuna over a campaign objective (needs mobman[tune])",
-        description="Tune a controller's gains over a campaign objective: CVaR of the error against chattering, "
-                    "Pareto front, best gains as a scenario file. The study lives in DIR/study.db; run the "
-                    "command again to resume it.",
+        "tune",
+        help="tune controller gains with Optuna over a campaign objective (needs mobman[tune])",
+        description=(
+            "Tune a controller's gains over a campaign objective: CVaR of the error against "
+            "chattering, Pareto front, best gains as a scenario file. The study lives in "
+            "DIR/study.db; run the command again to resume it."
+        ),
     )
     p.add_argument("spec", type=Path, help="tuning spec (TOML), see mobman.tuning")
-    p.add_argument("--out", type=Path, required=True, help="output folder (study.db, trials.csv, pareto.png, "
-                                                           "best_scenario.toml, report.md)")
-    p.add_argument("--trials", type=whole_number("--trials"), default=None,
-                   help="complete trials to reach (default: the spec's)")
-    p.add_argument("--jobs", type=whole_number("--jobs"), default=1, help="trials run in parallel threads (default: 1)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="output folder (study.db, trials.csv, pareto.png, best_scenario.toml, report.md)",
+    )
+    p.add_argument(
+        "--trials",
+        type=whole_number("--trials"),
+        default=None,
+        help="complete trials to reach (default: the spec's)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=whole_number("--jobs"),
+        default=1,
+        help="trials run in parallel threads (default: 1)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--allow-imports", action="store_true",
-                   help="let the campaign's base scenario import the plug-in modules it names "
-                        "(imports = [...]); they run as Python code")
+    p.add_argument(
+        "--allow-imports",
+        action="store_true",
+        help="let the campaign's base scenario import the plug-in modules it names "
+        "(imports = [...]); they run as Python code",
+    )
     p.set_defaults(func=run)
     return p
 
@@ -57,10 +76,23 @@ def run(args) -> int:
     """
     from mobman.tuning import tune
 
-    r = tune(args.spec, args.out, trials=args.trials, jobs=args.jobs, progress=not args.quiet,
-             allow_imports=getattr(args, "allow_imports", False))
-    change = (r.baseline.objective - r.best.objective) / r.baseline.objective * 100 if r.baseline.objective else 0.0
-    print(f"{r.trials} trials; best objective {r.best.objective:.4g} against {r.baseline.objective:.4g} with the "
-          f"paper's gains ({abs(change):.1f} % {'lower' if change >= 0 else 'higher'}); wrote {r.out}/report.md, "
-          f"pareto.png, best_scenario.toml")
+    r = tune(
+        args.spec,
+        args.out,
+        trials=args.trials,
+        jobs=args.jobs,
+        progress=not args.quiet,
+        allow_imports=getattr(args, "allow_imports", False),
+    )
+    change = (
+        (r.baseline.objective - r.best.objective) / r.baseline.objective * 100
+        if r.baseline.objective
+        else 0.0
+    )
+    print(
+        f"{r.trials} trials; best objective {r.best.objective:.4g} against "
+        f"{r.baseline.objective:.4g} with the paper's gains ({abs(change):.1f} % "
+        f"{'lower' if change >= 0 else 'higher'}); wrote {r.out}/report.md, "
+        f"pareto.png, best_scenario.toml"
+    )
     return 0

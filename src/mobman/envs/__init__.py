@@ -2,9 +2,10 @@
 
 Importing this package registers:
 
-=============================  =================================================================
-``mobman/PaperTracking-v0``    the paper's tracking task (:class:`~mobman.envs.tracking.PaperTrackingEnv`)
-=============================  =================================================================
+=============================  ===========================================================
+``mobman/PaperTracking-v0``    the paper's tracking task
+                               (:class:`~mobman.envs.tracking.PaperTrackingEnv`)
+=============================  ===========================================================
 
 ::
 
@@ -50,12 +51,23 @@ def register_envs() -> None:
     """Register mobman's environments with Gymnasium (idempotent; also the target of a
     ``gymnasium.envs`` entry point)."""
     if "mobman/PaperTracking-v0" not in gymnasium.registry:
-        gymnasium.register(id="mobman/PaperTracking-v0", entry_point="mobman.envs.tracking:PaperTrackingEnv")
+        gymnasium.register(
+            id="mobman/PaperTracking-v0", entry_point="mobman.envs.tracking:PaperTrackingEnv"
+        )
 
 
 register_envs()
 
 __all__ = [
-    "ACTION_LABELS", "DEFAULT_TORQUE_LIMIT", "ENV_IDS", "OBS_LABELS", "OBS_UNITS", "ControllerPolicy",
-    "PaperTrackingEnv", "RewardWeights", "controller_policy", "observation_parts", "register_envs",
+    "ACTION_LABELS",
+    "DEFAULT_TORQUE_LIMIT",
+    "ENV_IDS",
+    "OBS_LABELS",
+    "OBS_UNITS",
+    "ControllerPolicy",
+    "PaperTrackingEnv",
+    "RewardWeights",
+    "controller_policy",
+    "observation_parts",
+    "register_envs",
 ]

@@ -54,8 +54,15 @@ from mobman.uncertainty import base_value as _base_value
 
 FloatArray = npt.NDArray[np.float64]
 
-__all__ = ["CHANNELS", "INITIAL_FIELDS", "SINUSOID_FIELDS", "Dist", "Randomization", "apply",
-           "base_values"]
+__all__ = [
+    "CHANNELS",
+    "INITIAL_FIELDS",
+    "SINUSOID_FIELDS",
+    "Dist",
+    "Randomization",
+    "apply",
+    "base_values",
+]
 
 #: one distribution (the table's; the name this module has always exported)
 Dist = Distribution
@@ -70,7 +77,8 @@ def _resolve(name: str, scenario) -> Target:
         if exc.unknown:
             raise MobmanInputError(
                 f"randomize: unknown target {name!r}; expected {expected('episode')} "
-                "(a CampaignSpec covers the other campaign targets)") from None
+                "(a CampaignSpec covers the other campaign targets)"
+            ) from None
         raise MobmanInputError(f"randomize[{name!r}]: {exc}") from None
 
 
@@ -110,8 +118,9 @@ class Randomization:
             the message names the target.
         """
         if not isinstance(spec, Mapping):
-            raise MobmanInputError(f"randomize must be a dict of target -> distribution, "
-                                   f"got {type(spec).__name__}")
+            raise MobmanInputError(
+                f"randomize must be a dict of target -> distribution, got {type(spec).__name__}"
+            )
         if set(spec) == {"distributions"}:
             spec = spec["distributions"]
         out = {}
@@ -120,9 +129,15 @@ class Randomization:
             resolved = _resolve(name, scenario)
             where = f"randomize[{name!r}]"
             dist = parse_distribution(raw, where)
-            if dist.about == "nominal" and dist.relative != "absolute" and not resolved.takes_nominal:
-                raise MobmanInputError(f"{where}.about: 'nominal' applies to plant.actual.<param> and "
-                                       "plant.actual.varying.<param>.mean only")
+            if (
+                dist.about == "nominal"
+                and dist.relative != "absolute"
+                and not resolved.takes_nominal
+            ):
+                raise MobmanInputError(
+                    f"{where}.about: 'nominal' applies to plant.actual.<param> and "
+                    "plant.actual.varying.<param>.mean only"
+                )
             out[name] = dist
         return cls(out)
 
@@ -172,7 +187,9 @@ class Randomization:
         return base_values(scenario, variant, self.targets, about)
 
 
-def base_values(scenario, variant: str, targets, about: Mapping[str, str] | None = None) -> dict[str, float]:
+def base_values(
+    scenario, variant: str, targets, about: Mapping[str, str] | None = None
+) -> dict[str, float]:
     """Return the scenario's value of each target.
 
     Parameters

@@ -52,7 +52,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -70,16 +70,62 @@ from mobman.envs.randomization import Randomization, apply
 FloatArray = npt.NDArray[np.float64]
 
 OBS_LABELS = (
-    "x", "y", "phi", "theta1", "theta2", "v", "omega", "theta1_dot", "theta2_dot",
-    "x_r", "y_r", "phi_r", "v_r", "omega_r", "v_r_dot", "omega_r_dot",
-    "theta1_d", "theta2_d", "theta1_d_dot", "theta2_d_dot", "theta1_d_ddot", "theta2_d_ddot",
-    "e1", "e2", "e3", "e_link1", "e_link2",
+    "x",
+    "y",
+    "phi",
+    "theta1",
+    "theta2",
+    "v",
+    "omega",
+    "theta1_dot",
+    "theta2_dot",
+    "x_r",
+    "y_r",
+    "phi_r",
+    "v_r",
+    "omega_r",
+    "v_r_dot",
+    "omega_r_dot",
+    "theta1_d",
+    "theta2_d",
+    "theta1_d_dot",
+    "theta2_d_dot",
+    "theta1_d_ddot",
+    "theta2_d_ddot",
+    "e1",
+    "e2",
+    "e3",
+    "e_link1",
+    "e_link2",
 )
 OBS_UNITS = (
-    "m", "m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s",
-    "m", "m", "rad", "m/s", "rad/s", "m/s^2", "rad/s^2",
-    "rad", "rad", "rad/s", "rad/s", "rad/s^2", "rad/s^2",
-    "m", "m", "rad", "rad", "rad",
+    "m",
+    "m",
+    "rad",
+    "rad",
+    "rad",
+    "m/s",
+    "rad/s",
+    "rad/s",
+    "rad/s",
+    "m",
+    "m",
+    "rad",
+    "m/s",
+    "rad/s",
+    "m/s^2",
+    "rad/s^2",
+    "rad",
+    "rad",
+    "rad/s",
+    "rad/s",
+    "rad/s^2",
+    "rad/s^2",
+    "m",
+    "m",
+    "rad",
+    "rad",
+    "rad",
 )
 ACTION_LABELS = ("tau_right", "tau_left", "tau_1", "tau_2")
 DEFAULT_TORQUE_LIMIT = (200.0, 200.0, 500.0, 500.0)  # N m
@@ -144,12 +190,21 @@ class PaperTrackingEnv(gym.Env):
         ``"rgb_array"`` draws the animation's frame of the episode so far.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, scenario=None, *, variant: str | None = None, plant: str | None = None,
-                 time_limit_s: float | None = None, torque_limit=DEFAULT_TORQUE_LIMIT,
-                 reward: RewardWeights | Mapping[str, float] | None = None, max_xy_error_m: float = 10.0,
-                 randomize=None, render_mode: str | None = None) -> None:
+    def __init__(
+        self,
+        scenario=None,
+        *,
+        variant: str | None = None,
+        plant: str | None = None,
+        time_limit_s: float | None = None,
+        torque_limit=DEFAULT_TORQUE_LIMIT,
+        reward: RewardWeights | Mapping[str, float] | None = None,
+        max_xy_error_m: float = 10.0,
+        randomize=None,
+        render_mode: str | None = None,
+    ) -> None:
         from mobman.scenario import Scenario, load_scenario, paper_scenario
 
         if scenario is None:
@@ -160,28 +215,40 @@ class PaperTrackingEnv(gym.Env):
         self.variant = variant or scenario.model.default_variant
         scenario.variant(self.variant)  # validates the name
         if scenario.mode(self.variant) != "zoh":
-            raise MobmanInputError(f"variant {self.variant!r} runs mode='continuous'; the environment is a sampled "
-                                   "(zero-order-hold) loop, choose a 'zoh' variant")
+            raise MobmanInputError(
+                f"variant {self.variant!r} runs mode='continuous'; the environment is a sampled "
+                "(zero-order-hold) loop, choose a 'zoh' variant"
+            )
         self.plant_name = plant or scenario.model.plant.model
         self.control_period = float(scenario.control_period(self.variant))
         self.time_limit_s = float(time_limit_s or scenario.model.horizon_s)
         ratio = self.time_limit_s / self.control_period
-        self.max_steps = int(round(ratio))
+        self.max_steps = round(ratio)
         if self.max_steps < 1 or abs(ratio - self.max_steps) > 1e-9 * max(1.0, ratio):
-            raise MobmanInputError(f"time_limit_s must be a whole multiple of the control period "
-                                   f"{self.control_period} s, got {self.time_limit_s}")
+            raise MobmanInputError(
+                f"time_limit_s must be a whole multiple of the control period "
+                f"{self.control_period} s, got {self.time_limit_s}"
+            )
         limit = np.asarray(torque_limit, dtype=float)
         if limit.shape != (4,) or not np.all(np.isfinite(limit) & (limit > 0)):
-            raise MobmanInputError(f"torque_limit must be 4 finite numbers > 0 (N m), got {torque_limit!r}")
+            raise MobmanInputError(
+                f"torque_limit must be 4 finite numbers > 0 (N m), got {torque_limit!r}"
+            )
         self.torque_limit = limit
-        self.reward_weights = reward if isinstance(reward, RewardWeights) else RewardWeights(**(reward or {}))
+        self.reward_weights = (
+            reward if isinstance(reward, RewardWeights) else RewardWeights(**(reward or {}))
+        )
         if not (math.isfinite(max_xy_error_m) and max_xy_error_m > 0):
             raise MobmanInputError(f"max_xy_error_m must be > 0 m, got {max_xy_error_m!r}")
         self.max_xy_error_m = float(max_xy_error_m)
         self._campaign = None
         self._randomization = None
         if randomize is not None:
-            if hasattr(randomize, "targets") and hasattr(randomize, "model") and hasattr(randomize, "scenario"):
+            if (
+                hasattr(randomize, "targets")
+                and hasattr(randomize, "model")
+                and hasattr(randomize, "scenario")
+            ):
                 self._campaign = randomize  # a mobman.campaign.spec.CampaignSpec
             else:
                 self._randomization = Randomization.parse(randomize, scenario)
@@ -189,7 +256,9 @@ class PaperTrackingEnv(gym.Env):
             raise MobmanInputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         self.action_space = spaces.Box(-limit, limit, dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(OBS_LABELS),), dtype=np.float64)
+        self.observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(len(OBS_LABELS),), dtype=np.float64
+        )
         self._t = np.arange(self.max_steps + 1) * self.control_period  # the simulator's grid
         self._history: list[tuple[FloatArray, FloatArray, FloatArray]] = []
 
@@ -206,10 +275,15 @@ class PaperTrackingEnv(gym.Env):
 
             spec = self._campaign
             seed = np.array([self.np_random.integers(0, 2**63, dtype=np.uint64)], dtype=np.uint64)
-            u = sample_streams(int(seed[0]))[0].random(len(spec.targets))[None]  # the 'random' design
+            u = sample_streams(int(seed[0]))[0].random(len(spec.targets))[
+                None
+            ]  # the 'random' design
             values = transform(spec, u)
             inputs = build_chunk(spec, values, seed)
-            info = {"sample_seed": int(seed[0]), "sample_values": dict(zip(spec.targets, values[0].tolist()))}
+            info = {
+                "sample_seed": int(seed[0]),
+                "sample_values": dict(zip(spec.targets, values[0].tolist())),
+            }
             return inputs.plant, inputs.reference, inputs.x0[0], info
         vals: dict[str, float] = {}
         if self._randomization is not None:
@@ -242,7 +316,9 @@ class PaperTrackingEnv(gym.Env):
         if options and "x0" in options:
             x0 = np.asarray(options["x0"], dtype=float)
             if x0.shape != (9,) or not np.all(np.isfinite(x0)):
-                raise MobmanInputError(f"options['x0'] must be 9 finite numbers, got shape {x0.shape}")
+                raise MobmanInputError(
+                    f"options['x0'] must be 9 finite numbers, got shape {x0.shape}"
+                )
         unknown = sorted(set(options or {}) - {"x0"})
         if unknown:
             raise MobmanInputError(f"unknown reset option {unknown[0]!r}; expected 'x0'")
@@ -310,15 +386,21 @@ class PaperTrackingEnv(gym.Env):
         clipped = bool(np.any(tau != a))
         k = self._k
         active = np.ones(1, dtype=bool)
-        self._X, report = self._plant.advance(float(self._t[k]), self._X, tau[None], self.control_period, active)
+        self._X, report = self._plant.advance(
+            float(self._t[k]), self._X, tau[None], self.control_period, active
+        )
         self._k = k + 1
         failed = int(report.code[0]) != 0
         obs, info = self._observe()
         w = self.reward_weights
         exy2 = obs[22] ** 2 + obs[23] ** 2  # |C_r - C|^2 (a rotation keeps the length)
         e3 = _wrap(obs[24])
-        reward = -(w.xy * exy2 + w.heading * e3 * e3 + w.arm * float(obs[25] ** 2 + obs[26] ** 2)
-                   + w.effort * float(np.sum((tau / self.torque_limit) ** 2)))
+        reward = -(
+            w.xy * exy2
+            + w.heading * e3 * e3
+            + w.arm * float(obs[25] ** 2 + obs[26] ** 2)
+            + w.effort * float(np.sum((tau / self.torque_limit) ** 2))
+        )
         lost = not math.sqrt(exy2) <= self.max_xy_error_m
         terminated = failed or lost
         if failed:
@@ -327,7 +409,10 @@ class PaperTrackingEnv(gym.Env):
             info["message"] = report.detail[0]
             obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
         elif lost:
-            info["message"] = f"|C_r - C| = {math.sqrt(exy2):.3g} m exceeds max_xy_error_m = {self.max_xy_error_m:g}"
+            info["message"] = (
+                f"|C_r - C| = {math.sqrt(exy2):.3g} m exceeds max_xy_error_m = "
+                f"{self.max_xy_error_m:g}"
+            )
         truncated = (not terminated) and self._k >= self.max_steps
         self._done = terminated or truncated
         info["clipped"] = clipped
@@ -350,16 +435,36 @@ class PaperTrackingEnv(gym.Env):
             xs, q_vd, q_rd = (np.concatenate([a, a], axis=1) for a in (xs, q_vd, q_rd))
             n = 2
         t = np.arange(n) * self.control_period
-        blocks = [Block("x", "state", xs, (), (), ()), Block("q_vd", "reference", q_vd, (), (), ()),
-                  Block("q_rd", "reference", q_rd, (), (), ())]
-        flat = FlatResult(t=t, blocks=blocks, success=np.ones(1, bool), failed_at_s=np.array([np.nan]),
-                          failure=np.zeros(1, np.int8), message=[""], sample_labels=["episode"],
-                          last_state=xs[0, -1][None], metrics={},
-                          attrs={"controller": "agent", "plant": self.plant_name})
+        blocks = [
+            Block("x", "state", xs, (), (), ()),
+            Block("q_vd", "reference", q_vd, (), (), ()),
+            Block("q_rd", "reference", q_rd, (), (), ()),
+        ]
+        flat = FlatResult(
+            t=t,
+            blocks=blocks,
+            success=np.ones(1, bool),
+            failed_at_s=np.array([np.nan]),
+            failure=np.zeros(1, np.int8),
+            message=[""],
+            sample_labels=["episode"],
+            last_state=xs[0, -1][None],
+            metrics={},
+            attrs={"controller": "agent", "plant": self.plant_name},
+        )
         # the last instant only: a two-frame window ending now
-        settings = AnimationSettings(start=float(t[-2]), end=float(t[-1]), fps=1.0 / self.control_period,
-                                     width_px=480, height_px=320)
-        return list(render_frames(flat, settings=settings, title=self.spec.id if self.spec else "mobman PaperTracking"))[-1]
+        settings = AnimationSettings(
+            start=float(t[-2]),
+            end=float(t[-1]),
+            fps=1.0 / self.control_period,
+            width_px=480,
+            height_px=320,
+        )
+        return list(
+            render_frames(
+                flat, settings=settings, title=self.spec.id if self.spec else "mobman PaperTracking"
+            )
+        )[-1]
 
 
 class ControllerPolicy:
@@ -412,9 +517,11 @@ def observation_parts(obs: FloatArray):
     o = np.asarray(obs, dtype=float)
     if o.shape != (len(OBS_LABELS),):
         raise MobmanInputError(f"obs must have shape ({len(OBS_LABELS)},), got {o.shape}")
-    part = lambda i, j: o[None, i:j].copy()  # noqa: E731
-    return part(0, 9), (PlatformReferenceSample(part(9, 12), part(12, 14), part(14, 16)),
-                        ArmReferenceSample(part(16, 18), part(18, 20), part(20, 22)))
+    part = lambda i, j: o[None, i:j].copy()
+    return part(0, 9), (
+        PlatformReferenceSample(part(9, 12), part(12, 14), part(14, 16)),
+        ArmReferenceSample(part(16, 18), part(18, 20), part(20, 22)),
+    )
 
 
 def controller_policy(controller, control_period: float = 0.01) -> ControllerPolicy:

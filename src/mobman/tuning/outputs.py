@@ -50,8 +50,11 @@ class TuneResult:
     wall_s: float
     holdout: tuple[Score, Score] | None = None
 
+
 def write_outputs(spec: TuneSpec, study, out: Path, *, wall_s: float = float("nan")) -> TuneResult:
-    """Write ``trials.csv``, ``pareto.csv``, ``pareto.png``, ``best_scenario.toml`` and ``report.md`` (last).
+    """Write ``trials.csv``, ``pareto.csv``, ``pareto.png``, ``best_scenario.toml``, ``report.md``.
+
+    ``report.md`` is written last: its presence says the others are complete.
 
     Parameters
     ----------
@@ -72,23 +75,38 @@ def write_outputs(spec: TuneSpec, study, out: Path, *, wall_s: float = float("na
     import optuna
     import pandas as pd
 
-
     m = spec.model
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     if not done:
         raise MobmanInputError("the study has no complete trial yet")
     pareto = sorted(t.number for t in study.best_trials)
-    rows = [{"trial": t.number, **t.params, "error_cvar": t.values[0], "chattering": t.values[1],
-             "objective": t.user_attrs.get("objective", t.values[0] + m.objective.chattering_weight * t.values[1]),
-             "failures": t.user_attrs.get("failures"), "pareto": t.number in pareto,
-             "paper_gains": bool(t.user_attrs.get("paper_gains", False))} for t in done]
+    rows = [
+        {
+            "trial": t.number,
+            **t.params,
+            "error_cvar": t.values[0],
+            "chattering": t.values[1],
+            "objective": t.user_attrs.get(
+                "objective", t.values[0] + m.objective.chattering_weight * t.values[1]
+            ),
+            "failures": t.user_attrs.get("failures"),
+            "pareto": t.number in pareto,
+            "paper_gains": bool(t.user_attrs.get("paper_gains", False)),
+        }
+        for t in done
+    ]
     df = pd.DataFrame(rows)
     best_row = df.loc[df["objective"].idxmin()]
     best_params = {g: float(best_row[g]) for g in m.search}
     b = study.user_attrs["baseline"]
     baseline = Score(b["error"], b["chattering"], b["objective"], b["failures"], np.zeros(0))
-    best = Score(float(best_row["error_cvar"]), float(best_row["chattering"]), float(best_row["objective"]),
-                 int(best_row["failures"]), np.zeros(0))
+    best = Score(
+        float(best_row["error_cvar"]),
+        float(best_row["chattering"]),
+        float(best_row["objective"]),
+        int(best_row["failures"]),
+        np.zeros(0),
+    )
     with atomic_path(out / "trials.csv") as tmp:
         df.to_csv(tmp, index=False)
     with atomic_path(out / "pareto.csv") as tmp:
@@ -98,7 +116,10 @@ def write_outputs(spec: TuneSpec, study, out: Path, *, wall_s: float = float("na
     if held is not None:
         ev = Evaluator(spec, held)
         cls = params_type(m.controller)
-        holdout = (ev.score({}), ev.score({g: gain_value(g, v, cls) for g, v in best_params.items()}))
+        holdout = (
+            ev.score({}),
+            ev.score({g: gain_value(g, v, cls) for g, v in best_params.items()}),
+        )
     _pareto_figure(df, baseline, best_row, spec, out / "pareto.png")
     write_text(out / "best_scenario.toml", best_scenario_toml(spec, best_params))
     _report(spec, df, baseline, best, best_params, out, wall_s, holdout)
@@ -109,25 +130,53 @@ def _pareto_figure(df, baseline: Score, best_row, spec: TuneSpec, path: Path) ->
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-
     obj = spec.model.objective
     fig = Figure(figsize=(7, 4.8), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     lost = df["chattering"] >= BIG  # every sample failed: no chattering to plot
-    ax.scatter(df.loc[~lost, "chattering"], df.loc[~lost, "error_cvar"], s=14, color="0.6", label="trials")
+    ax.scatter(
+        df.loc[~lost, "chattering"], df.loc[~lost, "error_cvar"], s=14, color="0.6", label="trials"
+    )
     if lost.any():
-        ax.text(0.99, 0.99, f"{int(lost.sum())} trial(s) with every sample failed not shown", transform=ax.transAxes,
-                ha="right", va="top", fontsize=8, color="0.35")
+        ax.text(
+            0.99,
+            0.99,
+            f"{int(lost.sum())} trial(s) with every sample failed not shown",
+            transform=ax.transAxes,
+            ha="right",
+            va="top",
+            fontsize=8,
+            color="0.35",
+        )
     front = df[df["pareto"] & ~lost].sort_values("chattering")
-    ax.plot(front["chattering"], front["error_cvar"], "o-", color="tab:green", ms=5, label="Pareto front")
-    ax.plot([baseline.chattering], [baseline.error], "*", color="tab:red", ms=14, label="paper's gains")
-    ax.plot([best_row["chattering"]], [best_row["error_cvar"]], "D", color="tab:blue", ms=8,
-            label=f"best: error + {obj.chattering_weight:g} x chattering")
-    ax.set(xlabel="chattering: mean of " + " + ".join(obj.chattering) + " (N m)",
-           ylabel=f"CVaR$_{{{obj.cvar_alpha:g}}}$ of " + " + ".join(obj.error),
-           xscale="log", yscale="log", title=f"{spec.name}: {spec.model.controller}, "
-                                               f"{spec.campaign.model.samples} samples per trial")
+    ax.plot(
+        front["chattering"],
+        front["error_cvar"],
+        "o-",
+        color="tab:green",
+        ms=5,
+        label="Pareto front",
+    )
+    ax.plot(
+        [baseline.chattering], [baseline.error], "*", color="tab:red", ms=14, label="paper's gains"
+    )
+    ax.plot(
+        [best_row["chattering"]],
+        [best_row["error_cvar"]],
+        "D",
+        color="tab:blue",
+        ms=8,
+        label=f"best: error + {obj.chattering_weight:g} x chattering",
+    )
+    ax.set(
+        xlabel="chattering: mean of " + " + ".join(obj.chattering) + " (N m)",
+        ylabel=f"CVaR$_{{{obj.cvar_alpha:g}}}$ of " + " + ".join(obj.error),
+        xscale="log",
+        yscale="log",
+        title=f"{spec.name}: {spec.model.controller}, "
+        f"{spec.campaign.model.samples} samples per trial",
+    )
     from matplotlib.ticker import NullFormatter
 
     ax.xaxis.set_minor_formatter(NullFormatter())  # log minor labels collide
@@ -212,35 +261,55 @@ def best_scenario_toml(spec: TuneSpec, params: dict[str, float]) -> str:
         table[g] = gain_value(g, v, cls)
     ctrl["names"] = [m.controller]
     data["name"] = f"{data.get('name', 'scenario')}_{spec.name}"
-    data["description"] = (f"{data.get('description', '')} -- gains of {m.controller} tuned by "
-                           f"mobman tune ({spec.name})").strip(" -")
-    text = ("# Written by mobman tune: the campaign's base scenario with the best gains found\n"
-            + toml_dumps(data))
+    data["description"] = (
+        f"{data.get('description', '')} -- gains of {m.controller} tuned by "
+        f"mobman tune ({spec.name})"
+    ).strip(" -")
+    text = (
+        "# Written by mobman tune: the campaign's base scenario with the best gains found\n"
+        + toml_dumps(data)
+    )
     # what mobman run will accept
     parse_base_scenario(tomllib.loads(text), "best_scenario.toml", None, spec.allow_imports)
     return text
 
 
-def _report(spec, df, baseline: Score, best: Score, best_params, out: Path, wall_s: float, holdout=None) -> None:
+def _report(
+    spec, df, baseline: Score, best: Score, best_params, out: Path, wall_s: float, holdout=None
+) -> None:
 
     m = spec.model
     obj = m.objective
     c = spec.campaign
-    gain = (baseline.objective - best.objective) / baseline.objective if baseline.objective else float("nan")
+    gain = (
+        (baseline.objective - best.objective) / baseline.objective
+        if baseline.objective
+        else float("nan")
+    )
     lines = [
         f"# Gain tuning: {spec.name}",
         "",
-        f"Controller `{m.controller}` on campaign `{c.model.name}` ({c.model.samples} samples, the same in every "
-        f"trial, {c.horizon:g} s, variant `{c.variant}`); {len(df)} complete trials ({m.sampler}, seed {m.seed}).",
-        f"Objective: CVaR_{obj.cvar_alpha:g} of {' + '.join(obj.error)} (failed sample = {obj.failure_error:g}) "
-        f"+ {obj.chattering_weight:g} x mean({' + '.join(obj.chattering)}).",
+        (
+            f"Controller `{m.controller}` on campaign `{c.model.name}` ({c.model.samples} samples, "
+            f"the same in every trial, {c.horizon:g} s, variant `{c.variant}`); {len(df)} complete "
+            f"trials ({m.sampler}, seed {m.seed})."
+        ),
+        (
+            f"Objective: CVaR_{obj.cvar_alpha:g} of {' + '.join(obj.error)} (failed sample = "
+            f"{obj.failure_error:g}) + {obj.chattering_weight:g} x "
+            f"mean({' + '.join(obj.chattering)})."
+        ),
         "",
         "| gains | CVaR error | chattering (N m) | objective | failed samples |",
         "|---|---|---|---|---|",
-        f"| paper (base scenario) | {baseline.error:.4g} | {baseline.chattering:.4g} | {baseline.objective:.4g} | "
-        f"{baseline.failures} |",
-        f"| best ({', '.join(f'{k} = {v:.4g}' for k, v in best_params.items())}) | {best.error:.4g} | "
-        f"{best.chattering:.4g} | {best.objective:.4g} | {best.failures} |",
+        (
+            f"| paper (base scenario) | {baseline.error:.4g} | {baseline.chattering:.4g} | "
+            f"{baseline.objective:.4g} | {baseline.failures} |"
+        ),
+        (
+            f"| best ({', '.join(f'{k} = {v:.4g}' for k, v in best_params.items())}) | "
+            f"{best.error:.4g} | {best.chattering:.4g} | {best.objective:.4g} | {best.failures} |"
+        ),
         "",
         f"The best gains {'lower' if gain > 0 else 'do not lower'} the campaign objective by "
         f"{abs(gain) * 100:.1f} % against the paper's"
@@ -250,12 +319,15 @@ def _report(spec, df, baseline: Score, best: Score, best_params, out: Path, wall
     if holdout is not None:
         hp, hb = holdout
         lines += [
-            f"Hold-out check on {spec.model.holdout_samples} fresh samples of the same campaign (seed + 1), "
-            "not seen by the search:",
+            (
+                f"Hold-out check on {spec.model.holdout_samples} fresh samples of the same "
+                "campaign (seed + 1), not seen by the search:"
+            ),
             "",
             "| gains | CVaR error | chattering (N m) | objective | failed samples |",
             "|---|---|---|---|---|",
-            f"| paper | {hp.error:.4g} | {hp.chattering:.4g} | {hp.objective:.4g} | {hp.failures} |",
+            f"| paper | {hp.error:.4g} | {hp.chattering:.4g} | {hp.objective:.4g} | "
+            f"{hp.failures} |",
             f"| best | {hb.error:.4g} | {hb.chattering:.4g} | {hb.objective:.4g} | {hb.failures} |",
             "",
         ]
@@ -266,9 +338,14 @@ def _report(spec, df, baseline: Score, best: Score, best_params, out: Path, wall
         "|---|" + "---|" * len(m.search) + "---|---|",
     ]
     for _, r in df[df["pareto"]].sort_values("error_cvar").iterrows():
-        lines.append(f"| {int(r['trial'])} | " + " | ".join(f"{r[g]:.4g}" for g in m.search)
-                     + f" | {r['error_cvar']:.4g} | {r['chattering']:.4g} |")
-    lines += ["", "`best_scenario.toml` holds the best gains: `mobman run best_scenario.toml --out run`.", ""]
+        lines.append(
+            f"| {int(r['trial'])} | "
+            + " | ".join(f"{r[g]:.4g}" for g in m.search)
+            + f" | {r['error_cvar']:.4g} | {r['chattering']:.4g} |"
+        )
+    lines += [
+        "",
+        "`best_scenario.toml` holds the best gains: `mobman run best_scenario.toml --out run`.",
+        "",
+    ]
     write_text(out / "report.md", "\n".join(lines))
-
-

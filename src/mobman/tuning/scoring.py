@@ -72,7 +72,7 @@ def cvar(values: FloatArray, alpha: float) -> float:
         The mean of the worst values (at least one).
     """
     v = np.sort(np.asarray(values, dtype=float))[::-1]
-    k = max(1, int(math.ceil((1.0 - alpha) * v.size - 1e-12)))
+    k = max(1, math.ceil((1.0 - alpha) * v.size - 1e-12))
     return float(np.mean(v[:k]))
 
 
@@ -138,7 +138,9 @@ class Evaluator:
         from mobman.campaign.build import build_controller
         from mobman.campaign.spec import ControllerConfig
 
-        return build_controller(self.campaign, ControllerConfig(0, self.spec.model.controller, overrides))
+        return build_controller(
+            self.campaign, ControllerConfig(0, self.spec.model.controller, overrides)
+        )
 
     def score(self, overrides: dict[str, Any]) -> Score:
         """Simulate every sample with gain overrides and score the result.
@@ -157,9 +159,16 @@ class Evaluator:
 
         c = self.campaign
         obj = self.spec.model.objective
-        res = simulate(self.inputs.plant, self.controller(overrides), self.inputs.reference, self.inputs.x0,
-                       horizon=c.horizon, control_period=c.control_period, mode=c.scenario.mode(c.variant),
-                       record="metrics")
+        res = simulate(
+            self.inputs.plant,
+            self.controller(overrides),
+            self.inputs.reference,
+            self.inputs.x0,
+            horizon=c.horizon,
+            control_period=c.control_period,
+            mode=c.scenario.mode(c.variant),
+            record="metrics",
+        )
         ok = np.asarray(res.success, dtype=bool)
         err = np.sum([np.asarray(res.metrics[m], dtype=float) for m in obj.error], axis=0)
         err = np.where(ok & np.isfinite(err), err, obj.failure_error)
@@ -168,5 +177,3 @@ class Evaluator:
         e = cvar(err, obj.cvar_alpha)
         ch = float(np.mean(chat)) if chat.size else BIG
         return Score(e, ch, e + obj.chattering_weight * ch, int(np.sum(~ok)), err)
-
-

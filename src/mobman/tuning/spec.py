@@ -23,7 +23,9 @@ def _controller_gains() -> type:
 #: ControllerGains fields a search may name and their shapes, from the field metadata of
 #: the one gain vocabulary (:func:`mobman.uncertainty.targets.gain_fields`); a scalar
 #: search value v becomes v, [v] * n for a vector, or v * I for a matrix
-GAIN_SHAPES: dict[str, tuple[int, ...]] = {n: f.shape for n, f in gain_fields(_controller_gains()).items()}
+GAIN_SHAPES: dict[str, tuple[int, ...]] = {
+    n: f.shape for n, f in gain_fields(_controller_gains()).items()
+}
 
 
 def params_type(controller: str) -> type:
@@ -45,6 +47,7 @@ def params_type(controller: str) -> type:
         return _controller_gains()
     return CONTROLLERS[controller].params_type
 
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -62,6 +65,7 @@ class SearchRange(_Strict):
     log : bool
         Search on a log scale (needs ``low > 0``).
     """
+
     low: Finite
     high: Finite
     log: bool = False
@@ -91,9 +95,12 @@ class ObjectiveModel(_Strict):
     failure_error : float
         Error of a failed sample.
     """
+
     error: list[str] = Field(default_factory=lambda: ["ss_xy_rms_m"], min_length=1)
     cvar_alpha: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.8
-    chattering: list[str] = Field(default_factory=lambda: ["tv_torque_wheels", "tv_torque_arm"], min_length=1)
+    chattering: list[str] = Field(
+        default_factory=lambda: ["tv_torque_wheels", "tv_torque_arm"], min_length=1
+    )
     chattering_weight: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 1e-6
     failure_error: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] = 10.0
 
@@ -126,6 +133,7 @@ class TuneModel(_Strict):
     search : dict of str to SearchRange
         Gain name to its range.
     """
+
     name: str = "tuning"
     campaign: str = "paper_uncertainty"
     controller: str = "robust_adaptive"
@@ -179,10 +187,17 @@ class TuneSpec:
         n = self.model.holdout_samples
         if not n or self.campaign_data is None:
             return None
-        data = {**self.campaign_data, "samples": n,
-                "seed": int(self.campaign_data.get("seed", 0)) + 1}
-        return parse_campaign(data, f"{self.campaign_path} (hold-out)",
-                              base_dir=self.campaign_path.parent, allow_imports=self.allow_imports)
+        data = {
+            **self.campaign_data,
+            "samples": n,
+            "seed": int(self.campaign_data.get("seed", 0)) + 1,
+        }
+        return parse_campaign(
+            data,
+            f"{self.campaign_path} (hold-out)",
+            base_dir=self.campaign_path.parent,
+            allow_imports=self.allow_imports,
+        )
 
     @property
     def name(self) -> str:
@@ -201,8 +216,9 @@ def _format_error(source: str, exc: ValidationError) -> str:
     return f"{source}: {loc}: {msg}" + ("" if err["type"] == "value_error" else f", got {got!r}")
 
 
-def parse_tune(data: dict, source: str = "<tune>", *, base_dir: Path | None = None,
-               allow_imports: bool = False) -> TuneSpec:
+def parse_tune(
+    data: dict, source: str = "<tune>", *, base_dir: Path | None = None, allow_imports: bool = False
+) -> TuneSpec:
     """Validate a tuning spec given as a dict (parsed TOML).
 
     Parameters
@@ -243,21 +259,25 @@ def parse_tune(data: dict, source: str = "<tune>", *, base_dir: Path | None = No
     for group in ("error", "chattering"):
         for metric in getattr(model.objective, group):
             if metric not in METRIC_UNITS:
-                raise MobmanInputError(f"{source}: objective.{group}: unknown metric {metric!r}; "
-                                       f"expected one of {sorted(METRIC_UNITS)}")
+                raise MobmanInputError(
+                    f"{source}: objective.{group}: unknown metric {metric!r}; "
+                    f"expected one of {sorted(METRIC_UNITS)}"
+                )
     path = Path(model.campaign)
     if path.suffix != ".toml":
         path = example_spec(model.campaign)
         if not path.exists():
-            raise MobmanInputError(f"{source}: campaign: no packaged example {model.campaign!r} "
-                                   "and not a .toml file")
+            raise MobmanInputError(
+                f"{source}: campaign: no packaged example {model.campaign!r} and not a .toml file"
+            )
     elif not path.is_absolute():
         path = (base_dir or Path.cwd()) / path
     try:
         cdata = tomllib.loads(path.read_text())
     except OSError as exc:
-        raise MobmanInputError(f"{source}: campaign: {str(path)!r} cannot be read: "
-                               f"{exc.strerror}") from None
+        raise MobmanInputError(
+            f"{source}: campaign: {str(path)!r} cannot be read: {exc.strerror}"
+        ) from None
     cdata["controllers"] = [model.controller]
     cdata.pop("grid", None)
     if model.samples is not None:
@@ -294,9 +314,9 @@ def load_tune(path: str | Path, *, allow_imports: bool = False) -> TuneSpec:
     try:
         data = tomllib.loads(path.read_text())
     except OSError as exc:
-        raise MobmanInputError(f"tuning spec {str(path)!r} cannot be read: {exc.strerror}") from None
+        raise MobmanInputError(
+            f"tuning spec {str(path)!r} cannot be read: {exc.strerror}"
+        ) from None
     except tomllib.TOMLDecodeError as exc:
         raise MobmanInputError(f"{path}: not valid TOML: {exc}") from None
     return parse_tune(data, str(path), base_dir=path.parent, allow_imports=allow_imports)
-
-

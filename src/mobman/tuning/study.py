@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 from mobman.errors import MissingExtraError, MobmanInputError
@@ -12,7 +11,6 @@ from mobman.io import check_output_dir
 from mobman.tuning.outputs import TuneResult, write_outputs
 from mobman.tuning.scoring import Evaluator, Score, gain_value, paper_value
 from mobman.tuning.spec import TuneSpec, load_tune, params_type
-
 
 
 def _optuna():
@@ -63,8 +61,10 @@ def sqlite_url(path: str | Path) -> str:
     db = str(Path(path).resolve())
     url = URL.create("sqlite", database=db).render_as_string(hide_password=False)
     if make_url(url).database != db:
-        raise MobmanInputError(f"--out: SQLite cannot address {db!r} (SQLAlchemy reads it back as "
-                               f"{make_url(url).database!r}); choose another folder name")
+        raise MobmanInputError(
+            f"--out: SQLite cannot address {db!r} (SQLAlchemy reads it back as "
+            f"{make_url(url).database!r}); choose another folder name"
+        )
     return url
 
 
@@ -84,8 +84,15 @@ def study_storage(path: str | Path):
     return _optuna().storages.RDBStorage(sqlite_url(path))
 
 
-def tune(spec: TuneSpec | str | Path, out: str | Path, *, trials: int | None = None, jobs: int = 1,
-         progress: bool = False, allow_imports: bool = False) -> TuneResult:
+def tune(
+    spec: TuneSpec | str | Path,
+    out: str | Path,
+    *,
+    trials: int | None = None,
+    jobs: int = 1,
+    progress: bool = False,
+    allow_imports: bool = False,
+) -> TuneResult:
     """Run (or resume) a tuning study and write its outputs.
 
     Parameters
@@ -128,20 +135,32 @@ def tune(spec: TuneSpec | str | Path, out: str | Path, *, trials: int | None = N
     if not progress:
         optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = study_storage(out / "study.db")
-    fingerprint = json.dumps({"spec": m.model_dump(exclude={"trials"}),
-                              "campaign": spec.campaign.spec_text}, sort_keys=True, default=str)
-    study = optuna.create_study(study_name=m.name, storage=storage, directions=["minimize", "minimize"],
-                                sampler=_sampler(optuna, m.sampler, m.seed), load_if_exists=True)
+    fingerprint = json.dumps(
+        {"spec": m.model_dump(exclude={"trials"}), "campaign": spec.campaign.spec_text},
+        sort_keys=True,
+        default=str,
+    )
+    study = optuna.create_study(
+        study_name=m.name,
+        storage=storage,
+        directions=["minimize", "minimize"],
+        sampler=_sampler(optuna, m.sampler, m.seed),
+        load_if_exists=True,
+    )
     if study.user_attrs.get("fingerprint", fingerprint) != fingerprint:
-        raise MobmanInputError(f"{out / 'study.db'} holds a study of another spec named {m.name!r}; "
-                               "use another --out or name")
+        raise MobmanInputError(
+            f"{out / 'study.db'} holds a study of another spec named {m.name!r}; "
+            "use another --out or name"
+        )
     if "baseline" not in study.user_attrs:
         _start(study, spec, evaluator, fingerprint)
     cls = params_type(m.controller)
 
     def objective(trial) -> tuple[float, float]:
-        overrides = {g: gain_value(g, trial.suggest_float(g, r.low, r.high, log=r.log), cls)
-                     for g, r in m.search.items()}
+        overrides = {
+            g: gain_value(g, trial.suggest_float(g, r.low, r.high, log=r.log), cls)
+            for g, r in m.search.items()
+        }
         s = evaluator.score(overrides)
         trial.set_user_attr("objective", s.objective)
         trial.set_user_attr("failures", s.failures)
@@ -149,7 +168,9 @@ def tune(spec: TuneSpec | str | Path, out: str | Path, *, trials: int | None = N
 
     complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
     if target > complete:
-        study.optimize(objective, n_trials=target - complete, n_jobs=jobs, show_progress_bar=progress)
+        study.optimize(
+            objective, n_trials=target - complete, n_jobs=jobs, show_progress_bar=progress
+        )
     return write_outputs(spec, study, out, wall_s=time.perf_counter() - t0)
 
 
@@ -159,9 +180,18 @@ def _start(study, spec: TuneSpec, evaluator: Evaluator, fingerprint: str) -> Non
     m = spec.model
     b: Score = evaluator.score({})
     study.set_user_attr("fingerprint", fingerprint)
-    study.set_user_attr("baseline", {"error": b.error, "chattering": b.chattering,
-                                     "objective": b.objective, "failures": b.failures})
+    study.set_user_attr(
+        "baseline",
+        {
+            "error": b.error,
+            "chattering": b.chattering,
+            "objective": b.objective,
+            "failures": b.failures,
+        },
+    )
     base = spec.campaign.base_params(m.controller)
     paper = {g: paper_value(base, g) for g in m.search}
-    if all(v is not None and r.low <= v <= r.high for v, r in zip(paper.values(), m.search.values())):
+    if all(
+        v is not None and r.low <= v <= r.high for v, r in zip(paper.values(), m.search.values())
+    ):
         study.enqueue_trial(paper, user_attrs={"paper_gains": True})

@@ -34,8 +34,19 @@ Targets (units those of the scenario):
 
 from __future__ import annotations
 
-from mobman.uncertainty.apply import channel_vector, initial_state, schedule_with, sinusoidal_disturbance
-from mobman.uncertainty.distributions import ABOUT, KINDS, RELATIVE, Distribution, parse_distribution
+from mobman.uncertainty.apply import (
+    channel_vector,
+    initial_state,
+    schedule_with,
+    sinusoidal_disturbance,
+)
+from mobman.uncertainty.distributions import (
+    ABOUT,
+    KINDS,
+    RELATIVE,
+    Distribution,
+    parse_distribution,
+)
 from mobman.uncertainty.targets import (
     CHANNELS,
     FAMILY_FIELDS,
@@ -61,9 +72,34 @@ from mobman.uncertainty.targets import (
 )
 
 __all__ = [
-    "ABOUT", "CHANNELS", "FAMILY_FIELDS", "INITIAL_FIELDS", "JOINTS", "KINDS", "REFERENCE_FIELDS",
-    "RELATIVE", "SINUSOID_FIELDS", "TARGETS", "WAVE_FIELDS", "Distribution", "GainField", "Target",
-    "TargetContext", "TargetError", "TargetKind", "base_value", "channel_vector", "expected",
-    "from_scalar", "gain_fields", "initial_base", "initial_state", "parse_distribution", "resolve",
-    "resolve_gain", "scalar_form", "schedule_with", "sinusoidal_disturbance",
+    "ABOUT",
+    "CHANNELS",
+    "FAMILY_FIELDS",
+    "INITIAL_FIELDS",
+    "JOINTS",
+    "KINDS",
+    "REFERENCE_FIELDS",
+    "RELATIVE",
+    "SINUSOID_FIELDS",
+    "TARGETS",
+    "WAVE_FIELDS",
+    "Distribution",
+    "GainField",
+    "Target",
+    "TargetContext",
+    "TargetError",
+    "TargetKind",
+    "base_value",
+    "channel_vector",
+    "expected",
+    "from_scalar",
+    "gain_fields",
+    "initial_base",
+    "initial_state",
+    "parse_distribution",
+    "resolve",
+    "resolve_gain",
+    "scalar_form",
+    "schedule_with",
+    "sinusoidal_disturbance",
 ]

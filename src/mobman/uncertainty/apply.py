@@ -17,7 +17,13 @@ import numpy as np
 import numpy.typing as npt
 
 from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, Sinusoid
-from mobman.uncertainty.targets import CHANNELS, INITIAL_FIELDS, SINUSOID_FIELDS, WAVE_FIELDS, initial_base
+from mobman.uncertainty.targets import (
+    CHANNELS,
+    INITIAL_FIELDS,
+    SINUSOID_FIELDS,
+    WAVE_FIELDS,
+    initial_base,
+)
 
 FloatArray = npt.NDArray[np.float64]
 Values = Mapping[str, "float | FloatArray"]
@@ -47,18 +53,26 @@ def schedule_with(sched: ParameterSchedule, vals: Values) -> ParameterSchedule:
         A value the parameter model rejects (a negative mass, a sinusoid below zero).
     """
     base_kw = {p: vals.get(f"plant.actual.{p}", getattr(sched.base, p)) for p in PARAMETER_FIELDS}
-    names = set(sched.varying) | {k.split(".")[3] for k in vals if k.startswith("plant.actual.varying.")}
+    names = set(sched.varying) | {
+        k.split(".")[3] for k in vals if k.startswith("plant.actual.varying.")
+    }
     varying = {}
     for p in sorted(names, key=list(PARAMETER_FIELDS).index):
         s = sched.varying.get(p)
-        start = {"mean": getattr(sched.base, p), "amplitude": 0.0, "omega": 0.0, "phase": 0.0} if s is None \
+        start = (
+            {"mean": getattr(sched.base, p), "amplitude": 0.0, "omega": 0.0, "phase": 0.0}
+            if s is None
             else {f: getattr(s, f) for f in SINUSOID_FIELDS}
+        )
         start = {f: vals.get(f"plant.actual.varying.{p}.{f}", v) for f, v in start.items()}
         n = max((np.size(v) for v in start.values() if np.ndim(v)), default=0)
         if n:
             # one field per sample: give all four per sample (same values), so the
             # compiled path never mistakes the schedule for a shared one
-            start = {f: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for f, v in start.items()}
+            start = {
+                f: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+                for f, v in start.items()
+            }
         varying[p] = Sinusoid(**start)
     floors = dict(sched.floors)
     for k, v in vals.items():
@@ -125,8 +139,9 @@ def sinusoidal_disturbance(scenario, vals: Values, n: int | None = None):
     from mobman.disturbances import SinusoidalDisturbance
 
     dm = scenario.model.disturbance
-    return SinusoidalDisturbance(*(channel_vector(getattr(dm, f), vals, f"disturbance.{f}", n)
-                                   for f in WAVE_FIELDS))
+    return SinusoidalDisturbance(
+        *(channel_vector(getattr(dm, f), vals, f"disturbance.{f}", n) for f in WAVE_FIELDS)
+    )
 
 
 def initial_state(scenario, vals: Values, n: int | None = None) -> FloatArray:

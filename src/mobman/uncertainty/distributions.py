@@ -213,14 +213,18 @@ def parse_distribution(raw: Any, where: str, *, about: tuple[str, ...] = ABOUT) 
         raise MobmanInputError(f"{where}.dist must be one of {list(KINDS)}, got {kind!r}")
     relative = raw.pop("relative", "absolute")
     if relative not in RELATIVE:
-        raise MobmanInputError(f"{where}.relative must be 'absolute', 'factor' or 'offset', got {relative!r}")
+        raise MobmanInputError(
+            f"{where}.relative must be 'absolute', 'factor' or 'offset', got {relative!r}"
+        )
     ref = raw.pop("about", "base")
     if ref not in about:
         raise MobmanInputError(f"{where}.about must be one of {list(about)}, got {ref!r}")
     need = KINDS[kind]
     unknown = sorted(set(raw) - set(need))
     if unknown:
-        raise MobmanInputError(f"{where}: unknown key {unknown[0]!r}; a {kind} distribution takes {list(need)}")
+        raise MobmanInputError(
+            f"{where}: unknown key {unknown[0]!r}; a {kind} distribution takes {list(need)}"
+        )
     missing = [k for k in need if k not in raw]
     if missing:
         raise MobmanInputError(f"{where}: a {kind} distribution needs {missing[0]!r}")

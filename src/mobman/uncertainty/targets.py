@@ -44,17 +44,37 @@ CHANNELS = ("x", "y", "phi", "theta1", "theta2")
 CHANNEL_UNITS = {"x": "N", "y": "N", "phi": "N m", "theta1": "N m", "theta2": "N m"}
 JOINTS = ("theta1", "theta2")
 #: the initial state as a scenario writes it (``phi`` in degrees), with units
-INITIAL_UNITS = {"x": "m", "y": "m", "phi_deg": "deg", "theta1": "rad", "theta2": "rad", "v": "m/s",
-                 "omega": "rad/s", "theta1_dot": "rad/s", "theta2_dot": "rad/s"}
+INITIAL_UNITS = {
+    "x": "m",
+    "y": "m",
+    "phi_deg": "deg",
+    "theta1": "rad",
+    "theta2": "rad",
+    "v": "m/s",
+    "omega": "rad/s",
+    "theta1_dot": "rad/s",
+    "theta2_dot": "rad/s",
+}
 INITIAL_FIELDS = tuple(INITIAL_UNITS)
 #: fields of a time-varying parameter ``mean + amplitude sin(omega t + phase)``
 SINUSOID_FIELDS = ("mean", "amplitude", "omega", "phase")
 #: fields of the scenario's disturbance ``offset + amplitude sin(omega t + phase)``
 WAVE_FIELDS = ("amplitude", "omega", "phase", "offset")
 #: campaign disturbance families and their per-channel fields
-FAMILY_FIELDS = {"step": ("amplitude", "time_s"), "impulse": ("magnitude", "time_s"), "noise": ("std",)}
+FAMILY_FIELDS = {
+    "step": ("amplitude", "time_s"),
+    "impulse": ("magnitude", "time_s"),
+    "noise": ("std",),
+}
 #: platform reference fields a campaign's ``[reference]`` family may sample, with units
-REFERENCE_UNITS = {"speed": "m/s", "radius": "m", "period_s": "s", "x0": "m", "y0": "m", "phi0_deg": "deg"}
+REFERENCE_UNITS = {
+    "speed": "m/s",
+    "radius": "m",
+    "period_s": "s",
+    "x0": "m",
+    "y0": "m",
+    "phi0_deg": "deg",
+}
 #: the reference fields each family accepts
 REFERENCE_FIELDS = {
     "base": ("x0", "y0", "phi0_deg"),
@@ -67,9 +87,16 @@ ARM_FIELDS = ("amplitude", "rate", "phase", "offset")
 
 #: the words each placeholder of a pattern stands for
 VOCABULARY: dict[str, tuple[str, ...]] = {
-    "param": tuple(PARAMETER_FIELDS), "sinusoid": SINUSOID_FIELDS, "channel": CHANNELS,
-    "wave": WAVE_FIELDS, "step": FAMILY_FIELDS["step"], "impulse": FAMILY_FIELDS["impulse"],
-    "state": INITIAL_FIELDS, "field": tuple(REFERENCE_UNITS), "arm": ARM_FIELDS, "joint": JOINTS,
+    "param": tuple(PARAMETER_FIELDS),
+    "sinusoid": SINUSOID_FIELDS,
+    "channel": CHANNELS,
+    "wave": WAVE_FIELDS,
+    "step": FAMILY_FIELDS["step"],
+    "impulse": FAMILY_FIELDS["impulse"],
+    "state": INITIAL_FIELDS,
+    "field": tuple(REFERENCE_UNITS),
+    "arm": ARM_FIELDS,
+    "joint": JOINTS,
 }
 #: placeholders shown by name in messages (the others list their words)
 _NAMED = {"param", "channel", "state", "field", "joint"}
@@ -131,7 +158,7 @@ Words = dict[str, str]
 
 def _nothing(words: Words) -> None:
     """No lower bound."""
-    return None
+    return
 
 
 def _never(words: Words) -> bool:
@@ -211,7 +238,9 @@ class TargetKind:
         out = []
         for token in self.tokens:
             key = token[1:-1] if token.startswith("<") else None
-            out.append(token if key is None or key in _NAMED else "<" + "|".join(VOCABULARY[key]) + ">")
+            out.append(
+                token if key is None or key in _NAMED else "<" + "|".join(VOCABULARY[key]) + ">"
+            )
         return ".".join(out)
 
 
@@ -317,8 +346,10 @@ def _reference(ctx: TargetContext, w: Words, about: str) -> float:
     v = ctx.reference.get(w["field"]) if ctx.reference is not None else None
     if v is None:
         f = w["field"]
-        raise TargetError(f"the base has no {f} to be relative to; set [reference] {f} or use "
-                          "relative = 'absolute'")
+        raise TargetError(
+            f"the base has no {f} to be relative to; set [reference] {f} or use "
+            "relative = 'absolute'"
+        )
     return float(v)
 
 
@@ -335,7 +366,9 @@ def _constant_only(ctx: TargetContext, w: Words) -> None:
     """A parameter that varies in time has no single constant to set."""
     p = w["param"]
     if p in ctx.scenario.model.plant.actual.varying:
-        raise TargetError(f"{p} varies in time in the {ctx.label}; target plant.actual.varying.{p}.mean instead")
+        raise TargetError(
+            f"{p} varies in time in the {ctx.label}; target plant.actual.varying.{p}.mean instead"
+        )
 
 
 def _needs_family(name: str) -> Callable[[TargetContext, Words], None]:
@@ -352,7 +385,8 @@ def _in_family(ctx: TargetContext, w: Words) -> None:
     """A reference field exists only in the families that have it."""
     fam, f = ctx.reference_family, w["field"]
     if f not in REFERENCE_FIELDS[fam]:
-        raise TargetError(f"the {fam!r} reference family has no {f!r}; expected one of {list(REFERENCE_FIELDS[fam])}")
+        choices = list(REFERENCE_FIELDS[fam])
+        raise TargetError(f"the {fam!r} reference family has no {f!r}; expected one of {choices}")
 
 
 def _param_lower(w: Words) -> tuple[float, bool] | None:
@@ -399,28 +433,81 @@ _ZERO = (0.0, False)
 
 #: Every target, in the order messages list them.
 TARGETS: tuple[TargetKind, ...] = (
-    TargetKind("plant.actual.<param>", "constant parameter (Table 1)", _BOTH, _param, _param_unit,
-               lower=_param_lower, nominal=lambda w: True, check=_constant_only),
-    TargetKind("plant.actual.varying.<param>.<sinusoid>", "field of mean + amplitude sin(omega t + phase)",
-               _BOTH, _varying, _wave_unit, nominal=lambda w: w["sinusoid"] == "mean"),
-    TargetKind("plant.actual.floors.<param>", "lower bound of p(t)", _BOTH, _floor, _param_unit,
-               lower=lambda w: _ZERO),
-    TargetKind("disturbance.<wave>.<channel>", "the scenario's sinusoidal disturbance", _BOTH, _wave,
-               _wave_unit),
-    TargetKind("disturbance.step.<step>.<channel>", "step of amplitude from time_s", _SAMPLE,
-               _family("step", "step"), lambda w: "s" if w["step"] == "time_s" else CHANNEL_UNITS[w["channel"]],
-               lower=lambda w: _ZERO if w["step"] == "time_s" else None, check=_needs_family("step")),
-    TargetKind("disturbance.impulse.<impulse>.<channel>", "impulse (N s or N m s) at time_s", _SAMPLE,
-               _family("impulse", "impulse"), _impulse_unit,
-               lower=lambda w: _ZERO if w["impulse"] == "time_s" else None, check=_needs_family("impulse")),
-    TargetKind("disturbance.noise.std.<channel>", "band-limited noise standard deviation", _SAMPLE,
-               _family("noise", ""), lambda w: CHANNEL_UNITS[w["channel"]], lower=lambda w: _ZERO,
-               check=_needs_family("noise")),
-    TargetKind("initial.<state>", "initial state", _BOTH, _initial, lambda w: INITIAL_UNITS[w["state"]]),
-    TargetKind("reference.<field>", "platform reference family", _SAMPLE, _reference,
-               lambda w: REFERENCE_UNITS[w["field"]],
-               lower=lambda w: (0.0, True) if w["field"] == "period_s" else None, check=_in_family),
-    TargetKind("reference.arm.<arm>.<joint>", "arm reference (theta1, theta2)", _SAMPLE, _arm, _arm_unit),
+    TargetKind(
+        "plant.actual.<param>",
+        "constant parameter (Table 1)",
+        _BOTH,
+        _param,
+        _param_unit,
+        lower=_param_lower,
+        nominal=lambda w: True,
+        check=_constant_only,
+    ),
+    TargetKind(
+        "plant.actual.varying.<param>.<sinusoid>",
+        "field of mean + amplitude sin(omega t + phase)",
+        _BOTH,
+        _varying,
+        _wave_unit,
+        nominal=lambda w: w["sinusoid"] == "mean",
+    ),
+    TargetKind(
+        "plant.actual.floors.<param>",
+        "lower bound of p(t)",
+        _BOTH,
+        _floor,
+        _param_unit,
+        lower=lambda w: _ZERO,
+    ),
+    TargetKind(
+        "disturbance.<wave>.<channel>",
+        "the scenario's sinusoidal disturbance",
+        _BOTH,
+        _wave,
+        _wave_unit,
+    ),
+    TargetKind(
+        "disturbance.step.<step>.<channel>",
+        "step of amplitude from time_s",
+        _SAMPLE,
+        _family("step", "step"),
+        lambda w: "s" if w["step"] == "time_s" else CHANNEL_UNITS[w["channel"]],
+        lower=lambda w: _ZERO if w["step"] == "time_s" else None,
+        check=_needs_family("step"),
+    ),
+    TargetKind(
+        "disturbance.impulse.<impulse>.<channel>",
+        "impulse (N s or N m s) at time_s",
+        _SAMPLE,
+        _family("impulse", "impulse"),
+        _impulse_unit,
+        lower=lambda w: _ZERO if w["impulse"] == "time_s" else None,
+        check=_needs_family("impulse"),
+    ),
+    TargetKind(
+        "disturbance.noise.std.<channel>",
+        "band-limited noise standard deviation",
+        _SAMPLE,
+        _family("noise", ""),
+        lambda w: CHANNEL_UNITS[w["channel"]],
+        lower=lambda w: _ZERO,
+        check=_needs_family("noise"),
+    ),
+    TargetKind(
+        "initial.<state>", "initial state", _BOTH, _initial, lambda w: INITIAL_UNITS[w["state"]]
+    ),
+    TargetKind(
+        "reference.<field>",
+        "platform reference family",
+        _SAMPLE,
+        _reference,
+        lambda w: REFERENCE_UNITS[w["field"]],
+        lower=lambda w: (0.0, True) if w["field"] == "period_s" else None,
+        check=_in_family,
+    ),
+    TargetKind(
+        "reference.arm.<arm>.<joint>", "arm reference (theta1, theta2)", _SAMPLE, _arm, _arm_unit
+    ),
 )
 
 
@@ -473,8 +560,10 @@ def resolve(name: str, ctx: TargetContext, user: str = "sample") -> Target:
     else:
         raise TargetError("unknown target", unknown=True)
     if user not in kind.users:
-        raise TargetError(f"{kind.pattern} is set by a campaign's builder only (pass a CampaignSpec)",
-                          unknown=True)
+        raise TargetError(
+            f"{kind.pattern} is set by a campaign's builder only (pass a CampaignSpec)",
+            unknown=True,
+        )
     kind.check(ctx, words)
     return Target(name, kind, words)
 
