@@ -20,11 +20,16 @@ Why the signal handling is explicit (issue 13, item 6):
   third-party ``except Exception`` or ``except BaseException`` that swallows the
   exception cannot make the command finish as if nothing had happened: the CLI checks
   the record at the end.
-* The forkserver that forks the workers imports its preload modules (seconds) before it
-  starts ignoring SIGINT itself; a Ctrl-C to the process group in that window printed a
-  traceback from it. It is therefore started with SIGINT *blocked*
-  (:func:`_start_forkserver`); the pending signal is discarded when the server sets
-  SIGINT to ignored, and the parent receives its own copy as soon as it unblocks.
+* Starting workers must not be cut in half. The forkserver that forks them imports its
+  preload modules (seconds) before it starts ignoring SIGINT itself (a Ctrl-C to the
+  process group in that window printed a traceback from it), and a parent interrupted
+  while it waits for a worker's pid leaves that worker, forked later, waiting for work
+  for ever. So :func:`worker_pool` starts the server and every worker with SIGINT and
+  SIGTERM *deferred* (:func:`signals_deferred`): blocked in the kernel (the block is
+  inherited by the server, which discards the pending SIGINT when it starts ignoring
+  it; each worker unblocks both first thing) and, for a copy delivered to another
+  thread, held back by the handler; the signal takes effect the moment the last worker
+  has started, and the pool then stops them all.
 """
 
 from __future__ import annotations
@@ -50,8 +55,17 @@ class Terminated(BaseException):
 _RECEIVED: list[int] = []
 """Signals the handlers received since :func:`install_signal_handlers`, in order."""
 
+_DEFER = {"depth": 0, "pending": None}
+"""How many :func:`signals_deferred` blocks are open, and the signal held back meanwhile."""
 
-def _on_signal(signum: int, frame) -> None:  # noqa: ARG001
+_DEFERRED_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+def _exception_for(signum: int) -> BaseException:
+    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _on_signal(signum: int, frame) -> None:
     """Record the signal; raise for the first one only.
 
     A second Ctrl-C while the first one's clean-up runs (stopping the workers, removing
@@ -62,9 +76,43 @@ def _on_signal(signum: int, frame) -> None:  # noqa: ARG001
     _RECEIVED.append(signum)
     if not first:
         return
-    if signum == signal.SIGTERM:
-        raise Terminated()
-    raise KeyboardInterrupt
+    if _DEFER["depth"]:
+        _DEFER["pending"] = signum  # raised when the deferring block ends
+        return
+    raise _exception_for(signum)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back for the block; what arrived takes effect at its end.
+
+    Both are blocked in the kernel for this thread (the block is inherited by processes
+    started inside, through fork and exec) and, for a signal delivered to another thread,
+    held back by the handler of :func:`install_signal_handlers`. At the end of the block
+    the held-back signal raises ``KeyboardInterrupt`` or :class:`Terminated`.
+
+    Yields
+    ------
+    None
+
+    Raises
+    ------
+    KeyboardInterrupt, Terminated
+        At the end of the block, for a signal that arrived during it.
+    """
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED_SIGNALS) if main else None
+    _DEFER["depth"] += 1
+    try:
+        yield
+    finally:
+        _DEFER["depth"] -= 1
+        if old is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a blocked signal is handled here
+        pending = _DEFER["pending"]
+        if pending is not None and not _DEFER["depth"]:
+            _DEFER["pending"] = None
+            raise _exception_for(pending)
 
 
 def install_signal_handlers() -> dict[int, object]:
@@ -120,51 +168,53 @@ def received() -> tuple[int, ...]:
 def _ignore_interrupts(initializer: Callable | None, initargs: tuple) -> None:
     """A worker's start: ignore Ctrl-C (the parent handles it and stops us), die on SIGTERM.
 
-    SIGINT is also unblocked: the forkserver was started with it blocked and the mask is
-    inherited by every process it forks.
+    Both are then unblocked: the forkserver was started with them blocked and the mask
+    is inherited by every process it forks (a SIGTERM of :func:`stop_workers` that came
+    meanwhile is delivered now).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _DEFERRED_SIGNALS)
     if initializer is not None:
         initializer(*initargs)
 
 
 def stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and terminate the running workers.
+    """Cancel what has not started and kill the workers.
 
-    Each worker is sent SIGTERM, waited for up to 5 s, then killed.
+    The workers are listed *before* the pool is shut down (``shutdown`` forgets them) and
+    killed with SIGKILL: a worker holds nothing to clean up (the parent writes every
+    file), and a worker still starting has SIGTERM blocked, so SIGTERM could reach it
+    only once it had started to work on a task of a parent that is gone.
 
     Parameters
     ----------
     pool : concurrent.futures.ProcessPoolExecutor
         The pool to stop.
     """
-    pool.shutdown(wait=False, cancel_futures=True)
     procs = list((getattr(pool, "_processes", None) or {}).values())
     for p in procs:
         with contextlib.suppress(Exception):
-            p.terminate()
+            p.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         with contextlib.suppress(Exception):
             p.join(timeout=5)
-            if p.is_alive():
-                p.kill()
 
 
-def _start_forkserver(preload: Iterable[str]):
-    """Start the ``forkserver`` (if it is not running) with SIGINT blocked; return its context.
+def _forkserver_context(preload: Iterable[str]):
+    """The ``forkserver`` start method, with ``preload`` imported once by the server.
 
     A worker is forked from a clean server process, never from a parent that may already
     run threads (numba's parallel kernels, BLAS): forking such a process can leave a lock
     held for ever in the child (seen: workers stuck in a futex after the parent had run a
-    compiled batch). The server imports ``preload`` once, so each worker starts with them.
+    compiled batch).
 
     Parameters
     ----------
     preload : iterable of str
-        Modules the server imports before it forks workers (only effective when this
-        call starts the server).
+        Modules the server imports before it forks workers (only effective when the
+        server is not running yet).
 
     Returns
     -------
@@ -172,22 +222,33 @@ def _start_forkserver(preload: Iterable[str]):
         The forkserver context.
     """
     import multiprocessing as mp
-    from multiprocessing import forkserver
 
     ctx = mp.get_context("forkserver")
     ctx.set_forkserver_preload(list(preload))
-    # The mask is inherited through fork and exec: the server imports its preload with
-    # SIGINT pending rather than raised, then ignores it. SIGTERM stays deliverable (the
-    # workers, forked from the server, must die on stop_workers' SIGTERM).
-    main = threading.current_thread() is threading.main_thread()
-    if main:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        forkserver.ensure_running()
-    finally:
-        if main:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)  # a pending Ctrl-C is raised here
     return ctx
+
+
+def _start_workers(pool: ProcessPoolExecutor, jobs: int) -> None:
+    """Start the server (if needed) and all ``jobs`` workers now, not on first submit.
+
+    Called inside :func:`signals_deferred`, so a signal can only land once every worker
+    is known to the pool (and so is stopped by :func:`stop_workers`). A Python whose
+    executor lacks the (private) spawning method starts its workers on demand instead.
+    """
+    from multiprocessing import forkserver, resource_tracker
+
+    resource_tracker.ensure_running()
+    if threading.current_thread() is threading.main_thread():
+        # the tracker's start ends with an unconditional SIG_UNBLOCK of SIGINT and SIGTERM
+        # (CPython's resource_tracker): block them again, so the server inherits the block
+        signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED_SIGNALS)
+    forkserver.ensure_running()
+    spawn = getattr(pool, "_spawn_process", None)
+    procs = getattr(pool, "_processes", None)
+    if spawn is None or procs is None:
+        return
+    while len(procs) < jobs:
+        spawn()
 
 
 @contextlib.contextmanager
@@ -195,9 +256,11 @@ def worker_pool(jobs: int, *, initializer: Callable | None = None, initargs: tup
                 preload: Iterable[str] = ()) -> Iterator[ProcessPoolExecutor]:
     """Give a process pool whose workers ignore Ctrl-C and stop with the block.
 
-    Left normally, the pool is shut down waiting for its work; left by any exception
-    (``KeyboardInterrupt``, :class:`Terminated`, an error) the pending work is cancelled
-    and the workers terminated (:func:`stop_workers`) before the exception propagates.
+    Every worker is started before the block runs, with signals deferred (see the module
+    docstring). Left normally, the pool is shut down waiting for its work; left by any
+    exception (``KeyboardInterrupt``, :class:`Terminated`, an error), including one
+    raised while it waits, the pending work is cancelled and the workers terminated
+    (:func:`stop_workers`) before the exception propagates.
 
     Parameters
     ----------
@@ -219,13 +282,16 @@ def worker_pool(jobs: int, *, initializer: Callable | None = None, initargs: tup
     """
     from concurrent.futures import ProcessPoolExecutor
 
-    ctx = _start_forkserver(preload)
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_interrupts,
-                               initargs=(initializer, tuple(initargs)), mp_context=ctx)
+    pool = None
     try:
+        with signals_deferred():
+            pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_interrupts,
+                                       initargs=(initializer, tuple(initargs)),
+                                       mp_context=_forkserver_context(preload))
+            _start_workers(pool, jobs)
         yield pool
-    except BaseException:
-        stop_workers(pool)
-        raise
-    else:
         pool.shutdown(wait=True)
+    except BaseException:
+        if pool is not None:
+            stop_workers(pool)
+        raise
