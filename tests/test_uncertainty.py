@@ -186,3 +186,17 @@ def test_a_controller_with_its_own_parameters_gets_a_grid_on_its_fields():
     with pytest.raises(MobmanInputError, match=r"grid.smooth_adaptive.Gamma1: unknown gain; expected one of \['k1'"):
         parse_campaign({"samples": 1, "controllers": ["smooth_adaptive"],
                         "grid": {"smooth_adaptive": {"Gamma1": [1.0]}}}, check=False)
+
+
+def test_a_campaign_spec_travels_to_a_worker_process():
+    """Oracle: pickle round trip (a pool worker receives the spec): the same rows of the
+    table and the same base values on the other side."""
+    import pickle
+
+    spec = parse_campaign({"samples": 2, "horizon_s": 0.1, **TABLES, "distributions": {
+        "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
+        "disturbance.noise.std.x": {"dist": "uniform", "low": 0.0, "high": 1.0}}})
+    spec.context.schedule  # noqa: B018 (the cached schedule is left behind, rebuilt there)
+    back = pickle.loads(pickle.dumps(spec))
+    assert back.reference_value("plant.actual.m0") == spec.reference_value("plant.actual.m0") == 50.0
+    assert back._resolved["disturbance.noise.std.x"].kind is spec._resolved["disturbance.noise.std.x"].kind

@@ -107,6 +107,9 @@ def _dist_model(kind: str) -> type[_Dist]:
 
 #: distribution name -> the schema of its table
 DIST_MODELS: dict[str, type[_Dist]] = {kind: _dist_model(kind) for kind in KINDS}
+# module attributes under their own names, so that pickle (a campaign spec sent to a
+# worker process) finds the generated classes again
+globals().update({model.__name__: model for model in DIST_MODELS.values()})
 DistributionTable = Annotated[Union[tuple(DIST_MODELS.values())], Field(discriminator="dist")]  # noqa: UP007
 
 

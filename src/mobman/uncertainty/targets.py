@@ -147,6 +147,16 @@ class TargetContext:
     reference_family: str = "base"
     label: str = "scenario"
 
+    def __getstate__(self) -> dict:
+        """Pickle without the cached schedule (rebuilt on demand where it is unpickled)."""
+        state = dict(self.__dict__)
+        state.pop("schedule", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore the fields (the dataclass is frozen: through ``__dict__``)."""
+        self.__dict__.update(state)
+
     @functools.cached_property
     def schedule(self):
         """ParameterSchedule: the plant's actual parameters of :attr:`variant`."""
@@ -206,6 +216,11 @@ class TargetKind:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tokens", tuple(self.pattern.split(".")))
+
+    def __reduce__(self):
+        """Pickle a row by its pattern (its callables are module-level lambdas: a worker
+        process finds the same row in its own table)."""
+        return (_kind, (self.pattern,))
 
     def match(self, parts: Sequence[str]) -> Words | None:
         """Return the placeholder words of a split name, or ``None`` when it does not match.
@@ -509,6 +524,11 @@ TARGETS: tuple[TargetKind, ...] = (
         "reference.arm.<arm>.<joint>", "arm reference (theta1, theta2)", _SAMPLE, _arm, _arm_unit
     ),
 )
+
+
+def _kind(pattern: str) -> TargetKind:
+    """The row of :data:`TARGETS` with this pattern (how a pickled row is restored)."""
+    return next(k for k in TARGETS if k.pattern == pattern)
 
 
 def expected(user: str) -> str:
