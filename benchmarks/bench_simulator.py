@@ -27,14 +27,16 @@ def main() -> None:
     for plant_name in args.plants:
         for ctrl in ("computed_torque", "robust_adaptive"):
             for nb in ((1, 8) if plant_name == "mujoco" else (1, 64, 1024)):
-                plant = make_plant(plant_name, sc.schedule("inertia_floor"), sc.disturbance(), dt=0.005)
+                plant = make_plant(plant_name, sc.schedule("inertia_floor"), sc.disturbance(),
+                                   dt=0.005)
                 x0 = np.tile(sc.x0(), (nb, 1))
                 x0[:, 0] += np.linspace(-0.2, 0.2, nb)
                 t0 = time.perf_counter()
                 res = simulate(plant, sc.controller(ctrl), sc.reference(), x0, horizon=args.horizon)
                 wall = time.perf_counter() - t0
                 assert res.success.all()
-                print(f"{plant_name:10s} {ctrl:16s} {nb:7d} {wall:9.2f} {nb * args.horizon / wall:13.1f}")
+                rate = nb * args.horizon / wall
+                print(f"{plant_name:10s} {ctrl:16s} {nb:7d} {wall:9.2f} {rate:13.1f}")
 
 
 if __name__ == "__main__":

@@ -46,8 +46,8 @@ import time
 
 import numpy as np
 
-ROWS = ("compiled_1", "compiled_2", "compiled_mc", "single_full", "numpy_batch", "numpy_naive", "python_control",
-        "solve_ivp", "mujoco_rollout")
+ROWS = ("compiled_1", "compiled_2", "compiled_mc", "single_full", "numpy_batch", "numpy_naive",
+        "python_control", "solve_ivp", "mujoco_rollout")
 
 
 def _scenario():
@@ -105,8 +105,8 @@ def run_row(name: str, quick: bool, repeats: int) -> dict:
         nb = 1000 if quick else 10_000
         threads = 1 if name == "compiled_1" else 2
         x0 = _x0(sc, nb)
-        times = _timed(lambda: simulate(plant, ctrl, ref, x0, horizon=20.0, backend="numba", record="metrics",
-                                        threads=threads), repeats)
+        times = _timed(lambda: simulate(plant, ctrl, ref, x0, horizon=20.0, backend="numba",
+                                        record="metrics", threads=threads), repeats)
         work = nb * steps_20s
         note = f"nbatch {nb}, 20 s, metrics only, {threads} thread(s)"
     elif name == "compiled_mc":
@@ -117,27 +117,31 @@ def run_row(name: str, quick: bool, repeats: int) -> dict:
         base = sc.schedule("inertia_floor")
         varying = dict(base.varying)
         varying["I2"] = Sinusoid(1.0, 1.0, 0.5, np.linspace(-0.2, 0.2, nb))
-        mc = make_plant("paper", ParameterSchedule(base=base.base, varying=varying, floors=base.floors),
-                        sc.disturbance())
+        schedule = ParameterSchedule(base=base.base, varying=varying, floors=base.floors)
+        mc = make_plant("paper", schedule, sc.disturbance())
         x0 = _x0(sc, nb)
-        times = _timed(lambda: simulate(mc, ctrl, ref, x0, horizon=20.0, backend="numba", record="metrics",
-                                        threads=1), repeats)
+        times = _timed(lambda: simulate(mc, ctrl, ref, x0, horizon=20.0, backend="numba",
+                                        record="metrics", threads=1), repeats)
         work = nb * steps_20s
         note = f"nbatch {nb}, per-sample I2(t) phase (no shared stage table), 1 thread"
     elif name == "single_full":
         from mobman import kernel
 
         x0 = sc.x0()
-        t_sim = _timed(lambda: simulate(plant, ctrl, ref, x0, horizon=20.0, backend="numba"), 5 * repeats)
-        t_run = _timed(lambda: kernel.run(plant, ctrl, ref, x0[None], nsteps=2000, control_period=0.01), 5 * repeats)
+        t_sim = _timed(lambda: simulate(plant, ctrl, ref, x0, horizon=20.0, backend="numba"),
+                       5 * repeats)
+        t_run = _timed(lambda: kernel.run(plant, ctrl, ref, x0[None], nsteps=2000,
+                                          control_period=0.01), 5 * repeats)
         times = t_sim
         work = steps_20s
-        note = (f"nbatch 1, 20 s, full recording: simulate() median {statistics.median(t_sim) * 1e3:.2f} ms, "
+        note = ("nbatch 1, 20 s, full recording: simulate() median "
+                f"{statistics.median(t_sim) * 1e3:.2f} ms, "
                 f"kernel.run() median {statistics.median(t_run) * 1e3:.2f} ms")
     elif name == "numpy_batch":
         nb, horizon = 1000, (1.0 if quick else 4.0)
         x0 = _x0(sc, nb)
-        times = _timed(lambda: simulate(plant, ctrl, ref, x0, horizon=horizon, backend="numpy", record="metrics"),
+        times = _timed(lambda: simulate(plant, ctrl, ref, x0, horizon=horizon, backend="numpy",
+                                        record="metrics"),
                        max(1, repeats // 2))
         work = nb * round(horizon / 0.01)
         note = f"nbatch {nb}, {horizon:g} s, metrics only"
@@ -169,7 +173,8 @@ def run_row(name: str, quick: bool, repeats: int) -> dict:
 
             sys_cl = control.nlsys(lambda t, z, u, params: rhs(t, z), None, inputs=0, states=17,
                                    outputs=17, name="closed_loop")
-            times = _timed(lambda: control.input_output_response(sys_cl, t_eval, 0, z0), max(1, repeats // 2))
+            times = _timed(lambda: control.input_output_response(sys_cl, t_eval, 0, z0),
+                           max(1, repeats // 2))
             note = f"control {control.__version__}, one nlsys, continuous controller, {horizon:g} s"
         else:
             from scipy.integrate import solve_ivp
@@ -200,7 +205,8 @@ def run_row(name: str, quick: bool, repeats: int) -> dict:
         ctrl_in = np.zeros((nb, nstep, model.nu))
         times = _timed(lambda: rollout.rollout(model, data, init, ctrl_in), max(1, repeats // 2))
         work = nb * steps_20s
-        note = f"nbatch {nb}, 20 s open loop, timestep {dt * 1e3:g} ms ({nstep} mj_steps per sample), 1 thread"
+        note = (f"nbatch {nb}, 20 s open loop, timestep {dt * 1e3:g} ms "
+                f"({nstep} mj_steps per sample), 1 thread")
     else:
         raise SystemExit(f"unknown row {name!r}")
     med, lo = statistics.median(times), min(times)
@@ -225,12 +231,16 @@ def scaling(quick: bool, repeats: int) -> list[dict]:
     def measure(kind, nb, threads, horizon, period=0.01, plant_=plant):
         x0 = _x0(sc, nb)
         res = []
-        times = _timed(lambda: res.append(simulate(plant_, ctrl, ref, x0, horizon=horizon, control_period=period,
-                                                   backend="numba", record="metrics", threads=threads)), repeats)
+        def run():
+            res.append(simulate(plant_, ctrl, ref, x0, horizon=horizon, control_period=period,
+                                backend="numba", record="metrics", threads=threads))
+
+        times = _timed(run, repeats)
         steps = round(horizon / period)
         med = statistics.median(times)
-        out.append({"kind": kind, "nbatch": nb, "threads": threads, "horizon": horizon, "period": period,
-                    "median_s": med, "steps_per_s": nb * steps / med, "ns_per_step": med / (nb * steps) * 1e9,
+        out.append({"kind": kind, "nbatch": nb, "threads": threads, "horizon": horizon,
+                    "period": period, "median_s": med, "steps_per_s": nb * steps / med,
+                    "ns_per_step": med / (nb * steps) * 1e9,
                     "ok": float(np.mean(res[-1].success))})
 
     sizes = (1, 10, 100, 1000, 10_000) if quick else (1, 10, 100, 1000, 10_000, 100_000)
@@ -253,7 +263,8 @@ def scaling(quick: bool, repeats: int) -> list[dict]:
 
 def _child(args: list[str]) -> dict:
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    proc = subprocess.run([sys.executable, __file__, *args], capture_output=True, text=True, env=env, check=False)
+    proc = subprocess.run([sys.executable, __file__, *args], capture_output=True, text=True,
+                          env=env, check=False)
     if proc.returncode != 0:
         return {"error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
     return json.loads(proc.stdout.strip().splitlines()[-1])
@@ -262,7 +273,8 @@ def _child(args: list[str]) -> dict:
 def _cpu() -> str:
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
-        model = next(line.split(":", 1)[1].strip() for line in out.splitlines() if line.startswith("Model name"))
+        model = next(line.split(":", 1)[1].strip() for line in out.splitlines()
+                     if line.startswith("Model name"))
     except (OSError, StopIteration):
         model = "unknown CPU"
     return f"{model}, {os.cpu_count()} logical CPUs"
@@ -286,18 +298,21 @@ def main() -> None:
 
     import numba
 
-    print(f"machine: {_cpu()}; numba {numba.__version__}, numpy {np.__version__}, python {sys.version.split()[0]}")
-    print(f"date: {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}; load average {os.getloadavg()[0]:.2f} "
-          "(a shared machine: compare ratios)")
+    print(f"machine: {_cpu()}; numba {numba.__version__}, numpy {np.__version__}, "
+          f"python {sys.version.split()[0]}")
+    print(f"date: {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}; "
+          f"load average {os.getloadavg()[0]:.2f} (a shared machine: compare ratios)")
     results = {name: _child(["--row", name, *flags]) for name in args.rows}
     ref = results.get("compiled_1", {}).get("steps_per_s")
     print()
-    print(f"{'method':<34} {'scenario-steps/s':>17} {'(best)':>10} {'per 20 s scenario':>18} {'peak RSS':>10} "
-          f"{'ratio':>9}  notes")
-    labels = {"compiled_1": "compiled (numba), 1 thread", "compiled_2": "compiled (numba), 2 threads",
+    print(f"{'method':<34} {'scenario-steps/s':>17} {'(best)':>10} {'per 20 s scenario':>18} "
+          f"{'peak RSS':>10} {'ratio':>9}  notes")
+    labels = {"compiled_1": "compiled (numba), 1 thread",
+              "compiled_2": "compiled (numba), 2 threads",
               "compiled_mc": "compiled, per-sample parameters",
               "single_full": "compiled, 1 scenario, full rec.", "numpy_batch": "NumPy batch path",
-              "numpy_naive": "naive per-sample NumPy loop", "python_control": "python-control nlsys + i/o resp.",
+              "numpy_naive": "naive per-sample NumPy loop",
+              "python_control": "python-control nlsys + i/o resp.",
               "solve_ivp": "scipy solve_ivp RK45", "mujoco_rollout": "MuJoCo rollout (open loop)"}
     for name in args.rows:
         r = results[name]
@@ -307,22 +322,23 @@ def main() -> None:
         per = r["scenario_s"]
         per_s = f"{per * 1e3:.3g} ms" if per < 1 else f"{per:.3g} s"
         ratio = f"{r['steps_per_s'] / ref:.3g}x" if ref else "-"
-        print(f"{labels[name]:<34} {r['steps_per_s']:>17.3e} {r['steps_per_s_best']:>10.2e} {per_s:>18} "
-              f"{r['peak_rss_mib']:>7.0f} MiB {ratio:>9}  {r['note']}")
-    print("\n(per 20 s scenario: wall time / nbatch x 2000 / steps; ratio: throughput / compiled 1 thread;"
-          " peak RSS of a fresh process doing only that row)")
+        print(f"{labels[name]:<34} {r['steps_per_s']:>17.3e} {r['steps_per_s_best']:>10.2e} "
+              f"{per_s:>18} {r['peak_rss_mib']:>7.0f} MiB {ratio:>9}  {r['note']}")
+    print("\n(per 20 s scenario: wall time / nbatch x 2000 / steps; ratio: throughput / "
+          "compiled 1 thread; peak RSS of a fresh process doing only that row)")
 
     rows = _child(["--scaling", *flags])
-    print("\nscaling of the compiled path (metrics only, warm; median wall time; ok: share of samples that"
-          " completed)")
+    print("\nscaling of the compiled path (metrics only, warm; median wall time; ok: share of "
+          "samples that completed)")
     if isinstance(rows, dict) and "error" in rows:
         print(f"failed: {rows['error']}")
         return
     print(f"{'varied':<15} {'nbatch':>7} {'threads':>7} {'horizon':>8} {'period':>7} {'wall':>9} "
           f"{'scenario-steps/s':>17} {'ns/step':>8} {'ok':>5}")
     for r in rows:
-        print(f"{r['kind']:<15} {r['nbatch']:>7} {r['threads']:>7} {r['horizon']:>6g} s {r['period']:>7g} "
-              f"{r['median_s']:>8.3f}s {r['steps_per_s']:>17.3e} {r['ns_per_step']:>8.0f} {r['ok']:>5.0%}")
+        print(f"{r['kind']:<15} {r['nbatch']:>7} {r['threads']:>7} {r['horizon']:>6g} s "
+              f"{r['period']:>7g} {r['median_s']:>8.3f}s {r['steps_per_s']:>17.3e} "
+              f"{r['ns_per_step']:>8.0f} {r['ok']:>5.0%}")
 
 
 if __name__ == "__main__":

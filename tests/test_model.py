@@ -9,8 +9,9 @@ from mobman.params import TABLE1_NOMINAL, RobotParams, table1_actual
 
 def random_params(rng) -> RobotParams:
     return RobotParams(
-        m0=rng.uniform(20, 60), m1=rng.uniform(1, 10), m2=rng.uniform(1, 6), l2=rng.uniform(0.5, 1.5),
-        r=rng.uniform(0.05, 0.2), R=rng.uniform(0.1, 0.4), d=rng.uniform(0.0, 0.5), Iw=rng.uniform(0.1, 3),
+        m0=rng.uniform(20, 60), m1=rng.uniform(1, 10), m2=rng.uniform(1, 6),
+        l2=rng.uniform(0.5, 1.5), r=rng.uniform(0.05, 0.2), R=rng.uniform(0.1, 0.4),
+        d=rng.uniform(0.0, 0.5), Iw=rng.uniform(0.1, 3),
         I0=rng.uniform(0.5, 3), I1=rng.uniform(0.2, 2), I2=rng.uniform(0.2, 2),
     )
 
@@ -41,7 +42,8 @@ def test_C11bar_is_skew_property_1(rng):
 
 
 def test_C11_is_christoffel_consistent_with_M11(rng):
-    """Oracle: M11_dot = C11 + C11^T for Section 6's C11 with the [reading] m12 d (finite differences of M11)."""
+    """Oracle: M11_dot = C11 + C11^T for Section 6's C11 with the [reading] m12 d (finite
+    differences of M11)."""
     p = random_params(rng)
     phi, w = rng.uniform(-np.pi, np.pi, 20), rng.normal(size=20)
     h = 1e-6
@@ -52,12 +54,14 @@ def test_C11_is_christoffel_consistent_with_M11(rng):
 
 
 def test_closed_form_reduced_terms_match_the_definitions(rng):
-    """Oracle: the definitions of Eq. (9) — S^T M11 S, S^T(M11 S_dot + C11 S), S^T M12, S^T B, S^T tau_d1."""
+    """Oracle: the definitions of Eq. (9) — S^T M11 S, S^T(M11 S_dot + C11 S), S^T M12,
+    S^T B, S^T tau_d1."""
     for _ in range(5):
         p = random_params(rng)
         n = 30
         q = rng.normal(size=(n, 5)) * 2
-        nu, qr_dot, u = rng.normal(size=(n, 2)), rng.normal(size=(n, 2)), rng.normal(size=(n, 4)) * 10
+        nu, qr_dot = rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
+        u = rng.normal(size=(n, 4)) * 10
         td1, td2 = rng.normal(size=(n, 3)), rng.normal(size=(n, 2))
         Sm = model.S(q[:, 2], p)
         M = np.zeros((n, 4, 4))
@@ -68,27 +72,33 @@ def test_closed_form_reduced_terms_match_the_definitions(rng):
         np.testing.assert_allclose(model.reduced_mass_matrix(q, p), M, rtol=1e-13, atol=1e-12)
         h = np.concatenate([
             np.einsum("nij,nj->ni", model.C11bar(q[:, 2], nu[:, 1], p), nu),
-            np.einsum("nji,njk,nk->ni", model.M12(p, n), model.S_dot(q[:, 2], nu[:, 1], p), nu) + model.F2(q[:, 4], p),
+            np.einsum("nji,njk,nk->ni", model.M12(p, n), model.S_dot(q[:, 2], nu[:, 1], p), nu)
+            + model.F2(q[:, 4], p),
         ], axis=1)
         np.testing.assert_allclose(model.reduced_bias(q, nu, qr_dot, p), h, rtol=1e-12, atol=1e-10)
         f = np.concatenate([
-            np.einsum("nji,njk,nk->ni", Sm, model.B(q[:, 2], p), u[:, :2]) - np.einsum("nji,nj->ni", Sm, td1),
+            np.einsum("nji,njk,nk->ni", Sm, model.B(q[:, 2], p), u[:, :2])
+            - np.einsum("nji,nj->ni", Sm, td1),
             u[:, 2:] - td2,
         ], axis=1)
-        np.testing.assert_allclose(model.generalized_inputs(q, u, td1, td2, p), f, rtol=1e-12, atol=1e-10)
-        np.testing.assert_allclose(np.einsum("nji,njk->nik", Sm, model.B(q[:, 2], p)), model.STB(p, n), atol=1e-13)
+        np.testing.assert_allclose(model.generalized_inputs(q, u, td1, td2, p), f, rtol=1e-12,
+                                   atol=1e-10)
+        np.testing.assert_allclose(np.einsum("nji,njk->nik", Sm, model.B(q[:, 2], p)),
+                                   model.STB(p, n), atol=1e-13)
 
 
 def test_wheel_torque_maps_are_inverse(rng):
     """Oracle: tau_v = (S^T B)^-1 tau_bar_v composed with S^T B is the identity."""
     p = random_params(rng)
     tb = rng.normal(size=(10, 2))
-    np.testing.assert_allclose(model.reduced_wheel_torques(model.wheel_torques(tb, p), p), tb, rtol=1e-13)
+    np.testing.assert_allclose(model.reduced_wheel_torques(model.wheel_torques(tb, p), p), tb,
+                               rtol=1e-13)
 
 
 @pytest.mark.parametrize("t", [0.0, 2.0, 5.0, 8.0])
 def test_coupled_mass_matrix_spd(rng, t):
-    """Oracle: M = M^T > 0 (Property 1) for the nominal set and the actual set away from t = 3 pi."""
+    """Oracle: M = M^T > 0 (Property 1) for the nominal set and the actual set away from
+    t = 3 pi."""
     q = rng.normal(size=(20, 5))
     for p in (TABLE1_NOMINAL, table1_actual()(t)):
         M = model.reduced_mass_matrix(q, p)

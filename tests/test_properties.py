@@ -22,7 +22,13 @@ from hypothesis import strategies as st
 from mobman import model
 from mobman.controllers.kinematic import kinematic_control
 from mobman.params import RobotParams
-from mobman.references import PlatformReferenceSample, Signal, UnicycleReference, circle, figure_eight
+from mobman.references import (
+    PlatformReferenceSample,
+    Signal,
+    UnicycleReference,
+    circle,
+    figure_eight,
+)
 
 SETTINGS = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -37,7 +43,8 @@ def robot_params(draw) -> RobotParams:
     return RobotParams(
         m0=draw(_f(1.0, 100.0)), m1=draw(_f(0.1, 20.0)), m2=draw(_f(0.1, 20.0)),
         l1=draw(_f(0.1, 2.0)), l2=draw(_f(0.1, 2.0)), r=draw(_f(0.02, 0.5)), R=draw(_f(0.05, 1.0)),
-        d=draw(_f(0.0, 1.0)), Iw=draw(_f(0.01, 5.0)), I0=draw(_f(0.1, 10.0)), I1=draw(_f(0.05, 5.0)),
+        d=draw(_f(0.0, 1.0)), Iw=draw(_f(0.01, 5.0)), I0=draw(_f(0.1, 10.0)),
+        I1=draw(_f(0.05, 5.0)),
         I2=draw(_f(0.05, 5.0)), g=9.81,
     )
 
@@ -47,7 +54,8 @@ speeds = _f(-3.0, 3.0)
 
 
 def _states(draw, n: int):
-    q = np.array([[draw(_f(-5, 5)), draw(_f(-5, 5)), draw(_f(-7, 7)), draw(_f(-4, 4)), draw(_f(-4, 4))]
+    q = np.array([[draw(_f(-5, 5)), draw(_f(-5, 5)), draw(_f(-7, 7)), draw(_f(-4, 4)),
+                   draw(_f(-4, 4))]
                   for _ in range(n)])
     nu = np.array([[draw(speeds), draw(speeds)] for _ in range(n)])
     qr_dot = np.array([[draw(speeds), draw(speeds)] for _ in range(n)])
@@ -92,7 +100,8 @@ def test_reduced_mass_matrix_spd_and_equal_to_its_definition(p, phi):
     by_definition = np.concatenate([top, bottom], axis=1)
     Mbar = model.reduced_mass_matrix(q, p)
     np.testing.assert_allclose(Mbar, by_definition, rtol=1e-12, atol=1e-10 * _scale(Mbar))
-    np.testing.assert_allclose(Mbar[:, :2, :2], model.M11bar(phi, p), rtol=1e-12, atol=1e-10 * _scale(Mbar))
+    np.testing.assert_allclose(Mbar[:, :2, :2], model.M11bar(phi, p), rtol=1e-12,
+                               atol=1e-10 * _scale(Mbar))
     np.testing.assert_array_equal(Mbar, np.swapaxes(Mbar, 1, 2))
     assert np.all(np.linalg.eigvalsh(Mbar)[:, 0] > 0)
 
@@ -115,7 +124,8 @@ def test_C11bar_skew_property_1(p, phi, omega):
     """Oracle: the paper's Property 1, ``C11bar + C11bar^T = 0`` (with ``M11bar``
     constant, ``M11bar_dot - 2 C11bar = -2 C11bar`` is skew)."""
     C = model.C11bar(phi, np.full(phi.shape, omega), p)
-    np.testing.assert_allclose(C + np.swapaxes(C, 1, 2), 0.0, atol=1e-11 * _scale(C, model.M11(phi, p)))
+    np.testing.assert_allclose(C + np.swapaxes(C, 1, 2), 0.0,
+                               atol=1e-11 * _scale(C, model.M11(phi, p)))
 
 
 @SETTINGS
@@ -126,7 +136,8 @@ def test_M11_dot_equals_C11_plus_C11_transpose(p, phi, omega):
     h = 1e-6
     M_dot = (model.M11(phi + omega * h, p) - model.M11(phi - omega * h, p)) / (2 * h)
     C = model.C11(phi, np.full(phi.shape, omega), p)
-    np.testing.assert_allclose(M_dot, C + np.swapaxes(C, 1, 2), rtol=0, atol=1e-6 * _scale(model.M11(phi, p)))
+    np.testing.assert_allclose(M_dot, C + np.swapaxes(C, 1, 2), rtol=0,
+                               atol=1e-6 * _scale(model.M11(phi, p)))
 
 
 # --- constraint and inputs --------------------------------------------------------------
@@ -140,7 +151,8 @@ def test_constraint_annihilates_S(p, phi):
 
 
 @SETTINGS
-@given(p=robot_params(), tau=st.lists(st.tuples(_f(-500, 500), _f(-500, 500)), min_size=1, max_size=5))
+@given(p=robot_params(),
+       tau=st.lists(st.tuples(_f(-500, 500), _f(-500, 500)), min_size=1, max_size=5))
 def test_wheel_torques_inverse_of_reduced_wheel_torques(p, tau):
     """Oracle: ``tau_v = (S^T B)^-1 tau_bar_v`` and ``tau_bar_v = S^T B tau_v`` are
     inverse linear maps, and ``S^T B`` is the product of :func:`model.S` and :func:`model.B`."""
@@ -150,7 +162,8 @@ def test_wheel_torques_inverse_of_reduced_wheel_torques(p, tau):
     np.testing.assert_allclose(back, tau_v, rtol=1e-10, atol=1e-10 * _scale(tau_v))
     phi = np.linspace(-3, 3, n)
     STB = np.einsum("nji,njk->nik", model.S(phi, p), model.B(phi, p))
-    np.testing.assert_allclose(np.einsum("nij,nj->ni", STB, tau_v), model.reduced_wheel_torques(tau_v, p),
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", STB, tau_v),
+                               model.reduced_wheel_torques(tau_v, p),
                                rtol=1e-10, atol=1e-9 * _scale(tau_v) / p.r)
 
 
@@ -169,7 +182,8 @@ def test_paper_model_power_balance_with_zero_input(p, x):
     Mbar, f = model.reduced_dynamics(q, nu, qr_dot, np.zeros((n, 4)), np.zeros(3), np.zeros(2), p)
     xi = np.concatenate([nu, qr_dot], axis=1)
     acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
-    dE = np.einsum("ni,nij,nj->n", xi, Mbar, acc) + p.m2 * p.g * p.l2 * np.sin(q[:, 4]) * qr_dot[:, 1]
+    dE = (np.einsum("ni,nij,nj->n", xi, Mbar, acc)
+          + p.m2 * p.g * p.l2 * np.sin(q[:, 4]) * qr_dot[:, 1])
     scale = np.abs(np.einsum("ni,ni->n", xi, f)) + np.abs(p.m2 * p.g * p.l2 * qr_dot[:, 1]) + 1.0
     assert np.all(np.abs(dE) <= 1e-10 * scale)
 
@@ -186,9 +200,11 @@ def test_paper_model_power_equals_input_power(p, x, u):
     Mbar, f = model.reduced_dynamics(q, nu, qr_dot, uu, np.zeros(3), np.zeros(2), p)
     xi = np.concatenate([nu, qr_dot], axis=1)
     acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
-    dE = np.einsum("ni,nij,nj->n", xi, Mbar, acc) + p.m2 * p.g * p.l2 * np.sin(q[:, 4]) * qr_dot[:, 1]
+    dE = (np.einsum("ni,nij,nj->n", xi, Mbar, acc)
+          + p.m2 * p.g * p.l2 * np.sin(q[:, 4]) * qr_dot[:, 1])
     v, w = nu[:, 0], nu[:, 1]
-    power = (uu[:, 0] * (v + p.R * w) + uu[:, 1] * (v - p.R * w)) / p.r + uu[:, 2] * qr_dot[:, 0] + uu[:, 3] * qr_dot[:, 1]
+    power = ((uu[:, 0] * (v + p.R * w) + uu[:, 1] * (v - p.R * w)) / p.r
+             + uu[:, 2] * qr_dot[:, 0] + uu[:, 3] * qr_dot[:, 1])
     scale = np.abs(power) + np.abs(np.einsum("ni,ni->n", xi, f)) + 1.0
     assert np.all(np.abs(dE - power) <= 1e-9 * scale)
 
@@ -209,8 +225,10 @@ def references(draw) -> UnicycleReference:
         return circle(v, radius, x0, y0, phi0)
     if kind == "eight":
         return figure_eight(v, draw(_f(5.0, 60.0)), x0, y0, phi0)
-    return UnicycleReference(x0, y0, phi0, Signal(v, draw(_f(0.0, 0.09)), draw(_f(0.2, 2.0)), draw(_f(0, 3))),
-                             Signal(draw(_f(-0.5, 0.5)), draw(_f(0.0, 0.5)), draw(_f(0.2, 2.0)), draw(_f(0, 3))))
+    return UnicycleReference(x0, y0, phi0,
+                             Signal(v, draw(_f(0.0, 0.09)), draw(_f(0.2, 2.0)), draw(_f(0, 3))),
+                             Signal(draw(_f(-0.5, 0.5)), draw(_f(0.0, 0.5)), draw(_f(0.2, 2.0)),
+                                    draw(_f(0, 3))))
 
 
 def _flow(q_v: np.ndarray, nu: np.ndarray, d: float, h: float) -> np.ndarray:
@@ -229,7 +247,8 @@ def _flow(q_v: np.ndarray, nu: np.ndarray, d: float, h: float) -> np.ndarray:
 
 @SETTINGS
 @given(
-    ref=references(), t=_f(0.5, 30.0), d=_f(0.0, 0.6), gains=st.tuples(_f(0.5, 20), _f(0.5, 20), _f(0.5, 20)),
+    ref=references(), t=_f(0.5, 30.0), d=_f(0.0, 0.6),
+    gains=st.tuples(_f(0.5, 20), _f(0.5, 20), _f(0.5, 20)),
     offset=st.tuples(_f(-1, 1), _f(-1, 1), _f(-1, 1)), nu=st.tuples(_f(-1.5, 1.5), _f(-2, 2)),
     tracking=st.sampled_from(["printed", "axle"] if _HAS_TRACKING else ["printed"]),
 )
@@ -276,7 +295,8 @@ def test_symbolic_mass_matrix_spd(p, x):
     by masses and inertias, so ``M = M^T > 0`` for every state and physical parameter set."""
     q, nu, qr_dot = x
     n = q.shape[0]
-    M, _ = symbolic.symbolic_reduced_dynamics(q, nu, qr_dot, np.zeros((n, 4)), np.zeros(3), np.zeros(2), p)
+    M, _ = symbolic.symbolic_reduced_dynamics(q, nu, qr_dot, np.zeros((n, 4)), np.zeros(3),
+                                              np.zeros(2), p)
     np.testing.assert_allclose(M, np.swapaxes(M, 1, 2), rtol=0, atol=1e-12 * _scale(M))
     assert np.all(np.linalg.eigvalsh(M)[:, 0] > 0)
 
@@ -338,16 +358,20 @@ def test_reduced_forcing_equals_its_definition(p, x, u, d1, d2, per_sample):
     q, nu, qr_dot = x
     n = q.shape[0]
     uu = np.tile(np.array(u), (n, 1))
-    td1 = np.tile(np.array(d1), (n, 1)) * (1 + np.arange(n))[:, None] if per_sample else np.array(d1)
-    td2 = np.tile(np.array(d2), (n, 1)) * (1 - np.arange(n))[:, None] if per_sample else np.array(d2)
+    td1 = (np.tile(np.array(d1), (n, 1)) * (1 + np.arange(n))[:, None] if per_sample
+           else np.array(d1))
+    td2 = (np.tile(np.array(d2), (n, 1)) * (1 - np.arange(n))[:, None] if per_sample
+           else np.array(d2))
     phi, omega = q[:, 2], nu[:, 1]
     Sm = model.S(phi, p)
     ST = np.swapaxes(Sm, 1, 2)
     td1b = np.broadcast_to(td1, (n, 3))
-    top = (np.einsum("nij,njk,nk->ni", ST, model.B(phi, p), uu[:, :2]) - np.einsum("nij,nj->ni", ST, td1b)
+    top = (np.einsum("nij,njk,nk->ni", ST, model.B(phi, p), uu[:, :2])
+           - np.einsum("nij,nj->ni", ST, td1b)
            - np.einsum("nij,nj->ni", model.C11bar(phi, omega, p), nu))
     M21 = np.swapaxes(model.M12(p, n), 1, 2)
-    bottom = (uu[:, 2:] - np.broadcast_to(td2, (n, 2)) - np.einsum("nij,njk,nk->ni", M21, model.S_dot(phi, omega, p), nu)
+    bottom = (uu[:, 2:] - np.broadcast_to(td2, (n, 2))
+              - np.einsum("nij,njk,nk->ni", M21, model.S_dot(phi, omega, p), nu)
               - model.F2(q[:, 4], p))
     _, f = model.reduced_dynamics(q, nu, qr_dot, uu, td1, td2, p)
     want = np.concatenate([top, bottom], axis=1)

@@ -7,7 +7,13 @@ import pytest
 from scipy.linalg import expm
 
 from mobman import model
-from mobman.controllers import Controller, ControllerGains, ControlOutput, computed_torque_controller, robust_adaptive_controller
+from mobman.controllers import (
+    Controller,
+    ControllerGains,
+    ControlOutput,
+    computed_torque_controller,
+    robust_adaptive_controller,
+)
 from mobman.disturbances import paper_disturbance, zero_disturbance
 from mobman.errors import MobmanInputError
 from mobman.params import TABLE1_NOMINAL, ParameterSchedule, RobotParams, Sinusoid, table1_actual
@@ -27,7 +33,8 @@ def _coasting(q, nu, qr_dot, u, td1, td2, p):
 def _zero_controller() -> Controller:
     def law(t, x, ref, state, nominal, gains):
         n = x.shape[0]
-        sig = {k: np.zeros((n, m)) for k, m in (("nu_d", 2), ("e_platform", 3), ("e_arm", 2), ("z", 2), ("r", 2))}
+        sig = {k: np.zeros((n, m)) for k, m in (("nu_d", 2), ("e_platform", 3), ("e_arm", 2),
+                                                ("z", 2), ("r", 2))}
         return ControlOutput(np.zeros((n, 4)), np.zeros((n, 0)), sig)
 
     return Controller("zero", law, TABLE1_NOMINAL, ControllerGains())
@@ -59,7 +66,8 @@ def test_computed_torque_on_exact_model_gives_linear_error_dynamics():
     ctrl = computed_torque_controller(p)
     plant = paper_plant(p, zero_disturbance(), dt=0.001)
     x0 = initial_state([3.0, 1.0, 0.0, 0.5, 0.5], [0.2, -0.1], [0.3, 0.0])
-    res = simulate(plant, ctrl, Reference(), x0, horizon=0.5, control_period=0.01, mode="continuous")
+    res = simulate(plant, ctrl, Reference(), x0, horizon=0.5, control_period=0.01,
+                   mode="continuous")
     Mbar = model.reduced_mass_matrix(np.zeros((1, 5)), p)[0]
     K = np.diag([50.0, 50.0, 150.0, 150.0])
     A = -np.linalg.solve(Mbar, K)
@@ -83,7 +91,8 @@ def test_batch_equals_single_runs_bit_for_bit():
     for i in range(3):
         single = simulate(plant, ctrl, Reference(), x0[i], horizon=1.0)
         for name in ("x", "tau", "theta_hat", "e_arm", "e_platform", "nu_d"):
-            np.testing.assert_array_equal(getattr(batch, name)[i], getattr(single, name)[0], err_msg=name)
+            np.testing.assert_array_equal(getattr(batch, name)[i], getattr(single, name)[0],
+                                          err_msg=name)
 
 
 def test_faithful_variant_failure_detected_with_time_and_reason():
@@ -93,7 +102,8 @@ def test_faithful_variant_failure_detected_with_time_and_reason():
     sched = table1_actual({"I2": np.array([0.0, 0.9])})
     plant = paper_plant(sched, paper_disturbance())
     x0 = np.tile(initial_state([3.0, 1.0, 0.0, 0.5, 0.5]), (2, 1))
-    res = simulate(plant, robust_adaptive_controller(), Reference(), x0, horizon=10.0, labels=["faithful", "floor"])
+    res = simulate(plant, robust_adaptive_controller(), Reference(), x0, horizon=10.0,
+                   labels=["faithful", "floor"])
     assert not res.success[0] and res.success[1]
     assert 6.74 < res.failed_at_s[0] < 3 * math.pi
     assert res.failure[0] == Failure.DIVERGED
@@ -121,8 +131,10 @@ def test_singular_mass_matrix_reported_and_other_samples_continue():
 def test_control_period_must_be_multiple_of_plant_step():
     """Oracle: spec section 8 — a non-integer ratio is an error, not a silent rounding."""
     plant = paper_plant(TABLE1_NOMINAL, dt=0.003)
-    with pytest.raises(MobmanInputError, match=r"control period 0.01 s must be a whole multiple of the plant dt 0.003 s"):
-        simulate(plant, robust_adaptive_controller(), Reference(), initial_state([3, 1, 0, 0.5, 0.5]), horizon=1.0)
+    message = r"control period 0.01 s must be a whole multiple of the plant dt 0.003 s"
+    with pytest.raises(MobmanInputError, match=message):
+        simulate(plant, robust_adaptive_controller(), Reference(),
+                 initial_state([3, 1, 0, 0.5, 0.5]), horizon=1.0)
 
 
 def test_plant_step_convergence():
@@ -132,7 +144,8 @@ def test_plant_step_convergence():
     out = []
     for dt in (0.005, 0.0025):
         plant = paper_plant(sc.schedule("inertia_floor"), sc.disturbance(), dt=dt)
-        out.append(simulate(plant, sc.controller("computed_torque"), sc.reference(), x0, horizon=5.0).x)
+        out.append(simulate(plant, sc.controller("computed_torque"), sc.reference(), x0,
+                            horizon=5.0).x)
     assert np.max(np.abs(out[0] - out[1])) < 1e-6
 
 
@@ -157,12 +170,14 @@ def test_result_exports(tmp_path):
     df = pd.read_csv(tmp_path / "ts.csv")
     np.testing.assert_allclose(df["x"].to_numpy(), res.x[0, :, 0], rtol=1e-12)
     np.testing.assert_allclose(df["tau_2"].to_numpy(), res.tau[0, :, 3], rtol=1e-12)
-    np.testing.assert_allclose(df["Theta2_hat_3"].to_numpy(), res.theta_hat[0, :, 7], rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(df["Theta2_hat_3"].to_numpy(), res.theta_hat[0, :, 7], rtol=1e-12,
+                               atol=1e-300)
 
 
 def test_params_validation_names_field():
     """Oracle: style pattern 5 — the message names the field, the bound and the value."""
-    with pytest.raises(MobmanInputError, match=r"params.m0 \(platform mass\) must be > 0 kg, got -1.0"):
+    with pytest.raises(MobmanInputError,
+                       match=r"params.m0 \(platform mass\) must be > 0 kg, got -1.0"):
         RobotParams(m0=-1.0)
     with pytest.raises(MobmanInputError, match=r"params.I2 must be finite, got nan"):
         RobotParams(I2=float("nan"))
@@ -188,9 +203,11 @@ def test_regression_batch_nominal_d():
     x0 = np.tile(initial_state([3.0, 1.0, 0.0, 0.5, 0.5]), (2, 1))
     ds = np.array([0.3, 0.4])
     plant = paper_plant(TABLE1_NOMINAL.replace(d=ds))
-    batch = simulate(plant, robust_adaptive_controller(TABLE1_NOMINAL.replace(d=ds)), ref, x0, horizon=0.3)
+    batch = simulate(plant, robust_adaptive_controller(TABLE1_NOMINAL.replace(d=ds)), ref, x0,
+                     horizon=0.3)
     for i, d in enumerate(ds):
-        single = simulate(paper_plant(TABLE1_NOMINAL.replace(d=d)), robust_adaptive_controller(TABLE1_NOMINAL.replace(d=d)),
+        single = simulate(paper_plant(TABLE1_NOMINAL.replace(d=d)),
+                          robust_adaptive_controller(TABLE1_NOMINAL.replace(d=d)),
                           ref, x0[i], horizon=0.3)
         np.testing.assert_allclose(batch.x[i], single.x[0], rtol=1e-12, atol=1e-12)
 
@@ -200,10 +217,12 @@ def test_regression_last_state_is_last_good_substep():
     Oracle: replaying the failing period with the plant alone gives the state it kept."""
     sched = table1_actual()
     plant = paper_plant(sched, paper_disturbance(), dt=0.002)
-    res = simulate(plant, robust_adaptive_controller(), Reference(), initial_state([3.0, 1.0, 0.0, 0.5, 0.5]), horizon=9.0)
+    res = simulate(plant, robust_adaptive_controller(), Reference(),
+                   initial_state([3.0, 1.0, 0.0, 0.5, 0.5]), horizon=9.0)
     assert not res.success[0]
     k = int(np.floor(res.failed_at_s[0] / 0.01 - 1e-9))  # the period in which it failed
-    X_kept, report = plant.advance(res.t[k], res.x[0, k:k + 1], res.tau[0, k:k + 1], 0.01, np.ones(1, bool))
+    X_kept, report = plant.advance(res.t[k], res.x[0, k:k + 1], res.tau[0, k:k + 1], 0.01,
+                                   np.ones(1, bool))
     assert report.code[0] != Failure.OK
     np.testing.assert_array_equal(res.last_state[0], X_kept[0])
     assert np.all(np.isfinite(res.last_state[0]))
@@ -217,7 +236,8 @@ def test_faithful_failure_time_follows_discrete_loop_analysis(period):
     from mobman.stability import critical_inertia, time_inertia_below
 
     sc = paper_scenario()
-    plant = paper_plant(sc.schedule("faithful"), sc.disturbance(), dt=period if period < 0.005 else 0.005)
+    plant = paper_plant(sc.schedule("faithful"), sc.disturbance(),
+                        dt=min(0.005, period))
     t_cross = time_inertia_below(critical_inertia(T=period))
     res = simulate(plant, sc.controller("robust_adaptive"), sc.reference(), sc.x0(),
                    horizon=round(t_cross + 1.5, 2), control_period=period)

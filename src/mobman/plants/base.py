@@ -45,7 +45,9 @@ ReducedDynamicsFn = Callable[
 
 
 class Failure(enum.IntEnum):
-    """Why a sample stopped (``int8`` codes in ``SimulationResult.failure``). ``OK`` means it has not.
+    """Why a sample stopped (``int8`` codes in ``SimulationResult.failure``).
+
+    ``OK`` means it has not.
 
     ``SINGULAR_MASS_MATRIX``: the reduced mass matrix is not positive definite or its
     condition number exceeds ``ODEChecks.max_condition``; ``NON_FINITE``: a non-finite
@@ -123,7 +125,8 @@ class StepReport:
         StepReport
             Codes ``OK``, times NaN, no details, zero ``info``.
         """
-        return cls(np.zeros(nbatch, np.int8), np.full(nbatch, np.nan), [""] * nbatch, np.zeros((nbatch, INFO_WIDTH)))
+        return cls(np.zeros(nbatch, np.int8), np.full(nbatch, np.nan), [""] * nbatch,
+                   np.zeros((nbatch, INFO_WIDTH)))
 
     def flag(self, mask: npt.NDArray[np.bool_], code: Failure, t: float | FloatArray,
              details: list[str] | None = None, info: FloatArray | None = None) -> None:
@@ -159,7 +162,8 @@ class StepReport:
 
 
 def _messages(report: StepReport, checks: ODEChecks | None = None) -> list[str]:
-    return [report.detail[i] or failure_message(int(report.code[i]), float(report.time[i]), report.info[i], checks)
+    return [report.detail[i] or failure_message(int(report.code[i]), float(report.time[i]),
+                                                report.info[i], checks)
             for i in range(report.code.size)]
 
 
@@ -185,7 +189,8 @@ def failure_message(code: int, t: float, info: FloatArray, checks: ODEChecks | N
     checks = checks or ODEChecks()
     if code == Failure.SINGULAR_MASS_MATRIX:
         return (f"reduced mass matrix singular or ill-conditioned at t = {t:.4f} s "
-                f"(eigenvalues {info[0]:.3g} .. {info[1]:.3g}, condition limit {checks.max_condition:.0e})")
+                f"(eigenvalues {info[0]:.3g} .. {info[1]:.3g}, "
+                f"condition limit {checks.max_condition:.0e})")
     if code == Failure.NON_FINITE:
         if info[0] == 1:
             return (f"non-finite generalised force at t = {t:.4f} s (input torques "
@@ -194,8 +199,8 @@ def failure_message(code: int, t: float, info: FloatArray, checks: ODEChecks | N
     if code == Failure.DIVERGED:
         j = int(info[0])
         limit = checks.max_speed if j >= 5 else checks.max_position
-        return (f"diverged at t = {t:.4f} s: |{_STATE_NAMES[j]}| = {abs(info[1]):.3g} {_STATE_UNITS[j]} "
-                f"exceeds {limit:g}")
+        return (f"diverged at t = {t:.4f} s: |{_STATE_NAMES[j]}| = {abs(info[1]):.3g} "
+                f"{_STATE_UNITS[j]} exceeds {limit:g}")
     if code == Failure.PLANT_ERROR:
         return f"plant error at t = {t:.4f} s"
     return ""
@@ -302,10 +307,11 @@ def check_substeps(period: float, dt: float, *, name: str = "plant dt") -> int:
     if not (np.isfinite(dt) and dt > 0):
         raise MobmanInputError(f"{name} must be a positive number of seconds, got {dt}")
     ratio = period / dt
-    n = int(round(ratio))
+    n = round(ratio)
     if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
         raise MobmanInputError(
-            f"{'horizon' if name == 'control period' else 'control period'} {period} s must be a whole "
+            f"{'horizon' if name == 'control period' else 'control period'} {period} s "
+            "must be a whole "
             f"multiple of the {name} {dt} s, "
             f"got ratio {ratio:.6g}"
         )
@@ -374,7 +380,8 @@ class ReducedODEPlant:
 
     dynamics: ReducedDynamicsFn
     params: ParameterSchedule
-    disturbance: Callable[[float], tuple[FloatArray, FloatArray]] = field(default_factory=zero_disturbance)
+    disturbance: Callable[[float], tuple[FloatArray, FloatArray]] = field(
+        default_factory=zero_disturbance)
     dt: float = 0.005
     name: str = "ode"
     checks: ODEChecks = field(default_factory=ODEChecks)
@@ -384,9 +391,11 @@ class ReducedODEPlant:
     def __post_init__(self) -> None:
         object.__setattr__(self, "params", as_schedule(self.params))
         if not (isinstance(self.dt, (int, float)) and np.isfinite(self.dt) and self.dt > 0):
-            raise MobmanInputError(f"plant dt must be a positive number of seconds, got {self.dt!r}")
+            raise MobmanInputError(
+                f"plant dt must be a positive number of seconds, got {self.dt!r}")
         if not callable(self.disturbance):
-            raise MobmanInputError(f"disturbance must be callable as disturbance(t), got {type(self.disturbance).__name__}")
+            raise MobmanInputError("disturbance must be callable as disturbance(t), "
+                                   f"got {type(self.disturbance).__name__}")
 
     def initial_state(self, x0: FloatArray) -> FloatArray:
         """Return a copy of the canonical state (the internal state of an ODE plant).
@@ -494,8 +503,8 @@ class ReducedODEPlant:
                 Mbar = np.where(singular[:, None, None], np.eye(4), Mbar)
             acc = np.linalg.solve(Mbar, f[..., None])[..., 0]
         else:  # element-wise (no BLAS): a sample's numbers do not depend on the batch
-            acc = Minv[:, :, 0] * f[:, 0:1] + Minv[:, :, 1] * f[:, 1:2] + Minv[:, :, 2] * f[:, 2:3] \
-                + Minv[:, :, 3] * f[:, 3:4]
+            acc = Minv[:, :, 0] * f[:, 0:1] + Minv[:, :, 1] * f[:, 1:2] \
+                + Minv[:, :, 2] * f[:, 2:3] + Minv[:, :, 3] * f[:, 3:4]
         xdot = np.empty_like(x)
         phi = q[:, 2]
         d = p.d
@@ -646,7 +655,7 @@ _STATE_NAMES = ("x", "y", "phi", "theta1", "theta2", "v", "omega", "theta1_dot",
 _STATE_UNITS = ("m", "m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s")
 
 
-def _LIMIT_SCALE(checks: ODEChecks) -> FloatArray:  # noqa: N802
+def _LIMIT_SCALE(checks: ODEChecks) -> FloatArray:
     return np.array([checks.max_position] * 5 + [checks.max_speed] * 4)
 
 
@@ -659,8 +668,8 @@ __all__ = [
     "ReducedODEPlant",
     "SinusoidalDisturbance",
     "StepReport",
-    "check_substeps",
     "check_state",
+    "check_substeps",
     "failure_message",
     "rk4_step",
 ]

@@ -42,7 +42,9 @@ _COLORS = {
 
 
 def robot_points(geometry: Geometry, theta1: float, theta2: float) -> dict[str, FloatArray]:
-    """Return the key points of the robot in the platform axes, ``x, y`` from G and ``z`` above the ground.
+    """Return the key points of the robot in the platform axes.
+
+    ``x, y`` from G and ``z`` above the ground.
 
     (The platform frame P has its origin at G, at axle height ``r``; here the vertical
     coordinate is the height above the ground, so ``G`` itself is ``[0, 0, r]``.)
@@ -100,12 +102,14 @@ def _dimension(ax, p0, p1, text, offset, *, gap=0.05, fontsize=11):
     side = np.sign(offset) if offset else 1.0
     if offset:
         for p, q in ((p0, a), (p1, b)):
-            ax.plot(*np.column_stack([p + 0.2 * gap * side * n, q + 0.5 * gap * side * n]), color=c, lw=0.6)
-    ax.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="<|-|>", color=c, lw=0.9,
-                                                      shrinkA=0, shrinkB=0, mutation_scale=9))
+            ax.plot(*np.column_stack([p + 0.2 * gap * side * n, q + 0.5 * gap * side * n]),
+                    color=c, lw=0.6)
+    ax.annotate("", xy=b, xytext=a, arrowprops={"arrowstyle": "<|-|>", "color": c, "lw": 0.9,
+                                                "shrinkA": 0, "shrinkB": 0,
+                                                "mutation_scale": 9})
     m = 0.5 * (a + b) + side * gap * n
     ax.text(*m, text, ha="center", va="center", fontsize=fontsize, color="black", zorder=10,
-            bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.85))
+            bbox={"boxstyle": "round,pad=0.12", "fc": "white", "ec": "none", "alpha": 0.85})
 
 
 def _com(ax, p, size):
@@ -134,7 +138,8 @@ def _angle(ax, center, radius, a0, a1, text, *, text_radius=None):
 
 def _arrow(ax, p0, p1, text, text_at, **kw):
     ax.annotate("", xy=p1, xytext=p0, zorder=8,
-                arrowprops=dict(arrowstyle="-|>", color="black", lw=1.1, mutation_scale=11))
+                arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.1,
+                            "mutation_scale": 11})
     ax.text(*text_at, text, fontsize=kw.pop("fontsize", 12), **kw)
 
 
@@ -164,14 +169,16 @@ def _top_view(ax, g: Geometry, pts: dict[str, FloatArray], theta1: float, theta2
     ax.plot([-g.caster_reach, g.caster_reach], [0, 0], color=_COLORS["caster"], lw=3, zorder=1,
             solid_capstyle="butt")
     for name in ("caster_front", "caster_rear"):
-        ax.add_patch(Circle(xy[name], _CASTER_RADIUS, fc="white", ec=_COLORS["caster"], lw=2, zorder=3))
+        ax.add_patch(Circle(xy[name], _CASTER_RADIUS, fc="white", ec=_COLORS["caster"], lw=2,
+                            zorder=3))
         ax.text(xy[name][0], 0.1, "caster", fontsize=10, ha="center", va="bottom")
     _platform_top(ax, g, pts, detail=False)
     ax.text(-0.06, -0.05, "G", fontsize=13, ha="right", va="top", weight="bold", zorder=9)
     ax.text(g.d + 0.02, -0.08, "C", fontsize=13, ha="left", va="top", weight="bold", zorder=9)
     # links: link 1 solid, link 2 as its ground projection (dashed)
     j1, j2, g1, g2 = xy["J1"], xy["J2"], xy["G1"], xy["G2"]
-    ax.plot(*np.column_stack([j1, j2]), color=_COLORS["link1"], lw=6, solid_capstyle="round", zorder=4)
+    ax.plot(*np.column_stack([j1, j2]), color=_COLORS["link1"], lw=6, solid_capstyle="round",
+            zorder=4)
     ax.plot(*np.column_stack([j2, g2]), color=_COLORS["link2"], lw=4, ls=(0, (2, 1)), zorder=4)
     for p in (j1, j2):
         ax.add_patch(Circle(p, 0.03, fc="white", ec="black", lw=1.2, zorder=6))
@@ -240,7 +247,8 @@ def _side_view(ax, g: Geometry, theta2: float) -> None:
     for name in ("caster_front", "caster_rear"):
         x = xz[name][0]
         ax.plot([x, x], [_CASTER_RADIUS, g.r], color=_COLORS["caster"], lw=2)
-        ax.add_patch(Circle((x, _CASTER_RADIUS), _CASTER_RADIUS, fc="white", ec=_COLORS["caster"], lw=2, zorder=3))
+        ax.add_patch(Circle((x, _CASTER_RADIUS), _CASTER_RADIUS, fc="white", ec=_COLORS["caster"],
+                            lw=2, zorder=3))
         ax.text(x, g.r + 0.06, "caster", fontsize=10, ha="center", va="bottom")
     # chassis, mast, near wheel
     ax.add_patch(Rectangle((-_CHASSIS_REAR, g.r - 0.06), _CHASSIS_REAR + g.d + _CHASSIS_FRONT, 0.16,
@@ -248,8 +256,8 @@ def _side_view(ax, g: Geometry, theta2: float) -> None:
     ax.add_patch(Circle(xz["G"], g.r, fc=_COLORS["wheel"], ec="black", lw=1.0, zorder=3))
     rim = xz["G"] + g.r * np.array([np.cos(-2.4), np.sin(-2.4)])
     ax.plot(*np.column_stack([xz["G"], rim]), color="white", lw=1.0, zorder=4)
-    ax.text(*(xz["G"] + np.array([-0.05, -0.045])), "$r$", fontsize=12, ha="right", va="center", zorder=10,
-            color="white")
+    ax.text(*(xz["G"] + np.array([-0.05, -0.045])), "$r$", fontsize=12, ha="right", va="center",
+            zorder=10, color="white")
     ax.plot([g.d, g.d], [g.r + 0.1, g.mast_height], color=_COLORS["edge"], lw=5, zorder=2,
             solid_capstyle="butt")
     ax.text(g.d + 0.04, 0.55 * g.mast_height, "mast", fontsize=10, ha="left", rotation=90)
@@ -257,20 +265,25 @@ def _side_view(ax, g: Geometry, theta2: float) -> None:
     ax.plot(*xz["C"], "ko", ms=5, zorder=9)
     ax.text(xz["G"][0], xz["G"][1] + 0.16, "G", fontsize=13, ha="center", weight="bold")
     ax.text(g.d + 0.04, g.r + 0.16, "C", fontsize=13, ha="left", weight="bold")
-    ax.text(-_CHASSIS_REAR - 0.02, g.r + 0.16, "near wheel: right", fontsize=9, ha="right", va="center")
+    ax.text(-_CHASSIS_REAR - 0.02, g.r + 0.16, "near wheel: right", fontsize=9, ha="right",
+            va="center")
     # links
     j1, j2, g2 = xz["J1"], xz["J2"], xz["G2"]
-    ax.plot(*np.column_stack([j1, j2]), color=_COLORS["link1"], lw=6, solid_capstyle="round", zorder=4)
-    ax.plot(*np.column_stack([j2, g2]), color=_COLORS["link2"], lw=5, solid_capstyle="round", zorder=4)
+    ax.plot(*np.column_stack([j1, j2]), color=_COLORS["link1"], lw=6, solid_capstyle="round",
+            zorder=4)
+    ax.plot(*np.column_stack([j2, g2]), color=_COLORS["link2"], lw=5, solid_capstyle="round",
+            zorder=4)
     ax.plot([j2[0], j2[0]], [j2[1], j2[1] - g.l2 - 0.1], color="black", lw=0.8, ls="--", zorder=3)
-    ax.text(j2[0], j2[1] - g.l2 - 0.12, "$\\theta_2 = 0$ (hanging)", fontsize=9, ha="center", va="top")
+    ax.text(j2[0], j2[1] - g.l2 - 0.12, "$\\theta_2 = 0$ (hanging)", fontsize=9, ha="center",
+            va="top")
     for p in (j1, j2):
         ax.add_patch(Circle(p, 0.035, fc="white", ec="black", lw=1.2, zorder=6))
     _com(ax, xz["G1"], 0.035)
     _com(ax, g2, 0.035)
     ax.text(xz["G1"][0], xz["G1"][1] - 0.07, "link 1 COM", fontsize=9, ha="center", va="top")
     ax.text(g2[0] + 0.06, g2[1] - 0.02, "link 2 COM", fontsize=9, ha="left", va="top")
-    ax.text(j1[0] - 0.06, j1[1] + 0.03, "joint 1\n(vertical axis)", fontsize=9, ha="right", va="bottom")
+    ax.text(j1[0] - 0.06, j1[1] + 0.03, "joint 1\n(vertical axis)", fontsize=9, ha="right",
+            va="bottom")
     ax.text(j2[0] + 0.06, j2[1] + 0.03, "joint 2 (axis normal\nto the drawing)", fontsize=9,
             ha="left", va="bottom")
     _angle(ax, j2, 0.3, -np.pi / 2, -np.pi / 2 + theta2, "$\\theta_2$", text_radius=0.4)
@@ -278,8 +291,8 @@ def _side_view(ax, g: Geometry, theta2: float) -> None:
     gx = -g.caster_reach + 0.1
     _arrow(ax, (gx, 1.55), (gx, 1.15), "$g$", (gx + 0.06, 1.35), ha="left", va="center")
     # dimensions
-    _dimension(ax, (-_CHASSIS_REAR - 0.05, 0.0), (-_CHASSIS_REAR - 0.05, g.mast_height), "mast_height",
-               0.2, gap=0.0, fontsize=10)
+    _dimension(ax, (-_CHASSIS_REAR - 0.05, 0.0), (-_CHASSIS_REAR - 0.05, g.mast_height),
+               "mast_height", 0.2, gap=0.0, fontsize=10)
     _dimension(ax, j1, j2, "$l_1$", 0.22, gap=0.07)
     _dimension(ax, g2, j2, "$l_2$", 0.18, gap=0.07)
     _dimension(ax, xz["G"], xz["C"], "$d$", -0.25, gap=0.07)
@@ -363,8 +376,8 @@ def draw_robot(
     y = 0.98
     for key, value in lines:
         bold = value == "" and key != ""
-        ax_text.text(0.02, y, key, fontsize=11 if bold else 10.5, weight="bold" if bold else "normal",
-                     va="top", transform=ax_text.transAxes)
+        ax_text.text(0.02, y, key, fontsize=11 if bold else 10.5,
+                     weight="bold" if bold else "normal", va="top", transform=ax_text.transAxes)
         ax_text.text(0.36, y, value, fontsize=10.5, va="top", transform=ax_text.transAxes)
         y -= 0.052
     fig.suptitle("mobman physical robot (mobman.plants.geometry): platform frame P, origin G "
