@@ -4,6 +4,7 @@ the closed-form geometry says, and land in GIF / MP4 files with the right frame 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import sys
 
@@ -29,11 +30,17 @@ def result():
     sc = mm.paper_scenario()
     x0 = np.tile(sc.x0(), (2, 1))
     x0[1, 1] += 0.5
-    return mm.simulate(sc.plant("inertia_floor"), sc.controller("robust_adaptive"), sc.reference(), x0,
-                       horizon=1.0, labels=["a", "b"])
+    return mm.simulate(
+        sc.plant("inertia_floor"),
+        sc.controller("robust_adaptive"),
+        sc.reference(),
+        x0,
+        horizon=1.0,
+        labels=["a", "b"],
+    )
 
 
-SMALL = dict(fps=5.0, speed=1.0, width_px=320, height_px=176)
+SMALL = {"fps": 5.0, "speed": 1.0, "width_px": 320, "height_px": 176}
 
 
 def test_style_is_the_paper_figures(result):
@@ -45,11 +52,18 @@ def test_style_is_the_paper_figures(result):
 
     fig = Figure()
     grid = fig.add_gridspec(1, 2)
-    view = animation._SampleView(fig, [grid[0, 0], grid[0, 1]], export.flatten(result), 0,
-                                 mm.plants.geometry.Geometry.from_params(mm.TABLE1_NOMINAL), animation.AnimationSettings())
+    view = animation._SampleView(
+        fig,
+        [grid[0, 0], grid[0, 1]],
+        export.flatten(result),
+        0,
+        mm.plants.geometry.Geometry.from_params(mm.TABLE1_NOMINAL),
+        animation.AnimationSettings(),
+    )
     assert to_rgba(view.trail.get_color()) == to_rgba(figures.COLORS["robust_adaptive"])
     ref_line = view.ax_top.get_lines()[0]
-    assert ref_line.get_linestyle() == "--" and to_rgba(ref_line.get_color()) == to_rgba(figures.REF_STYLE["color"])
+    assert ref_line.get_linestyle() == "--"
+    assert to_rgba(ref_line.get_color()) == to_rgba(figures.REF_STYLE["color"])
 
 
 def test_frame_times_closed_form():
@@ -68,7 +82,7 @@ def test_frames_are_produced_and_differ(result):
     frames = list(animation.render_frames(result, settings=settings))
     assert len(frames) == animation.frame_times(result.t, settings).size == 6
     assert all(f.shape == (176, 320, 3) and f.dtype == np.uint8 for f in frames)
-    for a, b in zip(frames, frames[1:]):
+    for a, b in itertools.pairwise(frames):
         assert np.mean(np.any(a != b, axis=-1)) > 0.001  # > 0.1 % of the pixels change
 
 
@@ -90,7 +104,9 @@ def test_robot_drawn_where_the_geometry_puts_it(result):
     g = mm.plants.geometry.Geometry.from_params(mm.TABLE1_NOMINAL)
     fig = Figure()
     grid = fig.add_gridspec(1, 2)
-    view = animation._SampleView(fig, [grid[0, 0], grid[0, 1]], flat, 0, g, animation.AnimationSettings())
+    view = animation._SampleView(
+        fig, [grid[0, 0], grid[0, 1]], flat, 0, g, animation.AnimationSettings()
+    )
     view.update(0.5)
     k = int(np.searchsorted(result.t, 0.5 - 1e-9))
     x, y, phi, th1, th2 = result.x[0, k, :5]
@@ -100,26 +116,39 @@ def test_robot_drawn_where_the_geometry_puts_it(result):
         np.testing.assert_allclose(wheel.get_xy()[:4].mean(axis=0), G + side * g.R * n, atol=1e-12)
     l1 = np.column_stack(view.link1.get_data())
     np.testing.assert_allclose(l1[0], [x, y], atol=1e-12)
-    np.testing.assert_allclose(l1[1] - l1[0], g.l1 * np.array([math.cos(phi + th1), math.sin(phi + th1)]), atol=1e-12)
+    np.testing.assert_allclose(
+        l1[1] - l1[0], g.l1 * np.array([math.cos(phi + th1), math.sin(phi + th1)]), atol=1e-12
+    )
     np.testing.assert_allclose(np.mean(view.ax_top.get_xlim()), x, atol=1e-12)
     side = np.column_stack(view.side_link2.get_data())
-    np.testing.assert_allclose(side[1] - side[0], g.l2 * np.array([math.sin(th2), -math.cos(th2)]), atol=1e-12)
+    np.testing.assert_allclose(
+        side[1] - side[0], g.l2 * np.array([math.sin(th2), -math.cos(th2)]), atol=1e-12
+    )
     assert view.stamp.get_text().startswith("t =   0.50 s")
 
 
 def test_failed_sample_is_marked(result):
     x = result.x.copy()
     x[0, result.t > 0.4] = np.nan
-    failed = dataclasses.replace(result, x=x, success=np.array([False, True]), failed_at_s=np.array([0.4, np.nan]))
+    failed = dataclasses.replace(
+        result, x=x, success=np.array([False, True]), failed_at_s=np.array([0.4, np.nan])
+    )
     from matplotlib.figure import Figure
 
     fig = Figure()
     grid = fig.add_gridspec(1, 2)
-    view = animation._SampleView(fig, [grid[0, 0], grid[0, 1]], export.flatten(failed), 0,
-                                 mm.plants.geometry.Geometry.from_params(mm.TABLE1_NOMINAL), animation.AnimationSettings())
+    view = animation._SampleView(
+        fig,
+        [grid[0, 0], grid[0, 1]],
+        export.flatten(failed),
+        0,
+        mm.plants.geometry.Geometry.from_params(mm.TABLE1_NOMINAL),
+        animation.AnimationSettings(),
+    )
     view.update(0.8)
     assert "FAILED at 0.40 s" in view.stamp.get_text()
-    np.testing.assert_allclose(np.mean(view.ax_top.get_xlim()), result.x[0, 40, 0])  # last good state drawn
+    # the last good state is drawn
+    np.testing.assert_allclose(np.mean(view.ax_top.get_xlim()), result.x[0, 40, 0])
 
 
 def test_gif_file(result, tmp_path):
@@ -140,7 +169,9 @@ def test_mp4_file(result, tmp_path):
 
 
 def test_errors(result, tmp_path, monkeypatch):
-    with pytest.raises(MobmanInputError, match=r"animation file must end in one of \['.gif', '.mp4'\]"):
+    with pytest.raises(
+        MobmanInputError, match=r"animation file must end in one of \['.gif', '.mp4'\]"
+    ):
         animation.animate(result, tmp_path / "run.avi")
     with pytest.raises(MobmanInputError, match="sample must be in 0..1, got 2"):
         animation.animate(result, tmp_path / "run.gif", samples=[2])
@@ -160,8 +191,20 @@ def test_animate_command(result, tmp_path):
     parser = argparse.ArgumentParser(prog="mobman")
     animate_cmd.register(parser.add_subparsers(dest="command"))
     src = export.write(result, tmp_path / "run.mat")
-    args = parser.parse_args(["animate", str(src), "--out", str(tmp_path / "a.gif"), "--sample", "1",
-                              "--fps", "5", "--end", "0.4"])
+    args = parser.parse_args(
+        [
+            "animate",
+            str(src),
+            "--out",
+            str(tmp_path / "a.gif"),
+            "--sample",
+            "1",
+            "--fps",
+            "5",
+            "--end",
+            "0.4",
+        ]
+    )
     assert args.func(args) == 0
     from PIL import Image
 

@@ -44,8 +44,13 @@ def _with_failure(res: SimulationResult) -> SimulationResult:
     x = res.x.copy()
     cut = res.t >= 0.15
     x[1, cut] = np.nan
-    kw = {"x": x, "success": np.array([True, False]), "failed_at_s": np.array([np.nan, 0.1525]),
-          "failure": np.array([0, 3], np.int8), "message": ["", "diverged at t = 0.1525 s: |v| = 1e3, m/s\nline 2"]}
+    kw = {
+        "x": x,
+        "success": np.array([True, False]),
+        "failed_at_s": np.array([np.nan, 0.1525]),
+        "failure": np.array([0, 3], np.int8),
+        "message": ["", "diverged at t = 0.1525 s: |v| = 1e3, m/s\nline 2"],
+    }
     if hasattr(res, "metrics"):
         kw["metrics"] = {k: np.asarray(v, float) for k, v in res.metrics.items()}
     return dataclasses.replace(res, **kw)
@@ -68,7 +73,9 @@ def assert_same_result(a: SimulationResult, b: SimulationResult) -> None:
         elif isinstance(va, dict):
             assert va.keys() == vb.keys(), f.name
             for k in va:
-                np.testing.assert_array_equal(np.asarray(vb[k]), np.asarray(va[k]), err_msg=f"{f.name}[{k}]")
+                np.testing.assert_array_equal(
+                    np.asarray(vb[k]), np.asarray(va[k]), err_msg=f"{f.name}[{k}]"
+                )
         else:
             assert list(va) == list(vb) if isinstance(va, (list, tuple)) else va == vb, f.name
 
@@ -79,7 +86,9 @@ def test_round_trip_one_result(fmt, result, tmp_path):
     path = export.write(result, tmp_path / f"run{SUFFIX[fmt]}")
     back = export.read(path)
     assert_same_result(result, back)
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "temporary file left behind"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], (
+        "temporary file left behind"
+    )
 
 
 @pytest.mark.parametrize("engine", ["netcdf4", "h5netcdf"])
@@ -101,13 +110,14 @@ def test_round_trip_dict_of_results(fmt, tmp_path):
     scenario's fast_control variant) and tuple keys come back as written."""
     results = {
         ("robust_adaptive", "inertia_floor"): _run(horizon=0.2),
-        ("robust", "fast_control"): _run(horizon=0.02, control_period=0.001, controller="robust", nb=1,
-                                        variant="fast_control"),
+        ("robust", "fast_control"): _run(
+            horizon=0.02, control_period=0.001, controller="robust", nb=1, variant="fast_control"
+        ),
     }
     back = export.read(export.write(results, tmp_path / f"runs{SUFFIX[fmt]}"))
     assert list(back) == list(results)
-    for key in results:
-        assert_same_result(results[key], back[key])
+    for key, res in results.items():
+        assert_same_result(res, back[key])
 
 
 def test_matlab_layout(result, tmp_path):
@@ -121,7 +131,8 @@ def test_matlab_layout(result, tmp_path):
     assert m["t"].shape == (nt, 1)
     np.testing.assert_array_equal(m["t"][:, 0], result.t)
     assert m["x"].shape == (nt, 9, nb)
-    np.testing.assert_array_equal(m["x"][:, 3, 0], result.x[0, :, 3])  # theta1 of sample 1 = x(:, 4, 1)
+    # theta1 of sample 1 = x(:, 4, 1)
+    np.testing.assert_array_equal(m["x"][:, 3, 0], result.x[0, :, 3])
     assert m["tau"].shape == (nt, 4, nb)
     assert m["signals"]["e_arm"][0, 0].shape == (nt, 2, nb)
     assert [c[0] for c in m["units"]["x"][0, 0][:, 0]] == list(export.STATE_UNITS)
@@ -150,7 +161,8 @@ def test_parquet_is_a_plain_long_table_with_units(result, tmp_path):
     assert schema.field("phi").metadata[b"unit"] == b"rad"
     assert schema.field("tau_1").metadata[b"unit"] == b"N m"
     assert schema.field("t").metadata[b"unit"] == b"s"
-    assert json.loads(schema.metadata[b"mobman"])["runs"][0]["per_sample"]["success"] == [True, False]
+    manifest = json.loads(schema.metadata[b"mobman"])
+    assert manifest["runs"][0]["per_sample"]["success"] == [True, False]
 
 
 def test_xarray_dataset_dims_and_units(result, tmp_path):
@@ -177,14 +189,18 @@ def test_flatten_reads_the_signals_dict_layout():
     controller_state with state_labels, per-sample references (1, nt, 3))."""
     nb, nt = 2, 5
     rng = np.random.default_rng(3)
-    arr = lambda *s: rng.standard_normal(s)  # noqa: E731
+
+    def arr(*s):
+        return rng.standard_normal(s)
+
     res = SimpleNamespace(
-        t=np.arange(nt) * 0.01, x=arr(nb, nt, 9), tau=arr(nb, nt, 4), q_vd=arr(1, nt, 3), nu_r=arr(nb, nt, 2),
-        q_rd=arr(1, nt, 2), signals={"nu_d": arr(nb, nt, 2), "mine": arr(nb, nt, 3)},
-        controller_state=arr(nb, nt, 2), state_labels=("a_hat", "b_hat"), success=np.ones(nb, bool),
-        failed_at_s=np.full(nb, np.nan), failure=np.zeros(nb, np.int8), message=["", ""],
-        last_state=arr(nb, 9), metrics={"rms_xy_m": arr(nb)}, controller="mine", plant="paper",
-        labels=[], control_period=0.01, mode="zoh",
+        t=np.arange(nt) * 0.01, x=arr(nb, nt, 9), tau=arr(nb, nt, 4), q_vd=arr(1, nt, 3),
+        nu_r=arr(nb, nt, 2), q_rd=arr(1, nt, 2),
+        signals={"nu_d": arr(nb, nt, 2), "mine": arr(nb, nt, 3)},
+        controller_state=arr(nb, nt, 2), state_labels=("a_hat", "b_hat"),
+        success=np.ones(nb, bool), failed_at_s=np.full(nb, np.nan), failure=np.zeros(nb, np.int8),
+        message=["", ""], last_state=arr(nb, 9), metrics={"rms_xy_m": arr(nb)},
+        controller="mine", plant="paper", labels=[], control_period=0.01, mode="zoh",
     )
     flat = export.flatten(res)
     np.testing.assert_array_equal(flat.block("q_vd").values[1], res.q_vd[0])
@@ -223,11 +239,16 @@ def test_missing_xarray_gives_install_hint(result, tmp_path, monkeypatch):
 
 
 def test_bad_format_and_suffix_messages(result, tmp_path):
-    with pytest.raises(MobmanInputError, match=r"format must be one of \['parquet', 'nc', 'mat', 'csv'\], got 'xls'"):
+    with pytest.raises(
+        MobmanInputError,
+        match=r"format must be one of \['parquet', 'nc', 'mat', 'csv'\], got 'xls'",
+    ):
         export.write(result, tmp_path / "run.parquet", "xls")
     with pytest.raises(MobmanInputError, match=r"cannot tell the format of .*'.h5'"):
         export.write(result, tmp_path / "run.h5")
-    with pytest.raises(MobmanInputError, match="result keys must be strings or tuples of strings, got 3"):
+    with pytest.raises(
+        MobmanInputError, match="result keys must be strings or tuples of strings, got 3"
+    ):
         export.write({3: result}, tmp_path / "run.mat")
     with pytest.raises(MobmanInputError, match="does not exist"):
         export.read(tmp_path / "nothing.nc")
@@ -243,10 +264,14 @@ def test_export_command_converts_and_selects(result, tmp_path):
     parser = argparse.ArgumentParser(prog="mobman")
     export_cmd.register(parser.add_subparsers(dest="command"))
     src = export.write(result, tmp_path / "run.parquet")
-    args = parser.parse_args(["export", str(src), "--out", str(tmp_path / "one.mat"), "--sample", "1"])
+    args = parser.parse_args(
+        ["export", str(src), "--out", str(tmp_path / "one.mat"), "--sample", "1"]
+    )
     assert args.func(args) == 0
     assert_same_result(result.select(1), export.read(tmp_path / "one.mat"))
-    args = parser.parse_args(["export", str(src), "--out", str(tmp_path / "x.mat"), "--sample", "5"])
+    args = parser.parse_args(
+        ["export", str(src), "--out", str(tmp_path / "x.mat"), "--sample", "5"]
+    )
     with pytest.raises(MobmanInputError, match="--sample must be in 0..1, got 5"):
         args.func(args)
 
@@ -257,8 +282,14 @@ def test_round_trip_metrics_only_result(fmt, tmp_path):
     metrics come back exactly."""
     sc = mm.paper_scenario()
     x0 = np.tile(sc.x0(), (3, 1))
-    res = mm.simulate(sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), x0, horizon=0.2,
-                      record="metrics")
+    res = mm.simulate(
+        sc.plant("inertia_floor"),
+        sc.controller("robust"),
+        sc.reference(),
+        x0,
+        horizon=0.2,
+        record="metrics",
+    )
     assert res.t.size == 0
     back = export.read(export.write(res, tmp_path / f"m{SUFFIX[fmt]}"))
     assert_same_result(res, back)
@@ -267,11 +298,23 @@ def test_round_trip_metrics_only_result(fmt, tmp_path):
 @pytest.fixture(scope="module")
 def campaign_dir(tmp_path_factory):
     mc = pytest.importorskip("mobman.campaign")
-    spec = mc.parse_campaign({
-        "samples": 4, "horizon_s": 0.3, "controllers": ["robust", "robust_adaptive"], "seed": 3,
-        "distributions": {"plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
-                          "initial.x": {"dist": "normal", "mean": 0.0, "std": 0.3, "relative": "offset"}},
-    })
+    spec = mc.parse_campaign(
+        {
+            "samples": 4,
+            "horizon_s": 0.3,
+            "controllers": ["robust", "robust_adaptive"],
+            "seed": 3,
+            "distributions": {
+                "plant.actual.m0": {
+                    "dist": "uniform",
+                    "low": 0.9,
+                    "high": 1.1,
+                    "relative": "factor",
+                },
+                "initial.x": {"dist": "normal", "mean": 0.0, "std": 0.3, "relative": "offset"},
+            },
+        }
+    )
     out = tmp_path_factory.mktemp("campaign") / "c"
     mc.run_campaign(spec, out, jobs=1)
     return out
@@ -301,10 +344,16 @@ def test_campaign_layouts(campaign_dir, tmp_path):
     m = loadmat(export.write_campaign(campaign_dir, tmp_path / "c.mat"), squeeze_me=True)
     ra = rows[rows["config_label"] == "robust_adaptive"].sort_values("sample")
     assert m["outcomes"]["ss_xy_rms_m"].item().shape == (4, 2)
-    np.testing.assert_array_equal(m["outcomes"]["ss_xy_rms_m"].item()[:, 1], ra["ss_xy_rms_m"].to_numpy())
-    np.testing.assert_array_equal(m["inputs"]["plant_actual_m0"].item(), ra["plant.actual.m0"].to_numpy())
+    np.testing.assert_array_equal(
+        m["outcomes"]["ss_xy_rms_m"].item()[:, 1], ra["ss_xy_rms_m"].to_numpy()
+    )
+    np.testing.assert_array_equal(
+        m["inputs"]["plant_actual_m0"].item(), ra["plant.actual.m0"].to_numpy()
+    )
     ds = export.campaign_to_xarray(rows, json.loads((campaign_dir / "campaign.json").read_text()))
-    assert ds["ss_xy_rms_m"].dims == ("config", "sample") and ds["ss_xy_rms_m"].attrs["units"] == "m"
+    assert (
+        ds["ss_xy_rms_m"].dims == ("config", "sample") and ds["ss_xy_rms_m"].attrs["units"] == "m"
+    )
     assert list(ds["config_label"].values) == ["robust", "robust_adaptive"]
 
 
@@ -320,4 +369,58 @@ def test_export_command_on_a_campaign_folder(campaign_dir, tmp_path):
     export_cmd.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["export", str(campaign_dir), "--out", str(tmp_path / "c.nc")])
     assert args.func(args) == 0
-    pd.testing.assert_frame_equal(export.read_campaign(tmp_path / "c.nc"), read_rows(campaign_dir), check_exact=True)
+    pd.testing.assert_frame_equal(
+        export.read_campaign(tmp_path / "c.nc"), read_rows(campaign_dir), check_exact=True
+    )
+
+
+#: Every public name ``mobman.export`` had as one module (before it became a package).
+FORMER_PUBLIC_NAMES = (
+    "DEFAULT_FORMAT", "DEFAULT_FORMAT_REASON", "FORMATS", "FORMAT_VERSION", "KNOWN_SIGNALS",
+    "LONG_NAMES", "REFERENCE_BLOCKS", "STATE_LABELS", "STATE_UNITS", "SUFFIXES", "TORQUE_LABELS",
+    "Block", "FlatResult", "FloatArray", "atomic_path", "campaign_table", "campaign_to_mat_dict",
+    "campaign_to_xarray", "csv_sidecar", "flatten", "format_of", "from_xarray",
+    "is_campaign_dir", "read", "read_campaign", "read_flat", "to_mat_dict", "to_table",
+    "to_xarray", "write", "write_campaign",
+)
+
+
+def test_every_former_public_name_is_still_there():
+    missing = [n for n in FORMER_PUBLIC_NAMES if not hasattr(export, n)]
+    assert not missing
+    assert set(export.__all__) <= set(dir(export))
+
+
+def test_formats_are_one_table():
+    """Oracle: the table's rows. The names, the suffixes, the suffix inference and the
+    ``--format`` choices of ``mobman export`` are the table's; each row's writer and
+    reader are those of its format."""
+    import argparse
+
+    from mobman.commands import export as export_cmd
+
+    table = export.FORMAT_TABLE
+    assert export.FORMATS == tuple(f.name for f in table) == tuple(FORMATS)
+    assert export.DEFAULT_FORMAT == table[0].name == "parquet"
+    assert export.SUFFIXES == {s: f.name for f in table for s in f.suffixes}
+    for f in table:
+        for s in f.suffixes:
+            assert export.format_of(f"run{s.upper()}") == f.name
+        assert f.write.__module__.startswith("mobman.export.")
+        assert f.read.__module__ == f.write.__module__
+    parser = argparse.ArgumentParser(prog="mobman")
+    sub = parser.add_subparsers(dest="command")
+    export_cmd.register(sub)
+    fmt_action = next(a for a in sub.choices["export"]._actions if a.dest == "format")
+    assert tuple(fmt_action.choices) == export.FORMATS
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "nc"])
+def test_require_format_names_the_extra(fmt, monkeypatch):
+    """Oracle: the table's ``needs`` and ``extra``; a missing library of the format is
+    named with its install hint before anything is written."""
+    row = next(f for f in export.FORMAT_TABLE if f.name == fmt)
+    for module in row.needs:
+        monkeypatch.setitem(sys.modules, module, None)
+    with pytest.raises(MissingExtraError, match=rf"'{row.needs[0]}'.*mobman\[{row.extra}\]"):
+        export.require_format(fmt)
