@@ -139,9 +139,10 @@ def assert_same_rows(a, b) -> None:
             assert (x == y).all(), f"column {c} differs"
 
 
-def cli(*args: str, **kw) -> subprocess.Popen:
-    """``mobman campaign ...`` in a subprocess (the real command line, ``mobman.cli``)."""
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+def cli(*args: str, env: dict | None = None, **kw) -> subprocess.Popen:
+    """``mobman campaign ...`` in a subprocess (the real command line, ``mobman.cli``);
+    ``env`` adds variables to this process's environment."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
     return subprocess.Popen([sys.executable, "-m", "mobman.cli", "campaign", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
 
