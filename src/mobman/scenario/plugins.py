@@ -200,13 +200,19 @@ def resolve_plugins(modules: Sequence[str], base_dir: Path | None,
     return tuple(_resolve_one(n, base_dir, source) for n in modules if not is_own_module(n))
 
 
-def _loaded_from(path: Path) -> object | None:
-    """A module already loaded from ``path`` (e.g. imported by name by the user), if any:
-    running the same file twice would register its controllers twice."""
+def _already_loaded(plugin: Plugin) -> object | None:
+    """A module already loaded from the plug-in's file or from a file with the same bytes
+    (e.g. imported by name by the user, or the same file copied elsewhere), if any:
+    running the same code twice would register its controllers twice."""
     for module in list(sys.modules.values()):
         f = getattr(module, "__file__", None)
-        if f and Path(f).name == path.name and Path(f).resolve() == path:
-            return module
+        if not f or Path(f).name != plugin.path.name:
+            continue
+        try:
+            if Path(f).resolve() == plugin.path or _sha256(Path(f)) == plugin.sha256:
+                return module
+        except OSError:  # a module whose file is gone
+            continue
     return None
 
 
@@ -214,12 +220,16 @@ def _run_file(plugin: Plugin, data: bytes, source: str) -> None:
     """Execute a file plug-in's bytes (those that were hashed) under its own module name.
 
     The module is in ``sys.modules`` before its code runs: a dataclass defined in it
-    looks its module up there. A file already loaded (by this name, or by the user under
-    another name from the same path) is not run again: its controllers would register
-    twice.
+    looks its module up there. Code already loaded (by this name, or under another name
+    from the same path or the same bytes) is not run again: its controllers would
+    register twice.
     """
     name = plugin.module_name
-    if name in sys.modules or _loaded_from(plugin.path) is not None:
+    if name in sys.modules:
+        return
+    same = _already_loaded(plugin)
+    if same is not None:
+        sys.modules[name] = same  # known by its content from now on
         return
     package = plugin.path.name == "__init__.py"
     loader = _HashedLoader(name, str(plugin.path), data)
