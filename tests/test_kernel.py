@@ -261,7 +261,8 @@ def test_a_later_process_loads_the_kernel_from_the_cache(sc):
         "sc = mobman.paper_scenario()\n"
         "simulate(sc.plant('inertia_floor'), sc.controller('robust'), sc.reference(), sc.x0(), horizon=0.1,"
         " backend='numba')\n"
-        "st = _LOADED[('robust', 'paper')].kernel.stats\n"
+        "mod = next(m for k, m in _LOADED.items() if (k[0], k[2]) == ('robust', 'paper'))\n"
+        "st = mod.kernel.stats\n"
         "print(sum(st.cache_hits.values()), sum(st.cache_misses.values()))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -286,38 +287,123 @@ def control(t, x, rp, ra, c, par, cdot):
 
 
 def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
-    """A controller registered with its compiled form runs in the kernel and matches its
-    NumPy law (the oracle)."""
+    """A controller registered with its compiled form (one spec: ``compiled=``) runs in
+    the kernel and matches its NumPy law (the oracle)."""
     import sys
+    from dataclasses import dataclass
 
     from mobman.controllers.base import Controller, ControlOutput
-    from mobman.kernel._build import CompiledController
-    from mobman.registry import SignalSpec
+    from mobman.registry import CONTROLLERS, ControllerSpec, SignalSpec, register_controller
 
-    (tmp_path / "mobman_test_pd_law.py").write_text(_PD_MODULE)
+    module = _PD_MODULE + (
+        "\nimport numpy as np\nfrom mobman.kernel import CompiledController\n\n\n"
+        "def pack(controller, nb):\n"
+        "    g = controller.gains\n"
+        "    return np.array([[g.kp, g.kd, g.kv]]), np.zeros((nb, 0))\n\n\n"
+        "COMPILED = CompiledController('mobman_test_pd_law', pack)\n"
+    )
+    (tmp_path / "mobman_test_pd_law.py").write_text(module)
     monkeypatch.syspath_prepend(str(tmp_path))
-    kp, kd, kv = 40.0, 8.0, 5.0
+
+    @dataclass(frozen=True)
+    class PDTest:
+        kp: float = 40.0
+        kd: float = 8.0
+        kv: float = 5.0
 
     def law(t, x, ref, state, nominal, gains):
         _, ra = ref
         e = ra.q_rd - x[:, 3:5]
-        tau_r = kp * e + kd * (ra.q_rd_dot - x[:, 7:9])
-        f, m = -kv * x[:, 5], -kv * x[:, 6]
+        tau_r = gains.kp * e + gains.kd * (ra.q_rd_dot - x[:, 7:9])
+        f, m = -gains.kv * x[:, 5], -gains.kv * x[:, 6]
         tau = np.stack([0.05 * (f + m / 0.15), 0.05 * (f - m / 0.15), tau_r[:, 0], tau_r[:, 1]], axis=1)
         return ControlOutput(tau, np.zeros((x.shape[0], 0)), {"e_arm": e})
 
-    ctrl = Controller("pd_test", law, sc.nominal, None, signals=(SignalSpec("e_arm", ("e1", "e2"), ("rad", "rad")),))
-    pack = lambda controller, nb: (np.array([[kp, kd, kv]]), np.zeros((nb, 0)))
-    kernel.register_controller("pd_test", lambda c: c.name == "pd_test",
-                               CompiledController("pd_test", "mobman_test_pd_law", pack, (("e_arm", 2),)))
+    signals = (SignalSpec("e_arm", ("e1", "e2"), ("rad", "rad")),)
+
+    def factory(nominal=sc.nominal, gains=PDTest()):
+        return Controller("pd_test", law, nominal, gains, signals=signals)
+
+    register_controller(ControllerSpec("pd_test", factory, PDTest, signals,
+                                       compiled="mobman_test_pd_law:COMPILED"))
     try:
+        ctrl = CONTROLLERS["pd_test"].build()
         assert kernel.unsupported_reason(sc.plant("inertia_floor"), ctrl, sc.reference(), "zoh") is None
         fast, slow = both(sc.plant("inertia_floor"), ctrl, sc.reference(), sc.x0(), horizon=1.0)
         assert rel_error(fast.x, slow.x) <= RTOL and rel_error(fast.tau, slow.tau) <= RTOL
         assert rel_error(fast.signals["e_arm"], slow.signals["e_arm"]) <= RTOL
     finally:
-        kernel._CONTROLLERS.pop("pd_test", None)
+        CONTROLLERS.unregister("pd_test")
         sys.modules.pop("mobman_test_pd_law", None)
+
+
+def test_a_renamed_law_keeps_its_compiled_form(sc):
+    """Regression (issue 13): the compiled form is found through the spec, not the law's
+    module or function name; a law under another name (defined here, in the tests) on a
+    spec whose compiled form is the robust baseline's runs compiled, and agrees with
+    its NumPy path."""
+    from mobman.controllers.base import PAPER_SIGNALS, Controller
+    from mobman.controllers.gains import ControllerGains
+    from mobman.controllers.robust_adaptive import robust_law
+    from mobman.registry import CONTROLLERS, ControllerSpec, register_controller, spec_of
+
+    def a_law_by_any_other_name(t, x, ref, state, nominal, gains):
+        return robust_law(t, x, ref, state, nominal, gains)
+
+    def factory(nominal=sc.nominal, gains=sc.gains):
+        return Controller("robust_renamed", a_law_by_any_other_name, nominal, gains, signals=PAPER_SIGNALS)
+
+    register_controller(ControllerSpec("robust_renamed", factory, ControllerGains, PAPER_SIGNALS,
+                                       compiled="mobman.kernel.forms:ROBUST"))
+    try:
+        ctrl = CONTROLLERS["robust_renamed"].build(sc.nominal, sc.gains)
+        assert spec_of(ctrl).name == "robust_renamed"
+        fast, slow = both(sc.plant("inertia_floor"), ctrl, sc.reference(), sc.x0(), horizon=1.0)
+        assert fast.backend_note == ""
+        assert_same_run(fast, slow)
+    finally:
+        CONTROLLERS.unregister("robust_renamed")
+
+
+def test_forms_come_from_the_specs_only(sc):
+    """Oracle: the registry. Every built-in spec names its compiled form; the kernel finds
+    nothing for an unregistered name even when the law is a built-in one."""
+    from mobman.controllers.base import PAPER_SIGNALS, Controller
+    from mobman.controllers.robust_adaptive import robust_law
+    from mobman.kernel import forms
+    from mobman.registry import CONTROLLERS, PLANTS
+
+    expected = {"computed_torque": forms.COMPUTED_TORQUE, "robust": forms.ROBUST,
+                "robust_adaptive": forms.ROBUST_ADAPTIVE}
+    for name, form in expected.items():
+        assert CONTROLLERS[name].load_compiled() is form
+    assert CONTROLLERS["smooth_adaptive"].load_compiled() is None
+    assert PLANTS["paper"].load_compiled() is forms.PAPER_PLANT
+    assert PLANTS["symbolic"].load_compiled() is forms.SYMBOLIC_PLANT
+    assert PLANTS["mujoco"].load_compiled() is None
+    stranger = Controller("stranger", robust_law, sc.nominal, sc.gains, signals=PAPER_SIGNALS)
+    assert "'stranger' has no compiled form" in kernel.unsupported_reason(
+        sc.plant("inertia_floor"), stranger, sc.reference(), "zoh")
+
+
+def test_parameter_layout_is_computed_from_one_list():
+    """Oracle: the declared (name, size) list; offsets are the running sums, the packed
+    row of the paper gains puts each gain where the compiled laws read it."""
+    from mobman.kernel import _pack, layout
+
+    off = 0
+    for name, size in layout.PAPER_PARAMS:
+        assert layout.PAPER_OFFSETS[name] == off
+        off += size
+    assert layout.N_PAPER_PARAMS == off == 98  # the row the kernel was always given
+    assert (layout.P_KAPPA2, layout.P_MU1, layout.P_R) == (13, 25, 97)
+    sc = mobman.paper_scenario()
+    ctrl = sc.controller("robust_adaptive")
+    par, _ = _pack.paper_controller_params(ctrl, 1)
+    np.testing.assert_array_equal(par[0, layout.P_KAPPA1:layout.P_KAPPA1 + 4], np.ravel(sc.gains.kappa1))
+    np.testing.assert_array_equal(par[0, layout.P_MU2:layout.P_MU2 + 16], np.ravel(sc.gains.mu2))
+    assert par[0, layout.P_R] == sc.nominal.R and par[0, layout.P_HALF_R] == 0.5 * sc.nominal.r
+    assert layout.N_RP == 13 and layout.RP_CONST == 12
 
 
 def test_kernel_cache_key_covers_the_generated_module_name(monkeypatch, tmp_path):
@@ -326,7 +412,9 @@ def test_kernel_cache_key_covers_the_generated_module_name(monkeypatch, tmp_path
     the stale kernel's environment: ModuleNotFoundError)."""
     from mobman.kernel import _build, symbolic_plant
 
-    ctrl, plant = kernel._CONTROLLERS["robust"][1], kernel._PLANTS["symbolic"][1]
+    from mobman.kernel import forms
+
+    ctrl, plant = forms.ROBUST, forms.SYMBOLIC_PLANT
     before = _build._key(ctrl, plant)
     other = tmp_path / "mobman_symbolic_plant_other.py"
     other.write_text(symbolic_plant._generated_path().read_text())

@@ -54,7 +54,7 @@ def test_user_controller_runs_from_a_scenario_file_next_to_the_papers(tmp_path, 
     tracks (its x-y error at 12 s is below 3 cm, from above 1 m at the start)."""
     out = tmp_path / "run"
     rc = main(["run", str(EXAMPLES / "pd_gravity.toml"), "--variant", "inertia_floor", "--horizon", "12",
-               "--out", str(out), "--quiet", "--format", "csv", "--backend", "numpy"])
+               "--out", str(out), "--quiet", "--format", "csv", "--backend", "numpy", "--allow-imports"])
     assert rc == 0, capsys.readouterr().err
     df = pd.read_csv(out / "metrics.csv")
     assert list(df.controller) == ["computed_torque", "robust", "robust_adaptive", "pd_gravity"]
@@ -72,14 +72,14 @@ def test_scenario_rejects_unknown_controller_and_bad_params(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace('"robust_adaptive", "pd_gravity"]', '"robust_adaptive", "pd_gravty"]'))
     with pytest.raises(MobmanInputError, match=r"controller.names: unknown controller 'pd_gravty'; expected one of"):
-        mm.load_scenario(bad)
+        mm.load_scenario(bad, allow_imports=True)
     bad.write_text(text.replace("kp = [400.0, 400.0]", 'kp = ["400", 400.0]'))
     (tmp_path / "pd_gravity.py").write_text((EXAMPLES / "pd_gravity.py").read_text())
     with pytest.raises(MobmanInputError, match=r"controller.params.pd_gravity: kp.0: Input should be a valid number"):
-        mm.load_scenario(bad)
+        mm.load_scenario(bad, allow_imports=True)
     bad.write_text(text.replace("kp = [400.0, 400.0]", "kq = [400.0, 400.0]"))
     with pytest.raises(MobmanInputError, match=r"controller.params.pd_gravity: unknown key 'kq'"):
-        mm.load_scenario(bad)
+        mm.load_scenario(bad, allow_imports=True)
 
 
 def test_controller_that_does_not_emit_a_declared_signal_is_stopped_at_once():
@@ -130,8 +130,10 @@ def test_simulation_layer_does_not_import_reporting():
     import ast
 
     src = Path(mm.__file__).parent
-    core = [src / f for f in ("simulation.py", "metrics.py", "model.py", "params.py", "references.py",
-                              "disturbances.py", "registry.py")]
+    core = []
+    for name in ("simulation", "metrics", "model", "params", "references", "disturbances", "registry"):
+        # a module, or a package (a module split into a folder of its own)
+        core += [src / f"{name}.py"] if (src / f"{name}.py").exists() else sorted((src / name).glob("*.py"))
     core += sorted((src / "plants").glob("*.py")) + sorted((src / "controllers").glob("*.py"))
     for path in core:
         for node in ast.walk(ast.parse(path.read_text())):

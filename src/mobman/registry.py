@@ -10,19 +10,33 @@ Gymnasium's ``register`` / ``make``)::
         title="PD + nominal gravity"))
 
 The scenario schema (controller names and their parameter tables), the CLI's choices,
-the result's columns, the reports and the figures read these registries. Third-party
-packages register through the entry-point groups ``mobman.controllers`` and
-``mobman.plants`` (each entry point names a module to import, which registers).
+the result's columns, the reports and the figures read these registries. mobman's own
+controllers and plants, like third-party packages, register through the entry-point
+groups ``mobman.controllers`` and ``mobman.plants`` (each entry point names a module to
+import, which registers, or a spec object). This module imports nothing it registers:
+a spec names its compiled form (``compiled="module:attribute"``) as a string, resolved
+only when the compiled backend asks (:meth:`ControllerSpec.load_compiled`), and a live
+controller or plant finds its spec through its registered name (:func:`spec_of`).
+
+Order: the registries list their specs by ``rank`` (the built-ins declare 0, 1, 2, ...;
+others default to :data:`DEFAULT_RANK`, after them), then by registration, so the CLI's
+choices and the report tables do not depend on the order entry points are loaded in.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import importlib.util
+import inspect
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
 from mobman.errors import MobmanInputError
+
+#: Rank of a spec that does not declare one: after the built-ins (ranks 0, 1, 2, ...).
+DEFAULT_RANK = 1000
 
 
 @dataclass(frozen=True)
@@ -67,16 +81,66 @@ class SignalSpec:
         return len(self.labels)
 
 
+def _load_compiled(kind: str, name: str, compiled: str | None) -> Any:
+    """Resolve a ``"module:attribute"`` compiled form (shared by both spec classes).
+
+    Parameters
+    ----------
+    kind : str
+        ``"controller"`` or ``"plant"``, for messages.
+    name : str
+        The spec's name, for messages.
+    compiled : str or None
+        ``"module:attribute"``, or None when the part has no compiled form.
+
+    Returns
+    -------
+    object or None
+        The attribute; None when ``compiled`` is None or numba is not installed (the
+        compiled backend cannot run at all, so there is nothing to resolve).
+
+    Raises
+    ------
+    MobmanInputError
+        The module cannot be imported or has no such attribute.
+    """
+    if compiled is None or importlib.util.find_spec("numba") is None:
+        return None
+    module, _, attribute = compiled.partition(":")
+    try:
+        return getattr(importlib.import_module(module), attribute)
+    except (ImportError, AttributeError) as exc:
+        raise MobmanInputError(
+            f"{kind} {name!r}: compiled form {compiled!r} cannot be loaded ({exc})"
+        ) from None
+
+
+def _check_compiled(kind: str, name: str, compiled: str | None) -> None:
+    """Reject a ``compiled`` that is not ``None`` or ``"module:attribute"``."""
+    if compiled is None:
+        return
+    module, sep, attribute = str(compiled).partition(":")
+    if not (isinstance(compiled, str) and sep and attribute.isidentifier()
+            and all(part.isidentifier() for part in module.split("."))):
+        raise MobmanInputError(
+            f"{kind} {name!r}: compiled must be 'module:attribute' (a dotted module name and "
+            f"an attribute), got {compiled!r}"
+        )
+
+
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A registered controller: its name, how to build it and what it emits.
+    """A registered controller: its name, how to build it, what it emits, its compiled form.
 
     Parameters
     ----------
     name : str
-        Registry key, a Python identifier (scenario files and the CLI use it).
+        Registry key, a Python identifier (scenario files and the CLI use it). A
+        controller built by ``factory`` carries it as ``controller.name``; that is how
+        :func:`spec_of` finds this spec again from the live object.
     factory : callable
-        ``factory(nominal: RobotParams, params) -> Controller``.
+        ``factory(nominal: RobotParams, params) -> Controller``. When :meth:`build` gets
+        no nominal model, the default of the factory's first parameter is used.
     params_type : type
         Its own frozen parameter dataclass; ``params_type()`` gives the defaults.
     signals : tuple of SignalSpec, optional
@@ -90,12 +154,18 @@ class ControllerSpec:
         Display name; default ``name`` with ``_`` turned into spaces.
     description : str, optional
         One line for reports.
+    compiled : str or None, optional
+        Its compiled form for ``backend="numba"``, named lazily as ``"module:attribute"``
+        (a :class:`mobman.kernel.CompiledController`); None: NumPy only.
+    rank : int, optional
+        Position in the registry's listing (built-ins 0, 1, ...; default
+        :data:`DEFAULT_RANK`, after them).
 
     Raises
     ------
     MobmanInputError
         ``name`` not an identifier, ``params_type`` not a dataclass, ``state_units`` of
-        another length than ``state_labels``.
+        another length than ``state_labels``, ``compiled`` not ``"module:attribute"``.
     """
 
     name: str
@@ -106,13 +176,19 @@ class ControllerSpec:
     state_units: tuple[str, ...] = ()
     title: str = ""
     description: str = ""
+    compiled: str | None = None
+    rank: int = DEFAULT_RANK
 
     def __post_init__(self) -> None:
         _check_name("controller", self.name)
         if not dataclasses.is_dataclass(self.params_type):
-            raise MobmanInputError(f"controller {self.name!r}: params_type must be a dataclass, got {self.params_type!r}")
+            raise MobmanInputError(
+                f"controller {self.name!r}: params_type must be a dataclass, "
+                f"got {self.params_type!r}"
+            )
         if self.state_units and len(self.state_units) != len(self.state_labels):
             raise MobmanInputError(f"controller {self.name!r}: state_units must match state_labels")
+        _check_compiled("controller", self.name, self.compiled)
         object.__setattr__(self, "title", self.title or self.name.replace("_", " "))
 
     def build(self, nominal: Any = None, params: Any = None) -> Any:
@@ -121,7 +197,8 @@ class ControllerSpec:
         Parameters
         ----------
         nominal : RobotParams, optional
-            The controller's nominal model; default Table 1's nominal column.
+            The controller's nominal model; default the factory's own default (Table 1's
+            nominal column for the built-ins).
         params : params_type, optional
             Its parameters; default ``params_type()``.
 
@@ -133,27 +210,60 @@ class ControllerSpec:
         Raises
         ------
         MobmanInputError
-            ``params`` not an instance of ``params_type``.
+            ``params`` not an instance of ``params_type``, or no ``nominal`` for a factory
+            without a default one.
         """
-        from mobman.params import TABLE1_NOMINAL
-
         if params is not None and not isinstance(params, self.params_type):
             raise MobmanInputError(
-                f"params for controller {self.name!r} must be a {self.params_type.__name__}, got {type(params).__name__}"
+                f"params for controller {self.name!r} must be a {self.params_type.__name__}, "
+                f"got {type(params).__name__}"
             )
-        ctrl = self.factory(TABLE1_NOMINAL if nominal is None else nominal,
-                            self.params_type() if params is None else params)
-        return ctrl
+        if nominal is None:
+            nominal = _default_nominal(self)
+        return self.factory(nominal, self.params_type() if params is None else params)
+
+    def load_compiled(self) -> Any:
+        """Return the compiled form named by ``compiled`` (imported on the first call).
+
+        Returns
+        -------
+        CompiledController or None
+            None when the controller has none or numba is not installed.
+
+        Raises
+        ------
+        MobmanInputError
+            ``compiled`` names a module or attribute that does not exist.
+        """
+        return _load_compiled("controller", self.name, self.compiled)
+
+
+def _default_nominal(spec: ControllerSpec) -> Any:
+    """The default of the factory's first parameter (the nominal model).
+
+    Why from the signature: the registry must not import the parameter module (it sits
+    below everything it registers), and the factory already declares its default.
+    """
+    try:
+        first = next(iter(inspect.signature(spec.factory).parameters.values()), None)
+    except (TypeError, ValueError):  # a builtin or C callable without a signature
+        first = None
+    if first is None or first.default is inspect.Parameter.empty:
+        raise MobmanInputError(
+            f"controller {spec.name!r}: its factory has no default nominal model; pass nominal="
+        )
+    return first.default
 
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """A registered plant: its name and how to build it.
+    """A registered plant: its name, how to build it and its compiled form.
 
     Parameters
     ----------
     name : str
-        Registry key, a Python identifier.
+        Registry key, a Python identifier; the built plant carries it as ``plant.name``
+        (how :func:`spec_of` finds the spec from the live object).
     factory : callable
         ``factory(params, disturbance, *, dt) -> Plant`` (``dt`` only when ``has_dt``).
     title : str, optional
@@ -164,11 +274,16 @@ class PlantSpec:
         The optional dependency group it needs (for the install hint), e.g. ``"mujoco"``.
     has_dt : bool, optional
         Whether the factory takes the integration step ``dt``; default True.
+    compiled : str or None, optional
+        Its compiled form, ``"module:attribute"`` naming a
+        :class:`mobman.kernel.CompiledPlant`; None: NumPy only.
+    rank : int, optional
+        Position in the registry's listing; default :data:`DEFAULT_RANK`.
 
     Raises
     ------
     MobmanInputError
-        ``name`` not an identifier.
+        ``name`` not an identifier, ``compiled`` not ``"module:attribute"``.
     """
 
     name: str
@@ -177,9 +292,12 @@ class PlantSpec:
     description: str = ""
     extra: str | None = None
     has_dt: bool = True  # the factory takes the integration step
+    compiled: str | None = None
+    rank: int = DEFAULT_RANK
 
     def __post_init__(self) -> None:
         _check_name("plant", self.name)
+        _check_compiled("plant", self.name, self.compiled)
         object.__setattr__(self, "title", self.title or self.name)
 
     def build(self, params: Any, disturbance: Any = None, *, dt: float | None = None) -> Any:
@@ -202,10 +320,41 @@ class PlantSpec:
         kw = {"dt": dt} if (dt and self.has_dt) else {}
         return self.factory(params, disturbance, **kw)
 
+    def load_compiled(self) -> Any:
+        """Return the compiled form named by ``compiled`` (imported on the first call).
+
+        Returns
+        -------
+        CompiledPlant or None
+            None when the plant has none or numba is not installed.
+
+        Raises
+        ------
+        MobmanInputError
+            ``compiled`` names a module or attribute that does not exist.
+        """
+        return _load_compiled("plant", self.name, self.compiled)
+
 
 def _check_name(kind: str, name: str) -> None:
+    """Reject a registry key that is not a Python identifier."""
     if not (isinstance(name, str) and name.isidentifier()):
-        raise MobmanInputError(f"{kind} name must be a Python identifier (letters, digits, _), got {name!r}")
+        raise MobmanInputError(
+            f"{kind} name must be a Python identifier (letters, digits, _), got {name!r}"
+        )
+
+
+def _reloaded(old: Any, new: Any) -> bool:
+    """Whether ``new`` is ``old`` registered again by the same code: a module executed again
+    (a plug-in loaded from its file under another module name, :func:`importlib.reload`).
+
+    Same spec type, and factories with the same qualified name and the same compiled code.
+    """
+    fo, fn = getattr(old, "factory", None), getattr(new, "factory", None)
+    co, cn = getattr(fo, "__code__", None), getattr(fn, "__code__", None)
+    return (type(old) is type(new) and co is not None and cn is not None
+            and fo.__qualname__ == fn.__qualname__
+            and (co.co_code, co.co_consts, co.co_names) == (cn.co_code, cn.co_consts, cn.co_names))
 
 
 S = TypeVar("S")
@@ -213,18 +362,22 @@ S = TypeVar("S")
 
 @dataclass
 class Registry(Mapping[str, S], Generic[S]):
-    """Name to spec, in registration order, filled also from an entry-point group.
+    """Name to spec, ordered by rank then registration, filled from an entry-point group.
 
     The entry points of ``entry_point_group`` are loaded (each imports a module that
-    registers) the first time a name is missing, or the registry is iterated or sized.
-    Lookup errors are :class:`~mobman.errors.MobmanInputError` naming the choices.
+    registers, or names a spec object, which is registered) the first time a name is
+    missing, or the registry is iterated or sized. Lookup errors are
+    :class:`~mobman.errors.MobmanInputError` naming the choices.
 
     Parameters
     ----------
     kind : str
         ``"controller"`` or ``"plant"``, for messages.
     entry_point_group : str
-        Group of third-party registrations, e.g. ``"mobman.controllers"``.
+        Group of the registrations, mobman's own and third-party ones, e.g.
+        ``"mobman.controllers"``.
+    spec_type : type or None, optional
+        The spec class; an entry point that loads an instance of it is registered.
     _specs : dict, optional
         Internal: the specs by name.
     _loaded_entry_points : bool, optional
@@ -233,6 +386,7 @@ class Registry(Mapping[str, S], Generic[S]):
 
     kind: str
     entry_point_group: str
+    spec_type: type | None = None
     _specs: dict[str, S] = field(default_factory=dict)
     _loaded_entry_points: bool = False
 
@@ -244,8 +398,10 @@ class Registry(Mapping[str, S], Generic[S]):
         spec : ControllerSpec or PlantSpec
             The spec.
         replace : bool, optional
-            Allow replacing a different spec of the same name; registering an equal spec
-            again is always allowed.
+            Allow replacing a different spec of the same name. Registering an equal spec
+            again is always allowed, and so is the same code registering again (a factory
+            of the same qualified name and byte code: a plug-in loaded again from its file,
+            or :func:`importlib.reload`); the new spec then replaces the old.
 
         Returns
         -------
@@ -258,8 +414,11 @@ class Registry(Mapping[str, S], Generic[S]):
             The name is taken by a different spec and ``replace`` is False.
         """
         name = spec.name  # type: ignore[attr-defined]
-        if name in self._specs and not replace and self._specs[name] != spec:
-            raise MobmanInputError(f"{self.kind} {name!r} is already registered (pass replace=True to override)")
+        old = self._specs.get(name)
+        if old is not None and not replace and old != spec and not _reloaded(old, spec):
+            raise MobmanInputError(
+                f"{self.kind} {name!r} is already registered (pass replace=True to override)"
+            )
         self._specs[name] = spec
         return spec
 
@@ -274,13 +433,22 @@ class Registry(Mapping[str, S], Generic[S]):
         self._specs.pop(name, None)
 
     def _load_entry_points(self) -> None:
+        """Import every entry point of the group once (mobman's own built-ins included)."""
         if self._loaded_entry_points:
             return
         self._loaded_entry_points = True
         from importlib.metadata import entry_points
 
         for ep in entry_points(group=self.entry_point_group):
-            ep.load()  # the module registers itself
+            obj = ep.load()  # a module registers itself on import
+            if self.spec_type is not None and isinstance(obj, self.spec_type):
+                self.register(obj)
+
+    def _ordered(self) -> list[str]:
+        """The names by ``(rank, registration order)``: entry points load in no fixed order."""
+        position = {name: i for i, name in enumerate(self._specs)}
+        return sorted(self._specs, key=lambda n: (getattr(self._specs[n], "rank", DEFAULT_RANK),
+                                                  position[n]))
 
     def __getitem__(self, name: str) -> S:
         if name not in self._specs:
@@ -288,11 +456,13 @@ class Registry(Mapping[str, S], Generic[S]):
         try:
             return self._specs[name]
         except KeyError:
-            raise MobmanInputError(f"{self.kind} must be one of {list(self._specs)}, got {name!r}") from None
+            raise MobmanInputError(
+                f"{self.kind} must be one of {self._ordered()}, got {name!r}"
+            ) from None
 
     def __iter__(self) -> Iterator[str]:
         self._load_entry_points()
-        return iter(list(self._specs))
+        return iter(self._ordered())
 
     def __len__(self) -> int:
         self._load_entry_points()
@@ -304,7 +474,7 @@ class Registry(Mapping[str, S], Generic[S]):
         return name in self._specs
 
     def names(self) -> list[str]:
-        """Return the registered names, in registration order (entry points loaded).
+        """Return the registered names, by rank then registration (entry points loaded).
 
         Returns
         -------
@@ -314,8 +484,8 @@ class Registry(Mapping[str, S], Generic[S]):
         return list(self)
 
 
-CONTROLLERS: Registry[ControllerSpec] = Registry("controller", "mobman.controllers")
-PLANTS: Registry[PlantSpec] = Registry("plant", "mobman.plants")
+CONTROLLERS: Registry[ControllerSpec] = Registry("controller", "mobman.controllers", ControllerSpec)
+PLANTS: Registry[PlantSpec] = Registry("plant", "mobman.plants", PlantSpec)
 
 
 def register_controller(spec: ControllerSpec, *, replace: bool = False) -> ControllerSpec:
@@ -339,7 +509,9 @@ def register_controller(spec: ControllerSpec, *, replace: bool = False) -> Contr
         ``spec`` not a :class:`ControllerSpec`, or its name taken.
     """
     if not isinstance(spec, ControllerSpec):
-        raise MobmanInputError(f"register_controller needs a ControllerSpec, got {type(spec).__name__}")
+        raise MobmanInputError(
+            f"register_controller needs a ControllerSpec, got {type(spec).__name__}"
+        )
     return CONTROLLERS.register(spec, replace=replace)
 
 
@@ -368,16 +540,49 @@ def register_plant(spec: PlantSpec, *, replace: bool = False) -> PlantSpec:
     return PLANTS.register(spec, replace=replace)
 
 
+def spec_of(obj: Any, kind: str | None = None) -> ControllerSpec | PlantSpec | None:
+    """Return the registered spec of a live controller or plant.
+
+    The object names its spec: an attribute ``spec`` (a spec, or a registered name), else
+    its ``name`` (what the registered factories set). Nothing else is matched: not the
+    law's or the dynamics' module or function name, so renaming a function keeps the
+    controller on its compiled form.
+
+    Parameters
+    ----------
+    obj : Controller or Plant
+        The live object.
+    kind : {"controller", "plant"}, optional
+        Which registry; default a controller when ``obj`` has a ``law``, else a plant.
+
+    Returns
+    -------
+    ControllerSpec or PlantSpec or None
+        None when the object names no registered spec.
+    """
+    own = getattr(obj, "spec", None)
+    if isinstance(own, (ControllerSpec, PlantSpec)):
+        return own
+    if kind is None:
+        kind = "controller" if hasattr(obj, "law") else "plant"
+    registry = CONTROLLERS if kind == "controller" else PLANTS
+    name = own if isinstance(own, str) else getattr(obj, "name", None)
+    if isinstance(name, str) and name in registry:
+        return registry[name]
+    return None
+
+
 def make_controller(name: str, nominal: Any = None, params: Any = None) -> Any:
     """Build a registered controller by name.
 
     Parameters
     ----------
     name : str
-        Registry key (``"computed_torque"``, ``"robust"``, ``"robust_adaptive"``, or one
-        registered by a plugin).
+        Registry key (``"computed_torque"``, ``"robust"``, ``"robust_adaptive"``,
+        ``"smooth_adaptive"``, or one registered by a plugin).
     nominal : RobotParams, optional
-        The controller's nominal model; default Table 1's nominal column.
+        The controller's nominal model; default the factory's (Table 1's nominal column
+        for the built-ins).
     params : dataclass, optional
         The controller's parameters (its spec's ``params_type``); default its defaults.
 
@@ -391,13 +596,7 @@ def make_controller(name: str, nominal: Any = None, params: Any = None) -> Any:
     MobmanInputError
         An unknown name (the message lists the choices), or ``params`` of another type.
     """
-    _ensure_builtin()
     return CONTROLLERS[name].build(nominal, params)
-
-
-def _ensure_builtin() -> None:
-    import mobman.controllers  # noqa: F401  (registers the paper's controllers)
-    import mobman.plants  # noqa: F401  (registers the plants)
 
 
 def controller_names() -> list[str]:
@@ -406,9 +605,8 @@ def controller_names() -> list[str]:
     Returns
     -------
     list of str
-        The names, in registration order.
+        The names, by rank then registration.
     """
-    _ensure_builtin()
     return CONTROLLERS.names()
 
 
@@ -418,7 +616,6 @@ def plant_names() -> list[str]:
     Returns
     -------
     list of str
-        The names, in registration order.
+        The names, by rank then registration.
     """
-    _ensure_builtin()
     return PLANTS.names()

@@ -2,7 +2,9 @@
 mobman's own ``smooth_adaptive`` (docs/smooth_adaptive.md).
 
 Each controller module registers itself in :data:`mobman.registry.CONTROLLERS`
-(``CONTROLLERS[name].build(nominal, gains)``)."""
+(``CONTROLLERS[name].build(nominal, gains)``) when it is imported; mobman's entry points
+of the group ``mobman.controllers`` name those modules, so the registry finds them
+without this package. This package only re-exports the common names."""
 
 from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
 from mobman.controllers.computed_torque import computed_torque_controller, computed_torque_law
@@ -14,9 +16,7 @@ from mobman.controllers.robust_adaptive import (
     robust_controller,
     robust_law,
 )
-import mobman.controllers.smooth_adaptive  # noqa: E402,F401  (registers "smooth_adaptive", issue 10)
-
-from mobman.registry import CONTROLLERS  # noqa: E402  (filled by the imports above)
+from mobman.registry import CONTROLLERS
 
 __all__ = [
     "CONTROLLERS",

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mobman import model
+import mobman.model as model
 from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
 from mobman.controllers.gains import PAPER_GAINS, ControllerGains, matvec
 from mobman.controllers.kinematic import arm_errors, kinematic_control
@@ -91,4 +91,5 @@ register_controller(ControllerSpec(
     name="computed_torque", factory=computed_torque_controller, params_type=ControllerGains,
     signals=PAPER_SIGNALS, title="Computed torque control",
     description="the paper's ref. [17] (law not printed): nominal coupled inverse dynamics plus PD",
+    compiled="mobman.kernel.forms:COMPUTED_TORQUE", rank=0,
 ))

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from mobman import model
+import mobman.model as model
 from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
 from mobman.controllers.gains import PAPER_GAINS, ControllerGains, col, matvec
 from mobman.controllers.kinematic import arm_errors, kinematic_control
@@ -223,10 +223,12 @@ register_controller(ControllerSpec(
     name="robust", factory=robust_controller, params_type=ControllerGains, signals=PAPER_SIGNALS,
     title="Robust control (constant $\\Theta$)",
     description="the paper's ref. [20]: Eqs. (41)-(46) with constant Theta = gains.Theta*_const",
+    compiled="mobman.kernel.forms:ROBUST", rank=1,
 ))
 register_controller(ControllerSpec(
     name="robust_adaptive", factory=robust_adaptive_controller, params_type=ControllerGains,
     signals=PAPER_SIGNALS, state_labels=THETA_LABELS, state_units=("",) * 8,
     title="Robust adaptive control",
     description="Theorem 2: Eqs. (41)-(48), adaptive bounds Theta1_hat, Theta2_hat",
+    compiled="mobman.kernel.forms:ROBUST_ADAPTIVE", rank=2,
 ))

@@ -52,7 +52,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import numpy.typing as npt
 
-from mobman import model
+import mobman.model as model
 from mobman.controllers.base import PAPER_SIGNALS, Controller, ControlOutput
 from mobman.controllers.kinematic import arm_errors, kinematic_control
 from mobman.errors import MobmanInputError
@@ -603,8 +603,9 @@ def residual_radius(params: SmoothAdaptiveParams) -> float:
 
 
 register_controller(ControllerSpec(
-    name="smooth_adaptive", factory=smooth_adaptive_controller, params_type=SmoothAdaptiveParams, signals=SIGNALS,
-    state_labels=STATE_LABELS, state_units=STATE_UNITS,
+    name="smooth_adaptive", factory=smooth_adaptive_controller, params_type=SmoothAdaptiveParams,
+    signals=SIGNALS, state_labels=STATE_LABELS, state_units=STATE_UNITS,
     title="Smooth adaptive control",
     description="full nominal feed-forward, box-projected integral adaptation, continuous robust term",
+    rank=3,
 ))

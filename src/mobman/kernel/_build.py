@@ -3,71 +3,117 @@
 One module per (controller, plant) pair is generated from the template
 :mod:`mobman.kernel._loop`: a header binds the pair's compiled functions to the names
 the template uses, and numba's ``cache=True`` then keeps the compiled machine code next
-to the generated file. The file name carries a hash of every source the kernel is
-compiled from (the kernel package, the compiled forms, the generated plant code, the
-numba version), so editing any of them compiles a new kernel instead of reusing a
-stale one (numba's own cache only watches the file of the cached function).
+to the generated file.
 
-Cache directory: ``$MOBMAN_KERNEL_CACHE_DIR``, else ``$MOBMAN_CACHE_DIR/kernel``, else
-``~/.cache/mobman/kernel``; numba writes its ``__pycache__`` there too (or under
-``$NUMBA_CACHE_DIR`` when set), so the directory only has to be writable by the user.
+Why a hash in the file name: numba's own cache only watches the file of the cached
+function (the generated module), not the functions it inlines. The name therefore
+carries a hash of every source the kernel is compiled from (the kernel package, the
+controller's and the plant's scalar modules, a user's module included, the generated
+plant code, the numba version), so editing any of them compiles a new kernel instead
+of reusing a stale one.
+
+Cache directory: :attr:`mobman.config.Settings.kernel_cache_dir`
+(``$MOBMAN_KERNEL_CACHE_DIR``, else ``$MOBMAN_CACHE_DIR/kernel``, else
+``~/.cache/mobman/kernel``, read once per process by :mod:`mobman.config`); numba writes
+its ``__pycache__`` there too (or under ``$NUMBA_CACHE_DIR`` when set), so the directory
+only has to be writable by the user.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib
 import importlib.util
-import os
 import sys
 import threading
-from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import Any
+
+from mobman.config import settings
+from mobman.io import write_text
 
 _HERE = Path(__file__).resolve().parent
+# One lock for generation and import: two threads asking for the same pair must not both
+# write the file or execute the module twice (numba would compile it twice).
 _LOCK = threading.Lock()
-_LOADED: dict[tuple[str, str], ModuleType] = {}
-
-
-@dataclass(frozen=True)
-class CompiledController:
-    """A compiled control law: ``module`` defines ``control(t, x, rp, ra, c, par, cdot) ->
-    (tau, signals)`` (``x (9)``, ``rp (7)``, ``ra (6)``, ``tau (4)``, ``signals (nsig)``
-    tuples; ``c (ns)``, ``par``, ``cdot (ns)`` arrays; ``cdot`` is written);
-    ``pack(controller, nbatch) -> (par (1|nbatch, npar), c0 (nbatch, ns))``;
-    ``signals``: ``((name, width), ...)`` in the order of the signal tuple."""
-
-    name: str
-    module: str
-    pack: object
-    signals: tuple[tuple[str, int], ...]
-
-
-@dataclass(frozen=True)
-class CompiledPlant:
-    """A compiled plant: ``module`` defines ``coeffs(p (13), aux (NAUX), maxc) -> cf``
-    (NCOEF-tuple of stage coefficients), ``read_coef(tab, k, s) -> cf`` (row of a table of
-    them), ``derivative(cf, x, u, td) -> (status, xdot, info)`` (tuples: ``x (9)``,
-    ``u (4)``, ``td (5)``, ``xdot (9)``, ``info (5)``; status 0, 1 singular, 2 non-finite
-    force), ``NCOEF``, ``NAUX``;
-    ``aux(plant) -> (NAUX,)`` static extras (e.g. geometry assumptions);
-    ``sources()`` extra text hashed into the kernel key (e.g. generated code)."""
-
-    name: str
-    module: str
-    aux: object
-    sources: object = None
+#: Loaded kernels by ``(controller name, controller module, plant name, plant module)``.
+_LOADED: dict[tuple[str, str, str, str], ModuleType] = {}
 
 
 def cache_dir() -> Path:
-    env = os.environ.get("MOBMAN_KERNEL_CACHE_DIR")
-    if env:
-        return Path(env)
-    root = os.environ.get("MOBMAN_CACHE_DIR")
-    return (Path(root) if root else Path.home() / ".cache" / "mobman") / "kernel"
+    """Return the folder of the generated kernels and numba's cache files.
+
+    Returns
+    -------
+    pathlib.Path
+        :attr:`mobman.config.Settings.kernel_cache_dir` (not created here).
+    """
+    return settings().kernel_cache_dir
 
 
-def _key(ctrl: CompiledController, plant: CompiledPlant) -> str:
+def as_jitted(func: Any) -> Any:
+    """Return ``func`` as a numba function (the generated kernel calls this on ``control``).
+
+    Why: a user's compiled law may be plain scalar Python, so that its module imports
+    without numba; the built-in laws are already ``@njit`` dispatchers and pass through.
+
+    Parameters
+    ----------
+    func : callable
+        A numba dispatcher (has ``py_func``) or a plain Python function.
+
+    Returns
+    -------
+    numba dispatcher
+        ``func`` itself, or ``numba.njit(error_model="numpy")(func)``.
+    """
+    if hasattr(func, "py_func"):
+        return func
+    from numba import njit
+
+    return njit(error_model="numpy")(func)
+
+
+def module_source(module: str) -> bytes:
+    """Return the source bytes of an importable module (for the cache key).
+
+    Parameters
+    ----------
+    module : str
+        Module name; a module already imported (a plug-in loaded from its file) is read
+        from its ``__file__``, any other is found with :func:`importlib.util.find_spec`.
+
+    Returns
+    -------
+    bytes
+        The file's bytes; empty when the module has no source file.
+    """
+    mod = sys.modules.get(module)
+    origin = getattr(mod, "__file__", None) if mod is not None else None
+    if origin is None:
+        spec = importlib.util.find_spec(module)
+        origin = spec.origin if spec is not None else None
+    if origin and Path(origin).is_file():
+        return Path(origin).read_bytes()
+    return b""
+
+
+def _key(ctrl: Any, plant: Any) -> str:
+    """Hash of everything the kernel of the pair is compiled from (16 hex digits).
+
+    Parameters
+    ----------
+    ctrl : CompiledController
+        The controller's compiled form.
+    plant : CompiledPlant
+        The plant's compiled form.
+
+    Returns
+    -------
+    str
+        The key that names the generated module.
+    """
     import numba
 
     h = hashlib.sha256()
@@ -75,40 +121,63 @@ def _key(ctrl: CompiledController, plant: CompiledPlant) -> str:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     for mod in (ctrl.module, plant.module):
-        spec = importlib.util.find_spec(mod)
-        if spec is not None and spec.origin:
-            h.update(Path(spec.origin).read_bytes())
+        h.update(mod.encode())
+        h.update(module_source(mod))
     if plant.sources is not None:
         h.update(plant.sources().encode())
     h.update(numba.__version__.encode())
     return h.hexdigest()[:16]
 
 
-def load_kernel(ctrl: CompiledController, plant: CompiledPlant) -> ModuleType:
-    """The generated kernel module of the pair (generated and imported on first use)."""
+def _header(ctrl_name: str, ctrl: Any, plant_name: str, plant: Any) -> str:
+    """The lines that bind the pair's functions to the template's names."""
+    return (
+        f"# Generated by mobman.kernel._build from mobman/kernel/_loop.py for controller\n"
+        f"# {ctrl_name!r} ({ctrl.module}) and plant {plant_name!r} ({plant.module}). Do not edit.\n"
+        f"from mobman.kernel._build import as_jitted as _as_jitted\n"
+        f"from {ctrl.module} import control as _control\n"
+        f"from {plant.module} import NAUX, NCOEF, coeffs as _coeffs, derivative as _derivative, \\\n"
+        f"    read_coef as _read_coef\n"
+        f"_control = _as_jitted(_control)\n"
+    )
+
+
+def load_kernel(ctrl_name: str, ctrl: Any, plant_name: str, plant: Any) -> ModuleType:
+    """Return the generated kernel module of a pair (generated and imported on first use).
+
+    Parameters
+    ----------
+    ctrl_name : str
+        The controller's registered name (part of the generated module's name).
+    ctrl : CompiledController
+        Its compiled form.
+    plant_name : str
+        The plant's registered name.
+    plant : CompiledPlant
+        Its compiled form.
+
+    Returns
+    -------
+    module
+        Defines ``kernel(i0, i1, args)`` and ``tabulate_stages(...)`` (see
+        :mod:`mobman.kernel._loop`), plus the plant's ``NCOEF`` and ``NAUX``.
+    """
+    loaded = (ctrl_name, ctrl.module, plant_name, plant.module)
     with _LOCK:
-        mod = _LOADED.get((ctrl.name, plant.name))
+        mod = _LOADED.get(loaded)
         if mod is not None:
             return mod
-        key = _key(ctrl, plant)
-        name = f"mobman_kernel_{ctrl.name}_{plant.name}_{key}"
+        name = f"mobman_kernel_{ctrl_name}_{plant_name}_{_key(ctrl, plant)}"
         directory = cache_dir()
         path = directory / f"{name}.py"
         if not path.exists():
-            header = (
-                f"# Generated by mobman.kernel._build from mobman/kernel/_loop.py for controller\n"
-                f"# {ctrl.name!r} ({ctrl.module}) and plant {plant.name!r} ({plant.module}). Do not edit.\n"
-                f"from {ctrl.module} import control as _control\n"
-                f"from {plant.module} import NAUX, NCOEF, coeffs as _coeffs, derivative as _derivative, \\\n"
-                f"    read_coef as _read_coef\n"
-            )
             directory.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(header + (_HERE / "_loop.py").read_text())
-            os.replace(tmp, path)
+            # atomic (temporary file, rename): a concurrent process never imports a
+            # half-written kernel
+            write_text(path, _header(ctrl_name, ctrl, plant_name, plant) + (_HERE / "_loop.py").read_text())
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod
         spec.loader.exec_module(mod)
-        _LOADED[(ctrl.name, plant.name)] = mod
+        _LOADED[loaded] = mod
         return mod

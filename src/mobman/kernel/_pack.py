@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from mobman.errors import MobmanInputError
-from mobman.kernel import common as C
+from mobman.kernel import layout as L
 from mobman.params import PARAMETER_FIELDS
 
 FIELDS = tuple(PARAMETER_FIELDS)
@@ -27,8 +27,6 @@ METRIC_NAMES = (
     "rms_torque_wheels_Nm", "rms_torque_arm_Nm", "tv_torque_wheels", "tv_torque_arm",
     "state_change_last2s",
 )
-
-PAPER_SIGNALS = (("nu_d", 2), ("e_platform", 3), ("e_arm", 2), ("z", 2), ("r", 2), ("tau_bar_v", 2))
 
 #: Shared tables larger than this are not built (the kernel then evaluates per sample).
 MAX_TABLE_BYTES = 256 * 2**20
@@ -85,57 +83,44 @@ def _fill(out: np.ndarray, col: int, arr: np.ndarray) -> None:
 
 
 def paper_controller_params(controller, nbatch: int) -> tuple[np.ndarray, np.ndarray]:
-    """``par (1|nbatch, N_PAPER_PARAMS)`` of the three paper controllers (layout of
-    :mod:`mobman.kernel.common`) and the initial state ``c0 (nbatch, ns)``."""
+    """Pack one of the paper's three controllers into the kernel's parameter row.
+
+    Parameters
+    ----------
+    controller : Controller
+        ``computed_torque``, ``robust`` or ``robust_adaptive``: ``controller.gains`` a
+        :class:`~mobman.controllers.gains.ControllerGains` (entries shared or per sample),
+        ``controller.nominal`` a :class:`~mobman.params.RobotParams`.
+    nbatch : int
+        Batch size.
+
+    Returns
+    -------
+    par : ndarray, shape ``(1 | nbatch, N_PAPER_PARAMS)``
+        The row(s) in the layout :data:`mobman.kernel.layout.PAPER_PARAMS` (one row
+        when every entry is shared by the batch).
+    c0 : ndarray, shape ``(nbatch, ns)``
+        The initial controller state (C order, writable).
+
+    Raises
+    ------
+    MobmanInputError
+        A gain or nominal parameter of another shape than shared or ``(nbatch, ...)``.
+    """
     g = controller.gains
-    p = controller.nominal
     nb = nbatch
-    scal = {n: batch(f"gains.{n}", getattr(g, n), (), nb) for n in ("k1", "k2", "k3", "boundary_layer")}
-    mats = {n: batch(f"gains.{n}", getattr(g, n), (2, 2), nb) for n in ("k", "kappa1", "kappa2")}
-    g1 = getattr(g, "Gamma1_inv", None)
-    g2 = getattr(g, "Gamma2_inv", None)
-    if g1 is None:
-        g1 = getattr(g, "_Gamma1_inv", None)
-        g2 = getattr(g, "_Gamma2_inv", None)
-    if g1 is None:
-        g1, g2 = np.linalg.inv(g.Gamma1), np.linalg.inv(g.Gamma2)
-    mat4 = {"mu1": batch("gains.mu1", g.mu1, (4, 4), nb), "mu2": batch("gains.mu2", g.mu2, (4, 4), nb),
-            "G1": batch("gains.Gamma1", g1, (4, 4), nb), "G2": batch("gains.Gamma2", g2, (4, 4), nb)}
-    vecs = {n: batch(f"gains.{n}", getattr(g, n), (4,), nb) for n in ("Theta1_const", "Theta2_const")}
-    nom = {n: batch(f"nominal.{n}", getattr(p, n), (), nb) for n in FIELDS}
-    parts = [*scal.values(), *mats.values(), *mat4.values(), *vecs.values(), *nom.values()]
-    n = _rows(parts)
-    par = np.zeros((n, C.N_PAPER_PARAMS))
-    _fill(par, C.P_K1, scal["k1"])
-    _fill(par, C.P_K2, scal["k2"])
-    _fill(par, C.P_K3, scal["k3"])
-    _fill(par, C.P_BL, scal["boundary_layer"])
-    par[:, C.P_AXLE] = 1.0 if getattr(g, "tracking", "printed") == "axle" else 0.0
-    _fill(par, C.P_K, mats["k"])
-    _fill(par, C.P_KAPPA1, mats["kappa1"])
-    _fill(par, C.P_KAPPA2, mats["kappa2"])
-    _fill(par, C.P_THETA1C, vecs["Theta1_const"])
-    _fill(par, C.P_THETA2C, vecs["Theta2_const"])
-    _fill(par, C.P_MU1, mat4["mu1"])
-    _fill(par, C.P_MU2, mat4["mu2"])
-    _fill(par, C.P_G1INV, mat4["G1"])
-    _fill(par, C.P_G2INV, mat4["G2"])
-    # nominal model terms, the closed forms of model.reduced_mass_matrix / reduced_bias
-    q = {k: np.broadcast_to(v, (n,)) for k, v in nom.items()}
-    b = 2.0 * q["Iw"] / q["r"] ** 2
-    m012 = q["m0"] + q["m1"] + q["m2"]
-    m12 = q["m1"] + q["m2"]
-    I12 = q["I1"] + q["I2"]
-    mat33 = q["I0"] + I12 + m12 * q["d"] ** 2 + 2.0 * q["Iw"] * q["R"] ** 2 / q["r"] ** 2
-    par[:, C.P_D] = q["d"]
-    par[:, C.P_M012] = m012
-    par[:, C.P_J33] = q["d"] ** 2 * (b + m012 + 2.0 * m12) + mat33
-    par[:, C.P_I12] = I12
-    par[:, C.P_I2] = q["I2"]
-    par[:, C.P_GAMMA] = q["d"] * (0.5 * b + q["m0"] + 2.0 * (q["m1"] + q["m2"]))
-    par[:, C.P_M2GL2] = q["m2"] * q["g"] * q["l2"]
-    par[:, C.P_HALF_R] = 0.5 * q["r"]
-    par[:, C.P_R] = q["R"]
+    values = _paper_gain_values(g, nb)
+    values.update(_paper_nominal_values(controller.nominal, nb))
+    n = _rows([v for v in values.values() if isinstance(v, np.ndarray)])
+    par = np.zeros((n, L.N_PAPER_PARAMS))
+    # one loop over the declared layout: the same list gave the offsets the laws read
+    for name, size in L.PAPER_PARAMS:
+        value = values[name]
+        off = L.PAPER_OFFSETS[name]
+        if isinstance(value, np.ndarray):
+            _fill(par, off, value)
+        else:
+            par[:, off:off + size] = value
     ns = int(controller.state_size)
     init = np.asarray(controller.initial, dtype=float)
     if ns == 0:
@@ -143,6 +128,78 @@ def paper_controller_params(controller, nbatch: int) -> tuple[np.ndarray, np.nda
     else:
         c0 = np.array(np.broadcast_to(init.reshape(-1, ns), (nb, ns)), dtype=float, order="C")
     return np.ascontiguousarray(par), c0
+
+
+def _paper_gain_values(g: Any, nb: int) -> dict[str, Any]:
+    """The gain entries of the paper layout, each ``(1 | nb, *shape)`` (or a float).
+
+    Parameters
+    ----------
+    g : ControllerGains
+        The gains; ``Gamma*_inv`` are taken when the gains cache them, else inverted.
+    nb : int
+        Batch size.
+
+    Returns
+    -------
+    dict of str to ndarray or float
+        Keyed by the names of :data:`mobman.kernel.layout.PAPER_PARAMS`.
+    """
+    out: dict[str, Any] = {
+        n: batch(f"gains.{n}", getattr(g, n), (), nb) for n in ("k1", "k2", "k3", "boundary_layer")
+    }
+    out["axle"] = 1.0 if getattr(g, "tracking", "printed") == "axle" else 0.0
+    out.update({n: batch(f"gains.{n}", getattr(g, n), (2, 2), nb) for n in ("k", "kappa1", "kappa2")})
+    out.update({n: batch(f"gains.{n}", getattr(g, n), (4,), nb)
+                for n in ("Theta1_const", "Theta2_const")})
+    out.update({n: batch(f"gains.{n}", getattr(g, n), (4, 4), nb) for n in ("mu1", "mu2")})
+    g1 = getattr(g, "Gamma1_inv", None)
+    g2 = getattr(g, "Gamma2_inv", None)
+    if g1 is None:
+        g1 = getattr(g, "_Gamma1_inv", None)
+        g2 = getattr(g, "_Gamma2_inv", None)
+    if g1 is None:
+        g1, g2 = np.linalg.inv(g.Gamma1), np.linalg.inv(g.Gamma2)
+    out["Gamma1_inv"] = batch("gains.Gamma1", g1, (4, 4), nb)
+    out["Gamma2_inv"] = batch("gains.Gamma2", g2, (4, 4), nb)
+    return out
+
+
+def _paper_nominal_values(p: Any, nb: int) -> dict[str, np.ndarray]:
+    """The nominal-model terms of the paper layout, each ``(1 | nb,)``.
+
+    The closed forms of :func:`mobman.model.reduced_mass_matrix` and
+    :func:`mobman.model.reduced_bias` at the nominal parameters, written in the same
+    order of operations as there (the compiled and the NumPy laws agree to rounding).
+
+    Parameters
+    ----------
+    p : RobotParams
+        The controller's nominal model (fields float or ``(nb,)``).
+    nb : int
+        Batch size.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``d`` (m), ``m012`` (kg), ``J33`` (kg m^2), ``I12``, ``I2`` (kg m^2), ``gamma``
+        (kg m), ``m2gl2`` (N m), ``half_r``, ``R`` (m).
+    """
+    nom = {n: batch(f"nominal.{n}", getattr(p, n), (), nb) for n in FIELDS}
+    n = _rows(list(nom.values()))
+    q = {k: np.broadcast_to(v.reshape(-1), (n,)) for k, v in nom.items()}
+    b = 2.0 * q["Iw"] / q["r"] ** 2
+    m012 = q["m0"] + q["m1"] + q["m2"]
+    m12 = q["m1"] + q["m2"]
+    I12 = q["I1"] + q["I2"]
+    mat33 = q["I0"] + I12 + m12 * q["d"] ** 2 + 2.0 * q["Iw"] * q["R"] ** 2 / q["r"] ** 2
+    terms = {
+        "d": q["d"], "m012": m012, "J33": q["d"] ** 2 * (b + m012 + 2.0 * m12) + mat33,
+        "I12": I12, "I2": q["I2"],
+        "gamma": q["d"] * (0.5 * b + q["m0"] + 2.0 * (q["m1"] + q["m2"])),
+        "m2gl2": q["m2"] * q["g"] * q["l2"], "half_r": 0.5 * q["r"], "R": q["R"],
+    }
+    return {k: np.asarray(v, dtype=float).reshape(n, 1) for k, v in terms.items()}
 
 
 # -------------------------------------------------------------------------------------
@@ -187,27 +244,54 @@ def pack_disturbance(dist, nbatch: int) -> np.ndarray:
 # -------------------------------------------------------------------------------------
 
 
-def _signal_parts(name: str, sig, nb: int) -> list[np.ndarray]:
-    return [batch(f"{name}.{k}", getattr(sig, k), (), nb) for k in ("mean", "amplitude", "rate", "phase")]
+def _signal_parts(name: str, sig: Any, nb: int) -> np.ndarray:
+    """``(mean, amplitude, rate, phase)`` of a :class:`~mobman.references.Signal` as
+    ``(1 | nb, 4)``."""
+    parts = [batch(f"{name}.{k}", getattr(sig, k), (), nb) for k in ("mean", "amplitude", "rate", "phase")]
+    n = _rows(parts)
+    return np.stack([np.broadcast_to(p, (n,)) for p in parts], axis=1)
 
 
-def pack_reference(reference, nbatch: int, t_grid: np.ndarray) -> dict[str, np.ndarray]:
-    """``rpar (1|nbatch, N_RP)``, ``rpos (1|nbatch, nt, 2)`` (point A; empty when the
-    positions are closed forms), ``apar (1|nbatch, 4, 2)``."""
-    from mobman.kernel import _time as T
+def pack_reference(reference: Any, nbatch: int, t_grid: np.ndarray) -> dict[str, np.ndarray]:
+    """Pack a :class:`~mobman.references.Reference` into the kernel's arrays.
 
+    Parameters
+    ----------
+    reference : Reference
+        A :class:`~mobman.references.UnicycleReference` platform with a
+        :class:`~mobman.references.SinusoidArmReference` arm (entries shared or per sample).
+    nbatch : int
+        Batch size.
+    t_grid : ndarray, shape ``(nt,)``
+        The control instants (s), where table positions are needed.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``rpar (1|nbatch, N_RP)`` in the layout :data:`mobman.kernel.layout.REFERENCE_PARAMS`;
+        ``rpos (1|nbatch, nt, 2)`` the positions of the axle point A (m; empty when they
+        are closed forms: constant v and omega); ``apar (1|nbatch, 4, 2)`` the arm
+        reference's amplitude, rate, phase and offset.
+
+    Raises
+    ------
+    MobmanInputError
+        An entry of another shape than shared or ``(nbatch, ...)``.
+    """
     nb = nbatch
     pl = reference.platform
-    d = getattr(pl, "d", 0.0)
-    parts = [batch("reference.x0", pl.x0, (), nb), batch("reference.y0", pl.y0, (), nb),
-             batch("reference.phi0", pl.phi0, (), nb), batch("reference.d", d, (), nb),
-             *_signal_parts("reference.v", pl.v, nb), *_signal_parts("reference.omega", pl.omega, nb)]
-    n = _rows(parts)
+    values = {
+        "x0": batch("reference.x0", pl.x0, (), nb), "y0": batch("reference.y0", pl.y0, (), nb),
+        "phi0": batch("reference.phi0", pl.phi0, (), nb),
+        "d": batch("reference.d", getattr(pl, "d", 0.0), (), nb),
+        "v": _signal_parts("reference.v", pl.v, nb), "omega": _signal_parts("reference.omega", pl.omega, nb),
+    }
     const = bool(np.all(np.asarray(pl.v.amplitude) == 0.0) and np.all(np.asarray(pl.omega.amplitude) == 0.0))
-    rpar = np.empty((n, T.N_RP))
-    for j, p in enumerate(parts):
-        rpar[:, j] = np.broadcast_to(p, (n,))
-    rpar[:, T.RP_CONST] = 1.0 if const else 0.0
+    values["const"] = np.full(1, 1.0 if const else 0.0)
+    n = _rows(list(values.values()))
+    rpar = np.empty((n, L.N_RP))
+    for name, _size in L.REFERENCE_PARAMS:  # the declared layout, as the kernel reads it
+        _fill(rpar, L.REFERENCE_OFFSETS[name], values[name])
     if const:
         rpos = np.zeros((1, 0, 2))
     else:

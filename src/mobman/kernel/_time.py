@@ -14,12 +14,9 @@ import numpy as np
 from numba import njit
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-# platform reference parameter row (see mobman.kernel._pack.pack_reference)
-RP_X0, RP_Y0, RP_PHI0, RP_D = 0, 1, 2, 3
-RP_V = 4  # v: mean, amplitude, rate, phase
-RP_W = 8  # omega: mean, amplitude, rate, phase
-RP_CONST = 12  # 1: v and omega constant (closed-form positions)
-N_RP = 13
+# offsets into the platform reference row, computed from its declared layout (the
+# packing in mobman.kernel._pack fills the row from the same list)
+from mobman.kernel.layout import RP_CONST, RP_D, RP_PHI0, RP_V, RP_W, RP_X0, RP_Y0
 
 
 @njit(error_model="numpy")

@@ -17,32 +17,25 @@ import math
 
 from numba import njit
 
-# Layout of the controller parameter vector of the paper's three controllers (one row
-# per sample, or one shared row); built by mobman.kernel._pack.paper_controller_params.
-P_K1, P_K2, P_K3, P_BL, P_AXLE = 0, 1, 2, 3, 4
-P_K = 5  # k (2x2 row-major)
-P_KAPPA1 = 9
-P_KAPPA2 = 13
-P_THETA1C = 17  # Theta1_const (4)
-P_THETA2C = 21
-P_MU1 = 25  # mu1 (4x4)
-P_MU2 = 41
-P_G1INV = 57  # Gamma1^-1 (4x4)
-P_G2INV = 73
-P_D = 89  # nominal d (m)
-P_M012 = 90  # nominal m0 + m1 + m2 (kg)
-P_J33 = 91  # nominal Mbar[omega, omega] (kg m^2)
-P_I12 = 92  # nominal I1 + I2
-P_I2 = 93
-P_GAMMA = 94  # nominal d (b/2 + m0 + 2 m12)
-P_M2GL2 = 95  # nominal m2 g l2
-P_HALF_R = 96  # nominal r / 2
-P_R = 97  # nominal R
-N_PAPER_PARAMS = 98
-
-# Signals of the paper's controllers, in this order: nu_d (2), e_platform (3),
-# e_arm (2), z (2), r (2), tau_bar_v (2).
-N_PAPER_SIGNALS = 13
+# The offsets into the controller parameter row are computed in mobman.kernel.layout
+# from one declared list.
+from mobman.kernel.layout import (
+    P_AXLE,
+    P_BL,
+    P_D,
+    P_HALF_R,
+    P_I2,
+    P_I12,
+    P_J33,
+    P_K,
+    P_K1,
+    P_K2,
+    P_K3,
+    P_KAPPA1,
+    P_KAPPA2,
+    P_M012,
+    P_R,
+)
 
 # Platform reference vector: [x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot];
 # arm reference vector: [q_rd (2), q_rd_dot (2), q_rd_ddot (2)].

@@ -11,7 +11,8 @@ import math
 
 from numba import njit
 
-from mobman.kernel.common import (
+from mobman.kernel.common import arm, kinematic, paper_signals, wheel_torques
+from mobman.kernel.layout import (
     P_GAMMA,
     P_I2,
     P_I12,
@@ -20,10 +21,6 @@ from mobman.kernel.common import (
     P_KAPPA2,
     P_M012,
     P_M2GL2,
-    arm,
-    kinematic,
-    paper_signals,
-    wheel_torques,
 )
 
 NAME = "computed_torque"

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from numba import njit
 
-from mobman.kernel.common import P_THETA1C, P_THETA2C, robust_output, robust_terms
+from mobman.kernel.common import robust_output, robust_terms
+from mobman.kernel.layout import P_THETA1C, P_THETA2C
 
 NAME = "robust"
 STATE_SIZE = 0

@@ -12,7 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from mobman.kernel.common import P_G1INV, P_G2INV, P_MU1, P_MU2, robust_output, robust_terms
+from mobman.kernel.common import robust_output, robust_terms
+from mobman.kernel.layout import P_G1INV, P_G2INV, P_MU1, P_MU2
 
 NAME = "robust_adaptive"
 STATE_SIZE = 8

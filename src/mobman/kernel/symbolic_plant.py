@@ -23,49 +23,73 @@ import functools
 import hashlib
 import importlib.util
 import math
-import os
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numba import njit
+
+from mobman.io import write_text
+from mobman.kernel._build import cache_dir
+from mobman.plants.symbolic import (
+    ASSUMPTION_SYMBOLS,
+    argument_symbols,
+    derive,
+    plant_assumptions,
+    source_digest,
+)
 
 NAME = "symbolic"
 NAUX = 3  # geometry assumptions: mw, link_axial_inertia, mast_height
 NCOEF = 17  # actual parameters (13), assumptions (3), max_condition
 
 
-def aux(plant) -> np.ndarray:
-    """The geometry assumptions ``[mw, link_axial_inertia, mast_height]`` of a symbolic plant."""
-    from mobman.plants.symbolic import _ASSUMPTION_SYMBOLS
+def aux(plant: Any) -> np.ndarray:
+    """Return the static extras of a symbolic plant (the kernel's ``aux`` row).
 
-    asm = plant.dynamics.keywords["asm"]
-    return np.array([float(asm[k]) for k in _ASSUMPTION_SYMBOLS])
+    Parameters
+    ----------
+    plant : ReducedODEPlant
+        A plant of :func:`mobman.plants.symbolic.symbolic_plant`.
+
+    Returns
+    -------
+    ndarray, shape ``(NAUX,)``
+        ``[mw, link_axial_inertia, mast_height]`` (kg, kg m^2, m), in
+        :data:`mobman.plants.symbolic.ASSUMPTION_SYMBOLS` order.
+    """
+    asm = plant_assumptions(plant)
+    return np.array([float(asm[k]) for k in ASSUMPTION_SYMBOLS])
 
 
 def _source_key() -> str:
-    from importlib.metadata import version
-
-    import mobman.plants.symbolic as sym
-
+    """Hash of the derivation's sources and of this module (16 hex digits): the generated
+    scalar module is regenerated when either changes."""
     h = hashlib.sha256()
-    h.update(Path(sym.__file__).read_bytes())
+    h.update(source_digest().encode())
     h.update(Path(__file__).read_bytes())
-    h.update(version("sympy").encode())
     return h.hexdigest()[:16]
 
 
 def _generate() -> str:
-    """Scalar source of ``mass_forcing(args...) -> 20-tuple`` (16 entries of ``Mbar``
-    row-major, then the 4 of ``forcing``) from the SymPy derivation."""
+    """Return the scalar source of ``mass_forcing(args...) -> 20-tuple``.
+
+    The 16 entries of ``Mbar`` row-major, then the 4 of ``forcing``, from the SymPy
+    derivation with ``lambdify(modules="math", cse=True)``; the returned list becomes a
+    tuple of floats (numba: no list allocation, one element type).
+
+    Returns
+    -------
+    str
+        The module's text (an ``@njit`` function ``mass_forcing``).
+    """
     import inspect
 
     import sympy as sm
 
-    from mobman.plants.symbolic import _argument_symbols, derive
-
     dv = derive()
-    fn = sm.lambdify(_argument_symbols(dv), [*dv.mass_matrix, *dv.forcing], modules="math", cse=True)
+    fn = sm.lambdify(argument_symbols(dv), [*dv.mass_matrix, *dv.forcing], modules="math", cse=True)
     tree = ast.parse(inspect.getsource(fn))
     func = tree.body[0]
     func.name = "mass_forcing"
@@ -86,26 +110,33 @@ def _generate() -> str:
 
 @functools.cache
 def _generated_path() -> Path:
-    from mobman.kernel._build import cache_dir
-
+    """Path of the generated scalar module (generated on the first call of a process when
+    the cache folder does not have it yet; written atomically)."""
     path = cache_dir() / f"mobman_symbolic_plant_{_source_key()}.py"
     if not path.exists():
         text = _generate()
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        write_text(path, text)
     return path
 
 
 def generated_source() -> str:
-    """The generated module's name and code, hashed into the kernel's cache key (numba's
-    cached kernel refers to the generated module by name, so the name must be part of it)."""
+    """Return the generated module's name and code (hashed into the kernel's cache key).
+
+    Why the name too: numba's cached kernel refers to the generated module by name, so
+    the same code under another name must give another kernel.
+
+    Returns
+    -------
+    str
+        ``"<module name>\n<source>"``.
+    """
     path = _generated_path()
     return f"{path.stem}\n{path.read_text()}"
 
 
-def _load_generated():
+def _load_generated() -> Any:
+    """Import the generated scalar module (once per process, by its file)."""
     path = _generated_path()
     name = path.stem
     mod = sys.modules.get(name)

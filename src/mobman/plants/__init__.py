@@ -5,39 +5,16 @@ registered in :data:`mobman.registry.PLANTS`:
 * ``"symbolic"`` — :mod:`mobman.plants.symbolic`, a rigid-body model derived with SymPy;
 * ``"mujoco"`` — :mod:`mobman.plants.mujoco_plant`, MuJoCo (extra ``mobman[mujoco]``).
 
-A new plant is one module plus one :func:`mobman.registry.register_plant` call.
+Each registers in its own module (:mod:`mobman.plants.paper`, :mod:`mobman.plants.symbolic`,
+:mod:`mobman.plants.engines`), which mobman's entry points of the group ``mobman.plants``
+name; this package only re-exports the interface. A new plant is one module plus one
+:func:`mobman.registry.register_plant` call.
 """
 
 from __future__ import annotations
 
 from mobman.plants.base import Failure, ODEChecks, Plant, ReducedODEPlant, StepReport
-from mobman.registry import PLANTS, PlantSpec, register_plant
-
-
-def _paper(params, disturbance=None, **kw):
-    from mobman.plants.paper import paper_plant
-
-    return paper_plant(params, disturbance, **kw)
-
-
-def _symbolic(params, disturbance=None, **kw):
-    from mobman.plants.symbolic import symbolic_plant
-
-    return symbolic_plant(params, disturbance, **kw)
-
-
-def _mujoco(params, disturbance=None, **kw):
-    from mobman.plants.mujoco_plant import MujocoPlant
-
-    return MujocoPlant(params, disturbance)
-
-
-register_plant(PlantSpec("paper", _paper, title="paper model (Section 6)",
-                         description="the paper's coupled reduced model, RK4"))
-register_plant(PlantSpec("symbolic", _symbolic, title="rigid body (SymPy, Kane)",
-                         description="the physical robot derived with Kane's method, RK4"))
-register_plant(PlantSpec("mujoco", _mujoco, title="MuJoCo", extra="mujoco", has_dt=False,
-                         description="the physical robot in MuJoCo, wheels rolling by friction (1 ms step)"))
+from mobman.registry import PLANTS
 
 
 def make_plant(name: str, params, disturbance=None, *, dt: float | None = None) -> Plant:

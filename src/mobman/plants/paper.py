@@ -1,4 +1,10 @@
-"""The paper's Section 6 model as a plant."""
+"""The paper's Section 6 model as a plant, registered as ``"paper"``.
+
+The registration (the last statement) carries everything the rest of mobman needs:
+the factory, the display title and the compiled form the ``numba`` backend runs
+(:data:`mobman.kernel.forms.PAPER_PLANT`, named as a string: this module does not
+import the kernel, which sits on a higher floor).
+"""
 
 from __future__ import annotations
 
@@ -7,10 +13,11 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from mobman import model
+import mobman.model as model
 from mobman.disturbances import zero_disturbance
 from mobman.params import ParameterSchedule, RobotParams
 from mobman.plants.base import ODEChecks, ReducedODEPlant
+from mobman.registry import PlantSpec, register_plant
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -59,3 +66,11 @@ def paper_plant(
         mass_matrix=model.reduced_mass_matrix_of,
         forcing=model.reduced_forcing,
     )
+
+
+SPEC = register_plant(PlantSpec(
+    "paper", paper_plant, title="paper model (Section 6)",
+    description="the paper's coupled reduced model, RK4",
+    compiled="mobman.kernel.forms:PAPER_PLANT", rank=0,
+))
+"""The registration of the paper plant (entry point ``paper`` of ``mobman.plants``)."""

@@ -94,7 +94,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
-import os
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -104,21 +103,27 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from mobman import model
+import mobman.model as model
+from mobman.config import settings
 from mobman.disturbances import zero_disturbance
 from mobman.errors import MobmanInputError
+from mobman.io import write_text
 from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, as_schedule
 from mobman.plants.base import ODEChecks, ReducedODEPlant
 from mobman.plants.geometry import Geometry
+from mobman.plants.symbolic_derivation import (
+    ASSUMPTION_SYMBOLS,
+    Derivation,
+    argument_symbols,
+    derive,
+)
+from mobman.registry import PlantSpec, register_plant
 
 FloatArray = npt.NDArray[np.float64]
 
 #: Names of the rows/columns of ``Mbar`` (the reduced generalised speeds).
 SPEED_NAMES = ("v", "omega", "theta1", "theta2")
 
-#: Geometry assumptions that are symbols of the derivation (``mast_height`` only enters
-#: the potential energy's constant); ``caster_reach`` is accepted and does not enter.
-_ASSUMPTION_SYMBOLS = ("mw", "link_axial_inertia", "mast_height")
 _GEOMETRY_DEFAULTS: dict[str, float] = {
     f.name: f.default
     for f in dataclasses.fields(Geometry)
@@ -127,261 +132,8 @@ _GEOMETRY_DEFAULTS: dict[str, float] = {
 
 
 # --------------------------------------------------------------------------------------
-# Symbolic derivation
+# Generated code (the derivation itself: mobman.plants.symbolic_derivation)
 # --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Derivation:
-    """The symbolic model (plain SymPy symbols, no functions of time).
-
-    ``mass_matrix u_dot = forcing`` with
-    ``forcing = input_matrix u_in + disturbance_matrix [tau_d1; tau_d2] - bias``.
-
-    Parameters
-    ----------
-    q : tuple of sympy.Symbol
-        ``x, y, phi, theta1, theta2`` (the cyclic wheel angles drop out).
-    speeds : tuple of sympy.Symbol
-        ``v, omega, theta1_dot, theta2_dot``.
-    inputs : tuple of sympy.Symbol
-        ``tau_right, tau_left, tau_1, tau_2``.
-    disturbances : tuple of sympy.Symbol
-        ``tau_d1_x, tau_d1_y, tau_d1_phi, tau_d2_1, tau_d2_2``.
-    params : mapping of str to sympy.Symbol
-        The :class:`RobotParams` fields.
-    assumptions : mapping of str to sympy.Symbol
-        ``mw``, ``link_axial_inertia``, ``mast_height``.
-    mass_matrix : sympy.Matrix
-        ``Mbar`` (4x4).
-    forcing : sympy.Matrix
-        Right-hand side (4x1).
-    input_matrix : sympy.Matrix
-        Map of ``u_in`` into ``forcing`` (4x4): ``S^T B`` on the wheels, the identity on
-        the joints.
-    disturbance_matrix : sympy.Matrix
-        Map of the disturbances into ``forcing`` (4x5): ``-S^T`` and ``-I``.
-    bias : sympy.Matrix
-        Velocity and gravity terms ``h`` (4x1).
-    kinetic_energy : sympy.Expr
-        ``T`` (J).
-    potential_energy : sympy.Expr
-        ``V`` (J), measured from the ground.
-    kinematics : sympy.Matrix
-        Speeds to ``[q_dot; psi_dot_right; psi_dot_left]`` (7x1).
-    kinematic_residuals : mapping of str to sympy.Matrix
-        Point name to the difference (3x1, world components) between the point velocity
-        used by Kane's method and the time derivative of its position (zero if the
-        kinematics are consistent).
-    contact_velocities : mapping of str to sympy.Matrix
-        Velocities (world components) of the wheels' ground-contact points (zero for
-        rolling).
-    G_lateral_velocity : sympy.Expr
-        The y_P component of G's velocity (zero: no slip).
-    seconds : float
-        Wall time of the derivation (s).
-    """
-
-    q: tuple[Any, ...]
-    speeds: tuple[Any, ...]
-    inputs: tuple[Any, ...]
-    disturbances: tuple[Any, ...]
-    params: Mapping[str, Any]
-    assumptions: Mapping[str, Any]
-    mass_matrix: Any
-    forcing: Any
-    input_matrix: Any
-    disturbance_matrix: Any
-    bias: Any
-    kinetic_energy: Any
-    potential_energy: Any
-    kinematics: Any
-    kinematic_residuals: Mapping[str, Any]
-    contact_velocities: Mapping[str, Any]
-    G_lateral_velocity: Any
-    seconds: float  # wall time of the derivation (s)
-
-
-@functools.lru_cache(maxsize=None)
-def derive() -> Derivation:
-    """Derive the model with Kane's method (cached: the first call takes about 1 s).
-
-    The steps are listed in the module docstring.
-
-    Returns
-    -------
-    Derivation
-        The symbolic model.
-    """
-    t_start = time.perf_counter()
-    import sympy as sm
-    import sympy.physics.mechanics as me
-
-    t = me.dynamicsymbols._t
-    # generalised coordinates (psi: wheel spin angles, cyclic) and independent speeds
-    x, y, phi, th1, th2, psR, psL = me.dynamicsymbols("x y phi theta1 theta2 psi_right psi_left")
-    v, om, w1, w2 = me.dynamicsymbols("v omega theta1_dot theta2_dot")
-    par = {
-        name: sm.Symbol(name, positive=True) if name in ("r", "R", "g", "m0") else sm.Symbol(name, real=True)
-        for name in PARAMETER_FIELDS
-    }
-    asm = {name: sm.Symbol(name, real=True) for name in _ASSUMPTION_SYMBOLS}
-    m0, m1, m2 = par["m0"], par["m1"], par["m2"]
-    l1, l2, r, R, d = par["l1"], par["l2"], par["r"], par["R"], par["d"]
-    Iw, I0, I1, I2, g = par["Iw"], par["I0"], par["I1"], par["I2"], par["g"]
-    mw, Ja, h = asm["mw"], asm["link_axial_inertia"], asm["mast_height"]
-    u_in = sm.symbols("tau_right tau_left tau_1 tau_2", real=True)
-    tau_d = sm.symbols("tau_d1_x tau_d1_y tau_d1_phi tau_d2_1 tau_d2_2", real=True)
-    tR, tL, t1, t2 = u_in
-    d1x, d1y, d1phi, d21, d22 = tau_d
-
-    # Frames: N world, P platform (yaw phi), L1 link 1 (theta1 about z_P), L2 link 2
-    # (theta2 about a = e1 x z = -y_L1, so theta2 > 0 moves the tip along +x_L1),
-    # WR / WL wheels (spin psi about y_P).
-    N = me.ReferenceFrame("N")
-    P = me.ReferenceFrame("P")
-    P.orient_axis(N, N.z, phi)
-    L1 = me.ReferenceFrame("L1")
-    L1.orient_axis(P, P.z, th1)
-    a2 = -L1.y  # joint 2 axis
-    L2 = me.ReferenceFrame("L2")
-    L2.orient_axis(L1, a2, th2)
-    WR = me.ReferenceFrame("WR")
-    WR.orient_axis(P, P.y, psR)
-    WL = me.ReferenceFrame("WL")
-    WL.orient_axis(P, P.y, psL)
-
-    # Points: O ground origin; C arm base (at axle height r); G = C - d x_P (axle
-    # midpoint); wheel centres G -/+ R y_P; contact points r below them; J1 joint 1 on
-    # the mast top; G1, G2 link centres of mass; J2 joint 2.
-    O = me.Point("O")
-    O.set_vel(N, 0)
-    C = O.locatenew("C", x * N.x + y * N.y + r * N.z)
-    G = C.locatenew("G", -d * P.x)
-    WRc = G.locatenew("WRc", -R * P.y)
-    WLc = G.locatenew("WLc", R * P.y)
-    KR = WRc.locatenew("KR", -r * N.z)
-    KL = WLc.locatenew("KL", -r * N.z)
-    J1 = C.locatenew("J1", (h - r) * N.z)
-    G1 = J1.locatenew("G1", l1 / 2 * L1.x)
-    J2 = J1.locatenew("J2", l1 * L1.x)
-    G2 = J2.locatenew("G2", -l2 * L2.z)
-
-    # Step 1: kinematic differential equations, Eq. (12) plus rolling of both wheels.
-    qs = [x, y, phi, th1, th2, psR, psL]
-    us = [v, om, w1, w2]
-    qdot_rhs = [
-        v * sm.cos(phi) - d * om * sm.sin(phi),
-        v * sm.sin(phi) + d * om * sm.cos(phi),
-        om,
-        w1,
-        w2,
-        (v + R * om) / r,
-        (v - R * om) / r,
-    ]
-    kd = [qi.diff(t) - rhs for qi, rhs in zip(qs, qdot_rhs)]
-    qdot_sub = {qi.diff(t): rhs for qi, rhs in zip(qs, qdot_rhs)}
-
-    # Step 2: v_C = d/dt(r_OC) with step 1 substituted, in P: v x_P + d omega y_P;
-    # the others by v_B = v_A + w x r_AB on the body carrying A and B.
-    vC = C.pos_from(O).dt(N).subs(qdot_sub).express(P)
-    vC = sum((sm.trigsimp(vC.dot(e)) * e for e in (P.x, P.y, P.z)), me.Vector(0))
-    C.set_vel(N, vC)
-    P.set_ang_vel(N, om * N.z)
-    L1.set_ang_vel(P, w1 * P.z)
-    L2.set_ang_vel(L1, w2 * a2)
-    WR.set_ang_vel(P, qdot_rhs[5] * P.y)
-    WL.set_ang_vel(P, qdot_rhs[6] * P.y)
-    for pt, base, frame in (
-        (G, C, P), (WRc, G, P), (WLc, G, P), (J1, C, P),
-        (G1, J1, L1), (J2, J1, L1), (G2, J2, L2), (KR, WRc, WR), (KL, WLc, WL),
-    ):
-        pt.v2pt_theory(base, N, frame)
-
-    # Bodies (inertia dyadics about the centres of mass). The wheel dyadic is written
-    # in P: it is axisymmetric about y_P, so it is the same in the spinning frame.
-    chassis = me.RigidBody("chassis", G, P, m0 - 2 * mw, (me.inertia(P, I0 / 2, I0 / 2, I0), G))
-    wheel_r = me.RigidBody("wheel_right", WRc, WR, mw, (me.inertia(P, Iw / 2, Iw, Iw / 2), WRc))
-    wheel_l = me.RigidBody("wheel_left", WLc, WL, mw, (me.inertia(P, Iw / 2, Iw, Iw / 2), WLc))
-    link1 = me.RigidBody("link1", G1, L1, m1, (me.inertia(L1, Ja, I1, I1), G1))
-    link2 = me.RigidBody("link2", G2, L2, m2, (me.inertia(L2, I2, I2, Ja), G2))
-    bodies = [chassis, wheel_r, wheel_l, link1, link2]
-
-    # Step 3: loads. Gravity; wheel torques chassis<->wheel; joint torques (with the
-    # disturbances -tau_d2) between consecutive bodies; -tau_d1 on C / on P.
-    tau_j1 = t1 - d21
-    tau_j2 = t2 - d22
-    loads = [
-        (G, -(m0 - 2 * mw) * g * N.z),
-        (WRc, -mw * g * N.z),
-        (WLc, -mw * g * N.z),
-        (G1, -m1 * g * N.z),
-        (G2, -m2 * g * N.z),
-        (WR, tR * P.y),
-        (WL, tL * P.y),
-        (P, -(tR + tL) * P.y),
-        (L1, tau_j1 * P.z),
-        (P, -tau_j1 * P.z),
-        (L2, tau_j2 * a2),
-        (L1, -tau_j2 * a2),
-        (C, -d1x * N.x - d1y * N.y),
-        (P, -d1phi * N.z),
-    ]
-
-    # Step 4: Kane's equations, M u_dot = forcing.
-    kane = me.KanesMethod(N, q_ind=qs, u_ind=us, kd_eqs=kd)
-    kane.kanes_equations(bodies, loads)
-
-    # Plain symbols in place of the functions of time.
-    plain_q = sm.symbols("x y phi theta1 theta2", real=True)
-    plain_psi = sm.symbols("psi_right psi_left", real=True)
-    plain_u = sm.symbols("v omega theta1_dot theta2_dot", real=True)
-    to_plain = dict(zip(qs, (*plain_q, *plain_psi))) | dict(zip(us, plain_u))
-
-    def plain(expr: Any) -> Any:
-        return me.msubs(expr, to_plain)
-
-    M = plain(kane.mass_matrix)
-    forcing = plain(kane.forcing)
-    input_matrix = forcing.jacobian(u_in)
-    disturbance_matrix = forcing.jacobian(tau_d)
-    zero_loads = {s: 0 for s in (*u_in, *tau_d)}
-    bias = -forcing.subs(zero_loads)
-    T = plain(sum(body.kinetic_energy(N) for body in bodies))
-    V = plain(sum(body.mass * g * body.masscenter.pos_from(O).dot(N.z) for body in bodies))
-
-    def residual(pt: Any) -> Any:
-        diff = pt.pos_from(O).dt(N).subs(qdot_sub) - pt.vel(N)
-        return plain(diff.to_matrix(N))
-
-    residuals = {pt.name: residual(pt) for pt in (C, G, WRc, WLc, J1, G1, J2, G2)}
-    contacts = {"right": plain(KR.vel(N).to_matrix(N)), "left": plain(KL.vel(N).to_matrix(N))}
-    G_lat = plain(G.vel(N).dot(P.y))
-
-    leaked = (M.free_symbols | forcing.free_symbols) & {*plain_psi, t}
-    if leaked:  # pragma: no cover - a derivation error, not a user error
-        raise RuntimeError(f"wheel spin angles or time left in the model: {leaked}")
-
-    return Derivation(
-        q=tuple(plain_q),
-        speeds=tuple(plain_u),
-        inputs=tuple(u_in),
-        disturbances=tuple(tau_d),
-        params=par,
-        assumptions=asm,
-        mass_matrix=M,
-        forcing=forcing,
-        input_matrix=input_matrix,
-        disturbance_matrix=disturbance_matrix,
-        bias=bias,
-        kinetic_energy=T,
-        potential_energy=V,
-        kinematics=plain(sm.Matrix(qdot_rhs)),
-        kinematic_residuals=residuals,
-        contact_velocities=contacts,
-        G_lateral_velocity=G_lat,
-        seconds=time.perf_counter() - t_start,
-    )
 
 
 @dataclass(frozen=True)
@@ -391,31 +143,41 @@ class _Numeric:
     seconds: float  # wall time of lambdify (s)
 
 
-def _argument_symbols(dv: Derivation) -> list[Any]:
-    """Positional arguments of the generated functions, in :func:`_arguments` order."""
-    return [
-        *dv.q, *dv.speeds, *dv.inputs, *dv.disturbances,
-        *(dv.params[n] for n in PARAMETER_FIELDS), *(dv.assumptions[n] for n in _ASSUMPTION_SYMBOLS),
-    ]
+def source_digest() -> str:
+    """Return the hash of what the generated code is made from (16 hex digits).
 
+    Why: the generated code is cached on disk (here and by the compiled kernel,
+    :mod:`mobman.kernel.symbolic_plant`); it must be regenerated when the derivation,
+    the argument order or the code generation changes, or when SymPy does.
 
-CACHE_ENV = "MOBMAN_CACHE_DIR"
+    Returns
+    -------
+    str
+        SHA-256 prefix of this module, :mod:`mobman.plants.symbolic_derivation` and the
+        SymPy version.
+    """
+    from importlib.metadata import version
+
+    from mobman.plants import symbolic_derivation
+
+    h = hashlib.sha256()
+    h.update(Path(__file__).read_bytes())
+    h.update(Path(symbolic_derivation.__file__).read_bytes())
+    h.update(version("sympy").encode())
+    return h.hexdigest()[:16]
 
 
 def _cache_path() -> Path:
-    """Where the generated code is kept: ``$MOBMAN_CACHE_DIR`` or ``~/.cache/mobman``, one
-    file per (derivation source, SymPy version), so an edit of this module regenerates it."""
-    from importlib.metadata import version
-
-    root = Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "mobman")
-    key = hashlib.sha256(Path(__file__).read_bytes() + version("sympy").encode()).hexdigest()[:16]
-    return root / f"symbolic_plant_{key}.py"
+    """Where the generated NumPy code is kept: one file per :func:`source_digest` in
+    :attr:`mobman.config.Settings.cache_dir` (``$MOBMAN_CACHE_DIR`` or ``~/.cache/mobman``)."""
+    return settings().cache_dir / f"symbolic_plant_{source_digest()}.py"
 
 
 _NUMPY_NAMESPACE = {"sin": np.sin, "cos": np.cos, "sqrt": np.sqrt, "numpy": np}
 
 
 def _load_cached(path: Path) -> tuple[Callable[..., list[Any]], Callable[..., list[Any]]] | None:
+    """The two generated functions from a cache file; None when it is missing or broken."""
     try:
         code = compile(path.read_text(), str(path), "exec")
         ns: dict[str, Any] = dict(_NUMPY_NAMESPACE)
@@ -425,7 +187,7 @@ def _load_cached(path: Path) -> tuple[Callable[..., list[Any]], Callable[..., li
         return None
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _numeric() -> _Numeric:
     """NumPy functions generated from :func:`derive` with ``lambdify(cse=True)``.
 
@@ -444,7 +206,7 @@ def _numeric() -> _Numeric:
 
     dv = derive()
     t0 = time.perf_counter()
-    args = _argument_symbols(dv)
+    args = argument_symbols(dv)
     mass_forcing = sm.lambdify(args, [*dv.mass_matrix, *dv.forcing], "numpy", cse=True)
     energy = sm.lambdify(args, [dv.kinetic_energy, dv.potential_energy], "numpy", cse=True)
     seconds = time.perf_counter() - t0
@@ -456,9 +218,7 @@ def _numeric() -> _Numeric:
     )
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(source)
-        os.replace(tmp, path)
+        write_text(path, source)  # atomic: a concurrent process never reads half a file
     except OSError:
         pass  # read-only home: keep the in-process cache only
     return _Numeric(mass_forcing, energy, seconds)
@@ -533,7 +293,7 @@ def _arguments(
     return [
         *q.T, *nu.T, *qr_dot.T, *u.T, *tau_d1.T, *tau_d2.T,
         *(np.asarray(getattr(p, name), dtype=float) for name in PARAMETER_FIELDS),
-        *(asm[name] for name in _ASSUMPTION_SYMBOLS),
+        *(asm[name] for name in ASSUMPTION_SYMBOLS),
     ]
 
 
@@ -761,6 +521,39 @@ def symbolic_plant(
     )
 
 
+def plant_assumptions(plant: Any) -> dict[str, float]:
+    """Return the geometry assumptions a symbolic plant was built with.
+
+    Parameters
+    ----------
+    plant : ReducedODEPlant
+        A plant of :func:`symbolic_plant`.
+
+    Returns
+    -------
+    dict of str to float
+        ``mw`` (kg), ``link_axial_inertia`` (kg m^2), ``mast_height`` (m),
+        ``caster_reach`` (m).
+
+    Raises
+    ------
+    MobmanInputError
+        ``plant`` was not built by :func:`symbolic_plant`.
+    """
+    keywords = getattr(getattr(plant, "dynamics", None), "keywords", None) or {}
+    if "asm" not in keywords:
+        raise MobmanInputError(f"plant {getattr(plant, 'name', plant)!r} is not a symbolic plant")
+    return dict(keywords["asm"])
+
+
+SPEC = register_plant(PlantSpec(
+    "symbolic", symbolic_plant, title="rigid body (SymPy, Kane)",
+    description="the physical robot derived with Kane's method, RK4",
+    compiled="mobman.kernel.forms:SYMBOLIC_PLANT", rank=1,
+))
+"""The registration of the symbolic plant (entry point ``symbolic`` of ``mobman.plants``)."""
+
+
 # --------------------------------------------------------------------------------------
 # Comparison with the paper's Section 6 model
 # --------------------------------------------------------------------------------------
@@ -875,14 +668,18 @@ def compare_with_paper(
 
 
 __all__ = [
+    "ASSUMPTION_SYMBOLS",
+    "SPEED_NAMES",
     "Derivation",
     "PaperComparison",
-    "SPEED_NAMES",
+    "argument_symbols",
     "compare_with_paper",
     "derive",
     "energy",
     "kinetic_and_potential_energy",
+    "plant_assumptions",
     "resolve_assumptions",
+    "source_digest",
     "symbolic_plant",
     "symbolic_reduced_dynamics",
     "timings",
