@@ -196,3 +196,29 @@ def test_packaged_example_spec_is_valid():
     assert spec.controllers == ["computed_torque", "robust", "robust_adaptive"]
     assert spec.model.samples >= 1000
     assert math.isclose(spec.reference_value("plant.actual.m0"), 50.0)
+
+
+def _plugin_base(tmp_path, module="marker_plugin"):
+    """A base scenario (the paper's) that imports a plug-in beside it; the plug-in leaves
+    a file behind when it runs (its text names the folder: a plug-in already loaded in
+    this process is not run again)."""
+    from importlib import resources
+
+    text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
+    (tmp_path / "base.toml").write_text(f'imports = ["{module}"]\n' + text)
+    (tmp_path / f"{module}.py").write_text(
+        f"# {tmp_path}\nfrom pathlib import Path\nPath(__file__).with_name('ran').write_text('x')\n")
+    return tmp_path / "ran"
+
+
+def test_a_base_scenario_runs_no_code_unless_allowed(tmp_path):
+    """Oracle: the plug-in's marker file. Refused in one line naming the opt-in; with
+    ``allow_imports=True`` the plug-in runs from its own file beside the base scenario."""
+    ran = _plugin_base(tmp_path)
+    p = tmp_path / "c.toml"
+    p.write_text('samples = 1\nhorizon_s = 0.1\nbase = "base.toml"\n')
+    with pytest.raises(MobmanInputError, match="allow-imports") as exc:
+        load_campaign(p)
+    assert "\n" not in str(exc.value) and not ran.exists()
+    spec = load_campaign(p, allow_imports=True)
+    assert ran.exists() and [pl.module for pl in spec.scenario.plugins] == ["marker_plugin"]

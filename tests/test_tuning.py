@@ -149,3 +149,17 @@ def test_tune_command_has_allow_imports():
     args = parser.parse_args(["tune", "s.toml", "--out", "o", "--allow-imports"])
     assert args.allow_imports is True
     assert parser.parse_args(["tune", "s.toml", "--out", "o"]).allow_imports is False
+
+
+def test_tuning_spec_passes_allow_imports_to_its_campaign(tmp_path):
+    """Oracle: the campaign's refusal (no code run) and the plug-in's marker file."""
+    from test_campaign_spec import _plugin_base
+
+    ran = _plugin_base(tmp_path, "tuning_marker_plugin")
+    (tmp_path / "c.toml").write_text('samples = 1\nhorizon_s = 0.1\nbase = "base.toml"\n')
+    (tmp_path / "t.toml").write_text(tuning.toml_dumps({**SPEC, "campaign": "c.toml"}))
+    with pytest.raises(MobmanInputError, match="allow-imports"):
+        tuning.load_tune(tmp_path / "t.toml")
+    assert not ran.exists()
+    assert tuning.load_tune(tmp_path / "t.toml", allow_imports=True).campaign.scenario.plugins
+    assert ran.exists()

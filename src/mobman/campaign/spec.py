@@ -605,21 +605,21 @@ def parse_base_scenario(data: dict, source: str, base_dir: Path | None, allow_im
     base_dir : Path or None
         Its folder (where its plug-ins are).
     allow_imports : bool
-        Let it import its plug-ins (passed on where the scenario loader knows it).
+        Let it import its plug-ins.
 
     Returns
     -------
     Scenario
         The validated scenario.
-    """
-    import inspect
 
+    Raises
+    ------
+    MobmanInputError
+        An invalid scenario, or ``imports`` without ``allow_imports``.
+    """
     from mobman.scenario import parse_scenario
 
-    kwargs: dict[str, Any] = {"base_dir": base_dir}
-    if "allow_imports" in inspect.signature(parse_scenario).parameters:
-        kwargs["allow_imports"] = allow_imports
-    return parse_scenario(data, source, **kwargs)
+    return parse_scenario(data, source, base_dir, allow_imports=allow_imports)
 
 
 def _base_text(model: CampaignModel, source: str, base_dir: Path | None) -> tuple[str, Path | None]:

@@ -188,6 +188,9 @@ class PaperTrackingEnv(gym.Env):
         Per-episode randomisation (see :mod:`mobman.envs.randomization`).
     render_mode : {None, "rgb_array"}
         ``"rgb_array"`` draws the animation's frame of the episode so far.
+    allow_imports : bool
+        Let a scenario file import the plug-in modules it names (``imports = [...]``);
+        they run as Python code.
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -204,13 +207,14 @@ class PaperTrackingEnv(gym.Env):
         max_xy_error_m: float = 10.0,
         randomize=None,
         render_mode: str | None = None,
+        allow_imports: bool = False,
     ) -> None:
         from mobman.scenario import Scenario, load_scenario, paper_scenario
 
         if scenario is None:
             scenario = paper_scenario()
         elif not isinstance(scenario, Scenario):
-            scenario = load_scenario(scenario)
+            scenario = load_scenario(scenario, allow_imports=allow_imports)
         self.scenario = scenario
         self.variant = variant or scenario.model.default_variant
         scenario.variant(self.variant)  # validates the name
