@@ -341,10 +341,7 @@ class SimulationResult:
                 "plot needs recorded time series; this result was run with record='metrics'")
         # by name, not an import statement: the reporting layer sits above this one
         figures = importlib.import_module("mobman.reporting.figures")
-        draw = getattr(figures, "plot_result", None)
-        if draw is None:  # the reporting layer of before issue 13 registered a plotter
-            return _PLOTTER(self, path, int(sample) % self.nbatch, title)
-        return draw(self, path, int(sample) % self.nbatch, title=title)
+        return figures.plot_result(self, path, int(sample) % self.nbatch, title=title)
 
     def select(self, index: int | list[int]) -> SimulationResult:
         """Return some samples as a new result.
@@ -401,24 +398,6 @@ class SimulationResult:
             else:
                 out.append(f"{label}: FAILED at {self.failed_at_s[i]:.3f} s: {self.message[i]}")
         return out
-
-
-_PLOTTER: Callable | None = None
-
-
-def register_plotter(fn: Callable) -> None:
-    """Set the function behind :meth:`SimulationResult.plot` (transitional).
-
-    Used by a :mod:`mobman.reporting.figures` that has no ``plot_result`` function yet;
-    :meth:`SimulationResult.plot` prefers ``plot_result`` when it exists.
-
-    Parameters
-    ----------
-    fn : callable
-        ``fn(result, path, sample, title)``.
-    """
-    global _PLOTTER
-    _PLOTTER = fn
 
 
 def initial_state(q0, nu0=(0.0, 0.0), qr_dot0=(0.0, 0.0)) -> FloatArray:
@@ -582,11 +561,11 @@ def simulate(
     chosen, note = _choose_backend(backend, plant, controller, reference, mode, observer)
     t = np.arange(nsteps + 1) * control_period
     if chosen == "numba":
-        from mobman import kernel  # numba loads here, when the compiled path runs
+        from mobman.kernel import run as run_compiled  # numba loads here, when it runs
 
-        raw = kernel.run(plant, controller, reference, x0, nsteps=nsteps,
-                         control_period=control_period, record=every,
-                         metrics_window_s=metrics_window_s, threads=threads)
+        raw = run_compiled(plant, controller, reference, x0, nsteps=nsteps,
+                           control_period=control_period, record=every,
+                           metrics_window_s=metrics_window_s, threads=threads)
         if progress is not None:
             progress(nsteps, nsteps)
     else:
@@ -699,12 +678,12 @@ _NOTED: set[str] = set()  # reasons already printed: one note per reason and pro
 def _kernel_reason(plant, controller, reference, mode) -> str | None:
     """Why the compiled path cannot run this loop (``None``: it can)."""
     try:
-        from mobman import kernel
+        from mobman.kernel import available, unsupported_reason
     except ImportError as exc:  # the kernel package itself failed to import
         return f"the compiled backend did not import ({exc})"
-    if not kernel.available():
+    if not available():
         return "numba is not installed (pip install 'mobman[fast]')"
-    return kernel.unsupported_reason(plant, controller, reference, mode)
+    return unsupported_reason(plant, controller, reference, mode)
 
 
 #: Worker processes of a pool set this: their notes travel back in ``backend_note`` and the
@@ -776,7 +755,6 @@ __all__ = [
     "check_run_size",
     "check_substeps",
     "initial_state",
-    "register_plotter",
     "simulate",
     "wrap_angle",
 ]
