@@ -24,7 +24,7 @@ from pydantic import (
     model_validator,
 )
 
-from mobman.controllers.gains import ControllerGains
+from mobman.controllers.gains import TRACKING_MODES, ControllerGains
 from mobman.disturbances import SinusoidalDisturbance
 from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, Sinusoid
 from mobman.references import Reference, Signal, SinusoidArmReference, UnicycleReference
@@ -413,7 +413,7 @@ class ControllerModel(_Strict):
     """
 
     names: list[str] = Field(default_factory=lambda: list(PAPER_CONTROLLERS), min_length=1)
-    tracking: Literal["printed", "axle"] = "printed"
+    tracking: Literal[TRACKING_MODES] = "printed"  # the words of ControllerGains.tracking
     coriolis: bool = False
     gains: GainsModel = Field(default_factory=GainsModel)
     params: dict[str, dict] = Field(default_factory=dict)
