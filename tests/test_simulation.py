@@ -244,3 +244,35 @@ def test_faithful_failure_time_follows_discrete_loop_analysis(period):
     assert not res.success[0]
     assert t_cross < res.failed_at_s[0] < t_cross + 1.0
     assert "theta2_dot" in res.message[0]
+
+
+def test_importing_the_simulator_loads_nothing_heavy():
+    """Oracle: ``sys.modules`` of a fresh interpreter. The compiled path (numba), the
+    figures (matplotlib) and the schemas (pydantic) load when used, not on import."""
+    import subprocess
+    import sys
+
+    code = ("import sys, mobman.simulation\n"
+            "print(','.join(m for m in ('numba', 'matplotlib', 'pydantic') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == ""
+
+
+def test_backend_pin_comes_from_the_process_settings(monkeypatch):
+    """Oracle: ``mobman.config.settings().backend_pin`` (``MOBMAN_BACKEND``, read once):
+    ``auto`` means the pinned path, an explicit backend wins over the pin."""
+    from mobman.config import settings
+
+    sc = paper_scenario()
+    parts = (sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), sc.x0())
+    monkeypatch.setenv("MOBMAN_BACKEND", "numpy")
+    settings.cache_clear()
+    try:
+        assert settings().backend_pin == "numpy"
+        assert simulate(*parts, horizon=0.05).backend == "numpy"
+        monkeypatch.setenv("MOBMAN_BACKEND", "numba")  # read once: no effect until cleared
+        assert simulate(*parts, horizon=0.05).backend == "numpy"
+    finally:
+        monkeypatch.delenv("MOBMAN_BACKEND")
+        settings.cache_clear()
