@@ -424,3 +424,18 @@ def test_require_format_names_the_extra(fmt, monkeypatch):
         monkeypatch.setitem(sys.modules, module, None)
     with pytest.raises(MissingExtraError, match=rf"'{row.needs[0]}'.*mobman\[{row.extra}\]"):
         export.require_format(fmt)
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_a_foreign_file_is_one_line(fmt, result, tmp_path):
+    """Oracle: the file's true content. A file that is not of its suffix's format (or not a
+    mobman export) is one MobmanInputError, never a library's traceback."""
+    other = {"parquet": "mat", "nc": "mat", "mat": "parquet", "csv": "parquet"}[fmt]
+    path = tmp_path / f"run{SUFFIX[fmt]}"
+    path.write_bytes(export.write(result, tmp_path / f"x{SUFFIX[other]}").read_bytes())
+    if fmt == "csv":
+        export.csv_sidecar(path).write_text("{}")
+    with pytest.raises(MobmanInputError, match=r"cannot be read as a|not a mobman export"):
+        export.read(path)
+    with pytest.raises(MobmanInputError, match=r"cannot be read as a|not a mobman export"):
+        export.read_campaign(path)

@@ -15,7 +15,44 @@ from mobman.errors import MobmanInputError
 from mobman.export.campaign import campaign_table
 from mobman.export.deps import prepare_target
 from mobman.export.flatten import run_items, unflatten
-from mobman.export.formats import format_named, format_of, require_format
+from mobman.export.formats import ExportFormat, format_named, format_of, require_format
+
+
+def _read_with(fmt: ExportFormat, reader, path: Path):
+    """Call a format's reader, turning a library's complaint about the file into one line.
+
+    Parameters
+    ----------
+    fmt : ExportFormat
+        The format (named in the message).
+    reader : callable
+        ``reader(path)``: one of the format's readers.
+    path : pathlib.Path
+        The file.
+
+    Returns
+    -------
+    object
+        What the reader returned.
+
+    Raises
+    ------
+    MobmanInputError
+        The file is not what its suffix says (pyarrow, netCDF4, scipy and pandas raise
+        ``OSError`` or ``ValueError`` on a foreign or damaged file, with a traceback), or
+        its metadata lacks what mobman writes (``KeyError``).
+    """
+    try:
+        return reader(path)
+    except MobmanInputError:
+        raise
+    except (OSError, ValueError) as exc:
+        reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise MobmanInputError(
+            f"{path}: cannot be read as a {fmt.title} file ({reason})") from None
+    except KeyError as exc:  # metadata without a key every mobman export writes
+        raise MobmanInputError(
+            f"{path}: not a mobman export (its layout has no {exc})") from None
 
 
 def write(result_or_results, path: str | os.PathLike, format: str | None = None) -> Path:
@@ -70,13 +107,14 @@ def read_flat(path: str | os.PathLike, format: str | None = None):
     Raises
     ------
     MobmanInputError
-        A missing file, an unknown format, or a file mobman did not write.
+        A missing file, an unknown format, a file mobman did not write, or one that is
+        not a file of its format at all.
     """
     path = Path(path)
     fmt = format_named(format_of(path, format))
     if not path.exists():
         raise MobmanInputError(f"result file {str(path)!r} does not exist")
-    is_dict, runs = fmt.read(path)
+    is_dict, runs = _read_with(fmt, fmt.read, path)
     if is_dict:
         return {key: flat for key, flat in runs.values()}
     return next(iter(runs.values()))[1]
@@ -160,7 +198,10 @@ def read_campaign(path: str | os.PathLike, format: str | None = None):
     Raises
     ------
     MobmanInputError
-        An unknown format, or a file that is not a campaign export.
+        A missing file, an unknown format, or a file that is not a campaign export.
     """
     path = Path(path)
-    return format_named(format_of(path, format)).read_campaign(path)
+    fmt = format_named(format_of(path, format))
+    if not path.exists():
+        raise MobmanInputError(f"campaign export {str(path)!r} does not exist")
+    return _read_with(fmt, fmt.read_campaign, path)
