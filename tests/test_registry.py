@@ -140,3 +140,53 @@ def test_simulation_layer_does_not_import_reporting():
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             assert not any(n.startswith("mobman.reporting") for n in names), (path.name, names)
+
+
+def _load_beside(path: Path, name: str):
+    """Load a plug-in from its file under ``name`` (as the scenario loader does: no
+    ``sys.path`` change)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_compiled_example_is_short_and_the_doc_shows_it_verbatim():
+    code = (EXAMPLES / "pd_brake.py").read_text()
+    assert len(code.splitlines()) < 60
+    assert code in (EXAMPLES.parent / "own_controller.md").read_text()
+
+
+def test_user_controller_with_a_compiled_form_runs_on_numba(tmp_path):
+    """Oracle: its own NumPy law (backend="numpy"); the compiled run agrees to 1e-12 and
+    takes the compiled path itself (no fallback note), loaded from its file under a
+    plug-in's module name; editing the file changes the kernel's cache key."""
+    pytest.importorskip("numba")
+    from mobman.kernel import _build, forms, unsupported_reason
+    from mobman.registry import spec_of
+
+    name = "mobman_plugin_pd_brake_test"
+    module = _load_beside(EXAMPLES / "pd_brake.py", name)
+    try:
+        sc = mm.paper_scenario()
+        ctrl = mm.make_controller("pd_brake", sc.nominal, module.BrakeGains(kp=50.0))
+        assert spec_of(ctrl).load_compiled() is module.COMPILED
+        plant, ref = sc.plant("inertia_floor"), sc.reference()
+        assert unsupported_reason(plant, ctrl, ref, "zoh") is None
+        fast = mm.simulate(plant, ctrl, ref, sc.x0(), horizon=2.0, backend="numba")
+        slow = mm.simulate(plant, ctrl, ref, sc.x0(), horizon=2.0, backend="numpy")
+        assert fast.backend == "numba" and fast.backend_note == ""
+        for a, b in ((fast.x, slow.x), (fast.tau, slow.tau), (fast.signals["e_arm"], slow.signals["e_arm"])):
+            scale = np.max(np.abs(b), axis=1, keepdims=True)
+            assert np.max(np.abs(a - b) / np.maximum(scale, 1e-300)) <= 1e-12
+        key = _build._key(module.COMPILED, forms.PAPER_PLANT)
+        edited = tmp_path / "pd_brake.py"
+        edited.write_text((EXAMPLES / "pd_brake.py").read_text() + "\n# edited\n")
+        module.__file__ = str(edited)
+        assert _build._key(module.COMPILED, forms.PAPER_PLANT) != key
+    finally:
+        CONTROLLERS.unregister("pd_brake")
+        sys.modules.pop(name, None)
