@@ -18,6 +18,7 @@ import pytest
 
 from mobman.metrics import STEADY_STATE_WINDOW_S
 from mobman.reporting import report as rp
+from mobman.reporting import verdicts as vd
 from mobman.reporting.report import (
     CANNOT_JUDGE,
     DOES_NOT_HOLD,
@@ -165,7 +166,7 @@ def test_improvement_verdict_holds_partly_does_not():
 
 def test_improvement_ratio_constant_is_the_one_applied(monkeypatch):
     """Oracle: changing SIGNIFICANT_RATIO changes the verdict and the stated rule."""
-    monkeypatch.setattr(rp, "SIGNIFICANT_RATIO", 0.7)
+    monkeypatch.setattr(vd, "SIGNIFICANT_RATIO", 0.7)
     c = verdict_of(claims(table(0.6), "inertia_floor", horizon_s=20.0), "smaller")
     assert c.verdict == HOLDS and "< 0.7× both" in c.evidence
 
@@ -378,12 +379,12 @@ def test_report_numbers_follow_the_scenario(tmp_path):
 def test_report_thresholds_come_from_the_named_constants(short_runs, tmp_path, monkeypatch):
     """Oracle: the named constants — changing them changes the stated thresholds."""
     sc, results = short_runs
-    monkeypatch.setattr(rp, "TRACKED_XY_M", 0.02)
-    monkeypatch.setattr(rp, "TRACKED_HEADING_RAD", 0.03)
+    monkeypatch.setattr(vd, "TRACKED_XY_M", 0.02)
+    monkeypatch.setattr(vd, "TRACKED_HEADING_RAD", 0.03)
     text = rp.write_report(tmp_path / "report.md", sc, results, metrics_table(results), plant="paper",
                            elapsed_s=1.0).read_text()
     assert "below 0.02 m (x-y distance), 0.03 rad (heading) and 0.05 rad (each link)" in text
-    monkeypatch.setattr(rp, "VISIBLE_XY_M", 2e-3)
+    monkeypatch.setattr(vd, "VISIBLE_XY_M", 2e-3)
     assert rp.visibility_text() == "2 mm / 1 mrad"
 
 

@@ -70,7 +70,48 @@ _LAZY: dict[str, str] = {
     **dict.fromkeys(("SimulationResult", "initial_state", "simulate"), "mobman.simulation"),
 }
 
-__all__ = sorted(_LAZY)
+__all__ = [
+    "CONTROLLERS",
+    "PAPER_GAINS",
+    "PLANTS",
+    "TABLE1_NOMINAL",
+    "ControlOutput",
+    "Controller",
+    "ControllerGains",
+    "ControllerSpec",
+    "MissingExtraError",
+    "MobmanInputError",
+    "ParameterSchedule",
+    "PlantSpec",
+    "Reference",
+    "RobotParams",
+    "SignalSpec",
+    "SimulationResult",
+    "Sinusoid",
+    "SinusoidArmReference",
+    "SinusoidalDisturbance",
+    "UnicycleReference",
+    "circle",
+    "computed_torque_controller",
+    "figure_eight",
+    "initial_state",
+    "load_scenario",
+    "make_controller",
+    "make_plant",
+    "metrics",
+    "paper_disturbance",
+    "paper_plant",
+    "paper_scenario",
+    "register_controller",
+    "register_plant",
+    "robust_adaptive_controller",
+    "robust_controller",
+    "simulate",
+    "straight_line",
+    "table1_actual",
+    "zero_disturbance"
+]
+"""Every public name (the keys of :data:`_LAZY`)."""
 
 
 def __getattr__(name: str):

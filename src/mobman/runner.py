@@ -69,13 +69,26 @@ def _batched_schedule(scenario: Scenario, variants: tuple[str, ...]) -> Paramete
     if len(variants) == 1:
         return base
     floors = {
-        f: np.array([scenario.variant(v).floors.get(f, scenario.model.plant.actual.floors.get(f, -np.inf)) for v in variants])
+        f: np.array(
+            [
+                scenario.variant(v).floors.get(
+                    f, scenario.model.plant.actual.floors.get(f, -np.inf)
+                )
+                for v in variants
+            ]
+        )
         for f in names
     }
-    return ParameterSchedule(base=base.base, varying=base.varying, floors={**scenario.model.plant.actual.floors, **floors})
+    return ParameterSchedule(
+        base=base.base,
+        varying=base.varying,
+        floors={**scenario.model.plant.actual.floors, **floors},
+    )
 
 
-def run_task(scenario: Scenario, task: RunTask, progress: Callable[[int, int], None] | None = None) -> SimulationResult:
+def run_task(
+    scenario: Scenario, task: RunTask, progress: Callable[[int, int], None] | None = None
+) -> SimulationResult:
     """Simulate one controller on a group of variants (one batch sample each).
 
     The plant gets the scenario's actual schedule with the variants' floors as batch
@@ -98,13 +111,24 @@ def run_task(scenario: Scenario, task: RunTask, progress: Callable[[int, int], N
     v0 = task.variants[0]
     from mobman.plants import make_plant
 
-    plant = make_plant(task.plant, _batched_schedule(scenario, task.variants), scenario.disturbance(),
-                       dt=scenario.dt(v0))
+    plant = make_plant(
+        task.plant,
+        _batched_schedule(scenario, task.variants),
+        scenario.disturbance(),
+        dt=scenario.dt(v0),
+    )
     x0 = np.tile(scenario.x0(), (len(task.variants), 1))
     return simulate(
-        plant, scenario.controller(task.controller), scenario.reference(), x0,
-        horizon=task.horizon, control_period=scenario.control_period(v0), mode=scenario.mode(v0),
-        labels=list(task.variants), progress=progress, backend=task.backend,
+        plant,
+        scenario.controller(task.controller),
+        scenario.reference(),
+        x0,
+        horizon=task.horizon,
+        control_period=scenario.control_period(v0),
+        mode=scenario.mode(v0),
+        labels=list(task.variants),
+        progress=progress,
+        backend=task.backend,
     )
 
 
@@ -189,7 +213,11 @@ def run_scenario(
     by_controller: dict[str, list[str]] = {}
     for c, v in runs:
         by_controller.setdefault(c, []).append(v)
-    tasks = [RunTask(c, g, plant, horizon, backend) for c, vs in by_controller.items() for g in _group_variants(scenario, vs)]
+    tasks = [
+        RunTask(c, g, plant, horizon, backend)
+        for c, vs in by_controller.items()
+        for g in _group_variants(scenario, vs)
+    ]
     # the longest tasks (smallest control period) first
     tasks.sort(key=lambda t: scenario.control_period(t.variants[0]))
     jobs = jobs or min(len(tasks), os.cpu_count() or 1)
@@ -220,8 +248,14 @@ def run_scenario(
     return out
 
 
-def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: str,
-                 horizon: float | None = None, backend: str = "auto"):
+def run_on_plant(
+    scenario: Scenario,
+    plant_name: str,
+    controller: str,
+    variant: str,
+    horizon: float | None = None,
+    backend: str = "auto",
+):
     """Run one controller on one plant for one variant of a scenario.
 
     A plant with ``slip_and_tilt`` (MuJoCo) is observed at every control instant (and
@@ -254,21 +288,35 @@ def run_on_plant(scenario: Scenario, plant_name: str, controller: str, variant: 
     """
     from mobman.plants import make_plant
 
-    plant = make_plant(plant_name, scenario.schedule(variant), scenario.disturbance(),
-                       dt=scenario.variant(variant).dt_s or scenario.model.plant.dt_s)
+    plant = make_plant(
+        plant_name,
+        scenario.schedule(variant),
+        scenario.disturbance(),
+        dt=scenario.variant(variant).dt_s or scenario.model.plant.dt_s,
+    )
     horizon = horizon or scenario.model.horizon_s
-    nt = int(round(horizon / scenario.control_period(variant))) + 1
+    nt = round(horizon / scenario.control_period(variant)) + 1
     slip, tilt = np.full(nt, np.nan), np.full(nt, np.nan)
     observer = None
     if hasattr(plant, "slip_and_tilt"):
+
         def observer(k, t, X):
             st = plant.slip_and_tilt(X)
             slip[k] = float(np.asarray(st.lateral_slip).ravel()[0])
             tilt[k] = float(np.asarray(st.tilt).ravel()[0])
-    res = simulate(plant, scenario.controller(controller), scenario.reference(), scenario.x0(),
-                   horizon=horizon, control_period=scenario.control_period(variant),
-                   mode=scenario.mode(variant), labels=[variant], observer=observer,
-                   backend="numpy" if observer else backend)
+
+    res = simulate(
+        plant,
+        scenario.controller(controller),
+        scenario.reference(),
+        scenario.x0(),
+        horizon=horizon,
+        control_period=scenario.control_period(variant),
+        mode=scenario.mode(variant),
+        labels=[variant],
+        observer=observer,
+        backend="numpy" if observer else backend,
+    )
     return res, slip, tilt
 
 
@@ -277,8 +325,15 @@ def _plant_task(args):
     return (plant, ctrl), run_on_plant(scenario, plant, ctrl, variant, horizon, backend)
 
 
-def run_on_plants(scenario: Scenario, pairs: list[tuple[str, str]], variant: str, *,
-                  horizon: float | None = None, jobs: int = 2, backend: str = "auto") -> dict:
+def run_on_plants(
+    scenario: Scenario,
+    pairs: list[tuple[str, str]],
+    variant: str,
+    *,
+    horizon: float | None = None,
+    jobs: int = 2,
+    backend: str = "auto",
+) -> dict:
     """Run :func:`run_on_plant` for each ``(plant, controller)`` pair, in ``jobs`` processes.
 
     Parameters

@@ -56,7 +56,9 @@ def joint_loop_matrix(J: float, Kp: float, Kd: float, T: float) -> np.ndarray:
     ndarray, shape ``(2, 2)``
         ``A(J)``.
     """
-    return np.array([[1 - Kp * T * T / (2 * J), T - Kd * T * T / (2 * J)], [-Kp * T / J, 1 - Kd * T / J]])
+    return np.array(
+        [[1 - Kp * T * T / (2 * J), T - Kd * T * T / (2 * J)], [-Kp * T / J, 1 - Kd * T / J]]
+    )
 
 
 def spectral_radius(J: float, Kp: float, Kd: float, T: float) -> float:
@@ -94,7 +96,9 @@ def _critical_inertia_one(kappa2: float, k: float, I_nom: float, T: float) -> fl
     return float(brentq(f, 1e-9, hi, xtol=1e-12))
 
 
-def critical_inertia(kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.0, T: Scalar = 0.01) -> Scalar:
+def critical_inertia(
+    kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.0, T: Scalar = 0.01
+) -> Scalar:
     """Return the smallest inertia for which the sampled joint loop is stable.
 
     The root in ``J`` of ``spectral_radius(J, kappa2 k, I_nom k + kappa2, T) = 1``
@@ -122,11 +126,14 @@ def critical_inertia(kappa2: Scalar = 150.0, k: Scalar = 5.0, I_nom: Scalar = 1.
     args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (kappa2, k, I_nom, T)))
     if args[0].ndim == 0:
         return _critical_inertia_one(*(float(a) for a in args))
-    return np.array([_critical_inertia_one(*(float(a[i]) for a in args)) for i in np.ndindex(args[0].shape)]
-                    ).reshape(args[0].shape)
+    return np.array(
+        [_critical_inertia_one(*(float(a[i]) for a in args)) for i in np.ndindex(args[0].shape)]
+    ).reshape(args[0].shape)
 
 
-def _first_time_one(J: float, mean: float, amplitude: float, omega: float, phase: float, strict: bool) -> float:
+def _first_time_one(
+    J: float, mean: float, amplitude: float, omega: float, phase: float, strict: bool
+) -> float:
     """First ``t >= 0`` with ``mean + amplitude sin(omega t + phase)`` below ``J``
     (``strict``) or at most ``J``; ``inf`` if never."""
     below = (lambda v: v < J) if strict else (lambda v: v <= J)
@@ -145,14 +152,17 @@ def _first_time_one(J: float, mean: float, amplitude: float, omega: float, phase
     if below(mean + amplitude * math.sin(phase)):
         return 0.0
     a = math.asin(min(1.0, max(-1.0, c)))
-    # sin(theta) = c on its descending branch at theta = pi - a (mod 2 pi): the first one after phase
+    # sin(theta) = c on its descending branch at theta = pi - a (mod 2 pi):
+    # the first one after phase
     entry = math.pi - a
     theta = entry + 2.0 * math.pi * math.ceil((phase - entry) / (2.0 * math.pi) - 1e-15)
     return max(0.0, (theta - phase) / omega)
 
 
 def _first_time(J, mean, amplitude, omega, phase, floor, strict: bool) -> Scalar:
-    args = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (J, mean, amplitude, omega, phase, floor)))
+    args = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (J, mean, amplitude, omega, phase, floor))
+    )
     out = np.empty(args[0].shape)
     for i in np.ndindex(args[0].shape):
         j, m, a, w, p, f = (float(x[i]) for x in args)
@@ -162,8 +172,15 @@ def _first_time(J, mean, amplitude, omega, phase, floor, strict: bool) -> Scalar
     return float(out) if out.ndim == 0 else out
 
 
-def time_inertia_below(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, omega: Scalar = 0.5,
-                       phase: Scalar = 0.0, *, floor: Scalar = -math.inf) -> Scalar:
+def time_inertia_below(
+    J: Scalar,
+    mean: Scalar = 1.0,
+    amplitude: Scalar = 1.0,
+    omega: Scalar = 0.5,
+    phase: Scalar = 0.0,
+    *,
+    floor: Scalar = -math.inf,
+) -> Scalar:
     """Return the first time at which a floored sinusoidal inertia is below ``J``.
 
     The schedule is ``max(mean + amplitude sin(omega t + phase), floor)`` (the
@@ -196,8 +213,15 @@ def time_inertia_below(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, o
     return _first_time(J, mean, amplitude, omega, phase, floor, strict=True)
 
 
-def time_inertia_reaches(J: Scalar, mean: Scalar = 1.0, amplitude: Scalar = 1.0, omega: Scalar = 0.5,
-                         phase: Scalar = 0.0, *, floor: Scalar = -math.inf) -> Scalar:
+def time_inertia_reaches(
+    J: Scalar,
+    mean: Scalar = 1.0,
+    amplitude: Scalar = 1.0,
+    omega: Scalar = 0.5,
+    phase: Scalar = 0.0,
+    *,
+    floor: Scalar = -math.inf,
+) -> Scalar:
     """Return the first time at which a floored sinusoidal inertia is at most ``J``.
 
     As :func:`time_inertia_below` with ``<=`` instead of ``<``.

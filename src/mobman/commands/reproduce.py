@@ -61,7 +61,9 @@ class Reproduction:
     elapsed_s: float
 
 
-def _figures(out: Path, scenario: Scenario, results, controllers: list[str], plant: str) -> list[Path]:
+def _figures(
+    out: Path, scenario: Scenario, results, controllers: list[str], plant: str
+) -> list[Path]:
     """Draw Figs. 2-5 and the comparison of the controllers; return the files."""
     from mobman.reporting import figures
     from mobman.reporting.reproduction import CONTROLLERS, FAITHFUL_VARIANT, figure_name
@@ -71,20 +73,30 @@ def _figures(out: Path, scenario: Scenario, results, controllers: list[str], pla
     files = []
     for ctrl in controllers:
         number = f" (cf. paper Fig. {2 + CONTROLLERS.index(ctrl)})" if ctrl in CONTROLLERS else ""
-        files.append(figures.controller_figure(
-            results[(ctrl, default)], out / figure_name(ctrl),
-            title=f"{figures.CONTROLLER_TITLES.get(ctrl, ctrl)}{number}",
-            faithful=results[(ctrl, FAITHFUL_VARIANT)] if has_faithful else None,
-        ))
+        files.append(
+            figures.controller_figure(
+                results[(ctrl, default)],
+                out / figure_name(ctrl),
+                title=f"{figures.CONTROLLER_TITLES.get(ctrl, ctrl)}{number}",
+                faithful=results[(ctrl, FAITHFUL_VARIANT)] if has_faithful else None,
+            )
+        )
     ra = results.get(("robust_adaptive", default))
     if ra is not None and ra.controller_state.shape[-1]:
-        files.append(figures.adaptive_coefficients_figure(ra, out / "fig5_adaptive_coefficients.png"))
+        files.append(
+            figures.adaptive_coefficients_figure(ra, out / "fig5_adaptive_coefficients.png")
+        )
     three = "three " if len(controllers) == 3 else ""
-    files.append(figures.comparison_figure(
-        {c: results[(c, default)] for c in controllers}, out / "comparison_errors.png",
-        faithful={c: results[(c, FAITHFUL_VARIANT)] for c in controllers} if has_faithful else None,
-        title=f"Tracking errors of the {three}controllers (plant: {plant}, variant: {default})",
-    ))
+    files.append(
+        figures.comparison_figure(
+            {c: results[(c, default)] for c in controllers},
+            out / "comparison_errors.png",
+            faithful={c: results[(c, FAITHFUL_VARIANT)] for c in controllers}
+            if has_faithful
+            else None,
+            title=f"Tracking errors of the {three}controllers (plant: {plant}, variant: {default})",
+        )
+    )
     return files
 
 
@@ -140,8 +152,9 @@ def reproduce(
         scenario = load_scenario(scenario)
     out.mkdir(parents=True, exist_ok=True)
     runs = default_runs(scenario)
-    results = run_with_progress(scenario, runs, plant=plant, horizon=horizon, jobs=jobs,
-                                show=progress, backend=backend)
+    results = run_with_progress(
+        scenario, runs, plant=plant, horizon=horizon, jobs=jobs, show=progress, backend=backend
+    )
     controllers = list(dict.fromkeys(c for c, _ in runs))
     df = metrics_table(results)
     files = [out / "metrics.csv"]
@@ -154,13 +167,23 @@ def reproduce(
             res.to_csv(path)
             files.append(path)
     elapsed = time.perf_counter() - t0
-    files.append(write_report(out / "report.md", scenario, results, df, plant=plant,
-                              elapsed_s=elapsed, timeseries=timeseries))
+    files.append(
+        write_report(
+            out / "report.md",
+            scenario,
+            results,
+            df,
+            plant=plant,
+            elapsed_s=elapsed,
+            timeseries=timeseries,
+        )
+    )
     return Reproduction(out, results, df, files, elapsed)
 
 
-def run_lines(scenario: Scenario, variants: list[str], controller: str, res: SimulationResult,
-              horizon: float) -> list[str]:
+def run_lines(
+    scenario: Scenario, variants: list[str], controller: str, res: SimulationResult, horizon: float
+) -> list[str]:
     """Return the console lines of one finished task (a batch of ``variants``).
 
     A failure says whether the joint-2 loop analysis expected it, a finished run
@@ -222,13 +245,18 @@ def run_with_progress(scenario, runs, *, plant, horizon, jobs, show, backend="au
     from mobman.runner import run_scenario
 
     if not show:
-        return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs,
-                            backend=backend)
+        return run_scenario(
+            scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs, backend=backend
+        )
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                  TextColumn("{task.completed}/{task.total} runs"), TimeElapsedColumn(),
-                  transient=False) as bar:
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} runs"),
+        TimeElapsedColumn(),
+        transient=False,
+    ) as bar:
         task = bar.add_task(f"simulating ({plant} plant)", total=len(runs))
         span = horizon or scenario.model.horizon_s
 
@@ -238,8 +266,15 @@ def run_with_progress(scenario, runs, *, plant, horizon, jobs, show, backend="au
                 # one line each, however narrow the terminal; the messages are not rich markup
                 bar.console.print(f"  {line}", markup=False, highlight=False, soft_wrap=True)
 
-        return run_scenario(scenario, runs=runs, plant=plant, horizon=horizon, jobs=jobs,
-                            on_done=done, backend=backend)
+        return run_scenario(
+            scenario,
+            runs=runs,
+            plant=plant,
+            horizon=horizon,
+            jobs=jobs,
+            on_done=done,
+            backend=backend,
+        )
 
 
 def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:
@@ -258,17 +293,31 @@ def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:
         The subcommand's parser (its ``func`` default is :func:`cmd_reproduce`).
     """
     r = subparsers.add_parser(
-        "reproduce", help="reproduce the paper's Figs. 2-5 with metrics.csv and report.md")
-    r.add_argument("--out", type=folder, default=Path("reproduction"),
-                   help="output folder (default: ./reproduction)")
+        "reproduce", help="reproduce the paper's Figs. 2-5 with metrics.csv and report.md"
+    )
+    r.add_argument(
+        "--out",
+        type=folder,
+        default=Path("reproduction"),
+        help="output folder (default: ./reproduction)",
+    )
     horizon_option(r, "simulated time in s (default: the scenario's 20 s)")
     r.add_argument("--plant", choices=plants, default="paper", help="plant model (default: paper)")
-    r.add_argument("--scenario", type=Path, default=None,
-                   help="scenario TOML to reproduce instead of the packaged paper scenario")
-    r.add_argument("--jobs", type=whole_number("--jobs"), default=None,
-                   help="parallel processes (default: one per core)")
-    r.add_argument("--no-timeseries", action="store_true",
-                   help="skip the per-run time-series CSV files")
+    r.add_argument(
+        "--scenario",
+        type=Path,
+        default=None,
+        help="scenario TOML to reproduce instead of the packaged paper scenario",
+    )
+    r.add_argument(
+        "--jobs",
+        type=whole_number("--jobs"),
+        default=None,
+        help="parallel processes (default: one per core)",
+    )
+    r.add_argument(
+        "--no-timeseries", action="store_true", help="skip the per-run time-series CSV files"
+    )
     r.add_argument("--quiet", action="store_true", help="no progress display")
     backend_option(r)
     allow_imports_option(r)
@@ -296,9 +345,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.scenario is not None:
         scenario = load_scenario(args.scenario, args)
         scenario.check(plant=args.plant, horizon=args.horizon)
-    rep = reproduce(out, horizon=args.horizon, plant=args.plant, jobs=args.jobs, scenario=scenario,
-                    progress=not args.quiet, timeseries=not args.no_timeseries,
-                    backend=args.backend)
-    print(f"wrote {len(rep.files)} files to {rep.out_dir}/ in {rep.elapsed_s:.1f} s "
-          f"(report: {rep.out_dir / 'report.md'})")
+    rep = reproduce(
+        out,
+        horizon=args.horizon,
+        plant=args.plant,
+        jobs=args.jobs,
+        scenario=scenario,
+        progress=not args.quiet,
+        timeseries=not args.no_timeseries,
+        backend=args.backend,
+    )
+    print(
+        f"wrote {len(rep.files)} files to {rep.out_dir}/ in {rep.elapsed_s:.1f} s "
+        f"(report: {rep.out_dir / 'report.md'})"
+    )
     return 0

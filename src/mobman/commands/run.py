@@ -40,19 +40,30 @@ def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:
     argparse.ArgumentParser
         The subcommand's parser (its ``func`` default is :func:`cmd_run`).
     """
-    u = subparsers.add_parser("run", help="run every controller and variant of a scenario TOML file")
-    u.add_argument("scenario", type=Path,
-                   help="scenario file (TOML); `mobman scenario` prints the paper's")
+    u = subparsers.add_parser(
+        "run", help="run every controller and variant of a scenario TOML file"
+    )
+    u.add_argument(
+        "scenario", type=Path, help="scenario file (TOML); `mobman scenario` prints the paper's"
+    )
     u.add_argument("--out", type=folder, required=True, help="output folder")
-    u.add_argument("--variant", action="append", default=None, help="variant(s) to run (default: all)")
-    u.add_argument("--plant", choices=plants, default=None, help="override the scenario's plant model")
+    u.add_argument(
+        "--variant", action="append", default=None, help="variant(s) to run (default: all)"
+    )
+    u.add_argument(
+        "--plant", choices=plants, default=None, help="override the scenario's plant model"
+    )
     horizon_option(u)
     u.add_argument("--jobs", type=whole_number("--jobs"), default=None, help="parallel processes")
     u.add_argument("--quiet", action="store_true", help="no progress display")
     backend_option(u)
-    u.add_argument("--format", choices=FORMATS, default=None,
-                   help="time-series format (default parquet, compact and typed, when pyarrow is "
-                        "installed (mobman[export]); csv otherwise)")
+    u.add_argument(
+        "--format",
+        choices=FORMATS,
+        default=None,
+        help="time-series format (default parquet, compact and typed, when pyarrow is "
+        "installed (mobman[export]); csv otherwise)",
+    )
     allow_imports_option(u)
     u.set_defaults(func=cmd_run)
     return u
@@ -73,7 +84,8 @@ def _time_series_format(args: argparse.Namespace) -> str:
         fmt = "parquet" if importlib.util.find_spec("pyarrow") is not None else "csv"
         if fmt == "csv" and not args.quiet:
             sys.stderr.write(
-                "mobman: note: time series as CSV (pip install 'mobman[export]' for Parquet)\n")
+                "mobman: note: time series as CSV (pip install 'mobman[export]' for Parquet)\n"
+            )
     if fmt != "csv":
         from mobman.export import _require
 
@@ -115,8 +127,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario.check(variants=variants, plant=plant, horizon=args.horizon)
     runs = [(c, v) for c in scenario.model.controller.names for v in variants]
     fmt = _time_series_format(args)
-    results = run_with_progress(scenario, runs, plant=plant, horizon=args.horizon, jobs=args.jobs,
-                                show=not args.quiet, backend=args.backend)
+    results = run_with_progress(
+        scenario,
+        runs,
+        plant=plant,
+        horizon=args.horizon,
+        jobs=args.jobs,
+        show=not args.quiet,
+        backend=args.backend,
+    )
     out.mkdir(parents=True, exist_ok=True)
     df = metrics_table(results)
     for (c, v), res in results.items():
@@ -131,10 +150,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     with atomic_path(out / "metrics.csv") as tmp:  # the summary last: the rest is complete
         df.to_csv(tmp, index=False)
     for v in variants:
-        figures.comparison_figure({c: results[(c, v)] for c in scenario.model.controller.names},
-                                  out / f"comparison_{v}.png",
-                                  title=f"{scenario.name}, variant {v}, plant {plant}")
+        figures.comparison_figure(
+            {c: results[(c, v)] for c in scenario.model.controller.names},
+            out / f"comparison_{v}.png",
+            title=f"{scenario.name}, variant {v}, plant {plant}",
+        )
     failed = [f"{c}/{v}" for (c, v), r in results.items() if not r.success[0]]
-    print(f"wrote {out}/metrics.csv and {len(results)} runs"
-          + (f"; failed: {', '.join(failed)}" if failed else ""))
+    print(
+        f"wrote {out}/metrics.csv and {len(results)} runs"
+        + (f"; failed: {', '.join(failed)}" if failed else "")
+    )
     return 0

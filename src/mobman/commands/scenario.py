@@ -14,7 +14,7 @@ from pathlib import Path
 from mobman.commands._args import allow_imports_option, load_scenario
 
 
-def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:  # noqa: ARG001
+def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:
     """Add ``mobman scenario`` to the command line.
 
     Parameters

@@ -1,7 +1,19 @@
 """Figures of a run: the paper's panels (Figs. 2-4), Fig. 5 and comparisons.
 
 All functions take :class:`~mobman.simulation.SimulationResult` objects (batches of
-one) and write a PNG; they never simulate.
+one) and write a PNG atomically (:func:`mobman.io.atomic_path`); they never simulate.
+Figures are drawn without pyplot (a :class:`~matplotlib.figure.Figure` on the Agg
+canvas), so the user's backend and pyplot state are never touched, and matplotlib is
+imported only when this module is: :meth:`mobman.simulation.SimulationResult.plot` calls
+:func:`plot_result` through a lazy import.
+
+============================  ====================================================
+:func:`controller_figure`     Figs. 2-4: path, errors, links, torques of one run
+:func:`adaptive_coefficients_figure`  Fig. 5: the adaptive estimates against time
+:func:`comparison_figure`     the controllers' errors on log axes
+:func:`plant_overlay_figure`  every (plant, controller) of ``mobman plants``
+:func:`plot_result`           ``SimulationResult.plot``: Figs. 2-4 of one sample
+============================  ====================================================
 """
 
 from __future__ import annotations
@@ -16,8 +28,18 @@ from mobman.metrics import heading_error, link_error, xy_distance
 from mobman.registry import CONTROLLERS, controller_names
 from mobman.simulation import SimulationResult
 
-_PALETTE = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink",
-            "tab:olive", "tab:cyan", "tab:gray")
+_PALETTE = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "tab:gray",
+)
 
 
 class _Titles(dict):
@@ -26,7 +48,8 @@ class _Titles(dict):
     def __missing__(self, name: str) -> str:
         return CONTROLLERS[name].title if name in CONTROLLERS else name
 
-    def get(self, name, default=None):  # noqa: D102
+    def get(self, name, default=None):
+        """The entry of ``name`` (computed when missing; ``default`` is never needed)."""
         return self[name]
 
 
@@ -37,16 +60,34 @@ class _Colors(dict):
         names = controller_names()
         return _PALETTE[names.index(name) % len(_PALETTE)] if name in names else "C0"
 
-    def get(self, name, default=None):  # noqa: D102
+    def get(self, name, default=None):
+        """The entry of ``name`` (computed when missing; ``default`` is never needed)."""
         return self[name]
 
 
 CONTROLLER_TITLES = _Titles()
+"""Each controller's title (its registered ``title``)."""
 COLORS = _Colors()
+"""Each controller's line colour, fixed by its place in the registry."""
 
 
 def _subplots(nrows: int, ncols: int, **kw):
-    """A figure and its axes without pyplot (the user's backend and state are untouched)."""
+    """Return a figure and its axes without pyplot (the user's pyplot state is untouched).
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        The grid of axes.
+    **kw
+        ``figsize``, ``constrained_layout`` and the keywords of ``Figure.subplots``.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        The figure, on an Agg canvas.
+    axes : ndarray of matplotlib.axes.Axes
+        The axes.
+    """
     figsize = kw.pop("figsize", None)
     layout = "constrained" if kw.pop("constrained_layout", False) else None
     fig = Figure(figsize=figsize, layout=layout)
@@ -55,35 +96,79 @@ def _subplots(nrows: int, ncols: int, **kw):
 
 
 def _save(fig: Figure, path: Path) -> None:
+    """Write a figure to ``path`` atomically (110 dpi; format from the suffix, default PNG)."""
     from mobman.io import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")
-REF_STYLE = dict(color="k", ls="--", lw=1.2)
+
+
+REF_STYLE = {"color": "k", "ls": "--", "lw": 1.2}
+"""How references are drawn (also by :mod:`mobman.animation`)."""
 
 
 def _mark_failure(ax, res: SimulationResult, label: str = "") -> None:
+    """Draw a red dotted line where a run failed (nothing for a finished run)."""
     if not res.success[0]:
         ax.axvline(res.failed_at_s[0], color="tab:red", lw=0.8, ls=":")
 
 
 def _robust_ylim(ax, values: np.ndarray) -> None:
-    """Limit the y axis to the 99.5th percentile of |values| (a start-up spike would
-    otherwise flatten everything else) and say so when something is cut."""
+    """Limit the y axis to the 99.5th percentile of ``|values|``, and say so when it cuts.
+
+    A start-up spike of the torques would otherwise flatten everything else.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    values : ndarray
+        What they show (non-finite values ignored).
+    """
     finite = np.abs(values[np.isfinite(values)])
     if finite.size == 0:
         return
     lim = 1.15 * float(np.percentile(finite, 99.5))
     if finite.max() > lim > 0:
         ax.set_ylim(-lim, lim)
-        ax.text(0.99, 0.02, f"clipped: peak |τ| = {finite.max():.3g} N m", transform=ax.transAxes,
-                ha="right", va="bottom", fontsize=7, color="0.35")
+        ax.text(
+            0.99,
+            0.02,
+            f"clipped: peak |τ| = {finite.max():.3g} N m",
+            transform=ax.transAxes,
+            ha="right",
+            va="bottom",
+            fontsize=7,
+            color="0.35",
+        )
 
 
-def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful: SimulationResult | None = None) -> Path:
-    """Figs. 2-4: (a) x-y path, (b) platform errors, (c) link 1, (d) link 2,
-    (e) link errors, (f) wheel torques, (g) joint torques, (h) heading error."""
+def controller_figure(
+    res: SimulationResult, path: Path, *, title: str, faithful: SimulationResult | None = None
+) -> Path:
+    """Draw Figs. 2-4 for one run: eight panels of the paper's layout and more.
+
+    (a) x-y path, (b) platform errors, (c) link 1, (d) link 2, (e) link errors,
+    (f) heading error, (g) wheel torques, (h) joint torques.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run, a batch of one.
+    path : pathlib.Path
+        The PNG file.
+    title : str
+        The figure's title (the subtitle names plant, variant and any failure).
+    faithful : SimulationResult, optional
+        The same controller on the faithful variant: where it failed is marked on every
+        time axis.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     t = res.t
     x = res.x[0]
     q_vd, q_rd = res.reference_of(0)
@@ -134,7 +219,9 @@ def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful
         a.set_xlim(t[0], t[-1])
     axes[0, 0].grid(alpha=0.3)
     label = res.labels[0] if res.labels else ""
-    sub = f"plant: {res.plant}, " + (f"sample {label}" if label.isdigit() or not label else f"variant: {label}")
+    sub = f"plant: {res.plant}, " + (
+        f"sample {label}" if label.isdigit() or not label else f"variant: {label}"
+    )
     if faithful is not None and not faithful.success[0]:
         sub += f"; the faithful variant fails at t = {faithful.failed_at_s[0]:.2f} s (red line)"
         for a in axes.flat[1:]:
@@ -147,23 +234,65 @@ def controller_figure(res: SimulationResult, path: Path, *, title: str, faithful
 
 
 def adaptive_coefficients_figure(res: SimulationResult, path: Path) -> Path:
-    """Fig. 5: ``Theta1_hat`` and ``Theta2_hat`` against time."""
+    """Draw Fig. 5: the adaptive estimates ``Theta1_hat`` and ``Theta2_hat`` against time.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The robust adaptive run, a batch of one, with its controller state (8 entries).
+    path : pathlib.Path
+        The PNG file.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fig, axes = _subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     for b, ax in enumerate(axes):
         for j in range(4):
-            ax.plot(res.t, res.controller_state[0, :, 4 * b + j], label=f"$\\hat\\Theta_{{{b + 1},{j + 1}}}$")
+            ax.plot(
+                res.t,
+                res.controller_state[0, :, 4 * b + j],
+                label=f"$\\hat\\Theta_{{{b + 1},{j + 1}}}$",
+            )
         ax.set(xlabel="t (s)", ylabel="estimate", title=f"({'ab'[b]}) $\\hat\\Theta_{b + 1}$")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         ax.set_xlim(res.t[0], res.t[-1])
-    fig.suptitle(f"Adaptive coefficients (plant: {res.plant}, variant: {res.labels[0] if res.labels else ''})")
+    variant = res.labels[0] if res.labels else ""
+    fig.suptitle(f"Adaptive coefficients (plant: {res.plant}, variant: {variant})")
     _save(fig, path)
     return path
 
 
-def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
-                      faithful: dict[str, SimulationResult] | None = None, title: str = "") -> Path:
-    """Errors of the controllers on log axes: x-y distance, |e3|, |e_link1|, |e_link2|."""
+def comparison_figure(
+    results: dict[str, SimulationResult],
+    path: Path,
+    *,
+    faithful: dict[str, SimulationResult] | None = None,
+    title: str = "",
+) -> Path:
+    """Draw the errors of several controllers on log axes.
+
+    Four panels: x-y distance, ``|e3|`` (heading), ``|e_link1|``, ``|e_link2|``.
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        ``{controller: run}`` on one variant, each a batch of one.
+    path : pathlib.Path
+        The PNG file.
+    faithful : dict of str to SimulationResult, optional
+        The same controllers on the faithful variant, drawn dotted.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fig, axes = _subplots(2, 2, figsize=(11, 7.5), constrained_layout=True, sharex=True)
     panels = [
         ("x-y distance to reference (m)", lambda r: xy_distance(r)[0]),
@@ -173,11 +302,18 @@ def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
     ]
     for ax, (label, fn) in zip(axes.flat, panels):
         for name, res in results.items():
-            ax.semilogy(res.t, np.maximum(fn(res), 1e-8), color=COLORS.get(name, None), lw=0.9,
-                        label=CONTROLLER_TITLES.get(name, name).replace("$\\Theta$", "Θ"))
+            ax.semilogy(
+                res.t,
+                np.maximum(fn(res), 1e-8),
+                color=COLORS.get(name, None),
+                lw=0.9,
+                label=CONTROLLER_TITLES.get(name, name).replace("$\\Theta$", "Θ"),
+            )
             if faithful and name in faithful:
                 fr = faithful[name]
-                ax.semilogy(fr.t, np.maximum(fn(fr), 1e-8), color=COLORS.get(name, None), lw=0.8, ls=":")
+                ax.semilogy(
+                    fr.t, np.maximum(fn(fr), 1e-8), color=COLORS.get(name, None), lw=0.8, ls=":"
+                )
         ax.set(ylabel=label)
         ax.grid(alpha=0.3, which="both")
         ax.set_ylim(1e-6, None)
@@ -190,8 +326,28 @@ def comparison_figure(results: dict[str, SimulationResult], path: Path, *,
     return path
 
 
-def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path: Path, *, title: str = "") -> Path:
-    """x-y paths, x-y distance and link errors of every (plant, controller) pair."""
+def plant_overlay_figure(
+    results: dict[tuple[str, str], SimulationResult], path: Path, *, title: str = ""
+) -> Path:
+    """Draw every (plant, controller) pair of ``mobman plants`` in one figure.
+
+    x-y paths, x-y distance and link errors; the line style is the plant, the colour the
+    controller.
+
+    Parameters
+    ----------
+    results : dict of (str, str) to SimulationResult
+        ``{(plant, controller): run}``, each a batch of one.
+    path : pathlib.Path
+        The PNG file.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fig, axes = _subplots(2, 2, figsize=(12, 9), constrained_layout=True)
     ax_path, ax_xy, ax_l1, ax_l2 = axes.flat
     styles = {"paper": "-", "symbolic": "--", "mujoco": ":"}
@@ -200,12 +356,23 @@ def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path:
         ls = styles.get(plant, "-.")
         col = COLORS.get(ctrl, None)
         if not ref_drawn:
-            ax_path.plot(res.q_vd[0, :, 0], res.q_vd[0, :, 1], color="k", lw=2.5, alpha=0.25, label="reference")
+            ax_path.plot(
+                res.q_vd[0, :, 0],
+                res.q_vd[0, :, 1],
+                color="k",
+                lw=2.5,
+                alpha=0.25,
+                label="reference",
+            )
             ref_drawn = True
-        ax_path.plot(res.x[0, :, 0], res.x[0, :, 1], ls=ls, color=col, lw=1, label=f"{plant} / {ctrl}")
+        ax_path.plot(
+            res.x[0, :, 0], res.x[0, :, 1], ls=ls, color=col, lw=1, label=f"{plant} / {ctrl}"
+        )
         ax_xy.semilogy(res.t, np.maximum(xy_distance(res)[0], 1e-8), ls=ls, color=col, lw=0.9)
         for j, ax in ((0, ax_l1), (1, ax_l2)):
-            ax.semilogy(res.t, np.maximum(np.abs(link_error(res, j)[0]), 1e-8), ls=ls, color=col, lw=0.9)
+            ax.semilogy(
+                res.t, np.maximum(np.abs(link_error(res, j)[0]), 1e-8), ls=ls, color=col, lw=0.9
+            )
     ax_path.set(xlabel="x (m)", ylabel="y (m)", title="(a) x-y path of C")
     ax_path.set_xlim(1.5, 6.5)
     ax_path.set_ylim(0.5, 6.0)
@@ -214,17 +381,25 @@ def plant_overlay_figure(results: dict[tuple[str, str], SimulationResult], path:
     ax_xy.set(xlabel="t (s)", ylabel="x-y distance to reference (m)", title="(b) platform error")
     ax_xy.set_ylim(1e-5, None)
     for j, ax in ((0, ax_l1), (1, ax_l2)):
-        ax.set(xlabel="t (s)", ylabel=f"|link {j + 1} error| (rad)", title=f"({'cd'[j]}) link {j + 1} error")
+        ax.set(
+            xlabel="t (s)",
+            ylabel=f"|link {j + 1} error| (rad)",
+            title=f"({'cd'[j]}) link {j + 1} error",
+        )
         ax.set_ylim(1e-6, None)
     for a in axes.flat:
         a.grid(alpha=0.3)
-    fig.suptitle((title or "The paper's controllers on three plants")
-                 + "\nline style: plant (solid paper, dashed symbolic, dotted MuJoCo); colour: controller")
+    fig.suptitle(
+        (title or "The paper's controllers on three plants")
+        + "\nline style: plant (solid paper, dashed symbolic, dotted MuJoCo); colour: controller"
+    )
     _save(fig, path)
     return path
 
 
-def plot_result(result: SimulationResult, path, sample: int = 0, *, title: str | None = None) -> Path:
+def plot_result(
+    result: SimulationResult, path, sample: int = 0, *, title: str | None = None
+) -> Path:
     """Draw the paper's panels (Figs. 2-4 layout) for one sample of a result into a PNG.
 
     What :meth:`mobman.simulation.SimulationResult.plot` calls (it imports this module
@@ -246,5 +421,8 @@ def plot_result(result: SimulationResult, path, sample: int = 0, *, title: str |
     pathlib.Path
         ``path``.
     """
-    return controller_figure(result.select(int(sample) % result.nbatch), Path(path),
-                             title=title or CONTROLLER_TITLES[result.controller])
+    return controller_figure(
+        result.select(int(sample) % result.nbatch),
+        Path(path),
+        title=title or CONTROLLER_TITLES[result.controller],
+    )

@@ -61,9 +61,9 @@ class Joint2Prediction:
 
     @property
     def t_expected_failure_s(self) -> Scalar:
-        """float or ndarray: the earlier of ``t_below_s`` (NaN read as never) and ``t_singular_s`` (s).
+        """float or ndarray: the earlier of ``t_below_s`` and ``t_singular_s`` (s).
 
-        From then on a failure is what the analysis predicts.
+        A NaN ``t_below_s`` is read as never. From then on a failure is what the analysis predicts.
         """
         below = np.where(np.isnan(self.t_below_s), np.inf, self.t_below_s)
         out = np.minimum(below, self.t_singular_s)
@@ -157,5 +157,8 @@ def predictions(scenario: Scenario, controllers, variant: str) -> dict[str, Join
     dict of str to Joint2Prediction
         ``{controller: prediction}``.
     """
-    return {c: predict_joint2_loop(scenario, c, variant) for c in controllers
-            if isinstance(scenario.controller(c).gains, ControllerGains)}
+    return {
+        c: predict_joint2_loop(scenario, c, variant)
+        for c in controllers
+        if isinstance(scenario.controller(c).gains, ControllerGains)
+    }
