@@ -226,3 +226,21 @@ def test_actual_nominal_runs_the_nominal_robot():
     data["plant"]["actual"] = "nominl"
     with pytest.raises(MobmanInputError, match=r"plant.actual must be a table \[plant.actual\] or"):
         parse_scenario(data, "s.toml")
+
+
+def test_a_package_folder_plugin_with_a_submodule(tmp_path):
+    """A plug-in may be a folder ``name/`` beside the scenario; its relative imports work
+    (its own folder is its package path), ``sys.path`` stays as it was."""
+    tag = uuid.uuid4().hex[:10]
+    folder = tmp_path / f"pkg_{tag}"
+    folder.mkdir()
+    marker = tmp_path / "marker.txt"
+    (folder / "helper.py").write_text(f"NAME = 'ctrl_{tag}'\n")
+    (folder / "__init__.py").write_text(
+        "from .helper import NAME\n" + PLUGIN.format(marker=str(marker), name=f"ctrl_{tag}"))
+    before = list(sys.path)
+    sc = load_scenario(_scenario(tmp_path, [f"pkg_{tag}"], ["robust", f"ctrl_{tag}"]),
+                       allow_imports=True)
+    assert sys.path == before and marker.exists()
+    assert sc.plugins[0].path == (folder / "__init__.py").resolve()
+    assert sys.modules[sc.plugins[0].module_name].NAME == f"ctrl_{tag}"

@@ -206,7 +206,10 @@ def _already_loaded(plugin: Plugin) -> object | None:
     running the same code twice would register its controllers twice."""
     for module in list(sys.modules.values()):
         f = getattr(module, "__file__", None)
+        # same file name (and package folder name): only those few files are hashed
         if not f or Path(f).name != plugin.path.name:
+            continue
+        if plugin.path.name == "__init__.py" and Path(f).parent.name != plugin.path.parent.name:
             continue
         try:
             if Path(f).resolve() == plugin.path or _sha256(Path(f)) == plugin.sha256:
