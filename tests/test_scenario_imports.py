@@ -244,3 +244,26 @@ def test_a_package_folder_plugin_with_a_submodule(tmp_path):
     assert sys.path == before and marker.exists()
     assert sc.plugins[0].path == (folder / "__init__.py").resolve()
     assert sys.modules[sc.plugins[0].module_name].NAME == f"ctrl_{tag}"
+
+
+def test_a_plugin_plant_is_left_unverified_by_a_check(tmp_path):
+    """A check loads a scenario whose plant comes from a plug-in without running it (the
+    plant is reported unverified); with the opt-in the plant is built."""
+    tag = uuid.uuid4().hex[:10]
+    marker = tmp_path / "marker.txt"
+    (tmp_path / f"plant_{tag}.py").write_text(
+        "import dataclasses\nfrom pathlib import Path\n"
+        "from mobman.registry import PLANTS, register_plant\n"
+        f"Path({str(marker)!r}).write_text('ran')\n"
+        f"register_plant(dataclasses.replace(PLANTS['paper'], name='plant_{tag}',\n"
+        "                                    compiled=None))\n")
+    path = _scenario(tmp_path, [f"plant_{tag}"])
+    path.write_text(path.read_text().replace('model = "paper"', f'model = "plant_{tag}"', 1))
+    sc = load_scenario(path, run_plugins=False)
+    assert sc.unverified == (f"plant_{tag}",)
+    sc.check()
+    assert not marker.exists()
+    sc = load_scenario(path, allow_imports=True)
+    assert marker.exists() and sc.unverified == ()
+    sc.check()
+    sc.plant("inertia_floor")  # built by the plug-in's registration
