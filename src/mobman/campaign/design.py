@@ -40,8 +40,19 @@ _EDGE = 1e-15
 
 @dataclass(frozen=True)
 class Design:
-    """``sample (n,)`` ids, ``seed (n,)`` uint64 per-sample seeds, ``values (n, d)`` the
-    sampled target values (columns: ``targets``)."""
+    """Every sample of a campaign.
+
+    Parameters
+    ----------
+    sample : ndarray of int64, shape (n,)
+        Sample ids ``0 .. n - 1``.
+    seed : ndarray of uint64, shape (n,)
+        Per-sample seeds (:func:`sample_seeds`).
+    values : ndarray, shape (n, d)
+        Sampled target values, in the targets' units.
+    targets : tuple of str
+        The columns of ``values``.
+    """
 
     sample: npt.NDArray[np.int64]
     seed: npt.NDArray[np.uint64]
@@ -49,23 +60,61 @@ class Design:
     targets: tuple[str, ...]
 
     def __len__(self) -> int:
+        """Return the number of samples."""
         return self.sample.size
 
 
 def sample_seeds(root: int, n: int) -> npt.NDArray[np.uint64]:
-    """``seed_i = SeedSequence(root).spawn(n)[i].generate_state(1, uint64)[0]``."""
+    """Return the samples' seeds.
+
+    Parameters
+    ----------
+    root : int
+        The campaign's ``seed``.
+    n : int
+        Number of samples.
+
+    Returns
+    -------
+    ndarray of uint64, shape (n,)
+        ``seed_i = SeedSequence(root).spawn(n)[i].generate_state(1, uint64)[0]``: sample
+        ``i``'s seed does not depend on ``n``.
+    """
     children = np.random.SeedSequence(root).spawn(n)
     return np.array([c.generate_state(1, np.uint64)[0] for c in children], dtype=np.uint64)
 
 
 def sample_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """The ``(design, inner)`` generators of one sample from its stored seed."""
+    """Return the two generators of one sample from its stored seed.
+
+    Parameters
+    ----------
+    seed : int
+        The sample's seed.
+
+    Returns
+    -------
+    tuple of numpy.random.Generator
+        ``(design, inner)``: the ``random`` design's point, and everything random
+        inside the sample (noise phases).
+    """
     a, b = np.random.SeedSequence(int(seed)).spawn(2)
     return np.random.default_rng(a), np.random.default_rng(b)
 
 
 def design_size(spec: CampaignSpec) -> int:
-    """Rows per controller config."""
+    """Return the design's rows per controller config.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+
+    Returns
+    -------
+    int
+        ``samples``; Saltelli: ``N (d + 2)`` (``N (2 d + 2)`` with second order).
+    """
     n, d = spec.model.samples, len(spec.targets)
     if spec.model.design == "saltelli":
         return n * (2 * d + 2 if spec.model.second_order else d + 2)
@@ -73,7 +122,21 @@ def design_size(spec: CampaignSpec) -> int:
 
 
 def unit_design(spec: CampaignSpec, seeds: npt.NDArray[np.uint64]) -> FloatArray:
-    """Points in ``(0, 1)^d``, ``(nrows, d)``."""
+    """Return the design's points in the open unit cube.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its design and targets).
+    seeds : ndarray of uint64, shape (nrows,)
+        The samples' seeds (the ``random`` design draws from them).
+
+    Returns
+    -------
+    ndarray, shape (nrows, d)
+        Points in ``(0, 1)^d``, kept ``1e-15`` from the faces (a normal's inverse CDF
+        is infinite there).
+    """
     m = spec.model
     d = len(spec.targets)
     nrows = seeds.size
@@ -97,7 +160,24 @@ def unit_design(spec: CampaignSpec, seeds: npt.NDArray[np.uint64]) -> FloatArray
 
 
 def saltelli_unit(d: int, n: int, second_order: bool, seed: int) -> FloatArray:
-    """SALib's Saltelli design on the unit cube, ``(n (d + 2), d)`` (or ``2 d + 2``)."""
+    """Return SALib's Saltelli design on the unit cube.
+
+    Parameters
+    ----------
+    d : int
+        Number of inputs.
+    n : int
+        Base sample count ``N``.
+    second_order : bool
+        Include the rows for second-order indices.
+    seed : int
+        SALib's scrambling seed.
+
+    Returns
+    -------
+    ndarray, shape (n (d + 2), d) or (n (2 d + 2), d)
+        The points.
+    """
     import warnings
 
     from mobman.campaign.stats import _salib
@@ -156,7 +236,18 @@ def transform(spec: CampaignSpec, u: FloatArray) -> FloatArray:
 
 
 def make_design(spec: CampaignSpec) -> Design:
-    """Every sample of the campaign: ids, seeds and values."""
+    """Return every sample of the campaign.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+
+    Returns
+    -------
+    Design
+        Ids, seeds and sampled values.
+    """
     nrows = design_size(spec)
     seeds = sample_seeds(spec.model.seed, nrows)
     values = transform(spec, unit_design(spec, seeds))
@@ -164,5 +255,16 @@ def make_design(spec: CampaignSpec) -> Design:
 
 
 def unit_design_for_analysis(spec: CampaignSpec) -> FloatArray:
-    """The unit points again (the Saltelli analysis needs the design order only)."""
+    """Return the unit points again (the Saltelli analysis needs the design order only).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+
+    Returns
+    -------
+    ndarray, shape (nrows, d)
+        :func:`unit_design` of the campaign's seeds.
+    """
     return unit_design(spec, sample_seeds(spec.model.seed, design_size(spec)))

@@ -114,15 +114,32 @@ DistributionTable = Annotated[Union[tuple(DIST_MODELS.values())], Field(discrimi
 
 
 class StepModel(_Strict):
-    """A step of ``amplitude`` (N, N, N m, N m, N m) on each channel from ``time_s`` (s)."""
+    """Schema of ``[disturbance.step]``: a step on each channel.
+
+    Parameters
+    ----------
+    amplitude : list of 5 float
+        Heights on ``x, y, phi, theta1, theta2`` (N, N, N m, N m, N m); default zeros.
+    time_s : list of 5 float
+        When each step starts (s); default zeros.
+    """
 
     amplitude: Vec5 = Field(default_factory=_zeros5)
     time_s: Vec5 = Field(default_factory=_zeros5)
 
 
 class ImpulseModel(_Strict):
-    """A rectangular pulse of area ``magnitude`` (N s, N m s) and width ``width_s`` (s) at
-    ``time_s`` (s) on each channel."""
+    """Schema of ``[disturbance.impulse]``: a rectangular pulse on each channel.
+
+    Parameters
+    ----------
+    magnitude : list of 5 float
+        Areas (N s, N s, N m s, N m s, N m s); default zeros.
+    time_s : list of 5 float
+        Start of each pulse (s); default zeros.
+    width_s : float
+        Pulse width (s), > 0; default 0.01.
+    """
 
     magnitude: Vec5 = Field(default_factory=_zeros5)
     time_s: Vec5 = Field(default_factory=_zeros5)
@@ -130,8 +147,20 @@ class ImpulseModel(_Strict):
 
 
 class NoiseModel(_Strict):
-    """Band-limited noise: ``components`` sinusoids evenly spaced in ``band_hz`` with random
-    phases (from the sample's seed), scaled to standard deviation ``std`` per channel."""
+    """Schema of ``[disturbance.noise]``: band-limited noise on each channel.
+
+    ``components`` sinusoids evenly spaced in ``band_hz`` with random phases (from the
+    sample's seed), scaled to standard deviation ``std`` per channel.
+
+    Parameters
+    ----------
+    std : list of 5 float
+        Standard deviations (N, N, N m, N m, N m), >= 0; default zeros.
+    band_hz : list of 2 float
+        ``[low, high]`` (Hz), ``0 <= low < high``; default ``[0.1, 2.0]``.
+    components : int
+        Number of sinusoids, 1 to 1024; default 32.
+    """
 
     std: Vec5 = Field(default_factory=_zeros5)
     band_hz: Annotated[list[Number], Field(min_length=2, max_length=2)] = Field(
@@ -157,7 +186,13 @@ class NoiseModel(_Strict):
 
 
 class DisturbanceFamilies(_Strict):
-    """The families added to the scenario's sinusoids (each optional)."""
+    """Schema of ``[disturbance]``: the families added to the scenario's sinusoids.
+
+    Parameters
+    ----------
+    step, impulse, noise : table, optional
+        Each family, when its table is given (its targets need it).
+    """
 
     step: StepModel | None = None
     impulse: ImpulseModel | None = None
@@ -165,8 +200,26 @@ class DisturbanceFamilies(_Strict):
 
 
 class ReferenceFamily(_Strict):
-    """Platform reference family; unset fields come from the base scenario (``x0, y0,
-    phi0_deg``, ``speed`` = its mean ``v_r``)."""
+    """Schema of ``[reference]``: the platform reference family.
+
+    Unset fields come from the base scenario (``x0, y0, phi0_deg``; ``speed`` = its
+    mean ``v_r``).
+
+    Parameters
+    ----------
+    family : str
+        ``base`` (the scenario's reference), ``line``, ``circle`` or ``figure_eight``.
+    speed : float, optional
+        Forward speed (m/s).
+    radius : float, optional
+        Circle radius (m), non-zero; > 0 turns left.
+    period_s : float, optional
+        Figure-eight period (s), > 0.
+    x0, y0 : float, optional
+        Start of the reference (m).
+    phi0_deg : float, optional
+        Start heading (degrees).
+    """
 
     family: Literal["base", "line", "circle", "figure_eight"] = "base"
     speed: Number | None = None  # m/s
@@ -178,15 +231,54 @@ class ReferenceFamily(_Strict):
 
 
 class ReportModel(_Strict):
-    """What ``mobman campaign report`` ranks by (default: steady-state link-2 RMS) and how
-    many worst samples it lists."""
+    """Schema of ``[report]``.
+
+    Parameters
+    ----------
+    primary_metric : str
+        The metric ``mobman campaign report`` ranks by (default: steady-state link-2 RMS).
+    worst : int
+        How many worst samples it lists, 1 to 100.
+    """
 
     primary_metric: str = "ss_link2_rms_rad"
     worst: Annotated[Int, Field(ge=1, le=100)] = 5
 
 
 class CampaignModel(_Strict):
-    """The campaign TOML file as data (the module docstring shows every table)."""
+    """The campaign TOML file as data (:mod:`mobman.campaign.spec` shows every table).
+
+    Parameters
+    ----------
+    name, description : str
+        What the campaign is called and is about.
+    base : str
+        ``"paper"`` or a scenario file (relative to the spec).
+    variant : str, optional
+        Variant of the base scenario (default: its default variant).
+    controllers : list of str, optional
+        Registered controllers compared on the same samples (default: the scenario's).
+    horizon_s : float, optional
+        Simulated time (s), a whole number of control periods.
+    samples : int
+        Samples (the Saltelli design's base ``N``).
+    design : str
+        ``random``, ``latin_hypercube``, ``sobol`` or ``saltelli``.
+    second_order : bool
+        Saltelli: also the second-order indices.
+    seed : int
+        Root of every sample's seed.
+    set : dict of str to float
+        Fixed values of targets.
+    distributions : dict of str to distribution table
+        Sampled targets.
+    disturbance, reference, report : table
+        Disturbance families, reference family, report settings.
+    gains : dict
+        ControllerGains fields applied to the base scenario's gains.
+    grid : dict of str to dict of str to list
+        Per controller, parameter values to combine (every combination is a config).
+    """
 
     name: str = "campaign"
     description: str = ""

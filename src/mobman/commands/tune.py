@@ -1,5 +1,11 @@
 """``mobman tune SPEC.toml --out DIR``: search controller gains with Optuna over a
-campaign objective (see :mod:`mobman.tuning`); running it again resumes the study."""
+campaign objective (see :mod:`mobman.tuning`); running it again resumes the study.
+
+Options: ``--trials N`` (complete trials to reach), ``--jobs N`` (trials in parallel
+threads), ``--quiet`` (no progress bar), ``--allow-imports`` (the campaign's base
+scenario may import the plug-in modules it names: they run as Python code). The study
+lives in ``DIR/study.db``, addressed from the folder's path (any folder name works).
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,18 @@
-"""What a tuning run writes: trials, Pareto front and figure, best scenario, report."""
+"""What a tuning run writes: trials, Pareto front and figure, best scenario, report.
+
+Every file is written atomically (:func:`mobman.io.atomic_path`, :func:`mobman.io.write_text`:
+a temporary beside it, renamed on success), ``report.md`` last, so a folder with a
+report holds complete outputs of the same study:
+
+=======================  ==================================================================
+``trials.csv``           every complete trial: searched values, CVaR error, chattering,
+                         scalarised objective, failures, Pareto flag, paper-gains flag
+``pareto.csv``           the Pareto front, by error
+``pareto.png``           error against chattering (log-log), the paper's and the best gains
+``best_scenario.toml``   the base scenario with the best gains (``mobman run`` accepts it)
+``report.md``            the comparison with the paper's gains and the front
+=======================  ==================================================================
+"""
 
 from __future__ import annotations
 
@@ -127,6 +141,21 @@ def write_outputs(spec: TuneSpec, study, out: Path, *, wall_s: float = float("na
 
 
 def _pareto_figure(df, baseline: Score, best_row, spec: TuneSpec, path: Path) -> None:
+    """Draw error against chattering (log-log) into a PNG, without pyplot.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The complete trials (``trials.csv``'s columns).
+    baseline : Score
+        The paper's gains.
+    best_row : pandas.Series
+        The best trial.
+    spec : TuneSpec
+        The spec (axis labels, title).
+    path : Path
+        The PNG file, written atomically.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -187,6 +216,13 @@ def _pareto_figure(df, baseline: Score, best_row, spec: TuneSpec, path: Path) ->
 
 
 def _toml_value(v) -> str:
+    """Return one TOML value (a bool, a finite number, a string or a list of them).
+
+    Raises
+    ------
+    MobmanInputError
+        A non-finite number or another type (TOML has no way to write it).
+    """
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (int, float)):
@@ -277,6 +313,25 @@ def best_scenario_toml(spec: TuneSpec, params: dict[str, float]) -> str:
 def _report(
     spec, df, baseline: Score, best: Score, best_params, out: Path, wall_s: float, holdout=None
 ) -> None:
+    """Write ``report.md``: the paper's against the best gains, the hold-out check, the front.
+
+    Parameters
+    ----------
+    spec : TuneSpec
+        The spec.
+    df : pandas.DataFrame
+        The complete trials.
+    baseline, best : Score
+        The paper's gains and the best trial.
+    best_params : dict of str to float
+        The best trial's searched values.
+    out : Path
+        The output folder.
+    wall_s : float
+        Wall time of the session, s (NaN: not shown).
+    holdout : tuple of (Score, Score), optional
+        ``(paper's gains, best)`` on fresh samples.
+    """
 
     m = spec.model
     obj = m.objective
@@ -326,8 +381,10 @@ def _report(
             "",
             "| gains | CVaR error | chattering (N m) | objective | failed samples |",
             "|---|---|---|---|---|",
-            f"| paper | {hp.error:.4g} | {hp.chattering:.4g} | {hp.objective:.4g} | "
-            f"{hp.failures} |",
+            (
+                f"| paper | {hp.error:.4g} | {hp.chattering:.4g} | {hp.objective:.4g} | "
+                f"{hp.failures} |"
+            ),
             f"| best | {hb.error:.4g} | {hb.chattering:.4g} | {hb.objective:.4g} | {hb.failures} |",
             "",
         ]
