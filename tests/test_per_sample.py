@@ -24,15 +24,16 @@ def _batch_loop():
     sc = mm.paper_scenario()
     base = sc.schedule("inertia_floor")
     varying = dict(base.varying)
-    varying["I0"] = Sinusoid(2.0 + 0.2 * rng.random(NB), rng.uniform(0.5, 1.0, NB), rng.uniform(0.3, 0.7, NB),
-                             rng.uniform(0, math.pi, NB))
+    varying["I0"] = Sinusoid(2.0 + 0.2 * rng.random(NB), rng.uniform(0.5, 1.0, NB),
+                             rng.uniform(0.3, 0.7, NB), rng.uniform(0, math.pi, NB))
     sched = ParameterSchedule(base=base.base.replace(m0=rng.uniform(45, 55, NB)), varying=varying,
                               floors={"I2": np.array([0.9, 0.95, 1.0]), "m2": 0.1})
-    dist = mm.SinusoidalDisturbance(amplitude=sc.disturbance().amplitude * rng.uniform(0.5, 1.5, (NB, 5)),
-                                    phase=rng.uniform(0, 2 * math.pi, (NB, 5)))
+    amplitude = sc.disturbance().amplitude * rng.uniform(0.5, 1.5, (NB, 5))
+    dist = mm.SinusoidalDisturbance(amplitude=amplitude, phase=rng.uniform(0, 2 * math.pi, (NB, 5)))
     plant = mm.paper_plant(sched, dist)
     ref = Reference(UnicycleReference(x0=2 + rng.random(NB), y0=2.0, phi0=math.pi / 4,
-                                      v=Signal(rng.uniform(0.3, 0.6, NB)), omega=Signal(rng.uniform(0, 0.2, NB))),
+                                      v=Signal(rng.uniform(0.3, 0.6, NB)),
+                                      omega=Signal(rng.uniform(0, 0.2, NB))),
                     SinusoidArmReference(amplitude=rng.uniform(0.5, 1.0, (NB, 2))))
     gains = mm.ControllerGains(kappa2=rng.uniform(100, 200, (NB, 2)), k1=rng.uniform(8, 12, NB),
                                Theta1_0=rng.uniform(0, 1, (NB, 4)))
@@ -70,8 +71,11 @@ def _one(plant, ctrl, ref, x0, i):
     from mobman.controllers.gains import _BATCH_NDIM
 
     g = ctrl.gains
-    kw = {f.name: (getattr(g, f.name)[i] if f.name in _BATCH_NDIM and np.ndim(getattr(g, f.name)) == _BATCH_NDIM[f.name]
-                   else getattr(g, f.name)) for f in dataclasses.fields(g)}
+    def per_sample(name: str) -> bool:
+        return name in _BATCH_NDIM and np.ndim(getattr(g, name)) == _BATCH_NDIM[name]
+
+    kw = {f.name: getattr(g, f.name)[i] if per_sample(f.name) else getattr(g, f.name)
+          for f in dataclasses.fields(g)}
     c1 = mm.robust_adaptive_controller(ctrl.nominal, mm.ControllerGains(**kw))
     return mm.simulate(p1, c1, _take(ref, i), x0[i], horizon=2.0, backend="numpy")
 
@@ -85,7 +89,8 @@ def test_sample_in_batch_equals_sample_alone():
     for i in range(NB):
         one = _one(plant, ctrl, ref, x0, i)
         for name in ("x", "tau", "controller_state"):
-            np.testing.assert_array_equal(getattr(batch, name)[i], getattr(one, name)[0], err_msg=name)
+            np.testing.assert_array_equal(getattr(batch, name)[i], getattr(one, name)[0],
+                                          err_msg=name)
         np.testing.assert_array_equal(batch.q_vd[i], one.q_vd[0])
         for k, v in batch.metrics.items():
             np.testing.assert_array_equal(v[i], one.metrics[k][0], err_msg=k)
@@ -98,21 +103,28 @@ def test_per_sample_figure_eight_reference_is_batch_independent():
 
     periods = np.array([15.0, 20.0, 25.0])
     rate = 2 * math.pi / periods
-    ref = UnicycleReference(0.0, 0.0, 0.0, Signal(0.5), Signal(0.0, mm.references.J0_ZERO * rate, rate))
+    j0 = mm.references.J0_ZERO
+    ref = UnicycleReference(0.0, 0.0, 0.0, Signal(0.5), Signal(0.0, j0 * rate, rate))
     t = np.linspace(0, 20, 2001)
     xb, yb = ref.positions(t)
     for i in range(3):
-        alone = UnicycleReference(0.0, 0.0, 0.0, Signal(0.5), Signal(0.0, mm.references.J0_ZERO * rate[i], rate[i]))
+        alone = UnicycleReference(0.0, 0.0, 0.0, Signal(0.5), Signal(0.0, j0 * rate[i], rate[i]))
         xa, ya = alone.positions(t)
         np.testing.assert_array_equal(xb[i], xa)
-        sol = solve_ivp(lambda tt, y: [0.5 * math.cos(alone.phi(tt)), 0.5 * math.sin(alone.phi(tt))], (0, 20),
-                        [0, 0], method="DOP853", rtol=1e-13, atol=1e-13, dense_output=True)
+        np.testing.assert_array_equal(yb[i], ya)
+
+        def rhs(tt, y, alone=alone):
+            return [0.5 * math.cos(alone.phi(tt)), 0.5 * math.sin(alone.phi(tt))]
+
+        sol = solve_ivp(rhs, (0, 20), [0, 0], method="DOP853", rtol=1e-13, atol=1e-13,
+                        dense_output=True)
         np.testing.assert_allclose(np.stack([xa, ya]), sol.sol(t), atol=1e-11)
 
 
 def test_batch_size_mismatch_names_the_part():
-    plant, ctrl, ref, x0 = _batch_loop()
-    with pytest.raises(MobmanInputError, match=r"controller.gains has batch size 3, x0 has 2; expected 1 or 2"):
+    _, ctrl, _, x0 = _batch_loop()
+    expected = r"controller.gains has batch size 3, x0 has 2; expected 1 or 2"
+    with pytest.raises(MobmanInputError, match=expected):
         mm.simulate(mm.paper_plant(mm.table1_actual()), ctrl, mm.Reference(), x0[:2], horizon=0.1)
 
 
@@ -120,7 +132,8 @@ def test_batch_size_mismatch_names_the_part():
     ("I2", Sinusoid(1.0, 1.0, 0.5), None, True),          # reaches exactly 0 (Table 1): allowed
     ("I2", Sinusoid(1.0, 1.2, 0.5), None, False),         # goes below 0
     ("I2", Sinusoid(1.0, 1.2, 0.5), 0.1, True),           # ... but floored
-    ("m2", Sinusoid(np.array([2.0, 2.0]), np.array([2.0, 2.5]), 0.5), None, False),  # one sample below
+    # one sample below
+    ("m2", Sinusoid(np.array([2.0, 2.0]), np.array([2.0, 2.5]), 0.5), None, False),
     ("m0", Sinusoid(40.0, 40.0, 0.5), None, False),        # strictly positive field reaches 0
     ("l1", Sinusoid(1.0, 0.5, 0.0, -math.pi / 2), None, True),  # omega = 0: constant 0.5
 ])
