@@ -27,8 +27,8 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-import mobman.campaign.storage as storage
 import mobman.io as mio
+from mobman.campaign import storage
 from mobman.campaign.engine import RunSummary, create_campaign, execute
 from mobman.campaign.errors import (
     CampaignDamaged,
@@ -42,8 +42,9 @@ from mobman.campaign.tasks import load_spec
 
 
 def run_campaign(spec: CampaignSpec | str | Path, out: str | Path, *, jobs: int | None = None,
-                 chunk_size: int | None = None, scheduler: str | None = None, traces: int | None = None,
-                 backend: str = "auto", progress: bool = False, allow_imports: bool = False) -> RunSummary:
+                 chunk_size: int | None = None, scheduler: str | None = None,
+                 traces: int | None = None, backend: str = "auto", progress: bool = False,
+                 allow_imports: bool = False) -> RunSummary:
     """Create the campaign folder ``out`` and run every task.
 
     The folder is checked and locked before anything is simulated; the lock is held from
@@ -82,15 +83,15 @@ def run_campaign(spec: CampaignSpec | str | Path, out: str | Path, *, jobs: int 
         check_scheduler(scheduler)
     mio.check_output_dir(out)
     with storage.folder_lock(out, "run_campaign"):
-        create_campaign(spec, spec.data, out, chunk_size=chunk_size, jobs=jobs, traces=traces, backend=backend,
-                        locked=True)
-        return execute(out, jobs=jobs, scheduler=scheduler, progress=progress, allow_imports=allow_imports,
-                       locked=True)
+        create_campaign(spec, spec.data, out, chunk_size=chunk_size, jobs=jobs, traces=traces,
+                        backend=backend, locked=True)
+        return execute(out, jobs=jobs, scheduler=scheduler, progress=progress,
+                       allow_imports=allow_imports, locked=True)
 
 
 def resume_campaign(out: str | Path, *, jobs: int | None = None, scheduler: str | None = None,
-                    progress: bool = False, allow_imports: bool = False, allow_backend_change: bool = False,
-                    on_note=None) -> RunSummary:
+                    progress: bool = False, allow_imports: bool = False,
+                    allow_backend_change: bool = False, on_note=None) -> RunSummary:
     """Recompute what is missing or damaged in the campaign folder ``out``; write its manifest.
 
     Parameters
@@ -110,8 +111,9 @@ def resume_campaign(out: str | Path, *, jobs: int | None = None, scheduler: str 
     MobmanInputError, CampaignLocked, CampaignStorageError, CampaignInterrupted, CampaignTaskError
         As :func:`~mobman.campaign.engine.execute`.
     """
-    return execute(Path(out), jobs=jobs, scheduler=scheduler, progress=progress, allow_imports=allow_imports,
-                   allow_backend_change=allow_backend_change, on_note=on_note)
+    return execute(Path(out), jobs=jobs, scheduler=scheduler, progress=progress,
+                   allow_imports=allow_imports, allow_backend_change=allow_backend_change,
+                   on_note=on_note)
 
 
 def example_spec(name: str = "paper_uncertainty") -> Path:
@@ -151,7 +153,8 @@ def write_report(out: str | Path, **kw) -> Path:
 
 
 def replay_sample(out: str | Path, sample: int, **kw):
-    """Rerun ``sample`` of the campaign in ``out`` alone (:func:`mobman.campaign.replay.replay_sample`).
+    """Rerun ``sample`` of the campaign in ``out`` alone
+    (:func:`mobman.campaign.replay.replay_sample`).
 
     The function is not called ``replay``: that name is the submodule's.
 
@@ -175,7 +178,8 @@ def replay_sample(out: str | Path, sample: int, **kw):
 
 
 __all__ = [
-    "CampaignDamaged", "CampaignInterrupted", "CampaignLocked", "CampaignSpec", "CampaignStorageError",
-    "CampaignTaskError", "RunSummary", "create_campaign", "example_spec", "execute", "load_campaign",
-    "parse_campaign", "replay_sample", "resume_campaign", "run_campaign", "write_report",
+    "CampaignDamaged", "CampaignInterrupted", "CampaignLocked", "CampaignSpec",
+    "CampaignStorageError", "CampaignTaskError", "RunSummary", "create_campaign", "example_spec",
+    "execute", "load_campaign", "parse_campaign", "replay_sample", "resume_campaign",
+    "run_campaign", "write_report",
 ]

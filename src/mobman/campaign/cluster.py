@@ -35,7 +35,8 @@ def check_scheduler(address: str) -> None:
     try:
         import distributed  # noqa: F401
     except ImportError:
-        raise MissingExtraError("distributed", "dask", "--scheduler (running on a Dask cluster)") from None
+        raise MissingExtraError("distributed", "dask",
+                                "--scheduler (running on a Dask cluster)") from None
     import socket
     from urllib.parse import urlsplit
 
@@ -54,7 +55,8 @@ def dask_task(payload: SpecPayload, task: Task, seeds, values, traces, backend):
 
 
 def run_on_cluster(address: str, payload: SpecPayload, todo: list[Task], seeds, values,
-                   traces: int | None, backends: list[str], collect: Callable[[Task, object], None]) -> None:
+                   traces: int | None, backends: list[str],
+                   collect: Callable[[Task, object], None]) -> None:
     """Run ``todo`` on the Dask scheduler at ``address``, storing each result as it arrives.
 
     Parameters
@@ -90,22 +92,36 @@ def run_on_cluster(address: str, payload: SpecPayload, todo: list[Task], seeds, 
     try:
         client = Client(address, timeout=30)
     except OSError as exc:
-        raise MobmanInputError(f"--scheduler: cannot reach the Dask scheduler at {address!r}: {exc}") from None
+        raise MobmanInputError(f"--scheduler: cannot reach the Dask scheduler at {address!r}: "
+                               f"{exc}") from None
     futures = {}
     try:
         for t in todo:
-            fut = client.submit(dask_task, payload, t, seeds[t.start:t.stop], values[t.start:t.stop], traces,
-                                backends[t.config], key=f"mobman-campaign-{payload.fingerprint}-{t.part}",
-                                pure=False, retries=2)
+            s, v = seeds[t.start : t.stop], values[t.start : t.stop]
+            fut = client.submit(
+                dask_task,
+                payload,
+                t,
+                s,
+                v,
+                traces,
+                backends[t.config],
+                pure=False,
+                retries=2,
+                key=f"mobman-campaign-{payload.fingerprint}-{t.part}",
+            )
             futures[fut] = t
         for fut in as_completed(list(futures)):
             t = futures.pop(fut)
             try:
                 result = fut.result()
-            except Exception as exc:  # noqa: BLE001 - KilledWorker and friends: the part stays missing
-                raise CampaignTaskError(f"task {t.part} failed on the cluster ({type(exc).__name__}: {exc}); "
-                                        "completed parts are kept, continue with  mobman campaign resume"
-                                        ) from None
+            except Exception as exc:  # noqa: BLE001 - KilledWorker & co: the part stays out
+                why = f"{type(exc).__name__}: {exc}"
+                raise CampaignTaskError(
+                    f"task {t.part} failed on the cluster ({why}); "
+                    "completed parts are kept, continue with  mobman "
+                    "campaign resume"
+                ) from None
             collect(t, result)
             fut.release()
     finally:

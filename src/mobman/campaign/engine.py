@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 import mobman.io as mio
-import mobman.campaign.storage as storage
+from mobman.campaign import storage
 from mobman.campaign.build import build_chunk, build_controller
 from mobman.campaign.errors import (
     CampaignInterrupted,
@@ -35,7 +35,15 @@ from mobman.campaign.errors import (
 )
 from mobman.campaign.progress import Progress
 from mobman.campaign.spec import CampaignSpec
-from mobman.campaign.tasks import SpecPayload, Task, parse_stored, plan_tasks, pool_task, run_task, worker_init
+from mobman.campaign.tasks import (
+    SpecPayload,
+    Task,
+    parse_stored,
+    plan_tasks,
+    pool_task,
+    run_task,
+    worker_init,
+)
 from mobman.errors import MobmanInputError
 
 DEFAULT_MAX_CHUNK = 1024
@@ -142,7 +150,8 @@ def resolve_backends(spec: CampaignSpec, requested: str, seeds, values) -> list[
     if effective == "numba":
         for c, why in zip(spec.configs, reasons):
             if why is not None:
-                raise MobmanInputError(f"--backend numba cannot run config {c.index} ({c.label}): {why}")
+                raise MobmanInputError(f"--backend numba cannot run config {c.index} ({c.label}): "
+                                       f"{why}")
     return ["numba" if why is None else "numpy" for why in reasons]
 
 
@@ -155,8 +164,8 @@ def _kernel_reasons(spec: CampaignSpec, seeds, values) -> list[str | None]:
             return ["numba is not installed (pip install 'mobman[fast]')"] * len(spec.configs)
         inputs = build_chunk(spec, values[:1], seeds[:1])
         mode = spec.scenario.mode(spec.variant)
-        return [kernel.unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference, mode)
-                for c in spec.configs]
+        return [kernel.unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference,
+                                          mode) for c in spec.configs]
     except ImportError as exc:  # the kernel package itself failed to import
         return [f"the compiled backend did not import ({exc})"] * len(spec.configs)
 
@@ -177,12 +186,15 @@ def _check_backends(root: Path, spec: CampaignSpec, meta: dict, seeds, values, a
         return want
     if not allow_change:
         raise MobmanInputError(
-            f"{root} was computed with backend {_describe_backends(want)} and this process would use "
-            f"{_describe_backends(now)} (MOBMAN_BACKEND or the installed numba differ); the new rows would "
-            "differ from the stored ones in the last digits: resume it where it ran, or pass "
-            "--allow-backend-change")
-    note(f"backend changed from {_describe_backends(want)} to {_describe_backends(now)} "
-         "(--allow-backend-change); the rows record which one computed them")
+            f"{root} was computed with backend {_describe_backends(want)} and this process would "
+            f"use {_describe_backends(now)} (MOBMAN_BACKEND or the installed numba differ); the "
+            "new rows would differ from the stored ones in the last digits: resume it where it "
+            "ran, or pass --allow-backend-change"
+        )
+    note(
+        f"backend changed from {_describe_backends(want)} to {_describe_backends(now)} "
+        "(--allow-backend-change); the rows record which one computed them"
+    )
     meta["backends"] = now
     meta.setdefault("backend_changes", []).append(
         {"from": want, "to": now, "at": datetime.now(UTC).isoformat(timespec="seconds")})
@@ -190,7 +202,7 @@ def _check_backends(root: Path, spec: CampaignSpec, meta: dict, seeds, values, a
     return now
 
 
-# --- plug-ins by content hash -----------------------------------------------------------------------
+# --- plug-ins by content hash ----------------------------------------------------------------
 
 def _plugins_of(spec: CampaignSpec) -> list[dict]:
     """The base scenario's plug-ins as ``{"module", "path", "sha256"}`` (empty without).
@@ -201,7 +213,8 @@ def _plugins_of(spec: CampaignSpec) -> list[dict]:
     from mobman.scenario.plugins import is_own_module
 
     return [{"module": str(p.module), "path": str(p.path), "sha256": str(p.sha256)}
-            for p in getattr(spec.scenario, "plugins", ()) or () if not is_own_module(str(p.module))]
+            for p in getattr(spec.scenario, "plugins", ()) or ()
+            if not is_own_module(str(p.module))]
 
 
 def check_plugins(root: Path, meta: dict, allow_imports: bool) -> None:
@@ -238,14 +251,20 @@ def check_plugins(root: Path, meta: dict, allow_imports: bool) -> None:
     recorded = {p["module"] for p in plugins}
     unrecorded = [m for m in imports if m not in recorded and not is_own_module(str(m))]
     if unrecorded:
-        raise MobmanInputError(f"{root}: the base scenario imports {unrecorded[0]!r}, which "
-                               f"{storage.CAMPAIGN_FILE} does not record with its hash; refusing to load it")
+        raise MobmanInputError(
+            f"{root}: the base scenario imports {unrecorded[0]!r}, which "
+            f"{storage.CAMPAIGN_FILE} does not record with its hash; refusing "
+            "to load it"
+        )
     if not plugins:
         return
     if not allow_imports:
         names = ", ".join(sorted(recorded))
-        raise MobmanInputError(f"{root}: the campaign's base scenario imports plug-ins ({names}), which run "
-                               "code; pass --allow-imports (allow_imports=True) to load them")
+        raise MobmanInputError(
+            f"{root}: the campaign's base scenario imports plug-ins ({names}), "
+            "which run code; pass --allow-imports (allow_imports=True) to load "
+            "them"
+        )
     for p in plugins:
         try:
             digest = storage.sha256_of(Path(p["path"]))
@@ -253,11 +272,14 @@ def check_plugins(root: Path, meta: dict, allow_imports: bool) -> None:
             raise MobmanInputError(f"{root}: plug-in {p['module']} ({p['path']}) cannot be read "
                                    f"({exc.strerror or exc})") from None
         if digest != p["sha256"]:
-            raise MobmanInputError(f"{root}: plug-in {p['module']} ({p['path']}) changed since the campaign "
-                                   "was created (its SHA-256 differs); refusing to load it")
+            raise MobmanInputError(
+                f"{root}: plug-in {p['module']} ({p['path']}) changed since the "
+                "campaign was created (its SHA-256 differs); refusing to load "
+                "it"
+            )
 
 
-# --- creating and opening a folder -----------------------------------------------------------------
+# --- creating and opening a folder ----------------------------------------------------------
 
 def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: int | None = None,
                     jobs: int | None = None, traces: int | None = None, backend: str = "auto",
@@ -304,7 +326,8 @@ def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: i
     if traces is not None and traces < 1:
         raise MobmanInputError(f"traces must be >= 1 control steps, got {traces}")
     if backend not in ("auto", "numpy", "numba"):
-        raise MobmanInputError(f"backend must be one of ['auto', 'numpy', 'numba'], got {backend!r}")
+        raise MobmanInputError(f"backend must be one of ['auto', 'numpy', 'numba'], "
+                               f"got {backend!r}")
     root = Path(root)
     if locked:
         return _create(spec, data, root, chunk_size, jobs, traces, backend)
@@ -316,7 +339,8 @@ def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: i
 def _create(spec, data, root: Path, chunk_size, jobs, traces, backend) -> dict:
     """:func:`create_campaign` once the folder is locked."""
     if (root / storage.CAMPAIGN_FILE).exists():
-        raise MobmanInputError(f"{root} already holds a campaign; continue it with  mobman campaign resume {root}")
+        raise MobmanInputError(f"{root} already holds a campaign; continue it with  "
+                               f"mobman campaign resume {root}")
     pa = storage.pyarrow()
     design = getattr(spec, "_design", None)
     if design is None:
@@ -327,7 +351,8 @@ def _create(spec, data, root: Path, chunk_size, jobs, traces, backend) -> dict:
     backends = resolve_backends(spec, backend, np.asarray(design.seed, dtype=np.uint64),
                                 np.ascontiguousarray(design.values, dtype=float))
     chunk = chunk_size or default_chunk_size(nrows, jobs or os.cpu_count() or 1)
-    cols = {"sample": pa.array(design.sample, pa.int64()), "seed": pa.array(design.seed, pa.uint64())}
+    cols = {"sample": pa.array(design.sample, pa.int64()),
+            "seed": pa.array(design.seed, pa.uint64())}
     for j, name in enumerate(design.targets):
         cols[name] = pa.array(design.values[:, j], pa.float64())
     source = Path(spec.source)
@@ -353,7 +378,8 @@ def _create(spec, data, root: Path, chunk_size, jobs, traces, backend) -> dict:
         meta["design_sha256"] = storage.write_table(root / storage.DESIGN_FILE, pa.table(cols))
         storage.write_json(root / storage.CAMPAIGN_FILE, meta)  # last: its presence means created
     except OSError as exc:
-        raise MobmanInputError(f"{root}: cannot write the campaign ({storage.os_reason(exc)})") from None
+        raise MobmanInputError(f"{root}: cannot write the campaign "
+                               f"({storage.os_reason(exc)})") from None
     return meta
 
 
@@ -393,9 +419,11 @@ def open_campaign(root: Path, *, allow_imports: bool = False) -> tuple[CampaignS
     meta = storage.check_campaign_dir(root)
     check_plugins(root, meta, allow_imports)
     spec = parse_stored(meta["spec_data"], meta["source"], meta["base_text"], meta["spec_text"],
-                        spec_dir=meta.get("spec_dir"), allow_imports=allow_imports and bool(meta.get("plugins")))
+                        spec_dir=meta.get("spec_dir"),
+                        allow_imports=allow_imports and bool(meta.get("plugins")))
     if spec.fingerprint() != meta["fingerprint"]:
-        raise MobmanInputError(f"{root}/{storage.CAMPAIGN_FILE}: fingerprint does not match its spec")
+        raise MobmanInputError(f"{root}/{storage.CAMPAIGN_FILE}: fingerprint does not match its "
+                               "spec")
     return spec, meta
 
 
@@ -421,11 +449,12 @@ def design_arrays(root: Path, spec: CampaignSpec):
     """
     df = storage.read_design(root)
     seeds = df["seed"].to_numpy(dtype=np.uint64)
-    values = df[list(spec.targets)].to_numpy(dtype=float) if spec.targets else np.empty((len(df), 0))
+    values = (df[list(spec.targets)].to_numpy(dtype=float) if spec.targets
+              else np.empty((len(df), 0)))
     return seeds, np.ascontiguousarray(values)
 
 
-# --- executing -------------------------------------------------------------------------------------
+# --- executing ------------------------------------------------------------------------------
 
 def _expected(all_tasks: list[Task], traces: int | None) -> dict[str, int | None]:
     """Every part a complete campaign has: rows (their sample count) and traces (any)."""
@@ -473,14 +502,15 @@ def _store(root: Path, rel: str, table) -> None:
     storage.record_part(root, storage.PartRecord(rel, table.num_rows, digest))
 
 
-def _raise_terminated(signum, frame) -> None:  # noqa: ARG001
+def _raise_terminated(signum, frame) -> None:
     """SIGTERM handler for library use: raise, so the run stops its workers and its files."""
     from mobman.parallel import Terminated
 
     raise Terminated()
 
 
-def execute(root: Path, *, jobs: int | None = None, scheduler: str | None = None, progress: bool = True,
+def execute(root: Path, *, jobs: int | None = None, scheduler: str | None = None,
+            progress: bool = True,
             on_task_done: Callable[[Task], None] | None = None, allow_imports: bool = False,
             allow_backend_change: bool = False, on_note: Callable[[str], None] | None = None,
             locked: bool = False) -> RunSummary:
@@ -545,11 +575,13 @@ def _execute(root, jobs, scheduler, progress, on_task_done, allow_imports, allow
     storage.sweep(root)
     nrows, traces = meta["rows_per_config"], meta.get("traces")
     all_tasks = plan_tasks(nrows, len(spec.configs), meta["chunk_size"])
-    todo, repaired, failures_before = _prepare(root, all_tasks, traces, note, count_failures=progress)
-    if not todo and (root / storage.MANIFEST_FILE).is_file():  # complete and verified: nothing to do
+    todo, repaired, failures_before = _prepare(
+        root, all_tasks, traces, note, count_failures=progress
+    )
+    if not todo and (root / storage.MANIFEST_FILE).is_file():  # complete and verified
         manifest = storage.read_json(root / storage.MANIFEST_FILE)
-        return RunSummary(root, 0, len(all_tasks), manifest["rows"], manifest["failures"], 0.0, float("nan"),
-                          True, [], {"manifest": manifest})
+        return RunSummary(root, 0, len(all_tasks), manifest["rows"], manifest["failures"], 0.0,
+                          float("nan"), True, [], {"manifest": manifest})
     seeds, values = design_arrays(root, spec)
     backends = (_check_backends(root, spec, meta, seeds, values, allow_backend_change, note) if todo
                 else list(meta["backends"]))
@@ -557,8 +589,8 @@ def _execute(root, jobs, scheduler, progress, on_task_done, allow_imports, allow
     t0 = time.perf_counter()
     todo_set = set(todo)
     done_runs = sum(t.size for t in all_tasks if t not in todo_set)
-    reporter = Progress(len(all_tasks) - len(todo), len(all_tasks), done_runs, nrows, len(spec.configs),
-                        failures_before, show=progress and bool(todo))
+    reporter = Progress(len(all_tasks) - len(todo), len(all_tasks), done_runs, nrows,
+                        len(spec.configs), failures_before, show=progress and bool(todo))
 
     def collect(task: Task, result) -> None:
         rows, tr = result
@@ -600,12 +632,24 @@ def _execute(root, jobs, scheduler, progress, on_task_done, allow_imports, allow
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
     wall = time.perf_counter() - t0
     manifest = finalize(root, spec, meta, all_tasks, wall)
-    return RunSummary(root, len(todo), len(all_tasks), manifest["rows"], manifest["failures"], wall,
-                      (sum(t.size for t in todo) / wall) if wall > 0 and todo else float("nan"), True,
-                      repaired, {"manifest": manifest})
+    rate = (sum(t.size for t in todo) / wall) if wall > 0 and todo else float("nan")
+    return RunSummary(
+        root,
+        len(todo),
+        len(all_tasks),
+        manifest["rows"],
+        manifest["failures"],
+        wall,
+        rate,
+        True,
+        repaired,
+        {"manifest": manifest},
+    )
 
 
-def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], wall: float) -> dict:
+def finalize(
+    root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], wall: float
+) -> dict:
     """Verify every part once more and write ``manifest.json`` last.
 
     Parameters
@@ -635,15 +679,18 @@ def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], 
     check = storage.check_parts(root, expected, complete=False)
     if len(check.ok) != len(expected):
         bad = sorted(set(expected) - set(check.ok))
-        raise CampaignTaskError(f"{root}: {len(bad)} parts are not verified after the run, e.g. {bad[0]}")
+        raise CampaignTaskError(f"{root}: {len(bad)} parts are not verified after the run, "
+                                f"e.g. {bad[0]}")
     recs = storage.ledger(root)
     rows = failures = 0
     compute = 0.0
     for t in all_tasks:
         tab = storage.read_table(root / t.rows_file, columns=["sample", "success", "wall_s"])
         if tab.column("sample").to_pylist() != list(range(t.start, t.stop)):
-            raise CampaignTaskError(f"{root / t.rows_file}: expected samples {t.start}..{t.stop - 1}, found "
-                                    f"{tab.num_rows} rows")
+            raise CampaignTaskError(
+                f"{root / t.rows_file}: expected samples "
+                f"{t.start}..{t.stop - 1}, found {tab.num_rows} rows"
+            )
         ok = tab.column("success").to_pylist()
         failures += len(ok) - sum(ok)
         compute += float(np.sum(tab.column("wall_s").to_numpy()))
@@ -660,7 +707,8 @@ def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], 
         "compute_s": compute,
         "last_session_wall_s": wall,
         "backends": meta["backends"],
-        "parts": [{"file": rel, "rows": recs[rel].rows, "sha256": recs[rel].sha256} for rel in expected],
+        "parts": [{"file": rel, "rows": recs[rel].rows, "sha256": recs[rel].sha256}
+                  for rel in expected],
     }
     try:
         storage.write_json(root / storage.MANIFEST_FILE, manifest)
@@ -694,8 +742,8 @@ def _run_local(jobs, payload, spec, todo, seeds, values, traces, backends, colle
     jobs = jobs or os.cpu_count() or 1
     if jobs <= 1 or len(todo) <= 1:
         for t in todo:
-            collect(t, run_task(spec, t, seeds[t.start:t.stop], values[t.start:t.stop], traces=traces,
-                                backend=backends[t.config]))
+            collect(t, run_task(spec, t, seeds[t.start:t.stop], values[t.start:t.stop],
+                                traces=traces, backend=backends[t.config]))
         return
     from concurrent.futures import FIRST_COMPLETED, wait
 
@@ -710,13 +758,14 @@ def _run_local(jobs, payload, spec, todo, seeds, values, traces, backends, colle
         while queue or pending:
             while queue and len(pending) < limit:
                 t = queue.pop(0)
-                pending[pool.submit(pool_task, payload, t, seeds[t.start:t.stop], values[t.start:t.stop],
-                                    threads, traces, backends[t.config])] = t
+                s, v = seeds[t.start : t.stop], values[t.start : t.stop]
+                fut = pool.submit(pool_task, payload, t, s, v, threads, traces, backends[t.config])
+                pending[fut] = t
             finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in finished:
                 collect(pending.pop(fut), fut.result())
 
 
-__all__ = ["CampaignInterrupted", "CampaignStorageError", "CampaignTaskError", "RunSummary", "Task",
-           "check_plugins", "create_campaign", "design_arrays", "execute", "finalize", "open_campaign",
-           "resolve_backends"]
+__all__ = ["CampaignInterrupted", "CampaignStorageError", "CampaignTaskError", "RunSummary",
+           "Task", "check_plugins", "create_campaign", "design_arrays", "execute", "finalize",
+           "open_campaign", "resolve_backends"]

@@ -58,8 +58,8 @@ class Progress:
                 console=Console(stderr=True), transient=False,
             )
             self._bar.__enter__()
-            self._id = self._bar.add_task("runs", total=self._tasks_total, completed=self._tasks_done,
-                                          runs="", rate="", fail="")
+            self._id = self._bar.add_task("runs", total=self._tasks_total,
+                                          completed=self._tasks_done, runs="", rate="", fail="")
             self._refresh()
         return self
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-import mobman.campaign.storage as storage
+from mobman.campaign import storage
 from mobman.campaign.build import build_chunk
 from mobman.campaign.engine import design_arrays, open_campaign
 from mobman.campaign.errors import CampaignDamaged
@@ -119,8 +119,8 @@ def _nan(v):
     return np.nan if v is None else v
 
 
-def replay_sample(root: Path, sample: int, *, config: int | str | None = None, out: Path | None = None,
-                  figure: bool = True, timeseries: bool = True,
+def replay_sample(root: Path, sample: int, *, config: int | str | None = None,
+                  out: Path | None = None, figure: bool = True, timeseries: bool = True,
                   allow_imports: bool = False) -> list[ReplayResult]:
     """Replay ``sample`` for ``config`` (default: every controller config).
 
@@ -169,10 +169,11 @@ def replay_sample(root: Path, sample: int, *, config: int | str | None = None, o
         new = rows_table(spec, cfg, np.array([sample]), s, v, res, 0.0).to_pylist()[0]
         mism = (["(no stored row: the campaign has not run this task yet)"] if old is None
                 else compare_rows(new, old))
-        rr = ReplayResult(sample, cfg.index, cfg.label, not mism, mism, success=bool(new["success"]),
-                          message=str(new["message"]))
+        rr = ReplayResult(sample, cfg.index, cfg.label, not mism, mism,
+                          success=bool(new["success"]), message=str(new["message"]))
         if figure or timeseries:
-            full = simulate_chunk(spec, build_chunk(spec, v, s), cfg, record="full", backend=backend)
+            full = simulate_chunk(spec, build_chunk(spec, v, s), cfg, record="full",
+                                  backend=backend)
             _write_outputs(rr, full, out, f"sample{sample}_config{cfg.index}_{cfg.controller}",
                            f"{cfg.label}, sample {sample} of {spec.model.name}", figure, timeseries)
         results.append(rr)
@@ -208,8 +209,8 @@ def _config(spec, config):
         for c in spec.configs:
             if c.label == config or c.controller == config:
                 return c
-        raise MobmanInputError(f"--config must be one of {[c.label for c in spec.configs]} or an index, "
-                               f"got {config!r}")
+        labels = [c.label for c in spec.configs]
+        raise MobmanInputError(f"--config must be one of {labels} or an index, got {config!r}")
     if not 0 <= config < len(spec.configs):
         raise MobmanInputError(f"--config must be in 0..{len(spec.configs) - 1}, got {config}")
     return spec.configs[config]
@@ -224,8 +225,12 @@ def _stored_rows(root: Path, meta: dict, sample: int) -> dict[int, dict]:
         One of the chunk's parts is missing (in a complete campaign) or damaged.
     """
     chunk = sample // meta["chunk_size"]
-    size = min((chunk + 1) * meta["chunk_size"], meta["rows_per_config"]) - chunk * meta["chunk_size"]
-    expected = {f"{storage.ROWS_DIR}/{storage.part_name(chunk, k)}": size for k in range(len(meta["configs"]))}
+    start = chunk * meta["chunk_size"]
+    size = min(start + meta["chunk_size"], meta["rows_per_config"]) - start
+    expected = {
+        f"{storage.ROWS_DIR}/{storage.part_name(chunk, k)}": size
+        for k in range(len(meta["configs"]))
+    }
     check = storage.check_parts(root, expected)
     problem = check.problem(root)
     if problem is not None:

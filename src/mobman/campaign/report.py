@@ -1,8 +1,13 @@
 """``mobman campaign report DIR``: statistics, figures and ``report.md`` of a campaign.
 
 Metric statistics are over the samples that completed (a failed sample's metrics are
-NaN and it counts in the failure rate instead). Figures are written first, then
-``summary.csv`` and ``paired.csv``, and ``report.md`` last, atomically.
+NaN and it counts in the failure rate instead). Figures are written first
+(:mod:`mobman.campaign.report_figures`), then ``summary.csv`` and ``paired.csv``, and
+``report.md`` last, atomically. The rows come from parts verified against their
+checksums (:func:`mobman.campaign.storage.read_rows`).
+
+Every number in the report is a closed form of :mod:`mobman.campaign.stats` applied to the
+rows; the report is a list of sections, each a function returning its Markdown lines.
 """
 
 from __future__ import annotations
@@ -13,24 +18,30 @@ from pathlib import Path
 
 import numpy as np
 
-import mobman.campaign.stats as stats
-import mobman.campaign.storage as storage
 import mobman.io as mio
+from mobman.campaign import stats, storage
 from mobman.campaign.engine import open_campaign
+from mobman.campaign.report_figures import PAIRED_METRICS, ecdf_figure, heat_figure, paired_figure
 from mobman.errors import MobmanInputError
 
-#: the metrics a report discusses (all metrics go to summary.csv)
 KEY_METRICS = (
     "ss_xy_rms_m", "ss_heading_rms_rad", "ss_link1_rms_rad", "ss_link2_rms_rad",
     "rms_xy_m", "max_xy_m", "rms_torque_wheels_Nm", "rms_torque_arm_Nm", "tv_torque_arm",
 )
+"""The metrics a report discusses in tables (every metric goes to ``summary.csv``)."""
 UNITS = {"m": "m", "rad": "rad", "Nm": "N m"}
-NON_METRICS = {"sample", "seed", "config", "controller", "config_label", "success", "failed_at_s", "failure",
-               "failure_code", "message", "wall_s", "backend"}
-ALPHA = 0.05  # CVaR tail
+"""Unit suffixes of metric names and how the report writes them."""
+NON_METRICS = {"sample", "seed", "config", "controller", "config_label", "success", "failed_at_s",
+               "failure", "failure_code", "message", "wall_s", "backend"}
+"""Row columns that are not metrics (identifiers, outcome, bookkeeping)."""
+ALPHA = 0.05
+"""Tail fraction of the CVaR (the mean of the worst 5 %)."""
+PAIRED_TABLE = ("`ss_xy_rms_m`", "`ss_link2_rms_rad`", "`rms_torque_arm_Nm`")
+"""The metrics of the paired-differences table (all pairs and metrics are in ``paired.csv``)."""
 
 
 def _fmt(v: float, digits: int = 3) -> str:
+    """A number for a table: ``digits`` significant digits, scientific outside [1e-3, 1e4)."""
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
     if v == 0:
@@ -42,27 +53,45 @@ def _fmt(v: float, digits: int = 3) -> str:
 
 
 def _pvalue(p: float) -> str:
+    """A p-value for a table (``< 1e-16`` below double precision's resolution)."""
     if not math.isfinite(p):
         return "–"
     return "< 1e-16" if p < 1e-16 else _fmt(p, 2)
 
 
 def _pct(p: float) -> str:
+    """A proportion as a percentage with one decimal."""
     return "–" if not math.isfinite(p) else f"{100 * p:.1f} %"
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    """A Markdown table: the header, the rule and one line per row."""
     out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     out += ["| " + " | ".join(r) + " |" for r in rows]
     return out
 
 
 def metric_columns(df, spec) -> list[str]:
+    """The metric columns of a campaign's rows.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The rows.
+    spec : CampaignSpec
+        The campaign (its targets are inputs, not metrics).
+
+    Returns
+    -------
+    list of str
+        Columns that are neither :data:`NON_METRICS` nor sampled inputs, in row order.
+    """
     return [c for c in df.columns if c not in NON_METRICS and c not in spec.targets]
 
 
-def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0,
-                 allow_imports: bool = False) -> Path:
+def write_report(
+    root: Path, *, out: Path | None = None, bootstrap_seed: int = 0, allow_imports: bool = False
+) -> Path:
     """Write ``report.md`` (and ``figures/``, ``summary.csv``, ``paired.csv``) of a campaign.
 
     The rows are read only from parts whose checksum matches their record: a complete
@@ -120,8 +149,11 @@ def write_report(root: Path, *, out: Path | None = None, bootstrap_seed: int = 0
     lines += _ranking_section(by_cfg, configs, key)
     lines += _sensitivity_section(spec, out, figdir, by_cfg, configs, key, bootstrap_seed)
     lines += _worst_section(spec, by_cfg, configs, primary, root)
-    lines += ["---", f"Rows: `{storage.ROWS_DIR}/` (Parquet, one row per sample and config, each part "
-              "checked against its SHA-256); written by `mobman campaign report`."]
+    lines += [
+        "---",
+        (f"Rows: `{storage.ROWS_DIR}/` (Parquet, one row per sample and config, each part "
+         "checked against its SHA-256); written by `mobman campaign report`."),
+    ]
     report = out / "report.md"
     mio.write_text(report, "\n".join(lines) + "\n")
     return report
@@ -135,20 +167,32 @@ def _header_section(spec, meta: dict, df, root: Path, complete: bool) -> list[st
     nrows, nconf = meta["rows_per_config"], len(spec.configs)
     if not complete:
         done = len(df) / max(nconf, 1)
-        lines += [f"**Partial campaign**: no manifest yet, {len(df)} of {nrows * nconf} rows "
-                  f"(about {done:.0f} samples per config); `mobman campaign resume {root}` completes it.", ""]
-    lines += [f"Base scenario `{spec.model.base}` variant `{spec.variant}`, horizon {spec.horizon:g} s, "
-              f"control period {spec.control_period:g} s; design `{spec.model.design}` with {nrows} samples "
-              f"per controller config (root seed {spec.model.seed}); {nconf} controller configs on the same "
-              f"samples (paired); backend {', '.join(sorted(df['backend'].dropna().unique()))}.", ""]
+        lines += [
+            (f"**Partial campaign**: no manifest yet, {len(df)} of {nrows * nconf} rows "
+             f"(about {done:.0f} samples per config); `mobman campaign resume {root}` completes "
+             "it."),
+            "",
+        ]
+    lines += [
+        (f"Base scenario `{spec.model.base}` variant `{spec.variant}`, horizon "
+         f"{spec.horizon:g} s, control period {spec.control_period:g} s; design "
+         f"`{spec.model.design}` with {nrows} samples per controller config (root seed "
+         f"{spec.model.seed}); {nconf} controller configs on the same samples (paired); backend "
+         f"{', '.join(sorted(df['backend'].dropna().unique()))}."),
+        "",
+    ]
     return lines
 
 
 def _failures_section(by_cfg, configs) -> list[str]:
     """Failure rate per config with its Wilson interval, causes and median failure time."""
-    lines = ["## Failures", "",
-             "Failure rate with its 95 % Wilson score interval; a failed sample stopped at the time and "
-             "for the cause recorded in its row.", ""]
+    lines = [
+        "## Failures",
+        "",
+        ("Failure rate with its 95 % Wilson score interval; a failed sample stopped at the time "
+         "and for the cause recorded in its row."),
+        "",
+    ]
     rows = []
     for c in configs:
         g = by_cfg.get(c.index)
@@ -159,18 +203,30 @@ def _failures_section(by_cfg, configs) -> list[str]:
         causes = g.loc[~g["success"], "failure"].value_counts()
         cause = ", ".join(f"{name} {cnt}" for name, cnt in causes.items()) or "–"
         ft = g.loc[~g["success"], "failed_at_s"]
-        rows.append([f"`{c.label}`", f"{k}/{n}", _pct(k / n), f"{_pct(lo)} – {_pct(hi)}", cause,
-                     _fmt(float(ft.median())) if len(ft) else "–"])
+        rows.append(
+            [
+                f"`{c.label}`",
+                f"{k}/{n}",
+                _pct(k / n),
+                f"{_pct(lo)} – {_pct(hi)}",
+                cause,
+                _fmt(float(ft.median())) if len(ft) else "–",
+            ]
+        )
     header = ["config", "failed", "rate", "95 % Wilson", "causes", "median failure time (s)"]
     return lines + _table(header, rows) + [""]
 
 
 def _metrics_section(out: Path, figdir: Path, by_cfg, configs, metrics, key) -> list[str]:
     """Per-metric statistics (key metrics as tables, all in ``summary.csv``) and the ECDFs."""
-    lines = ["## Metrics per controller config", "",
-             f"Over the samples that completed: mean, standard deviation, median, 95th percentile, worst "
-             f"case and CVaR {int(ALPHA * 100)} % (mean of the worst 5 %). Every metric is in `summary.csv`.",
-             ""]
+    lines = [
+        "## Metrics per controller config",
+        "",
+        (f"Over the samples that completed: mean, standard deviation, median, 95th percentile, "
+         f"worst case and CVaR {int(ALPHA * 100)} % (mean of the worst 5 %). Every metric is in "
+         "`summary.csv`."),
+        "",
+    ]
     summary_rows = []
     for m in metrics:
         table_rows = []
@@ -180,23 +236,32 @@ def _metrics_section(out: Path, figdir: Path, by_cfg, configs, metrics, key) -> 
                 continue
             d = stats.describe(g[m].to_numpy(dtype=float), ALPHA)
             summary_rows.append({"config": c.index, "label": c.label, "metric": m, **d})
-            table_rows.append([f"`{c.label}`", str(d["n"])]
-                              + [_fmt(d[s]) for s in ("mean", "std", "median", "p95", "worst", "cvar")])
+            table_rows.append(
+                [f"`{c.label}`", str(d["n"])]
+                + [_fmt(d[s]) for s in ("mean", "std", "median", "p95", "worst", "cvar")]
+            )
         if m in key and table_rows:
             lines += [f"### `{m}`", ""]
-            lines += _table(["config", "n", "mean", "std", "median", "p95", "worst", "CVaR 5 %"], table_rows)
+            lines += _table(
+                ["config", "n", "mean", "std", "median", "p95", "worst", "CVaR 5 %"], table_rows
+            )
             lines.append("")
     _write_csv(out / "summary.csv", summary_rows)
-    ecdf_path = _ecdf_figure(figdir, by_cfg, configs, key)
+    ecdf_path = ecdf_figure(figdir, by_cfg, configs, key)
     return lines + [f"![ECDFs]({ecdf_path.relative_to(out)})", ""]
 
 
 def _worst_section(spec, by_cfg, configs, primary: str, root: Path) -> list[str]:
     """Per config the failed samples (earliest first), then the largest ``primary``, each
     with the command that replays it."""
-    lines = ["## Worst samples", "",
-             f"Per config, the failed samples first (earliest failure first), then the largest `{primary}`; "
-             "each line replays the sample alone, bit for bit, with its full time series and figure.", ""]
+    lines = [
+        "## Worst samples",
+        "",
+        (f"Per config, the failed samples first (earliest failure first), then the largest "
+         f"`{primary}`; each line replays the sample alone, bit for bit, with its full time series "
+         "and figure."),
+        "",
+    ]
     for c in configs:
         g = by_cfg.get(c.index)
         if g is None:
@@ -206,15 +271,21 @@ def _worst_section(spec, by_cfg, configs, primary: str, root: Path) -> list[str]
         worst = list(failed.itertuples()) + list(ok.itertuples())
         lines += [f"**`{c.label}`**", ""]
         for r in worst[: spec.model.report.worst]:
-            what = (f"failed at {r.failed_at_s:.3f} s ({r.failure}: {r.message})" if not r.success
-                    else f"{primary} = {_fmt(getattr(r, primary))}")
-            lines.append(f"- sample {r.sample}: {what} — "
-                         f"`mobman campaign replay {root} {r.sample} --config {c.index}`")
+            what = (
+                f"failed at {r.failed_at_s:.3f} s ({r.failure}: {r.message})"
+                if not r.success
+                else f"{primary} = {_fmt(getattr(r, primary))}"
+            )
+            lines.append(
+                f"- sample {r.sample}: {what} — "
+                f"`mobman campaign replay {root} {r.sample} --config {c.index}`"
+            )
         lines.append("")
     return lines
 
 
 def _inputs_section(spec) -> list[str]:
+    """What was sampled (distribution and range of each target), fixed and added."""
     out = ["## Sampled inputs", ""]
     if not spec.targets:
         out += ["None (the samples differ only in their seed-driven parts).", ""]
@@ -224,7 +295,8 @@ def _inputs_section(spec) -> list[str]:
         params = {k: v for k, v in d.model_dump().items() if k not in ("dist", "relative", "about")}
         desc = f"{d.dist}(" + ", ".join(f"{k}={_fmt(v, 4)}" for k, v in params.items()) + ")"
         if d.relative != "absolute":
-            desc += f" {'×' if d.relative == 'factor' else '+'} {d.about} value {_fmt(spec.reference_value(name, d.about), 4)}"
+            op = "×" if d.relative == "factor" else "+"
+            desc += f" {op} {d.about} value {_fmt(spec.reference_value(name, d.about), 4)}"
         lo, hi = spec.value_bounds(name)
         rows.append([f"`{name}`", desc, f"[{_fmt(lo, 4)}, {_fmt(hi, 4)}]"])
     if rows:
@@ -234,141 +306,89 @@ def _inputs_section(spec) -> list[str]:
     fam = spec.model.disturbance
     extra = [n for n in ("step", "impulse", "noise") if getattr(fam, n) is not None]
     if extra:
-        out += ["Disturbance families added to the scenario's sinusoids: " + ", ".join(extra) + ".", ""]
+        out += ["Disturbance families added to the scenario's sinusoids: " + ", ".join(extra) + ".",
+                ""]
     if spec.model.reference.family != "base":
         out += [f"Platform reference family: {spec.model.reference.family}.", ""]
     return out
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
+    """Write ``rows`` (a list of dicts) as a CSV file atomically."""
     import pandas as pd
 
     with mio.atomic_path(path) as tmp:
         pd.DataFrame(rows).to_csv(tmp, index=False)
 
 
-def _ecdf_figure(figdir: Path, by_cfg, configs, metrics) -> Path:
-    import matplotlib.pyplot as plt
-
-    n = len(metrics)
-    ncol = 3
-    nrow = max(1, math.ceil(n / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
-    for ax, m in zip(axes.ravel(), metrics):
-        lo, hi = math.inf, -math.inf
-        for c in configs:
-            g = by_cfg.get(c.index)
-            if g is None:
-                continue
-            x, f = stats.ecdf(g[m].to_numpy(dtype=float))
-            if x.size:
-                lo, hi = min(lo, x[0]), max(hi, x[-1])
-                ax.step(x, f, where="post", label=c.label, lw=1.3)
-        if lo > 0 and hi / lo > 20:  # metrics spanning decades (torques of chattering loops)
-            from matplotlib.ticker import NullFormatter
-
-            ax.set_xscale("log")
-            ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_title(m, fontsize=9)
-        ax.set_ylabel("ECDF", fontsize=8)
-        ax.tick_params(labelsize=7)
-        ax.grid(alpha=0.3)
-    for ax in axes.ravel()[n:]:
-        ax.axis("off")
-    handles, labs = axes.ravel()[0].get_legend_handles_labels()
-    fig.legend(handles, labs, loc="lower center", ncol=min(len(labs), 4), fontsize=8, frameon=False)
-    fig.suptitle("Empirical CDF per metric (completed samples)", fontsize=11)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
-    path = figdir / "ecdf.png"
-    with mio.atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+def _pair_rows(a, b, ga, gb, key) -> tuple[list[dict], list[list[str]]]:
+    """``paired.csv`` rows and table rows of configs ``a`` and ``b`` on their common samples."""
+    j = ga.merge(gb, on="sample", suffixes=("_a", "_b"))
+    fa, fb = ~j["success_a"], ~j["success_b"]
+    csv_rows, table_rows = [], []
+    for m in key:
+        pdm = stats.paired_difference(j[f"{m}_a"].to_numpy(float), j[f"{m}_b"].to_numpy(float))
+        csv_rows.append({"A": a.label, "B": b.label, "metric": m, **pdm.__dict__})
+        table_rows.append([f"`{a.label}` − `{b.label}`", f"`{m}`", str(pdm.n),
+                           f"{_fmt(pdm.mean)} [{_fmt(pdm.lo)}, {_fmt(pdm.hi)}]", _fmt(pdm.median),
+                           (f"{_pct(pdm.share_a_lower)} [{_pct(pdm.share_lo)}, "
+                            f"{_pct(pdm.share_hi)}]"),
+                           _pvalue(pdm.wilcoxon_p)])
+    csv_rows.append({"A": a.label, "B": b.label, "metric": "failures", "n": len(j),
+                     "both_failed": int((fa & fb).sum()), "only_A_failed": int((fa & ~fb).sum()),
+                     "only_B_failed": int((~fa & fb).sum())})
+    return csv_rows, table_rows
 
 
 def _paired_section(out, figdir, by_cfg, configs, key) -> list[str]:
+    """Every pair of configs on the same samples: differences, failures, the figure."""
     lines = ["## Paired differences", ""]
     if len(configs) < 2:
         return lines + ["One controller config: nothing to pair.", ""]
-    lines += [("Every pair of configs on the same samples (both completed): mean of `A - B` with its 95 % "
-              "Student-t interval, median, the share of samples where A is lower (95 % Wilson) and Wilcoxon's "
-              "signed-rank p-value; then how the failures pair up. All pairs and metrics are in `paired.csv`."), ""]
+    lines += [("Every pair of configs on the same samples (both completed): mean of `A - B` with "
+               "its 95 % Student-t interval, median, the share of samples where A is lower (95 % "
+               "Wilson) and Wilcoxon's signed-rank p-value; then how the failures pair up. All "
+               "pairs and metrics are in `paired.csv`."), ""]
     csv_rows, table_rows = [], []
     pairs = list(itertools.combinations(configs, 2))
     for a, b in pairs:
         ga, gb = by_cfg.get(a.index), by_cfg.get(b.index)
-        if ga is None or gb is None:
-            continue
-        j = ga.merge(gb, on="sample", suffixes=("_a", "_b"))
-        fa, fb = ~j["success_a"], ~j["success_b"]
-        for m in key:
-            pdm = stats.paired_difference(j[f"{m}_a"].to_numpy(float), j[f"{m}_b"].to_numpy(float))
-            csv_rows.append({"A": a.label, "B": b.label, "metric": m, **pdm.__dict__})
-            table_rows.append([f"`{a.label}` − `{b.label}`", f"`{m}`", str(pdm.n),
-                               f"{_fmt(pdm.mean)} [{_fmt(pdm.lo)}, {_fmt(pdm.hi)}]", _fmt(pdm.median),
-                               f"{_pct(pdm.share_a_lower)} [{_pct(pdm.share_lo)}, {_pct(pdm.share_hi)}]",
-                               _pvalue(pdm.wilcoxon_p)])
-        csv_rows.append({"A": a.label, "B": b.label, "metric": "failures", "n": len(j),
-                         "both_failed": int((fa & fb).sum()), "only_A_failed": int((fa & ~fb).sum()),
-                         "only_B_failed": int((~fa & fb).sum())})
-    main = [r for r in table_rows if r[1] in ("`ss_xy_rms_m`", "`ss_link2_rms_rad`", "`rms_torque_arm_Nm`")]
-    lines += _table(["A − B", "metric", "n", "mean [95 %]", "median", "A lower [95 %]", "Wilcoxon p"], main)
-    lines.append("")
-    fail_rows = [[f"`{r['A']}` / `{r['B']}`", str(r["n"]), str(r["both_failed"]), str(r["only_A_failed"]),
-                  str(r["only_B_failed"])] for r in csv_rows if r["metric"] == "failures"]
-    lines += _table(["A / B", "samples", "both failed", "only A failed", "only B failed"], fail_rows) + [""]
+        if ga is not None and gb is not None:
+            c, r = _pair_rows(a, b, ga, gb, key)
+            csv_rows += c
+            table_rows += r
+    main = [r for r in table_rows if r[1] in PAIRED_TABLE]
+    header = ["A − B", "metric", "n", "mean [95 %]", "median", "A lower [95 %]", "Wilcoxon p"]
+    lines += _table(header, main) + [""]
+    fail_rows = [[f"`{r['A']}` / `{r['B']}`", str(r["n"]), str(r["both_failed"]),
+                  str(r["only_A_failed"]), str(r["only_B_failed"])]
+                 for r in csv_rows if r["metric"] == "failures"]
+    header = ["A / B", "samples", "both failed", "only A failed", "only B failed"]
+    lines += _table(header, fail_rows) + [""]
     _write_csv(out / "paired.csv", csv_rows)
-    path = _paired_figure(figdir, by_cfg, pairs, key)
-    lines += [f"![paired differences]({path.relative_to(out)})", ""]
-    return lines
-
-
-def _paired_figure(figdir, by_cfg, pairs, key) -> Path:
-    import matplotlib.pyplot as plt
-
-    metrics = [m for m in ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link2_rms_rad", "rms_torque_arm_Nm") if m in key]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(3.6 * len(metrics), 3.6 + 0.12 * len(pairs)), squeeze=False)
-    for ax, m in zip(axes.ravel(), metrics):
-        data, names = [], []
-        for a, b in pairs:
-            ga, gb = by_cfg.get(a.index), by_cfg.get(b.index)
-            if ga is None or gb is None:
-                continue
-            j = ga.merge(gb, on="sample", suffixes=("_a", "_b"))
-            x, y = j[f"{m}_a"].to_numpy(float), j[f"{m}_b"].to_numpy(float)
-            ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
-            data.append(np.log10(x[ok] / y[ok]))
-            names.append(f"{a.label}\n/ {b.label}")
-        ax.boxplot(data, orientation="horizontal", showfliers=False) if data and any(d.size for d in data) else None
-        ax.set_yticks(range(1, len(names) + 1), names, fontsize=6)
-        ax.axvline(0.0, color="k", lw=0.8)
-        ax.set_title(m, fontsize=9)
-        ax.set_xlabel("log10(A / B), paired", fontsize=8)
-        ax.tick_params(axis="x", labelsize=7)
-        ax.grid(alpha=0.3, axis="x")
-    fig.suptitle("Paired ratios between configs (< 0: A lower)", fontsize=10)
-    fig.tight_layout()
-    path = figdir / "paired.png"
-    with mio.atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    path = paired_figure(figdir, by_cfg, pairs, key)
+    return lines + [f"![paired differences]({path.relative_to(out)})", ""]
 
 
 def _ranking_section(by_cfg, configs, key) -> list[str]:
-    lines = ["## Ranking", "", ("Configs ordered by the median over completed samples (lowest first); the share of "
-             "samples a config beats every other one on, both completed, in brackets."), ""]
+    """Configs ordered by their median per key metric, with the share of samples each is best."""
+    lines = ["## Ranking", "", ("Configs ordered by the median over completed samples (lowest "
+                                "first); the share of samples a config beats every other one on, "
+                                "both completed, in brackets."), ""]
     rows = []
+    samples = by_cfg[configs[0].index]["sample"] if configs and configs[0].index in by_cfg else None
     for m in key:
         med = []
         for c in configs:
             g = by_cfg.get(c.index)
             if g is not None:
-                med.append((float(np.nanmedian(g[m].to_numpy(float))) if g[m].notna().any() else math.inf, c))
+                v = float(np.nanmedian(g[m].to_numpy(float))) if g[m].notna().any() else math.inf
+                med.append((v, c))
         med.sort(key=lambda t: t[0])
         # the share of samples where a config is the lowest of all configs
-        table = np.column_stack([by_cfg[c.index].set_index("sample")[m].reindex(by_cfg[configs[0].index]["sample"])
-                                 .to_numpy(float) for _, c in med]) if med else np.empty((0, 0))
+        cols = [by_cfg[c.index].set_index("sample")[m].reindex(samples).to_numpy(float)
+                for _, c in med]
+        table = np.column_stack(cols) if med else np.empty((0, 0))
         ok = np.all(np.isfinite(table), axis=1) if table.size else np.zeros(0, bool)
         best = np.argmin(table[ok], axis=1) if ok.any() else np.zeros(0, int)
         parts = []
@@ -379,94 +399,79 @@ def _ranking_section(by_cfg, configs, key) -> list[str]:
     return lines + _table(["metric", "order by median (share of samples best)"], rows) + [""]
 
 
+def _sobol_config(spec, g, names, outputs, seed) -> tuple[list[list[str]], np.ndarray]:
+    """Sobol' indices of one config: table rows and the ST matrix ``(inputs, outputs)``."""
+    cols = list(outputs)
+    failed = (~g["success"]).to_numpy(float)
+    if failed.any():
+        cols.append("failed")
+    rows, mat = [], np.full((len(names), len(cols)), np.nan)
+    for jcol, m in enumerate(cols):
+        y = failed if m == "failed" else g[m].to_numpy(float)
+        if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
+            continue  # the estimator needs every sample, and a constant output has no variance
+        si = stats.sobol_indices(names, y, second_order=spec.model.second_order, seed=seed)
+        mat[:, jcol] = si.ST
+        for i, nm in enumerate(names):
+            rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(si.S1[i])} ± {_fmt(si.S1_conf[i])}",
+                         f"{_fmt(si.ST[i])} ± {_fmt(si.ST_conf[i])}"])
+    return rows, mat
+
+
+def _spearman_config(g, names, outputs) -> tuple[list[list[str]], np.ndarray]:
+    """Spearman's rho of one config: the three strongest inputs per output, and the rho matrix."""
+    failed = (~g["success"]).to_numpy(float)
+    cols = outputs + (["failed"] if failed.any() else [])
+    mat = np.full((len(names), len(cols)), np.nan)
+    rows = []
+    for jcol, m in enumerate(cols):
+        y = failed if m == "failed" else g[m].to_numpy(float)
+        found = []
+        for i, nm in enumerate(names):
+            r = stats.spearman_ci(g[nm].to_numpy(float), y)
+            mat[i, jcol] = r.rho
+            found.append((abs(r.rho) if math.isfinite(r.rho) else -1, nm, r))
+        found.sort(key=lambda t: -t[0])
+        for _, nm, r in found[:3]:
+            rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(r.rho)} [{_fmt(r.lo)}, {_fmt(r.hi)}]",
+                         str(r.n)])
+    return rows, mat
+
+
 def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[str]:
+    """Sobol' indices (a Saltelli design) or Spearman correlations, per config, and the heat map."""
     lines = ["## Sensitivity", ""]
     names = list(spec.targets)
     if not names:
         return lines + ["No sampled inputs.", ""]
-    outputs = [m for m in ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link2_rms_rad", "rms_torque_arm_Nm") if m in key]
+    outputs = [m for m in PAIRED_METRICS if m in key]
     heat: dict[str, np.ndarray] = {}
-    if spec.model.design == "saltelli":
-        lines += [("Sobol' indices (SALib, Saltelli design): first order S1 and total ST with 95 % bootstrap "
-                  "intervals. An output with failed samples (NaN) cannot enter the estimator; the failure "
-                  "indicator (1 = failed) is analysed instead when there are failures."), ""]
-        for c in configs:
-            g = by_cfg.get(c.index)
-            if g is None or len(g) != spec.nrows_per_config:
-                lines += [f"`{c.label}`: incomplete, no indices.", ""]
-                continue
-            cols = list(outputs)
-            failed = (~g["success"]).to_numpy(float)
-            if failed.any():
-                cols.append("failed")
-            rows, mat = [], np.full((len(names), len(cols)), np.nan)
-            for jcol, m in enumerate(cols):
-                y = failed if m == "failed" else g[m].to_numpy(float)
-                if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
-                    continue
-                si = stats.sobol_indices(names, y, second_order=spec.model.second_order, seed=seed)
-                mat[:, jcol] = si.ST
-                for i, nm in enumerate(names):
-                    rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(si.S1[i])} ± {_fmt(si.S1_conf[i])}",
-                                 f"{_fmt(si.ST[i])} ± {_fmt(si.ST_conf[i])}"])
-            heat[c.label] = mat
-            lines += [f"**`{c.label}`**", ""] + _table(["output", "input", "S1", "ST"], rows) + [""]
-        what = "total Sobol' index ST"
-        outputs_plot = outputs + ["failed"]
+    sobol = spec.model.design == "saltelli"
+    if sobol:
+        lines += [("Sobol' indices (SALib, Saltelli design): first order S1 and total ST with 95 % "
+                   "bootstrap intervals. An output with failed samples (NaN) cannot enter the "
+                   "estimator; the failure indicator (1 = failed) is analysed instead when there "
+                   "are failures."), ""]
     else:
-        lines += [("Spearman rank correlation of each output with each sampled input over the completed "
-                  "samples, with 95 % Fisher-z intervals (variance 1.06/(n-3)); for the failure indicator "
-                  "(1 = failed) over all samples. Largest |rho| first."), ""]
-        for c in configs:
-            g = by_cfg.get(c.index)
-            if g is None:
-                continue
-            failed = (~g["success"]).to_numpy(float)
-            cols = outputs + (["failed"] if failed.any() else [])
-            mat = np.full((len(names), len(cols)), np.nan)
-            rows = []
-            for jcol, m in enumerate(cols):
-                y = failed if m == "failed" else g[m].to_numpy(float)
-                found = []
-                for i, nm in enumerate(names):
-                    r = stats.spearman_ci(g[nm].to_numpy(float), y)
-                    mat[i, jcol] = r.rho
-                    found.append((abs(r.rho) if math.isfinite(r.rho) else -1, nm, r))
-                found.sort(key=lambda t: -t[0])
-                for _, nm, r in found[:3]:
-                    rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(r.rho)} [{_fmt(r.lo)}, {_fmt(r.hi)}]", str(r.n)])
-            heat[c.label] = mat
+        lines += [("Spearman rank correlation of each output with each sampled input over the "
+                   "completed samples, with 95 % Fisher-z intervals (variance 1.06/(n-3)); for the "
+                   "failure indicator (1 = failed) over all samples. Largest |rho| first."), ""]
+    for c in configs:
+        g = by_cfg.get(c.index)
+        if sobol and (g is None or len(g) != spec.nrows_per_config):
+            lines += [f"`{c.label}`: incomplete, no indices.", ""]
+            continue
+        if g is None:
+            continue
+        if sobol:
+            rows, heat[c.label] = _sobol_config(spec, g, names, outputs, seed)
+            lines += [f"**`{c.label}`**", ""] + _table(["output", "input", "S1", "ST"], rows) + [""]
+        else:
+            rows, heat[c.label] = _spearman_config(g, names, outputs)
             lines += [f"**`{c.label}`** (three strongest inputs per output)", ""]
             lines += _table(["output", "input", "rho [95 %]", "n"], rows) + [""]
-        what = "Spearman rho"
-        outputs_plot = outputs + ["failed"]
     if heat:
-        path = _heat_figure(figdir, heat, names, outputs_plot, what)
+        what = "total Sobol' index ST" if sobol else "Spearman rho"
+        path = heat_figure(figdir, heat, names, outputs + ["failed"], what)
         lines += [f"![sensitivity]({path.relative_to(out)})", ""]
     return lines
-
-
-def _heat_figure(figdir, heat, names, outputs, what) -> Path:
-    import matplotlib.pyplot as plt
-
-    n = len(heat)
-    fig, axes = plt.subplots(1, n, figsize=(1.2 + 0.9 * len(outputs) * n + 1.5 * n, 1.2 + 0.32 * len(names)),
-                             squeeze=False)
-    signed = what.startswith("Spearman")
-    for ax, (label, mat) in zip(axes.ravel(), heat.items()):
-        cols = outputs[: mat.shape[1]]
-        im = ax.imshow(mat, cmap="RdBu_r" if signed else "viridis", vmin=-1 if signed else 0, vmax=1, aspect="auto")
-        ax.set_xticks(range(len(cols)), cols, rotation=40, ha="right", fontsize=7)
-        ax.set_yticks(range(len(names)), names if ax is axes.ravel()[0] else [""] * len(names), fontsize=7)
-        for i in range(mat.shape[0]):
-            for j in range(mat.shape[1]):
-                if np.isfinite(mat[i, j]):
-                    ax.text(j, i, f"{mat[i, j]:.2f}", ha="center", va="center", fontsize=6,
-                            color="w" if (abs(mat[i, j]) > 0.6) else "k")
-        ax.set_title(label, fontsize=8)
-    fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label=what)
-    path = figdir / "sensitivity.png"
-    with mio.atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-    plt.close(fig)
-    return path

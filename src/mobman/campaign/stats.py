@@ -34,7 +34,8 @@ def _salib():
         import SALib.analyze.sobol
         import SALib.sample.sobol
     except ImportError:
-        raise MissingExtraError("SALib", "campaign", "Saltelli designs and Sobol' indices") from None
+        raise MissingExtraError("SALib", "campaign",
+                                "Saltelli designs and Sobol' indices") from None
     return SALib
 
 
@@ -91,9 +92,10 @@ def describe(x: FloatArray, alpha: float = 0.05) -> dict[str, float]:
         return {"n": 0, "mean": math.nan, "std": math.nan, "median": math.nan, "p95": math.nan,
                 "worst": math.nan, "cvar": math.nan}
     return {
-        "n": int(x.size), "mean": float(np.mean(x)), "std": float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
-        "median": float(np.median(x)), "p95": float(np.percentile(x, 95)), "worst": float(np.max(x)),
-        "cvar": cvar(x, alpha),
+        "n": int(x.size), "mean": float(np.mean(x)),
+        "std": float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
+        "median": float(np.median(x)), "p95": float(np.percentile(x, 95)),
+        "worst": float(np.max(x)), "cvar": cvar(x, alpha),
     }
 
 
@@ -184,7 +186,8 @@ def sobol_indices(names: list[str], y: FloatArray, *, second_order: bool = False
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = salib.analyze.sobol.analyze(problem, np.asarray(y, dtype=float), calc_second_order=second_order,
-                                          conf_level=confidence, seed=seed, print_to_console=False)
+        res = salib.analyze.sobol.analyze(problem, np.asarray(y, dtype=float),
+                                          calc_second_order=second_order, conf_level=confidence,
+                                          seed=seed, print_to_console=False)
     return SobolIndices(tuple(names), np.asarray(res["S1"]), np.asarray(res["S1_conf"]),
                         np.asarray(res["ST"]), np.asarray(res["ST_conf"]))

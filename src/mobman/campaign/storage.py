@@ -228,8 +228,11 @@ def read_table(path: Path, columns: list[str] | None = None):
     try:
         return pa.parquet.read_table(path, columns=columns)
     except (OSError, pa.ArrowException) as exc:
-        raise CampaignDamaged(f"{path}: cannot be read as Parquet ({_why(exc)}); "
-                              f"mobman campaign resume {Path(path).parent.parent} recomputes a part") from None
+        root = Path(path).parent.parent
+        raise CampaignDamaged(
+            f"{path}: cannot be read as Parquet ({_why(exc)}); "
+            f"mobman campaign resume {root} recomputes a part"
+        ) from None
 
 
 def part_name(chunk: int, config: int) -> str:
@@ -341,7 +344,8 @@ def rewrite_ledger(root: Path, recs: list[PartRecord]) -> None:
     OSError
         The ledger cannot be written.
     """
-    text = "".join(json.dumps({"file": r.file, "rows": r.rows, "sha256": r.sha256}) + "\n" for r in recs)
+    text = "".join(json.dumps({"file": r.file, "rows": r.rows, "sha256": r.sha256}) + "\n"
+                   for r in recs)
     mio.write_text(Path(root) / LEDGER_FILE, text)
 
 
@@ -371,7 +375,8 @@ def records(root: Path) -> dict[str, PartRecord]:
             try:
                 out[str(p["file"])] = PartRecord(str(p["file"]), int(p["rows"]), str(p["sha256"]))
             except (KeyError, TypeError, ValueError):
-                raise CampaignDamaged(f"{root / MANIFEST_FILE}: a part without its rows and sha256") from None
+                raise CampaignDamaged(f"{root / MANIFEST_FILE}: a part without its rows and "
+                                      "sha256") from None
         return out
     return ledger(root)
 
@@ -422,7 +427,8 @@ class PartCheck:
             return None
         first = self.bad[0]
         why = self.damaged.get(first, "is missing")
-        more = f" (and {len(self.bad) - 1} more damaged or missing parts)" if len(self.bad) > 1 else ""
+        more = (f" (and {len(self.bad) - 1} more damaged or missing parts)" if len(self.bad) > 1
+                else "")
         return f"{root}: {first} {why}{more}"
 
 
@@ -472,7 +478,8 @@ def check_parts(root: Path, expected: dict[str, int | None], *,
                 out.damaged[rel] = f"cannot be read ({_why(exc)})"
                 continue
             if digest != r.sha256:
-                out.damaged[rel] = "is damaged (its SHA-256 differs from the one recorded when it was written)"
+                out.damaged[rel] = ("is damaged (its SHA-256 differs from the one recorded when it "
+                                    "was written)")
             else:
                 out.ok.append(rel)
     return out
@@ -583,8 +590,10 @@ def storage_error(exc: OSError, root: Path, what: str) -> CampaignStorageError:
     CampaignStorageError
         To be raised (``from None``).
     """
-    return CampaignStorageError(f"writing {root / what} failed: {os_reason(exc)}; the completed parts are "
-                                f"kept, continue with  mobman campaign resume {root}")
+    return CampaignStorageError(
+        f"writing {root / what} failed: {os_reason(exc)}; the completed "
+        f"parts are kept, continue with  mobman campaign resume {root}"
+    )
 
 
 def os_reason(exc: OSError) -> str:
@@ -770,6 +779,8 @@ def read_design(root: Path):
     except OSError as exc:
         raise CampaignDamaged(f"{path}: cannot be read ({_why(exc)})") from None
     if want is not None and got != want:
-        raise CampaignDamaged(f"{path} is damaged (its SHA-256 differs from the one in {CAMPAIGN_FILE}); "
-                              "the campaign must be run again")
+        raise CampaignDamaged(
+            f"{path} is damaged (its SHA-256 differs from the one in "
+            f"{CAMPAIGN_FILE}); the campaign must be run again"
+        )
     return read_table(path).to_pandas()

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-import mobman.campaign.storage as storage
+from mobman.campaign import storage
 from mobman.campaign.build import build_chunk, build_controller
 from mobman.campaign.spec import CampaignSpec, parse_campaign
 
@@ -108,8 +108,8 @@ def _metrics_of(res) -> dict[str, FloatArray]:
     return {k: np.array([r[k] for r in rows], dtype=float) for k in rows[0] if k not in skip}
 
 
-def simulate_chunk(spec: CampaignSpec, inputs, config, *, record="metrics", threads: int | None = None,
-                   backend: str = "numpy"):
+def simulate_chunk(spec: CampaignSpec, inputs, config, *, record="metrics",
+                   threads: int | None = None, backend: str = "numpy"):
     """Simulate one chunk for one controller config.
 
     Parameters
@@ -117,7 +117,8 @@ def simulate_chunk(spec: CampaignSpec, inputs, config, *, record="metrics", thre
     spec : CampaignSpec
         The campaign.
     inputs : ChunkInputs
-        Plant, reference and initial states of the chunk (:func:`~mobman.campaign.build.build_chunk`).
+        Plant, reference and initial states of the chunk
+        (:func:`~mobman.campaign.build.build_chunk`).
     config : ControllerConfig
         The controller config.
     record : str or int, optional
@@ -266,8 +267,8 @@ def run_task(spec: CampaignSpec, task: Task, seeds, values, *, threads: int | No
     samples = np.arange(task.start, task.stop, dtype=np.int64)
     t0 = time.perf_counter()
     inputs = build_chunk(spec, values, seeds)
-    res = simulate_chunk(spec, inputs, config, record=traces if traces else "metrics", threads=threads,
-                         backend=backend)
+    res = simulate_chunk(spec, inputs, config, record=traces if traces else "metrics",
+                         threads=threads, backend=backend)
     wall = time.perf_counter() - t0
     rows = rows_table(spec, config, samples, seeds, values, res, wall)
     return rows, (traces_table(config, samples, res) if traces else None)
@@ -304,7 +305,8 @@ def parse_stored(data: dict, source: str, base_text: str, spec_text: str, *,
         ``allow_imports`` is False.
     """
     return parse_campaign(data, source, base_dir=Path(spec_dir) if spec_dir is not None else None,
-                          base_text=base_text, spec_text=spec_text, check=False, allow_imports=allow_imports)
+                          base_text=base_text, spec_text=spec_text, check=False,
+                          allow_imports=allow_imports)
 
 
 def load_spec(path: str | Path, *, allow_imports: bool = False) -> CampaignSpec:
@@ -361,8 +363,8 @@ class SpecPayload:
     @classmethod
     def of(cls, spec: CampaignSpec, meta: dict, allow_imports: bool = False) -> SpecPayload:
         """The payload of an open campaign (``campaign.json`` as ``meta``)."""
-        return cls(meta["spec_data"], spec.base_text, spec.source, spec.spec_text, spec.fingerprint(),
-                   meta.get("spec_dir"), allow_imports)
+        return cls(meta["spec_data"], spec.base_text, spec.source, spec.spec_text,
+                   spec.fingerprint(), meta.get("spec_dir"), allow_imports)
 
     def build(self) -> CampaignSpec:
         """The spec, parsed once per worker process (cached by fingerprint)."""
@@ -382,7 +384,8 @@ def _spec_cache(fingerprint: str, blob: str, base_text: str, source: str, spec_t
 
 def pool_task(payload: SpecPayload, task: Task, seeds, values, threads, traces, backend):
     """Entry point of a local pool worker: :func:`run_task` on the payload's spec."""
-    return run_task(payload.build(), task, seeds, values, threads=threads, traces=traces, backend=backend)
+    return run_task(payload.build(), task, seeds, values, threads=threads, traces=traces,
+                    backend=backend)
 
 
 def worker_init() -> None:

@@ -54,7 +54,8 @@ def register(subparsers) -> None:
         The ``mobman`` parser's sub-commands.
     """
     p = subparsers.add_parser(
-        "campaign", help="robustness campaigns over sampled uncertainty (run, resume, replay, report)",
+        "campaign",
+        help="robustness campaigns over sampled uncertainty (run, resume, replay, report)",
         description="Robustness campaigns: a TOML spec of distributions over the actual plant, "
                     "disturbances, initial state, references and gain grids, run on paired "
                     "samples in chunks, stored as Parquet parts that carry their checksums.")
@@ -69,28 +70,32 @@ def register(subparsers) -> None:
                    help="samples per chunk (default: about 4 chunks per worker, at most 1024); "
                         "results do not depend on it")
     r.add_argument("--traces", type=whole_number("--traces"), default=None, metavar="N",
-                   help="also store time series decimated to every N-th control step (default: metrics only)")
+                   help="also store time series decimated to every N-th control step "
+                        "(default: metrics only)")
     r.add_argument("--backend", choices=("auto", "numpy", "numba"), default="auto",
-                   help="simulator backend (default: auto = compiled when available); recorded in the "
-                        "folder, a resume keeps it")
+                   help="simulator backend (default: auto = compiled when available); recorded "
+                        "in the folder, a resume keeps it")
     r.add_argument("--report", action="store_true", help="write report.md when done")
     r.set_defaults(func=cmd_run)
 
-    s = sub.add_parser("resume", help="continue a stopped campaign (Ctrl-C, kill -9, a lost worker) and "
-                                      "recompute missing or damaged parts")
+    s = sub.add_parser("resume", help="continue a stopped campaign (Ctrl-C, kill -9, a lost "
+                                      "worker) and recompute missing or damaged parts")
     s.add_argument("dir", type=Path, help="campaign folder")
     _execution_args(s)
     s.add_argument("--allow-backend-change", action="store_true",
-                   help="continue on another backend than the one the folder records (MOBMAN_BACKEND, "
-                        "numba installed or not); its rows then differ in the last digits")
+                   help="continue on another backend than the one the folder records "
+                        "(MOBMAN_BACKEND, numba installed or not); its rows then differ in the "
+                        "last digits")
     s.add_argument("--report", action="store_true", help="write report.md when done")
     s.set_defaults(func=cmd_resume)
 
-    y = sub.add_parser("replay", help="rerun one sample alone: bit-for-bit its row, full time series and figure")
+    y = sub.add_parser("replay", help="rerun one sample alone: bit-for-bit its row, full time "
+                                      "series and figure")
     y.add_argument("dir", type=Path, help="campaign folder")
     y.add_argument("sample", type=_sample_id, help="sample id (the 'sample' column)")
     y.add_argument("--config", default=None, help="controller config index or label (default: all)")
-    y.add_argument("--out", type=Path, default=None, help="output folder (default: DIR/replay/sample-SAMPLE)")
+    y.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: DIR/replay/sample-SAMPLE)")
     y.add_argument("--no-figure", action="store_true", help="skip the figure")
     y.add_argument("--no-timeseries", action="store_true", help="skip the time-series CSV")
     allow_imports_option(y)
@@ -108,10 +113,18 @@ def register(subparsers) -> None:
 
 
 def _execution_args(p) -> None:
-    """Options of ``run`` and ``resume``: ``--jobs``, ``--scheduler``, ``--quiet``, ``--allow-imports``."""
+    """Add the options of ``run`` and ``resume``.
+
+    ``--jobs``, ``--scheduler``, ``--quiet`` and ``--allow-imports``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("--jobs", type=whole_number("--jobs"), default=None,
-                   help="local worker processes (default: every core: one process whose compiled kernel "
-                        "runs a thread per core, or one process per core on the NumPy path)")
+                   help="local worker processes (default: every core: one process whose compiled "
+                        "kernel runs a thread per core, or one process per core on the NumPy path)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the chunks on a Dask distributed scheduler, e.g. tcp://host:8786 "
                         "(extra mobman[dask])")
@@ -182,16 +195,17 @@ def _forget_signal() -> None:
 def _summary_line(summary, spec_configs: int) -> str:
     """The one summary line of a run on stdout."""
     n = summary.rows // max(spec_configs, 1)
+    rate = summary.runs_per_s / max(spec_configs, 1)
     return (f"wrote {summary.root}: {summary.rows} rows ({n} samples x {spec_configs} configs), "
-            f"{summary.failures} failed; this session ran {summary.tasks_run} of {summary.tasks_total} "
-            f"tasks in {summary.wall_s:.1f} s ({summary.runs_per_s / max(spec_configs, 1):,.0f} samples/s)")
+            f"{summary.failures} failed; this session ran {summary.tasks_run} of "
+            f"{summary.tasks_total} tasks in {summary.wall_s:.1f} s ({rate:,.0f} samples/s)")
 
 
 @_guard
 def cmd_run(args) -> int:
     """``mobman campaign run SPEC --out DIR``: check everything, create the folder, run it."""
-    import mobman.campaign.storage as storage
     import mobman.io as mio
+    from mobman.campaign import storage
     from mobman.campaign.engine import create_campaign, execute
     from mobman.campaign.tasks import load_spec
 
@@ -204,8 +218,9 @@ def cmd_run(args) -> int:
     with storage.folder_lock(args.out):
         create_campaign(spec, spec.data, args.out, chunk_size=args.chunk_size, jobs=args.jobs,
                         traces=args.traces, backend=args.backend, locked=True)
-        summary = execute(args.out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
-                          allow_imports=args.allow_imports, on_note=_note, locked=True)
+        summary = execute(args.out, jobs=args.jobs, scheduler=args.scheduler,
+                          progress=not args.quiet, allow_imports=args.allow_imports, on_note=_note,
+                          locked=True)
     print(_summary_line(summary, len(spec.configs)))
     if args.report:
         from mobman.campaign.report import write_report
@@ -220,10 +235,11 @@ def cmd_resume(args) -> int:
     from mobman.campaign.engine import execute
 
     summary = execute(args.dir, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
-                      allow_imports=args.allow_imports, allow_backend_change=args.allow_backend_change,
-                      on_note=_note)
+                      allow_imports=args.allow_imports,
+                      allow_backend_change=args.allow_backend_change, on_note=_note)
     if summary.tasks_run == 0:
-        print(f"{args.dir}: complete already (manifest present, every part verified); nothing to do")
+        print(f"{args.dir}: complete already (manifest present, every part verified); "
+              "nothing to do")
     else:
         print(_summary_line(summary, summary.extra["manifest"]["configs"]))
     if args.report:
@@ -241,8 +257,9 @@ def cmd_replay(args) -> int:
     config = args.config
     if config is not None and config.lstrip("-").isdigit():
         config = int(config)
-    results = replay_sample(args.dir, args.sample, config=config, out=args.out, figure=not args.no_figure,
-                            timeseries=not args.no_timeseries, allow_imports=args.allow_imports)
+    results = replay_sample(args.dir, args.sample, config=config, out=args.out,
+                            figure=not args.no_figure, timeseries=not args.no_timeseries,
+                            allow_imports=args.allow_imports)
     bad = 0
     for r in results:
         state = "ok" if r.success else f"failed: {r.message}"
@@ -272,8 +289,8 @@ def cmd_check(args) -> int:
     spec = load_spec(args.spec, allow_imports=args.allow_imports)
     n = spec.nrows_per_config
     print(f"{args.spec}: ok ({spec.model.name}: {n} samples x {len(spec.configs)} configs = "
-          f"{n * len(spec.configs)} runs of {spec.horizon:g} s; {len(spec.targets)} sampled inputs; "
-          f"design {spec.model.design})")
+          f"{n * len(spec.configs)} runs of {spec.horizon:g} s; {len(spec.targets)} sampled "
+          f"inputs; design {spec.model.design})")
     for c in spec.configs:
         print(f"  config {c.index}: {c.label}")
     return 0
