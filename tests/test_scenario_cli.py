@@ -125,3 +125,64 @@ def test_scenario_check_command(tmp_path, capsys):
     path = _write(tmp_path, resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text())
     assert main(["scenario", "--check", str(path)]) == 0
     assert "ok (peng2014" in capsys.readouterr().out
+
+
+def _small_scenario(tmp_path, *, imports: str = ""):
+    text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
+    text = text.replace("horizon_s = 20.0", "horizon_s = 0.05")
+    text = text.replace('names = ["computed_torque", "robust", "robust_adaptive"]',
+                        'names = ["robust_adaptive"]')
+    return _write(tmp_path, imports + text)
+
+
+def test_run_impossible_out_is_one_line_before_any_simulation(tmp_path, capsys, monkeypatch):
+    """Oracle: ``/proc`` takes no new folder; the simulation is never reached (it would raise)."""
+    import mobman.commands.reproduce
+
+    def simulate_nothing(*args, **kwargs):
+        raise AssertionError("simulated before checking --out")
+
+    monkeypatch.setattr(mobman.commands.reproduce, "run_with_progress", simulate_nothing)
+    path = _small_scenario(tmp_path)
+    assert main(["run", str(path), "--out", "/proc/x", "--quiet", "--jobs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out '/proc/x' cannot be created" in err, err
+
+
+def test_full_disk_is_one_line_and_leaves_no_temporary(tmp_path, capsys, monkeypatch):
+    """Oracle: ``ENOSPC`` raised where every atomic write flushes (``os.fsync`` in
+    :mod:`mobman.io`): exit 1, one line naming the cause, no ``.tmp`` left, no traceback."""
+    import errno
+    import os
+
+    import mobman.io
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    path = _small_scenario(tmp_path)
+    out = tmp_path / "o"
+    monkeypatch.setattr(mobman.io.os, "fsync", full)
+    code = main(["run", str(path), "--out", str(out), "--quiet", "--jobs", "1", "--format", "csv",
+                 "--variant", "inertia_floor"])
+    monkeypatch.undo()
+    err = capsys.readouterr().err
+    assert code == 1 and err.count("\n") == 1 and "No space left on device" in err, err
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_scenario_imports_need_allow_imports(tmp_path, capsys):
+    """Oracle: a marker file the imported module would write; the refusal names the option."""
+    marker = tmp_path / "ran"
+    (tmp_path / "h3_cli_plugin.py").write_text(f"open({str(marker)!r}, 'w').close()\n")
+    path = _small_scenario(tmp_path, imports='imports = ["h3_cli_plugin"]\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--quiet", "--jobs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--allow-imports" in err, err
+    assert main(["scenario", "--check", str(path)]) == 0  # a check runs no plug-in
+    assert "ok (" in capsys.readouterr().out
+    assert not marker.exists()
+    for command in (["run", str(path), "--out", "o"], ["scenario"], ["reproduce"], ["plants"]):
+        from mobman.cli import build_parser
+
+        assert build_parser().parse_args([*command, "--allow-imports"]).allow_imports is True

@@ -139,7 +139,7 @@ def allow_imports_option(parser: argparse.ArgumentParser) -> None:
                              "(code from the scenario's folder: only for files you trust)")
 
 
-def load_scenario(path: Path, args: argparse.Namespace):
+def load_scenario(path: Path, args: argparse.Namespace, *, run_plugins: bool = True):
     """Load a scenario file, passing the command's ``--allow-imports``.
 
     Parameters
@@ -148,6 +148,9 @@ def load_scenario(path: Path, args: argparse.Namespace):
         The TOML file.
     args : argparse.Namespace
         The parsed command line (``allow_imports`` read if present; default False).
+    run_plugins : bool, optional
+        False: find and hash the modules of ``imports`` but never run them (a check);
+        default True.
 
     Returns
     -------
@@ -163,7 +166,10 @@ def load_scenario(path: Path, args: argparse.Namespace):
 
     from mobman.scenario import load_scenario as load
 
-    allow = bool(getattr(args, "allow_imports", False))
-    if "allow_imports" in inspect.signature(load).parameters:
-        return load(path, allow_imports=allow)
-    return load(path)  # a scenario module that predates the keyword
+    accepted = inspect.signature(load).parameters
+    kwargs = {}
+    if "allow_imports" in accepted:
+        kwargs["allow_imports"] = bool(getattr(args, "allow_imports", False))
+    if "run_plugins" in accepted:
+        kwargs["run_plugins"] = run_plugins
+    return load(path, **kwargs)

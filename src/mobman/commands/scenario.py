@@ -3,7 +3,8 @@
 ``mobman scenario`` prints ``mobman/scenarios/peng2014.toml`` (a starting point for your
 own); ``mobman scenario --check FILE`` validates a file with every check ``mobman run``
 makes before it simulates, and says ``ok``. Checking never runs the modules a scenario
-names in ``imports`` unless ``--allow-imports`` is given.
+names in ``imports`` (with or without ``--allow-imports``): they are found and hashed, and
+the controllers or plant they would register are named as not verified.
 """
 
 from __future__ import annotations
@@ -57,10 +58,13 @@ def cmd_scenario(args: argparse.Namespace) -> int:
         ``--check`` of a bad file (one line naming the field).
     """
     if args.check is not None:
-        sc = load_scenario(args.check, args)
+        sc = load_scenario(args.check, args, run_plugins=False)  # a check runs no plug-in
         sc.check()  # every check `mobman run` makes before it simulates
+        unverified = tuple(getattr(sc, "unverified", ()))
+        note = (f"; not verified, registered by its imports: {', '.join(unverified)}"
+                if unverified else "")
         print(f"{args.check}: ok ({sc.name}; controllers: {', '.join(sc.controllers)}; "
-              f"variants: {', '.join(sc.variants)})")
+              f"variants: {', '.join(sc.variants)}{note})")
         return 0
     from importlib import resources
 
