@@ -160,7 +160,26 @@ def write_report(
 
 
 def _header_section(spec, meta: dict, df, root: Path, complete: bool) -> list[str]:
-    """Title, description, the partial-campaign note and the one-paragraph set-up."""
+    """Title, description, the partial-campaign note and the one-paragraph set-up.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    meta : dict
+        Its ``campaign.json``.
+    df : pandas.DataFrame
+        Every verified row.
+    root : pathlib.Path
+        The folder (named in the resume command).
+    complete : bool
+        Whether the manifest exists.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = [f"# Campaign `{spec.model.name}`", ""]
     if spec.model.description:
         lines += [spec.model.description, ""]
@@ -185,7 +204,20 @@ def _header_section(spec, meta: dict, df, root: Path, complete: bool) -> list[st
 
 
 def _failures_section(by_cfg, configs) -> list[str]:
-    """Failure rate per config with its Wilson interval, causes and median failure time."""
+    """Failure rate per config with its Wilson interval, causes and median failure time.
+
+    Parameters
+    ----------
+    by_cfg : dict of int to pandas.DataFrame
+        Rows per config index, sorted by sample (failed samples' metrics NaN).
+    configs : list of ControllerConfig
+        The configs, in order.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = [
         "## Failures",
         "",
@@ -218,7 +250,26 @@ def _failures_section(by_cfg, configs) -> list[str]:
 
 
 def _metrics_section(out: Path, figdir: Path, by_cfg, configs, metrics, key) -> list[str]:
-    """Per-metric statistics (key metrics as tables, all in ``summary.csv``) and the ECDFs."""
+    """Per-metric statistics (key metrics as tables, all in ``summary.csv``) and the ECDFs.
+
+    Parameters
+    ----------
+    out, figdir : pathlib.Path
+        Where ``summary.csv`` and the figures go.
+    by_cfg : dict of int to pandas.DataFrame
+        Rows per config index, sorted by sample (failed samples' metrics NaN).
+    configs : list of ControllerConfig
+        The configs, in order.
+    metrics : list of str
+        Every metric column.
+    key : list of str
+        The metrics shown as tables and figures.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = [
         "## Metrics per controller config",
         "",
@@ -253,7 +304,26 @@ def _metrics_section(out: Path, figdir: Path, by_cfg, configs, metrics, key) -> 
 
 def _worst_section(spec, by_cfg, configs, primary: str, root: Path) -> list[str]:
     """Per config the failed samples (earliest first), then the largest ``primary``, each
-    with the command that replays it."""
+    with the command that replays it.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (``report.worst`` samples per config).
+    by_cfg : dict of int to pandas.DataFrame
+        Rows per config index, sorted by sample (failed samples' metrics NaN).
+    configs : list of ControllerConfig
+        The configs, in order.
+    primary : str
+        The metric that ranks completed samples.
+    root : pathlib.Path
+        The folder (named in the replay commands).
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = [
         "## Worst samples",
         "",
@@ -285,7 +355,18 @@ def _worst_section(spec, by_cfg, configs, primary: str, root: Path) -> list[str]
 
 
 def _inputs_section(spec) -> list[str]:
-    """What was sampled (distribution and range of each target), fixed and added."""
+    """What was sampled (distribution and range of each target), fixed and added.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     out = ["## Sampled inputs", ""]
     if not spec.targets:
         out += ["None (the samples differ only in their seed-driven parts).", ""]
@@ -322,7 +403,14 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def _pair_rows(a, b, ga, gb, key) -> tuple[list[dict], list[list[str]]]:
-    """``paired.csv`` rows and table rows of configs ``a`` and ``b`` on their common samples."""
+    """``paired.csv`` rows and table rows of configs ``a`` and ``b`` on their common samples.
+
+    Returns
+    -------
+    tuple of list
+        ``(csv_rows, table_rows)``: one CSV row per key metric plus one of failure counts;
+        one table row per key metric.
+    """
     j = ga.merge(gb, on="sample", suffixes=("_a", "_b"))
     fa, fb = ~j["success_a"], ~j["success_b"]
     csv_rows, table_rows = [], []
@@ -341,7 +429,24 @@ def _pair_rows(a, b, ga, gb, key) -> tuple[list[dict], list[list[str]]]:
 
 
 def _paired_section(out, figdir, by_cfg, configs, key) -> list[str]:
-    """Every pair of configs on the same samples: differences, failures, the figure."""
+    """Every pair of configs on the same samples: differences, failures, the figure.
+
+    Parameters
+    ----------
+    out, figdir : pathlib.Path
+        Where ``paired.csv`` and the figure go.
+    by_cfg : dict of int to pandas.DataFrame
+        Rows per config index, sorted by sample (failed samples' metrics NaN).
+    configs : list of ControllerConfig
+        The configs, in order.
+    key : list of str
+        The metrics compared.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = ["## Paired differences", ""]
     if len(configs) < 2:
         return lines + ["One controller config: nothing to pair.", ""]
@@ -371,7 +476,22 @@ def _paired_section(out, figdir, by_cfg, configs, key) -> list[str]:
 
 
 def _ranking_section(by_cfg, configs, key) -> list[str]:
-    """Configs ordered by their median per key metric, with the share of samples each is best."""
+    """Configs ordered by their median per key metric, with the share of samples each is best.
+
+    Parameters
+    ----------
+    by_cfg : dict of int to pandas.DataFrame
+        Rows per config index, sorted by sample (failed samples' metrics NaN).
+    configs : list of ControllerConfig
+        The configs, in order.
+    key : list of str
+        The metrics ranked.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = ["## Ranking", "", ("Configs ordered by the median over completed samples (lowest "
                                 "first); the share of samples a config beats every other one on, "
                                 "both completed, in brackets."), ""]
@@ -400,7 +520,10 @@ def _ranking_section(by_cfg, configs, key) -> list[str]:
 
 
 def _sobol_config(spec, g, names, outputs, seed) -> tuple[list[list[str]], np.ndarray]:
-    """Sobol' indices of one config: table rows and the ST matrix ``(inputs, outputs)``."""
+    """Sobol' indices of one config: table rows and the ST matrix ``(inputs, outputs)``.
+
+    An output with a failed sample (NaN) or without variance gets no indices (NaN column).
+    """
     cols = list(outputs)
     failed = (~g["success"]).to_numpy(float)
     if failed.any():
@@ -419,7 +542,10 @@ def _sobol_config(spec, g, names, outputs, seed) -> tuple[list[list[str]], np.nd
 
 
 def _spearman_config(g, names, outputs) -> tuple[list[list[str]], np.ndarray]:
-    """Spearman's rho of one config: the three strongest inputs per output, and the rho matrix."""
+    """Spearman's rho of one config: the three strongest inputs per output, and the rho matrix.
+
+    The failure indicator (1 = failed) is an output when a sample failed.
+    """
     failed = (~g["success"]).to_numpy(float)
     cols = outputs + (["failed"] if failed.any() else [])
     mat = np.full((len(names), len(cols)), np.nan)
@@ -439,7 +565,28 @@ def _spearman_config(g, names, outputs) -> tuple[list[list[str]], np.ndarray]:
 
 
 def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[str]:
-    """Sobol' indices (a Saltelli design) or Spearman correlations, per config, and the heat map."""
+    """Sobol' indices (a Saltelli design) or Spearman correlations, per config, and the heat map.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its design and targets).
+    out, figdir : pathlib.Path
+        Where the figure goes.
+    by_cfg : dict of int to pandas.DataFrame
+        Rows per config index, sorted by sample (failed samples' metrics NaN).
+    configs : list of ControllerConfig
+        The configs, in order.
+    key : list of str
+        The campaign's key metrics (those of ``PAIRED_METRICS`` are analysed).
+    seed : int
+        Seed of the Sobol' bootstrap.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
     lines = ["## Sensitivity", ""]
     names = list(spec.targets)
     if not names:

@@ -29,6 +29,13 @@ FloatArray = npt.NDArray[np.float64]
 
 
 def _salib():
+    """Return the ``SALib`` module (its Sobol' sampler and analyser loaded), or an install hint.
+
+    Raises
+    ------
+    MissingExtraError
+        SALib is not installed (the ``campaign`` extra).
+    """
     try:
         import SALib
         import SALib.analyze.sobol
@@ -40,7 +47,18 @@ def _salib():
 
 
 def z_value(confidence: float = 0.95) -> float:
-    """Two-sided standard-normal quantile (1.959964 for 95 %)."""
+    """Two-sided standard-normal quantile ``z`` with ``P(|Z| <= z) = confidence``.
+
+    Parameters
+    ----------
+    confidence : float, optional
+        Coverage in (0, 1); default 0.95.
+
+    Returns
+    -------
+    float
+        ``Phi^-1(0.5 + confidence / 2)`` (1.959964 for 95 %).
+    """
     return float(stats.norm.ppf(0.5 + confidence / 2.0))
 
 
@@ -49,7 +67,25 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, fl
 
         (p + z^2/2n -/+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n),   p = k/n
 
-    ``(nan, nan)`` for ``n = 0``."""
+    Parameters
+    ----------
+    k : int
+        Successes (here: failed samples), ``0 <= k <= n``.
+    n : int
+        Trials.
+    confidence : float, optional
+        Coverage; default 0.95.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)`` clipped to [0, 1]; ``(nan, nan)`` for ``n = 0``.
+
+    Raises
+    ------
+    ValueError
+        ``k`` outside [0, n].
+    """
     if n <= 0:
         return math.nan, math.nan
     if not 0 <= k <= n:
@@ -66,7 +102,25 @@ def cvar(x: FloatArray, alpha: float = 0.05) -> float:
     """Mean of the worst (largest) ``alpha`` fraction of ``x``: with ``k = alpha n`` the
     ``floor(k)`` largest values count fully and the next one with weight ``k - floor(k)``,
     so ``cvar`` is the expectation of the upper ``alpha`` tail of the empirical
-    distribution (for ``alpha n < 1`` it is the maximum). NaNs are ignored."""
+    distribution (for ``alpha n < 1`` it is the maximum). NaNs are ignored.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        Samples of a loss (larger is worse).
+    alpha : float, optional
+        Tail fraction in (0, 1]; default 0.05.
+
+    Returns
+    -------
+    float
+        The tail mean; NaN when no value is finite.
+
+    Raises
+    ------
+    ValueError
+        ``alpha`` outside (0, 1].
+    """
     x = np.asarray(x, dtype=float)
     x = np.sort(x[np.isfinite(x)])[::-1]
     n = x.size
@@ -85,7 +139,22 @@ def cvar(x: FloatArray, alpha: float = 0.05) -> float:
 
 
 def describe(x: FloatArray, alpha: float = 0.05) -> dict[str, float]:
-    """``n, mean, std (ddof 1), median, p95, worst (max), cvar`` of the finite values."""
+    """Summary statistics of the finite values of ``x``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        One metric over the samples (NaN for failed samples).
+    alpha : float, optional
+        Tail fraction of the CVaR; default 0.05.
+
+    Returns
+    -------
+    dict of str to float
+        ``n``, ``mean``, ``std`` (ddof 1; NaN for one value), ``median``, ``p95`` (linear
+        interpolation), ``worst`` (the maximum) and ``cvar``; NaN (and ``n = 0``) when no
+        value is finite.
+    """
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     if x.size == 0:
@@ -100,13 +169,36 @@ def describe(x: FloatArray, alpha: float = 0.05) -> dict[str, float]:
 
 
 def ecdf(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Sorted finite values and ``F(x_(i)) = i / n``."""
+    """Empirical distribution function of the finite values of ``x``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        Samples.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Sorted finite values ``x_(i)`` and ``F(x_(i)) = i / m`` (``m`` finite values).
+    """
     x = np.sort(np.asarray(x, dtype=float)[np.isfinite(x)])
     return x, np.arange(1, x.size + 1) / max(x.size, 1)
 
 
 @dataclass(frozen=True)
 class Correlation:
+    """A rank correlation with its interval (:func:`spearman_ci`).
+
+    Parameters
+    ----------
+    rho : float
+        Spearman's rho.
+    lo, hi : float
+        The interval's limits.
+    n : int
+        Pairs used.
+    """
+
     rho: float
     lo: float
     hi: float
@@ -115,7 +207,20 @@ class Correlation:
 
 def spearman_ci(x: FloatArray, y: FloatArray, confidence: float = 0.95) -> Correlation:
     """Spearman's rho on the pairs where both are finite, with the interval
-    ``tanh(atanh(rho) -/+ z sqrt(1.06 / (n - 3)))`` (Fieller, Hartley & Pearson 1957)."""
+    ``tanh(atanh(rho) -/+ z sqrt(1.06 / (n - 3)))`` (Fieller, Hartley & Pearson 1957).
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray, shape (n,)
+        Paired values (an input and an output); a pair with a NaN is left out.
+    confidence : float, optional
+        Coverage; default 0.95.
+
+    Returns
+    -------
+    Correlation
+        NaN rho and limits for fewer than 4 pairs or a constant side.
+    """
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
     n = int(ok.sum())
@@ -130,7 +235,21 @@ def spearman_ci(x: FloatArray, y: FloatArray, confidence: float = 0.95) -> Corre
 
 @dataclass(frozen=True)
 class PairedDifference:
-    """``a - b`` on the samples where both succeeded."""
+    """``a - b`` on the samples where both succeeded (:func:`paired_difference`).
+
+    Parameters
+    ----------
+    n : int
+        Pairs.
+    mean, lo, hi : float
+        Mean difference and its Student-t interval.
+    median : float
+        Median difference.
+    share_a_lower, share_lo, share_hi : float
+        Share of pairs with ``a < b`` and its Wilson interval.
+    wilcoxon_p : float
+        Two-sided p-value of Wilcoxon's signed-rank test (1 when every difference is 0).
+    """
 
     n: int
     mean: float
@@ -144,6 +263,20 @@ class PairedDifference:
 
 
 def paired_difference(a: FloatArray, b: FloatArray, confidence: float = 0.95) -> PairedDifference:
+    """Compare two controllers on the same samples.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray, shape (n,)
+        One metric of configs A and B per sample (NaN where a run failed).
+    confidence : float, optional
+        Coverage of the intervals; default 0.95.
+
+    Returns
+    -------
+    PairedDifference
+        Over the samples where both are finite; NaN fields when there are none.
+    """
     a, b = np.asarray(a, float), np.asarray(b, float)
     ok = np.isfinite(a) & np.isfinite(b)
     d = a[ok] - b[ok]
@@ -168,6 +301,18 @@ def paired_difference(a: FloatArray, b: FloatArray, confidence: float = 0.95) ->
 
 @dataclass(frozen=True)
 class SobolIndices:
+    """First-order and total Sobol' indices with their bootstrap half-widths.
+
+    Parameters
+    ----------
+    names : tuple of str
+        The inputs.
+    S1, S1_conf : numpy.ndarray, shape (d,)
+        First-order indices and the half-widths of their intervals.
+    ST, ST_conf : numpy.ndarray, shape (d,)
+        Total indices and half-widths.
+    """
+
     names: tuple[str, ...]
     S1: FloatArray
     S1_conf: FloatArray
@@ -178,7 +323,32 @@ class SobolIndices:
 def sobol_indices(names: list[str], y: FloatArray, *, second_order: bool = False, seed: int = 0,
                   confidence: float = 0.95) -> SobolIndices:
     """Sobol' indices of ``y`` (in Saltelli-design order, ``N (d + 2)`` values) on the
-    inputs ``names``; the design's bounds do not enter the estimators, only its order."""
+    inputs ``names``; the design's bounds do not enter the estimators, only its order.
+
+    Parameters
+    ----------
+    names : list of str
+        The ``d`` inputs, in the design's column order.
+    y : numpy.ndarray, shape (N (d + 2),) or (N (2 d + 2),)
+        The output, in the Saltelli design's row order (the second with
+        ``second_order``).
+    second_order : bool, optional
+        Whether the design has the second-order rows.
+    seed : int, optional
+        Seed of the bootstrap.
+    confidence : float, optional
+        Coverage of the bootstrap intervals; default 0.95.
+
+    Returns
+    -------
+    SobolIndices
+        The indices.
+
+    Raises
+    ------
+    MissingExtraError
+        SALib is not installed.
+    """
     salib = _salib()
     d = len(names)
     problem = {"num_vars": d, "names": list(names), "bounds": [[0.0, 1.0]] * d}

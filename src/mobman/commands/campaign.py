@@ -133,7 +133,13 @@ def _execution_args(p) -> None:
 
 
 def _note(line: str) -> None:
-    """Print a one-line note of a run (a repaired part, a backend change) on stderr."""
+    """Print a one-line note of a run (a repaired part, a backend change) on stderr.
+
+    Parameters
+    ----------
+    line : str
+        The note.
+    """
     sys.stderr.write(f"mobman: note: {line}\n")
 
 
@@ -193,7 +199,20 @@ def _forget_signal() -> None:
 
 
 def _summary_line(summary, spec_configs: int) -> str:
-    """The one summary line of a run on stdout."""
+    """The one summary line of a run on stdout.
+
+    Parameters
+    ----------
+    summary : RunSummary
+        What the run did.
+    spec_configs : int
+        Controller configs (rows per sample).
+
+    Returns
+    -------
+    str
+        Rows, samples, failures, tasks run and samples/s.
+    """
     n = summary.rows // max(spec_configs, 1)
     rate = summary.runs_per_s / max(spec_configs, 1)
     return (f"wrote {summary.root}: {summary.rows} rows ({n} samples x {spec_configs} configs), "
@@ -203,7 +222,22 @@ def _summary_line(summary, spec_configs: int) -> str:
 
 @_guard
 def cmd_run(args) -> int:
-    """``mobman campaign run SPEC --out DIR``: check everything, create the folder, run it."""
+    """``mobman campaign run SPEC --out DIR``: check everything, create the folder, run it.
+
+    The spec, the scheduler and ``--out`` are checked before the folder is created; the
+    folder lock is held from its creation to its manifest, so no ``resume`` can start in
+    between.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit status (0 done; errors via :func:`_guard`).
+    """
     import mobman.io as mio
     from mobman.campaign import storage
     from mobman.campaign.engine import create_campaign, execute
@@ -231,7 +265,21 @@ def cmd_run(args) -> int:
 
 @_guard
 def cmd_resume(args) -> int:
-    """``mobman campaign resume DIR``: verify every part, recompute what is missing or damaged."""
+    """``mobman campaign resume DIR``: verify every part, recompute what is missing or damaged.
+
+    A complete campaign whose parts all match their checksums is left as it is
+    ("nothing to do"); a damaged one is named (one note line) and repaired.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit status (0 done; errors via :func:`_guard`).
+    """
     from mobman.campaign.engine import execute
 
     summary = execute(args.dir, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
@@ -251,7 +299,21 @@ def cmd_resume(args) -> int:
 
 @_guard
 def cmd_replay(args) -> int:
-    """``mobman campaign replay DIR SAMPLE``: exit 1 when a replayed row differs from its row."""
+    """``mobman campaign replay DIR SAMPLE``: rerun one sample alone and compare it with its row.
+
+    One line per config replayed: its state, the verdict (bit for bit equal, or the
+    columns that differ) and the files written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit status (0 every row equal; 1 a row differs).
+    """
     from mobman.campaign.replay import replay_sample
 
     config = args.config
@@ -274,7 +336,18 @@ def cmd_replay(args) -> int:
 
 @_guard
 def cmd_report(args) -> int:
-    """``mobman campaign report DIR``: write report.md (verified rows only)."""
+    """``mobman campaign report DIR``: write report.md (verified rows only).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit status (0 written; 2 a damaged or missing part, named).
+    """
     from mobman.campaign.report import write_report
 
     print(f"wrote {write_report(args.dir, allow_imports=args.allow_imports)}")
@@ -283,7 +356,20 @@ def cmd_report(args) -> int:
 
 @_guard
 def cmd_check(args) -> int:
-    """``mobman campaign check SPEC``: validate the spec and print what it would run."""
+    """``mobman campaign check SPEC``: validate the spec and print what it would run.
+
+    Nothing is simulated; plug-ins load only with ``--allow-imports``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit status (0 valid; 2 invalid, one line naming the field).
+    """
     from mobman.campaign.tasks import load_spec
 
     spec = load_spec(args.spec, allow_imports=args.allow_imports)
