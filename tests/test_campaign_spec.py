@@ -31,62 +31,158 @@ def _replace(old: str, new: str) -> str:
 
 BAD = [
     ("unknown top-level key", "sampels = 3\n" + BASE, "unknown key 'sampels'"),
-    ("bool where a number belongs", _replace("low = 0.8", "low = true"),
-     "distributions.plant.actual.m0.low: must be a number, got True"),
-    ("string where a number belongs", _replace("high = 1.2", 'high = "1.2"'),
-     "distributions.plant.actual.m0.high: must be a number, got '1.2'"),
-    ("string sample count", _replace("samples = 8", 'samples = "8"'), "samples: must be a whole number, got '8'"),
-    ("float sample count", _replace("samples = 8", "samples = 8.5"), "samples: must be a whole number, got 8.5"),
-    ("zero samples", _replace("samples = 8", "samples = 0"), "samples: Input should be greater than or equal to 1"),
-    ("unknown distribution", _replace('dist = "loguniform"', 'dist = "gamma"'),
-     "distributions.plant.actual.I1.dist: must be one of 'uniform', 'normal', 'truncnormal', 'loguniform', got 'gamma'"),
-    ("missing dist", BASE + '\n[distributions."plant.actual.m1"]\nlow = 1.0\nhigh = 2.0\n',
-     "distributions.plant.actual.m1.dist: required"),
-    ("unknown key in a distribution", _replace("low = 0.8", "lo = 0.8"),
-     "unknown key 'distributions.plant.actual.m0.lo'"),
-    ("high below low", _replace("high = 1.2", "high = 0.7"),
-     "distributions: plant.actual.m0: high must be > low, got low = 0.8, high = 0.7"),
-    ("loguniform at zero", _replace("low = 0.5\nhigh = 2.0", "low = 0.0\nhigh = 2.0"),
-     "distributions: plant.actual.I1: low must be > 0, got 0.0"),
-    ("unknown target", BASE + '\n[distributions."plant.actual.mass"]\ndist = "uniform"\nlow = 1.0\nhigh = 2.0\n',
-     "distributions.plant.actual.mass: unknown target"),
-    ("constant of a time-varying parameter", BASE + '\n[set]\n"plant.actual.I2" = 1.0\n',
-     "set.plant.actual.I2: I2 varies in time in the base scenario; target plant.actual.varying.I2.mean instead"),
-    ("a normal mass can be negative", BASE + '\n[distributions."plant.actual.m1"]\ndist = "normal"\nmean = 8.0\nstd = 1.0\n',
-     "distributions.plant.actual.m1: can give -inf, below the smallest admissible value (>= 0)"),
-    ("a wheel radius of zero", BASE + '\n[distributions."plant.actual.r"]\ndist = "uniform"\nlow = 0.0\nhigh = 0.2\n',
-     "distributions.plant.actual.r: can give 0, below the smallest admissible value (> 0)"),
-    ("nominal for a disturbance", BASE + '\n[distributions."disturbance.amplitude.x"]\ndist = "uniform"\nlow = 0.5\n'
-     'high = 1.5\nrelative = "factor"\nabout = "nominal"\n',
-     "distributions.disturbance.amplitude.x.about: 'nominal' applies to plant.actual.<param>"),
-    ("family target without its table",
-     BASE + '\n[distributions."disturbance.noise.std.x"]\ndist = "uniform"\nlow = 0.0\nhigh = 1.0\n',
-     "distributions.disturbance.noise.std.x: needs a [disturbance.noise] table"),
-    ("radius of a line", BASE + '\n[distributions."reference.radius"]\ndist = "uniform"\nlow = 1.0\nhigh = 2.0\n',
-     "distributions.reference.radius: the 'line' reference family has no 'radius'"),
-    ("unknown controller", _replace('controllers = ["computed_torque", "robust_adaptive"]', 'controllers = ["pid"]'),
-     "controllers: unknown controller 'pid'"),
-    ("grid of a controller not compared", BASE + "\n[grid.robust]\nk1 = [5.0]\n",
-     "grid.robust: not one of the campaign's controllers"),
-    ("grid gain not positive definite", _replace("kappa2 = [[100.0, 100.0], [150.0, 150.0]]",
-                                                 "kappa2 = [[100.0, 100.0], [-1.0, 150.0]]"),
-     "grid.robust_adaptive.kappa2[1]: must be positive definite"),
-    ("grid gain of the wrong type", _replace("kappa2 = [[100.0, 100.0], [150.0, 150.0]]", 'kappa2 = [[100.0, "a"]]'),
-     "grid.robust_adaptive.kappa2[0]: must be a number, got 'a'"),
+    (
+        "bool where a number belongs",
+        _replace("low = 0.8", "low = true"),
+        "distributions.plant.actual.m0.low: must be a number, got True",
+    ),
+    (
+        "string where a number belongs",
+        _replace("high = 1.2", 'high = "1.2"'),
+        "distributions.plant.actual.m0.high: must be a number, got '1.2'",
+    ),
+    (
+        "string sample count",
+        _replace("samples = 8", 'samples = "8"'),
+        "samples: must be a whole number, got '8'",
+    ),
+    (
+        "float sample count",
+        _replace("samples = 8", "samples = 8.5"),
+        "samples: must be a whole number, got 8.5",
+    ),
+    (
+        "zero samples",
+        _replace("samples = 8", "samples = 0"),
+        "samples: Input should be greater than or equal to 1",
+    ),
+    (
+        "unknown distribution",
+        _replace('dist = "loguniform"', 'dist = "gamma"'),
+        (
+            "distributions.plant.actual.I1.dist: must be one of 'uniform', 'normal', "
+            "'truncnormal', 'loguniform', got 'gamma'"
+        ),
+    ),
+    (
+        "missing dist",
+        BASE + '\n[distributions."plant.actual.m1"]\nlow = 1.0\nhigh = 2.0\n',
+        "distributions.plant.actual.m1.dist: required",
+    ),
+    (
+        "unknown key in a distribution",
+        _replace("low = 0.8", "lo = 0.8"),
+        "unknown key 'distributions.plant.actual.m0.lo'",
+    ),
+    (
+        "high below low",
+        _replace("high = 1.2", "high = 0.7"),
+        "distributions: plant.actual.m0: high must be > low, got low = 0.8, high = 0.7",
+    ),
+    (
+        "loguniform at zero",
+        _replace("low = 0.5\nhigh = 2.0", "low = 0.0\nhigh = 2.0"),
+        "distributions: plant.actual.I1: low must be > 0, got 0.0",
+    ),
+    (
+        "unknown target",
+        BASE + '\n[distributions."plant.actual.mass"]\ndist = "uniform"\nlow = 1.0\nhigh = 2.0\n',
+        "distributions.plant.actual.mass: unknown target",
+    ),
+    (
+        "constant of a time-varying parameter",
+        BASE + '\n[set]\n"plant.actual.I2" = 1.0\n',
+        (
+            "set.plant.actual.I2: I2 varies in time in the base scenario; "
+            "target plant.actual.varying.I2.mean instead"
+        ),
+    ),
+    (
+        "a normal mass can be negative",
+        BASE + '\n[distributions."plant.actual.m1"]\ndist = "normal"\nmean = 8.0\nstd = 1.0\n',
+        "distributions.plant.actual.m1: can give -inf, below the smallest admissible value (>= 0)",
+    ),
+    (
+        "a wheel radius of zero",
+        BASE + '\n[distributions."plant.actual.r"]\ndist = "uniform"\nlow = 0.0\nhigh = 0.2\n',
+        "distributions.plant.actual.r: can give 0, below the smallest admissible value (> 0)",
+    ),
+    (
+        "nominal for a disturbance",
+        BASE + '\n[distributions."disturbance.amplitude.x"]\ndist = "uniform"\nlow = 0.5\n'
+        'high = 1.5\nrelative = "factor"\nabout = "nominal"\n',
+        "distributions.disturbance.amplitude.x.about: 'nominal' applies to plant.actual.<param>",
+    ),
+    (
+        "family target without its table",
+        BASE
+        + '\n[distributions."disturbance.noise.std.x"]\ndist = "uniform"\nlow = 0.0\nhigh = 1.0\n',
+        "distributions.disturbance.noise.std.x: needs a [disturbance.noise] table",
+    ),
+    (
+        "radius of a line",
+        BASE + '\n[distributions."reference.radius"]\ndist = "uniform"\nlow = 1.0\nhigh = 2.0\n',
+        "distributions.reference.radius: the 'line' reference family has no 'radius'",
+    ),
+    (
+        "unknown controller",
+        _replace('controllers = ["computed_torque", "robust_adaptive"]', 'controllers = ["pid"]'),
+        "controllers: unknown controller 'pid'",
+    ),
+    (
+        "grid of a controller not compared",
+        BASE + "\n[grid.robust]\nk1 = [5.0]\n",
+        "grid.robust: not one of the campaign's controllers",
+    ),
+    (
+        "grid gain not positive definite",
+        _replace(
+            "kappa2 = [[100.0, 100.0], [150.0, 150.0]]", "kappa2 = [[100.0, 100.0], [-1.0, 150.0]]"
+        ),
+        "grid.robust_adaptive.kappa2[1]: must be positive definite",
+    ),
+    (
+        "grid gain of the wrong type",
+        _replace("kappa2 = [[100.0, 100.0], [150.0, 150.0]]", 'kappa2 = [[100.0, "a"]]'),
+        "grid.robust_adaptive.kappa2[0]: must be a number, got 'a'",
+    ),
     ("unknown gain", BASE + "\n[gains]\nkappa3 = 1.0\n", "gains.kappa3: unknown gain"),
-    ("horizon not a whole number of periods", _replace("horizon_s = 0.5", "horizon_s = 0.015"),
-     "horizon_s must be a whole multiple of the control period 0.01 s, got 0.015"),
-    ("unknown variant", _replace('variant = "inertia_floor"', 'variant = "nope"'), "variant must be one of"),
-    ("both fixed and sampled", BASE + '\n[set]\n"plant.actual.m0" = 50.0\n',
-     "plant.actual.m0 is both in set and in distributions"),
-    ("a quasi-random design needs inputs",
-     'samples = 4\ndesign = "sobol"\n', "design = 'sobol' needs at least one entry in distributions"),
-    ("unknown design", _replace("seed = 7", 'seed = 7\ndesign = "grid"'),
-     "design: Input should be 'random', 'latin_hypercube', 'sobol' or 'saltelli', got 'grid'"),
-    ("base file missing", _replace('name = "small"', 'name = "small"\nbase = "nowhere.toml"'),
-     "base: scenario file"),
-    ("a sampled value the model rejects", BASE + '\n[distributions."plant.actual.varying.I0.amplitude"]\n'
-     'dist = "uniform"\nlow = 1.0\nhigh = 3.0\n', "sampled values: varying.I0 (platform yaw inertia) goes below zero"),
+    (
+        "horizon not a whole number of periods",
+        _replace("horizon_s = 0.5", "horizon_s = 0.015"),
+        "horizon_s must be a whole multiple of the control period 0.01 s, got 0.015",
+    ),
+    (
+        "unknown variant",
+        _replace('variant = "inertia_floor"', 'variant = "nope"'),
+        "variant must be one of",
+    ),
+    (
+        "both fixed and sampled",
+        BASE + '\n[set]\n"plant.actual.m0" = 50.0\n',
+        "plant.actual.m0 is both in set and in distributions",
+    ),
+    (
+        "a quasi-random design needs inputs",
+        'samples = 4\ndesign = "sobol"\n',
+        "design = 'sobol' needs at least one entry in distributions",
+    ),
+    (
+        "unknown design",
+        _replace("seed = 7", 'seed = 7\ndesign = "grid"'),
+        "design: Input should be 'random', 'latin_hypercube', 'sobol' or 'saltelli', got 'grid'",
+    ),
+    (
+        "base file missing",
+        _replace('name = "small"', 'name = "small"\nbase = "nowhere.toml"'),
+        "base: scenario file",
+    ),
+    (
+        "a sampled value the model rejects",
+        BASE + '\n[distributions."plant.actual.varying.I0.amplitude"]\n'
+        'dist = "uniform"\nlow = 1.0\nhigh = 3.0\n',
+        "sampled values: varying.I0 (platform yaw inertia) goes below zero",
+    ),
 ]
 
 
@@ -121,7 +217,9 @@ def test_bad_spec_exits_2_with_one_line_before_anything_runs(tmp_path):
 def test_per_sample_seeds_come_from_seedsequence_spawn():
     """Oracle: the definition, ``SeedSequence(root).spawn(n)[i].generate_state(1, uint64)[0]``."""
     seeds = sample_seeds(123, 5)
-    expect = [np.random.SeedSequence(123).spawn(5)[i].generate_state(1, np.uint64)[0] for i in range(5)]
+    expect = [
+        np.random.SeedSequence(123).spawn(5)[i].generate_state(1, np.uint64)[0] for i in range(5)
+    ]
     assert seeds.tolist() == [int(e) for e in expect]
     assert len(set(sample_seeds(123, 1000).tolist())) == 1000
 
@@ -145,10 +243,16 @@ def test_distributions_and_relative_values_follow_their_inverse_cdf(tmp_path):
     u = unit_design(spec, d.seed)
     col = {t: d.values[:, j] for j, t in enumerate(spec.targets)}
     j = {t: i for i, t in enumerate(spec.targets)}
-    assert np.allclose((col["plant.actual.m0"] / 50.0 - 0.8) / 0.4, u[:, j["plant.actual.m0"]], atol=1e-12)
-    assert np.allclose(sps.loguniform(0.5, 2.0).cdf(col["plant.actual.I1"]), u[:, j["plant.actual.I1"]], atol=1e-12)
+    assert np.allclose(
+        (col["plant.actual.m0"] / 50.0 - 0.8) / 0.4, u[:, j["plant.actual.m0"]], atol=1e-12
+    )
+    assert np.allclose(
+        sps.loguniform(0.5, 2.0).cdf(col["plant.actual.I1"]), u[:, j["plant.actual.I1"]], atol=1e-12
+    )
     tn = sps.truncnorm((0.8 - 0.9) / 0.05, (1.0 - 0.9) / 0.05, loc=0.9, scale=0.05)
-    assert np.allclose(tn.cdf(col["plant.actual.floors.I2"]), u[:, j["plant.actual.floors.I2"]], atol=1e-9)
+    assert np.allclose(
+        tn.cdf(col["plant.actual.floors.I2"]), u[:, j["plant.actual.floors.I2"]], atol=1e-9
+    )
     assert np.allclose(sps.norm(3.0, 0.2).cdf(col["initial.x"]), u[:, j["initial.x"]], atol=1e-12)
     assert col["plant.actual.floors.I2"].min() >= 0.8 and col["plant.actual.floors.I2"].max() <= 1.0
 
@@ -158,8 +262,11 @@ def test_quasi_random_designs_are_stratified(tmp_path, design):
     """Oracle: a Latin hypercube puts exactly one point in each of the n strata of every
     axis; a scrambled Sobol' set of 2^k points too (it is a (0, k, d)-net in base 2 for
     one axis)."""
-    text = write_spec(tmp_path, samples=16, name="x.toml").read_text().replace(
-        "seed = 7", f'seed = 7\ndesign = "{design}"')
+    text = (
+        write_spec(tmp_path, samples=16, name="x.toml")
+        .read_text()
+        .replace("seed = 7", f'seed = 7\ndesign = "{design}"')
+    )
     (tmp_path / "x.toml").write_text(text)
     spec = load_campaign(tmp_path / "x.toml")
     from mobman.campaign.design import unit_design
@@ -171,7 +278,11 @@ def test_quasi_random_designs_are_stratified(tmp_path, design):
 
 def test_saltelli_design_has_n_times_d_plus_2_rows(tmp_path):
     """Oracle: Saltelli's scheme, N (d + 2) rows without second-order terms."""
-    text = write_spec(tmp_path, samples=8).read_text().replace("seed = 7", 'seed = 7\ndesign = "saltelli"')
+    text = (
+        write_spec(tmp_path, samples=8)
+        .read_text()
+        .replace("seed = 7", 'seed = 7\ndesign = "saltelli"')
+    )
     (tmp_path / "s.toml").write_text(text)
     spec = load_campaign(tmp_path / "s.toml")
     assert spec.nrows_per_config == 8 * (len(spec.targets) + 2)
@@ -180,14 +291,21 @@ def test_saltelli_design_has_n_times_d_plus_2_rows(tmp_path):
 
 def test_gain_grid_gives_one_config_per_combination(tmp_path):
     """Oracle: the Cartesian product (2 x 3 = 6 robust-adaptive configs + 1 computed torque)."""
-    text = write_spec(tmp_path).read_text().replace(
-        "kappa2 = [[100.0, 100.0], [150.0, 150.0]]", "kappa2 = [[100.0, 100.0], [150.0, 150.0]]\nk1 = [5.0, 10.0, 20.0]")
+    text = (
+        write_spec(tmp_path)
+        .read_text()
+        .replace(
+            "kappa2 = [[100.0, 100.0], [150.0, 150.0]]",
+            "kappa2 = [[100.0, 100.0], [150.0, 150.0]]\nk1 = [5.0, 10.0, 20.0]",
+        )
+    )
     (tmp_path / "g.toml").write_text(text)
     spec = load_campaign(tmp_path / "g.toml")
     assert [c.controller for c in spec.configs] == ["computed_torque"] + ["robust_adaptive"] * 6
     assert spec.configs[1].label == "robust_adaptive[kappa2=100, k1=5]"
     assert {(c.gains["kappa2"][0], c.gains["k1"]) for c in spec.configs[1:]} == {
-        (a, b) for a in (100.0, 150.0) for b in (5.0, 10.0, 20.0)}
+        (a, b) for a in (100.0, 150.0) for b in (5.0, 10.0, 20.0)
+    }
 
 
 def test_packaged_example_spec_is_valid():
@@ -207,7 +325,8 @@ def _plugin_base(tmp_path, module="marker_plugin"):
     text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
     (tmp_path / "base.toml").write_text(f'imports = ["{module}"]\n' + text)
     (tmp_path / f"{module}.py").write_text(
-        f"# {tmp_path}\nfrom pathlib import Path\nPath(__file__).with_name('ran').write_text('x')\n")
+        f"# {tmp_path}\nfrom pathlib import Path\nPath(__file__).with_name('ran').write_text('x')\n"
+    )
     return tmp_path / "ran"
 
 

@@ -14,10 +14,10 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-import mobman as mm  # noqa: E402
-import mobman.envs  # noqa: E402,F401  (registers the ids)
-from mobman.envs import OBS_LABELS, PaperTrackingEnv, controller_policy  # noqa: E402
-from mobman.errors import MissingExtraError, MobmanInputError  # noqa: E402
+import mobman as mm
+import mobman.envs
+from mobman.envs import OBS_LABELS, PaperTrackingEnv, controller_policy
+from mobman.errors import MissingExtraError, MobmanInputError
 
 ENV_ID = "mobman/PaperTracking-v0"
 
@@ -47,7 +47,14 @@ def _episode(env, policy, *, seed=None, max_steps=None):
         actions.append(np.asarray(a, float).copy())
         rewards.append(r)
         if terminated or truncated or (max_steps and len(actions) >= max_steps):
-            return np.array(states), np.array(actions), np.array(rewards), terminated, truncated, info
+            return (
+                np.array(states),
+                np.array(actions),
+                np.array(rewards),
+                terminated,
+                truncated,
+                info,
+            )
 
 
 def test_passes_gymnasium_env_checker():
@@ -59,7 +66,9 @@ def test_passes_gymnasium_env_checker():
         from gymnasium.utils.env_checker import check_env
 
         check_env(env.unwrapped)
-        check_env(gym.make(ENV_ID, render_mode="rgb_array", time_limit_s=1.0).unwrapped)  # with its render check
+        check_env(
+            gym.make(ENV_ID, render_mode="rgb_array", time_limit_s=1.0).unwrapped
+        )  # with its render check
     assert env.observation_space.shape == (len(OBS_LABELS),)
     np.testing.assert_array_equal(env.action_space.high, [200.0, 200.0, 500.0, 500.0])
 
@@ -70,13 +79,23 @@ def test_robust_adaptive_policy_reproduces_the_simulator():
     sc = mm.paper_scenario()
     v = sc.model.default_variant
     horizon = 2.0
-    res = mm.simulate(sc.plant(v), sc.controller("robust_adaptive"), sc.reference(), sc.x0(),
-                      horizon=horizon, control_period=sc.control_period(v), **_numpy_backend())
+    res = mm.simulate(
+        sc.plant(v),
+        sc.controller("robust_adaptive"),
+        sc.reference(),
+        sc.x0(),
+        horizon=horizon,
+        control_period=sc.control_period(v),
+        **_numpy_backend(),
+    )
     env = gym.make(ENV_ID, time_limit_s=horizon)
     states, actions, rewards, terminated, truncated, _ = _episode(
-        env, controller_policy(sc.controller("robust_adaptive"), sc.control_period(v)))
+        env, controller_policy(sc.controller("robust_adaptive"), sc.control_period(v))
+    )
     assert truncated and not terminated and len(actions) == res.t.size - 1
-    assert not np.any([np.any(np.abs(a) > env.action_space.high) for a in actions])  # nothing clipped
+    assert not np.any(
+        [np.any(np.abs(a) > env.action_space.high) for a in actions]
+    )  # nothing clipped
     np.testing.assert_array_equal(states, res.x[0])
     np.testing.assert_array_equal(actions, res.tau[0, :-1])
     assert np.all(rewards < 0)
@@ -111,18 +130,26 @@ def test_seeded_runs_are_identical_and_seeds_differ():
 def test_randomisation_closed_form():
     """Oracle: the environment's generator is Gymnasium's ``PCG64(SeedSequence(seed))``;
     a uniform factor gives ``base * (low + u (high - low))``, an offset ``base + value``."""
-    randomize = {"plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
-                 "initial.y": {"dist": "uniform", "low": -1.0, "high": 1.0, "relative": "offset"},
-                 "plant.actual.varying.I2.mean": {"dist": "loguniform", "low": 0.5, "high": 2.0}}
+    randomize = {
+        "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
+        "initial.y": {"dist": "uniform", "low": -1.0, "high": 1.0, "relative": "offset"},
+        "plant.actual.varying.I2.mean": {"dist": "loguniform", "low": 0.5, "high": 2.0},
+    }
     env = PaperTrackingEnv(randomize=randomize, time_limit_s=0.1)
     obs, info = env.reset(seed=11)
     u = np.random.Generator(np.random.PCG64(np.random.SeedSequence(11))).random(3)
     sc = mm.paper_scenario()
-    m0 = sc.schedule(sc.model.default_variant).base.m0  # the actual (not nominal) m0 of the scenario
-    assert info["sample_values"]["plant.actual.m0"] == pytest.approx(m0 * (0.9 + 0.2 * u[0]), rel=1e-15)
+    m0 = sc.schedule(
+        sc.model.default_variant
+    ).base.m0  # the actual (not nominal) m0 of the scenario
+    assert info["sample_values"]["plant.actual.m0"] == pytest.approx(
+        m0 * (0.9 + 0.2 * u[0]), rel=1e-15
+    )
     assert env._plant.params.base.m0 == info["sample_values"]["plant.actual.m0"]
     assert obs[1] == pytest.approx(1.0 + (-1.0 + 2.0 * u[1]), rel=1e-15)  # scenario y0 = 1 m
-    assert env._plant.params.varying["I2"].mean == pytest.approx(np.exp(np.log(0.5) + u[2] * np.log(4.0)), rel=1e-14)
+    assert env._plant.params.varying["I2"].mean == pytest.approx(
+        np.exp(np.log(0.5) + u[2] * np.log(4.0)), rel=1e-14
+    )
 
 
 def test_randomisation_matches_the_campaign_sampler():
@@ -132,7 +159,13 @@ def test_randomisation_matches_the_campaign_sampler():
     design = importlib.import_module("mobman.campaign.design")
     dists = {
         "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
-        "plant.actual.varying.I2.mean": {"dist": "truncnormal", "mean": 1.0, "std": 0.3, "low": 0.5, "high": 1.5},
+        "plant.actual.varying.I2.mean": {
+            "dist": "truncnormal",
+            "mean": 1.0,
+            "std": 0.3,
+            "low": 0.5,
+            "high": 1.5,
+        },
         "disturbance.offset.phi": {"dist": "normal", "mean": 0.0, "std": 2.0, "relative": "offset"},
         "initial.theta1": {"dist": "loguniform", "low": 0.1, "high": 1.0},
     }
@@ -150,8 +183,19 @@ def test_randomisation_matches_the_campaign_sampler():
 def test_campaign_spec_as_randomisation():
     """A CampaignSpec draws with the campaign's builder; the same seed, the same episode."""
     campaign = pytest.importorskip("mobman.campaign.spec")
-    spec = campaign.parse_campaign({"samples": 1, "distributions": {
-        "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"}}})
+    spec = campaign.parse_campaign(
+        {
+            "samples": 1,
+            "distributions": {
+                "plant.actual.m0": {
+                    "dist": "uniform",
+                    "low": 0.9,
+                    "high": 1.1,
+                    "relative": "factor",
+                }
+            },
+        }
+    )
     env = PaperTrackingEnv(randomize=spec, time_limit_s=0.1)
     _, a = env.reset(seed=3)
     _, b = env.reset(seed=3)
@@ -167,12 +211,19 @@ def test_terminates_where_the_simulator_fails():
     bounds are lifted: the simulator has none, and the default bounds clip the diverging
     torques.)"""
     sc = mm.paper_scenario()
-    res = mm.simulate(sc.plant("faithful"), sc.controller("robust_adaptive"), sc.reference(), sc.x0(),
-                      horizon=8.0, **_numpy_backend())
+    res = mm.simulate(
+        sc.plant("faithful"),
+        sc.controller("robust_adaptive"),
+        sc.reference(),
+        sc.x0(),
+        horizon=8.0,
+        **_numpy_backend(),
+    )
     assert not res.success[0]
     env = gym.make(ENV_ID, variant="faithful", time_limit_s=8.0, torque_limit=[1e12] * 4)
     _, actions, rewards, terminated, truncated, info = _episode(
-        env, controller_policy(sc.controller("robust_adaptive")))
+        env, controller_policy(sc.controller("robust_adaptive"))
+    )
     assert terminated and not truncated
     assert info["failure"] == int(res.failure[0])
     # the failing step is the one whose interval holds the failure time
@@ -207,11 +258,16 @@ def test_render_rgb_array():
 def test_input_errors():
     with pytest.raises(MobmanInputError, match="randomize: unknown target 'plant.actual.mass'"):
         PaperTrackingEnv(randomize={"plant.actual.mass": {"dist": "uniform", "low": 1, "high": 2}})
-    with pytest.raises(MobmanInputError, match=r"m2 varies in time in the scenario; target plant.actual.varying.m2.mean"):
+    with pytest.raises(
+        MobmanInputError,
+        match=r"m2 varies in time in the scenario; target plant.actual.varying.m2.mean",
+    ):
         PaperTrackingEnv(randomize={"plant.actual.m2": {"dist": "uniform", "low": 1, "high": 2}})
     with pytest.raises(MobmanInputError, match=r"high must be > low, got low = 2.0, high = 1.0"):
         PaperTrackingEnv(randomize={"plant.actual.m0": {"dist": "uniform", "low": 2, "high": 1}})
-    with pytest.raises(MobmanInputError, match="time_limit_s must be a whole multiple of the control period 0.01 s"):
+    with pytest.raises(
+        MobmanInputError, match="time_limit_s must be a whole multiple of the control period 0.01 s"
+    ):
         PaperTrackingEnv(time_limit_s=0.015)
     with pytest.raises(MobmanInputError, match="torque_limit must be 4 finite numbers > 0"):
         PaperTrackingEnv(torque_limit=[1, 2, 3])

@@ -12,9 +12,9 @@ import pytest
 pytest.importorskip("optuna")
 pytest.importorskip("mobman.campaign")
 
-import mobman as mm  # noqa: E402
-from mobman import tuning  # noqa: E402
-from mobman.errors import MissingExtraError, MobmanInputError  # noqa: E402
+import mobman as mm
+from mobman import tuning
+from mobman.errors import MissingExtraError, MobmanInputError
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -25,11 +25,20 @@ def _numpy_backend():
         mp.setenv("MOBMAN_BACKEND", "numpy")
         yield
 
+
 SPEC = {
-    "name": "tiny", "campaign": "paper_uncertainty", "controller": "robust_adaptive", "samples": 3,
-    "horizon_s": 1.0, "trials": 3, "seed": 0,
+    "name": "tiny",
+    "campaign": "paper_uncertainty",
+    "controller": "robust_adaptive",
+    "samples": 3,
+    "horizon_s": 1.0,
+    "trials": 3,
+    "seed": 0,
     "objective": {"error": ["ss_xy_rms_m"], "cvar_alpha": 0.5, "chattering_weight": 1e-5},
-    "search": {"kappa1": {"low": 20.0, "high": 200.0, "log": True}, "boundary_layer": {"low": 0.0, "high": 0.05}},
+    "search": {
+        "kappa1": {"low": 20.0, "high": 200.0, "log": True},
+        "boundary_layer": {"low": 0.0, "high": 0.05},
+    },
 }
 
 
@@ -41,8 +50,15 @@ def test_cvar_closed_form():
 
 
 def test_toml_writer_round_trips():
-    data = {"name": "a \"b\"", "x": 1.5, "n": 3, "flag": True, "v": [1.0, 2.0],
-            "t": {"u": [[1.0, 0.0], [0.0, 1.0]], "w": {"z": -0.25}}, "dotted.key": {"a": 1}}
+    data = {
+        "name": 'a "b"',
+        "x": 1.5,
+        "n": 3,
+        "flag": True,
+        "v": [1.0, 2.0],
+        "t": {"u": [[1.0, 0.0], [0.0, 1.0]], "w": {"z": -0.25}},
+        "dotted.key": {"a": 1},
+    }
     assert tomllib.loads(tuning.toml_dumps(data)) == data
 
 
@@ -53,11 +69,20 @@ def test_score_is_the_campaign_metrics_of_a_direct_simulation():
     ev = tuning.Evaluator(spec)
     s = ev.score({})
     c = spec.campaign
-    res = mm.simulate(ev.inputs.plant, ev.controller({}), ev.inputs.reference, ev.inputs.x0, horizon=c.horizon,
-                      control_period=c.control_period, record="metrics")
+    res = mm.simulate(
+        ev.inputs.plant,
+        ev.controller({}),
+        ev.inputs.reference,
+        ev.inputs.x0,
+        horizon=c.horizon,
+        control_period=c.control_period,
+        record="metrics",
+    )
     err = np.where(res.success, res.metrics["ss_xy_rms_m"], 10.0)
     chat = (res.metrics["tv_torque_wheels"] + res.metrics["tv_torque_arm"])[res.success]
-    assert s.error == pytest.approx(np.mean(np.sort(err)[-2:]), rel=1e-12)  # ceil(0.5 * 3) = 2 worst
+    assert s.error == pytest.approx(
+        np.mean(np.sort(err)[-2:]), rel=1e-12
+    )  # ceil(0.5 * 3) = 2 worst
     assert s.chattering == pytest.approx(np.mean(chat), rel=1e-12)
     assert s.objective == pytest.approx(s.error + 1e-5 * s.chattering, rel=1e-12)
 
@@ -67,7 +92,14 @@ def test_tune_writes_outputs_and_resumes(tmp_path):
     out = tmp_path / "study"
     r = tuning.tune(spec, out)
     assert r.trials == 3
-    for name in ("study.db", "trials.csv", "pareto.csv", "pareto.png", "best_scenario.toml", "report.md"):
+    for name in (
+        "study.db",
+        "trials.csv",
+        "pareto.csv",
+        "pareto.png",
+        "best_scenario.toml",
+        "report.md",
+    ):
         assert (out / name).exists(), name
     import pandas as pd
 
@@ -86,7 +118,9 @@ def test_tune_writes_outputs_and_resumes(tmp_path):
     r2 = tuning.tune(spec, out, trials=5)
     again = pd.read_csv(out / "trials.csv")
     assert r2.trials == 5 and len(again) == 5
-    pd.testing.assert_frame_equal(again.iloc[:3].drop(columns="pareto"), trials.drop(columns="pareto"))
+    pd.testing.assert_frame_equal(
+        again.iloc[:3].drop(columns="pareto"), trials.drop(columns="pareto")
+    )
 
 
 def test_tune_command(tmp_path):
@@ -103,14 +137,23 @@ def test_tune_command(tmp_path):
     assert "| paper (base scenario) |" in (tmp_path / "o" / "report.md").read_text()
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"search": {"kappa9": {"low": 1.0, "high": 2.0}}}, "search.kappa9: unknown gain"),
-    ({"objective": {"error": ["rms_everything"]}}, "objective.error: unknown metric 'rms_everything'"),
-    ({"colour": "red"}, "unknown key 'colour'"),
-    ({"search": {"kappa1": {"low": 0.0, "high": 2.0, "log": True}}}, "log = true needs low > 0, got 0.0"),
-    ({"search": {"kappa1": {"low": 3.0, "high": 2.0}}}, "high must be > low"),
-    ({"campaign": "no_such_example"}, "no packaged example 'no_such_example'"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"search": {"kappa9": {"low": 1.0, "high": 2.0}}}, "search.kappa9: unknown gain"),
+        (
+            {"objective": {"error": ["rms_everything"]}},
+            "objective.error: unknown metric 'rms_everything'",
+        ),
+        ({"colour": "red"}, "unknown key 'colour'"),
+        (
+            {"search": {"kappa1": {"low": 0.0, "high": 2.0, "log": True}}},
+            "log = true needs low > 0, got 0.0",
+        ),
+        ({"search": {"kappa1": {"low": 3.0, "high": 2.0}}}, "high must be > low"),
+        ({"campaign": "no_such_example"}, "no packaged example 'no_such_example'"),
+    ],
+)
 def test_spec_errors(change, message):
     with pytest.raises(MobmanInputError, match=message):
         tuning.parse_tune({**SPEC, **change})
@@ -130,7 +173,9 @@ def test_study_lands_in_exactly_the_folder_named(tmp_path, folder):
     from sqlalchemy.engine import make_url
 
     out = tmp_path / folder
-    assert make_url(tuning.study.sqlite_url(out / "study.db")).database == str((out / "study.db").resolve())
+    assert make_url(tuning.study.sqlite_url(out / "study.db")).database == str(
+        (out / "study.db").resolve()
+    )
     r = tuning.tune(tuning.parse_tune({**SPEC, "trials": 1}), out)
     assert r.trials == 1
     assert (out / "study.db").is_file() and (out / "report.md").is_file()

@@ -69,12 +69,16 @@ def test_campaign_and_episode_accept_the_same_targets_with_the_same_base_values(
             target = resolve(name, campaign.context, "sample")
         except MobmanInputError as exc:  # the table refuses it in this context: so do both users
             with pytest.raises(MobmanInputError, match=name.replace(".", r"\.")):
-                parse_campaign({"samples": 1, "horizon_s": 0.1, **TABLES, "set": {name: 1.0}}, check=False)
+                parse_campaign(
+                    {"samples": 1, "horizon_s": 0.1, **TABLES, "set": {name: 1.0}}, check=False
+                )
             with pytest.raises(MobmanInputError, match=repr(name).replace(".", r"\.")):
                 Randomization.parse({name: dist}, scenario)
             assert "varies in time" in str(exc) or name == "reference.period_s", name
             continue
-        spec = parse_campaign({"samples": 1, "horizon_s": 0.1, **TABLES, "set": {name: 1.0}}, check=False)
+        spec = parse_campaign(
+            {"samples": 1, "horizon_s": 0.1, **TABLES, "set": {name: 1.0}}, check=False
+        )
         expected = base_value(campaign.context, target)
         assert spec.reference_value(name) == expected, name
         if "episode" not in target.kind.users:
@@ -83,11 +87,16 @@ def test_campaign_and_episode_accept_the_same_targets_with_the_same_base_values(
             continue
         episode += 1
         assert Randomization.parse({name: dist}, scenario).targets == (name,)
-        assert base_values(scenario, variant, [name])[name] == expected == base_value(ctx, name), name
+        assert base_values(scenario, variant, [name])[name] == expected == base_value(ctx, name), (
+            name
+        )
         if target.takes_nominal:
             nominal = base_values(scenario, variant, [name], {name: "nominal"})[name]
-            assert nominal == spec.reference_value(name, "nominal") == float(
-                getattr(scenario.nominal, target.words["param"])), name
+            assert (
+                nominal
+                == spec.reference_value(name, "nominal")
+                == float(getattr(scenario.nominal, target.words["param"]))
+            ), name
     # constants (less m2, I0, I2, which vary), sinusoid fields, floors, disturbance, initial state
     assert episode == (13 - 3) + 13 * 4 + 13 + 4 * 5 + 9
 
@@ -122,7 +131,10 @@ def test_units_and_lower_bounds_come_from_the_parameter_metadata():
     r = resolve("plant.actual.r", TargetContext(paper_scenario()))
     assert r.lower == (0.0, True) and r.unit == "m"
     assert resolve("plant.actual.m1", TargetContext(paper_scenario())).lower == (0.0, False)
-    assert resolve("disturbance.impulse.magnitude.phi", TargetContext(paper_scenario())).unit == "N m s"
+    assert (
+        resolve("disturbance.impulse.magnitude.phi", TargetContext(paper_scenario())).unit
+        == "N m s"
+    )
 
 
 def test_distributions_are_one_table_for_campaign_and_episode(scenario):
@@ -132,9 +144,12 @@ def test_distributions_are_one_table_for_campaign_and_episode(scenario):
     from mobman.campaign.tables import DIST_MODELS
     from mobman.envs.randomization import Randomization
 
-    examples = {"uniform": {"low": 1.0, "high": 2.0}, "normal": {"mean": 1.0, "std": 0.5},
-                "truncnormal": {"mean": 1.0, "std": 0.5, "low": 0.5, "high": 2.0},
-                "loguniform": {"low": 0.5, "high": 2.0}}
+    examples = {
+        "uniform": {"low": 1.0, "high": 2.0},
+        "normal": {"mean": 1.0, "std": 0.5},
+        "truncnormal": {"mean": 1.0, "std": 0.5, "low": 0.5, "high": 2.0},
+        "loguniform": {"low": 0.5, "high": 2.0},
+    }
     assert set(DIST_MODELS) == set(KINDS) == set(examples)
     for kind, params in examples.items():
         assert set(DIST_MODELS[kind].model_fields) == {"dist", "relative", "about", *KINDS[kind]}
@@ -142,12 +157,18 @@ def test_distributions_are_one_table_for_campaign_and_episode(scenario):
         spec = parse_campaign({"samples": 1, "distributions": {"initial.y": table}}, check=False)
         ours = Randomization.parse({"initial.y": table}, scenario)
         u = np.array([0.3])
-        assert spec.model.distributions["initial.y"].distribution().ppf(u)[0] == ours.values(u, {})["initial.y"]
+        assert (
+            spec.model.distributions["initial.y"].distribution().ppf(u)[0]
+            == ours.values(u, {})["initial.y"]
+        )
         missing = {"dist": kind, **dict(list(params.items())[1:])}
         first = KINDS[kind][0]
         with pytest.raises(MobmanInputError, match=f"distributions.initial.y.{first}: required"):
             parse_campaign({"samples": 1, "distributions": {"initial.y": missing}}, check=False)
-        with pytest.raises(MobmanInputError, match=f"randomize\\['initial.y'\\]: a {kind} distribution needs '{first}'"):
+        with pytest.raises(
+            MobmanInputError,
+            match=f"randomize\\['initial.y'\\]: a {kind} distribution needs '{first}'",
+        ):
             Randomization.parse({"initial.y": missing}, scenario)
 
 
@@ -158,14 +179,19 @@ def test_gain_names_are_one_vocabulary_for_campaign_and_tuning():
     from mobman import tuning
 
     names = list(gain_fields(ControllerGains))
-    assert names == [n for n in ControllerGains.__dataclass_fields__ if n not in ("tracking", "coriolis")]
+    assert names == [
+        n for n in ControllerGains.__dataclass_fields__ if n not in ("tracking", "coriolis")
+    ]
     assert tuple(names) == tuple(tuning.GAIN_SHAPES)
-    spec = parse_campaign({"samples": 1, "horizon_s": 0.1, "gains": {"k1": 10.0, "boundary_layer": 0.0}},
-                          check=False)
+    spec = parse_campaign(
+        {"samples": 1, "horizon_s": 0.1, "gains": {"k1": 10.0, "boundary_layer": 0.0}}, check=False
+    )
     search = {n: {"low": 0.5, "high": 1000.0} for n in names}
     t = tuning.parse_tune({"samples": 1, "horizon_s": 0.1, "search": search})
     for n in names:
-        assert tuning.paper_value(t.campaign.base_gains, n) == tuning.paper_value(spec.base_gains, n)
+        assert tuning.paper_value(t.campaign.base_gains, n) == tuning.paper_value(
+            spec.base_gains, n
+        )
     with pytest.raises(MobmanInputError, match="gains.kappa3: unknown gain"):
         parse_campaign({"samples": 1, "gains": {"kappa3": 1.0}}, check=False)
     with pytest.raises(MobmanInputError, match="search.kappa3: unknown gain"):
@@ -176,16 +202,34 @@ def test_a_controller_with_its_own_parameters_gets_a_grid_on_its_fields():
     """Oracle: SmoothAdaptiveParams' fields. The grid names them, each config's controller
     carries its values and the rest stays what a campaign has always given the law (the
     paper's k1, k2, k3 = 10, 5, 4)."""
-    spec = parse_campaign({"samples": 1, "horizon_s": 0.1, "controllers": ["robust_adaptive", "smooth_adaptive"],
-                           "grid": {"smooth_adaptive": {"kappa2": [[40.0, 40.0], [60.0, 60.0]]}}}, check=False)
-    assert [c.label for c in spec.configs] == ["robust_adaptive", "smooth_adaptive[kappa2=40]",
-                                               "smooth_adaptive[kappa2=60]"]
+    spec = parse_campaign(
+        {
+            "samples": 1,
+            "horizon_s": 0.1,
+            "controllers": ["robust_adaptive", "smooth_adaptive"],
+            "grid": {"smooth_adaptive": {"kappa2": [[40.0, 40.0], [60.0, 60.0]]}},
+        },
+        check=False,
+    )
+    assert [c.label for c in spec.configs] == [
+        "robust_adaptive",
+        "smooth_adaptive[kappa2=40]",
+        "smooth_adaptive[kappa2=60]",
+    ]
     built = [build_controller(spec, c) for c in spec.configs[1:]]
     assert [tuple(np.asarray(c.gains.kappa2)) for c in built] == [(40.0, 40.0), (60.0, 60.0)]
     assert all((c.gains.k1, c.gains.k2, c.gains.k3) == (10.0, 5.0, 4.0) for c in built)
-    with pytest.raises(MobmanInputError, match=r"grid.smooth_adaptive.Gamma1: unknown gain; expected one of \['k1'"):
-        parse_campaign({"samples": 1, "controllers": ["smooth_adaptive"],
-                        "grid": {"smooth_adaptive": {"Gamma1": [1.0]}}}, check=False)
+    with pytest.raises(
+        MobmanInputError, match=r"grid.smooth_adaptive.Gamma1: unknown gain; expected one of \['k1'"
+    ):
+        parse_campaign(
+            {
+                "samples": 1,
+                "controllers": ["smooth_adaptive"],
+                "grid": {"smooth_adaptive": {"Gamma1": [1.0]}},
+            },
+            check=False,
+        )
 
 
 def test_a_campaign_spec_travels_to_a_worker_process():
@@ -193,10 +237,28 @@ def test_a_campaign_spec_travels_to_a_worker_process():
     table and the same base values on the other side."""
     import pickle
 
-    spec = parse_campaign({"samples": 2, "horizon_s": 0.1, **TABLES, "distributions": {
-        "plant.actual.m0": {"dist": "uniform", "low": 0.9, "high": 1.1, "relative": "factor"},
-        "disturbance.noise.std.x": {"dist": "uniform", "low": 0.0, "high": 1.0}}})
+    spec = parse_campaign(
+        {
+            "samples": 2,
+            "horizon_s": 0.1,
+            **TABLES,
+            "distributions": {
+                "plant.actual.m0": {
+                    "dist": "uniform",
+                    "low": 0.9,
+                    "high": 1.1,
+                    "relative": "factor",
+                },
+                "disturbance.noise.std.x": {"dist": "uniform", "low": 0.0, "high": 1.0},
+            },
+        }
+    )
     spec.context.schedule  # noqa: B018 (the cached schedule is left behind, rebuilt there)
     back = pickle.loads(pickle.dumps(spec))
-    assert back.reference_value("plant.actual.m0") == spec.reference_value("plant.actual.m0") == 50.0
-    assert back._resolved["disturbance.noise.std.x"].kind is spec._resolved["disturbance.noise.std.x"].kind
+    assert (
+        back.reference_value("plant.actual.m0") == spec.reference_value("plant.actual.m0") == 50.0
+    )
+    assert (
+        back._resolved["disturbance.noise.std.x"].kind
+        is spec._resolved["disturbance.noise.std.x"].kind
+    )
