@@ -91,19 +91,24 @@ SCENARIO_CASES = [
     ("bool-actual-m0", _set(BASE, "plant.actual.m0", True), ("plant.actual.m0", "true")),
     ("bool-nominal-I2", _set(BASE, "nominal.I2", False), ("nominal.I2", "false")),
     ("bool-gain-k1", _set(BASE, "controller.gains.k1", True), ("controller.gains.k1", "true")),
-    ("bool-in-kappa1", _set(BASE, "controller.gains.kappa1", [True, 50.0]), ("controller.gains.kappa1", "true")),
-    ("bool-in-initial-q", _set(BASE, "initial.q", [3.0, 1.0, False, 0.5, 0.5]), ("initial.q", "false")),
+    ("bool-in-kappa1", _set(BASE, "controller.gains.kappa1", [True, 50.0]),
+     ("controller.gains.kappa1", "true")),
+    ("bool-in-initial-q", _set(BASE, "initial.q", [3.0, 1.0, False, 0.5, 0.5]),
+     ("initial.q", "false")),
     ("bool-in-disturbance", _set(BASE, "disturbance.amplitude", [-1.0, 3.0, -2.0, 1.0, True]),
      ("disturbance.amplitude", "true")),
     ("bool-boundary-layer", _set(BASE, "controller.gains.boundary_layer", True),
      ("controller.gains.boundary_layer", "true")),
-    ("bool-floor", _set(BASE, "variants.inertia_floor.floors", {"I2": True}), ("variants.inertia_floor.floors", "true")),
-    ("bool-ref-v", _set(BASE, "reference.platform.v", {"mean": True}), ("reference.platform.v", "true")),
+    ("bool-floor", _set(BASE, "variants.inertia_floor.floors", {"I2": True}),
+     ("variants.inertia_floor.floors", "true")),
+    ("bool-ref-v", _set(BASE, "reference.platform.v", {"mean": True}),
+     ("reference.platform.v", "true")),
     # strings where numbers belong: "s.toml: nominal.d: must be a number, got '0.3' (a string)"
     ("str-horizon", _set(BASE, "horizon_s", "20"), ("horizon_s", "'20'")),
     ("str-nominal-d", _set(BASE, "nominal.d", "0.3"), ("nominal.d", "'0.3'")),
     ("str-plant-dt", _set(BASE, "plant.dt_s", "0.005"), ("plant.dt_s", "'0.005'")),
-    ("str-kappa1", _set(BASE, "controller.gains.kappa1", "50"), ("controller.gains.kappa1", "'50'")),
+    ("str-kappa1", _set(BASE, "controller.gains.kappa1", "50"),
+     ("controller.gains.kappa1", "'50'")),
     ("str-in-initial-q", _set(BASE, "initial.q", [3.0, 1.0, "0", 0.5, 0.5]), ("initial.q", "'0'")),
     ("str-ref-x0", _set(BASE, "reference.platform.x0", "2"), ("reference.platform.x0", "'2'")),
     ("str-arm-rate", _set(BASE, "reference.arm.rate", [1.0, "1"]), ("reference.arm.rate", "'1'")),
@@ -120,13 +125,15 @@ SCENARIO_CASES = [
     ("missing-initial", _drop(BASE, "initial"), ("initial",)),
     ("missing-reference", _drop(BASE, "reference"), ("reference",)),
     # "s.toml: controller.names: duplicate controller names ['robust']"
-    ("duplicate-controllers", _set(BASE, "controller.names", ["robust", "robust_adaptive", "robust"]),
+    ("duplicate-controllers",
+     _set(BASE, "controller.names", ["robust", "robust_adaptive", "robust"]),
      ("controller.names", "robust")),
     # "s.toml: controller.names: must name at least one controller, got []"
     ("no-controllers", _set(BASE, "controller.names", []), ("controller.names",)),
     # "s.toml: controller.names: unknown controller 'pid'; expected one of [...]"
     ("unknown-controller", _set(BASE, "controller.names", ["pid"]), ("controller.names", "pid")),
-    # variant names that cannot be file names: "s.toml: variants: 'a/b' cannot be part of a file name (no '/', ...)"
+    # variant names that cannot be file names:
+    # "s.toml: variants: 'a/b' cannot be part of a file name (no '/', ...)"
     ("variant-slash", _variant("a/b"), ("variants", "a/b")),
     ("variant-dotdot", _variant(".."), ("variants", "'..'")),
     ("variant-empty", _variant(""), ("variants", "''")),
@@ -134,27 +141,33 @@ SCENARIO_CASES = [
     ("variant-backslash", _variant("a\\b"), ("variants",)),
     ("variant-too-long", _variant("v" * 300), ("variants", "file name")),
     # cross-field checks at load time:
-    # "s.toml: variants.fast_control: control_period_s 0.0015 s must be a whole multiple of dt_s 0.001 s"
+    # "s.toml: variants.fast_control: control_period_s 0.0015 s must be a whole multiple of
+    # dt_s 0.001 s"
     ("variant-period-not-multiple", _set(BASE, "variants.fast_control.control_period_s", 0.0015),
      ("variants.fast_control", "0.0015", "0.001")),
     # "s.toml: control_period_s 0.0075 s must be a whole multiple of plant.dt_s 0.005 s"
-    ("period-not-multiple", _set(BASE, "control_period_s", 0.0075), ("control_period_s", "0.0075", "0.005")),
+    ("period-not-multiple", _set(BASE, "control_period_s", 0.0075),
+     ("control_period_s", "0.0075", "0.005")),
     # "s.toml: horizon_s 20.005 s must be a whole multiple of control_period_s 0.01 s"
     ("horizon-not-multiple", _set(BASE, "horizon_s", 20.005), ("horizon_s", "20.005")),
     # "s.toml: default_variant 'nope' must name one of the variants [...]"
     ("unknown-default-variant", _set(BASE, "default_variant", "nope"), ("default_variant", "nope")),
     # "s.toml: nominal.r (drive-wheel radius) must be >= 1e-06 m, got 1e-300"
     ("tiny-wheel-radius-nominal", _set(BASE, "nominal.r", 1e-300), ("nominal.r", "1e-300")),
-    ("tiny-wheel-radius-actual", _set(BASE, "plant.actual.r", 1e-300), ("plant.actual.r", "1e-300")),
+    ("tiny-wheel-radius-actual", _set(BASE, "plant.actual.r", 1e-300),
+     ("plant.actual.r", "1e-300")),
     # "s.toml: plant.actual.varying.I2.omega: must be a finite number, got inf"
-    ("inf-varying", _set(BASE, "plant.actual.varying.I2.omega", math.inf), ("plant.actual.varying.I2.omega", "inf")),
-    ("nan-heading", _set(BASE, "reference.platform.phi0_deg", math.nan), ("reference.platform.phi0_deg", "nan")),
+    ("inf-varying", _set(BASE, "plant.actual.varying.I2.omega", math.inf),
+     ("plant.actual.varying.I2.omega", "inf")),
+    ("nan-heading", _set(BASE, "reference.platform.phi0_deg", math.nan),
+     ("reference.platform.phi0_deg", "nan")),
     # "s.toml: unknown key 'controller.gain' (did you mean 'gains'?)"
     ("unknown-section-key", _set(BASE, "controller.gain", {"k1": 1.0}), ("controller.gain",)),
 ]
 
 
-@pytest.mark.parametrize("data, words", [c[1:] for c in SCENARIO_CASES], ids=[c[0] for c in SCENARIO_CASES])
+@pytest.mark.parametrize("data, words", [c[1:] for c in SCENARIO_CASES],
+                         ids=[c[0] for c in SCENARIO_CASES])
 def test_bad_scenario_data_is_one_line_naming_the_field(data, words):
     """Oracle: the boundary contract — one line, the file name first, then the field."""
     with pytest.raises(MobmanInputError) as info:
@@ -194,7 +207,8 @@ def test_bad_scenario_file_is_one_line(tmp_path, raw, words):
 
 
 def test_scenario_path_that_is_a_folder(tmp_path):
-    """Oracle: the boundary contract — "scenario file '<dir>' is a directory, expected a TOML file"."""
+    """Oracle: the boundary contract — "scenario file '<dir>' is a directory, expected a
+    TOML file"."""
     with pytest.raises(MobmanInputError) as info:
         load_scenario(tmp_path)
     _has(_one_line(str(info.value)), ("directory",))
@@ -206,7 +220,8 @@ def test_scenario_path_that_is_a_folder(tmp_path):
 def _small_scenario(tmp_path, **changes) -> str:
     """The paper scenario cut to 0.02 s and one controller (cheap even if a check is missing)."""
     text = BASE_TEXT.replace("horizon_s = 20.0", "horizon_s = 0.02")
-    text = text.replace('names = ["computed_torque", "robust", "robust_adaptive"]', 'names = ["robust"]')
+    text = text.replace('names = ["computed_torque", "robust", "robust_adaptive"]',
+                        'names = ["robust"]')
     for old, new in changes.items():
         assert old in text, old
         text = text.replace(old, new, 1)
@@ -236,41 +251,57 @@ def _cli_cases(tmp_path):
     period.write_text(BASE_TEXT.replace("control_period_s = 0.001", "control_period_s = 0.0015"))
     return {
         # "mobman: error: --out 'a_file.txt' is an existing file, expected a folder"
-        "run-out-is-file": (["run", small, "--out", str(regular), "--quiet", "--jobs", "1"], ("--out", "file")),
+        "run-out-is-file": (["run", small, "--out", str(regular), "--quiet", "--jobs", "1"],
+                            ("--out", "file")),
         # "mobman: error: argument --out: must name a folder, got an empty path"
         "run-out-empty": (["run", small, "--out", "", "--quiet"], ("--out", "empty")),
         "run-out-blank": (["run", small, "--out", "   ", "--quiet"], ("--out", "empty")),
         # "mobman: error: --out '.../a_file.txt/sub' cannot be created: 'a_file.txt' is a file"
-        "run-out-under-file": (["run", small, "--out", str(regular / "sub"), "--quiet", "--jobs", "1"], ("--out",)),
-        "reproduce-out-is-file": (["reproduce", "--out", str(regular), "--quiet", "--horizon", "0.02"], ("--out", "file")),
-        "plants-out-is-file": (["plants", "--out", str(regular), "--horizon", "0.02", "--plant", "paper"], ("--out", "file")),
+        "run-out-under-file": (["run", small, "--out", str(regular / "sub"), "--quiet",
+                                "--jobs", "1"], ("--out",)),
+        "reproduce-out-is-file": (["reproduce", "--out", str(regular), "--quiet",
+                                   "--horizon", "0.02"], ("--out", "file")),
+        "plants-out-is-file": (["plants", "--out", str(regular), "--horizon", "0.02",
+                                "--plant", "paper"], ("--out", "file")),
         # "mobman: error: small.toml: the scenario is empty; expected the sections [...]"
-        "run-empty-file": (["run", str(empty), "--out", str(tmp_path / "o1"), "--quiet"], ("empty",)),
-        "run-binary-file": (["run", str(binary), "--out", str(tmp_path / "o2"), "--quiet"], ("utf-8",)),
-        "run-missing-file": (["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "o3")], ("none.toml",)),
-        "check-duplicate-names": (["scenario", "--check", str(dup)], ("controller.names", "robust")),
+        "run-empty-file": (["run", str(empty), "--out", str(tmp_path / "o1"), "--quiet"],
+                           ("empty",)),
+        "run-binary-file": (["run", str(binary), "--out", str(tmp_path / "o2"), "--quiet"],
+                            ("utf-8",)),
+        "run-missing-file": (["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "o3")],
+                             ("none.toml",)),
+        "check-duplicate-names": (["scenario", "--check", str(dup)],
+                                  ("controller.names", "robust")),
         "check-variant-period": (["scenario", "--check", str(period)], ("fast_control", "0.0015")),
-        "run-variant-period": (["run", str(period), "--out", str(tmp_path / "o4"), "--quiet"], ("fast_control", "0.0015")),
+        "run-variant-period": (["run", str(period), "--out", str(tmp_path / "o4"), "--quiet"],
+                               ("fast_control", "0.0015")),
         # "mobman: error: --variant 'nope' is not a variant of small.toml; expected one of [...]"
-        "run-unknown-variant": (["run", small, "--out", str(tmp_path / "o5"), "--variant", "nope", "--quiet"],
-                                ("--variant", "nope")),
+        "run-unknown-variant": (["run", small, "--out", str(tmp_path / "o5"), "--variant",
+                                 "nope", "--quiet"], ("--variant", "nope")),
         # "mobman: error: argument --horizon: --horizon must be a number of seconds > 0, got 'true'"
-        "run-horizon-word": (["run", small, "--out", str(tmp_path / "o6"), "--horizon", "true"], ("--horizon", "true")),
-        "run-horizon-nan": (["run", small, "--out", str(tmp_path / "o7"), "--horizon", "nan"], ("--horizon", "nan")),
+        "run-horizon-word": (["run", small, "--out", str(tmp_path / "o6"), "--horizon", "true"],
+                             ("--horizon", "true")),
+        "run-horizon-nan": (["run", small, "--out", str(tmp_path / "o7"), "--horizon", "nan"],
+                            ("--horizon", "nan")),
         # "mobman: error: --horizon 0.015 s must be a whole multiple of the control period 0.01 s"
-        "run-horizon-not-multiple": (["run", small, "--out", str(tmp_path / "o8"), "--horizon", "0.015", "--quiet"],
-                                     ("horizon", "0.015")),
-        "run-jobs-zero": (["run", small, "--out", str(tmp_path / "o9"), "--jobs", "0"], ("--jobs", "0")),
-        "run-jobs-word": (["run", small, "--out", str(tmp_path / "o10"), "--jobs", "two"], ("--jobs", "two")),
-        "run-unknown-plant": (["run", small, "--out", str(tmp_path / "o11"), "--plant", "gazebo"], ("--plant", "gazebo")),
+        "run-horizon-not-multiple": (["run", small, "--out", str(tmp_path / "o8"),
+                                      "--horizon", "0.015", "--quiet"], ("horizon", "0.015")),
+        "run-jobs-zero": (["run", small, "--out", str(tmp_path / "o9"), "--jobs", "0"],
+                          ("--jobs", "0")),
+        "run-jobs-word": (["run", small, "--out", str(tmp_path / "o10"), "--jobs", "two"],
+                          ("--jobs", "two")),
+        "run-unknown-plant": (["run", small, "--out", str(tmp_path / "o11"), "--plant", "gazebo"],
+                              ("--plant", "gazebo")),
         "unknown-command": (["simulate"], ("simulate",)),
     }
 
 
-CLI_IDS = ["run-out-is-file", "run-out-empty", "run-out-blank", "run-out-under-file", "reproduce-out-is-file",
-           "plants-out-is-file", "run-empty-file", "run-binary-file", "run-missing-file", "check-duplicate-names",
-           "check-variant-period", "run-variant-period", "run-unknown-variant", "run-horizon-word", "run-horizon-nan",
-           "run-horizon-not-multiple", "run-jobs-zero", "run-jobs-word", "run-unknown-plant", "unknown-command"]
+CLI_IDS = ["run-out-is-file", "run-out-empty", "run-out-blank", "run-out-under-file",
+           "reproduce-out-is-file", "plants-out-is-file", "run-empty-file", "run-binary-file",
+           "run-missing-file", "check-duplicate-names", "check-variant-period",
+           "run-variant-period", "run-unknown-variant", "run-horizon-word", "run-horizon-nan",
+           "run-horizon-not-multiple", "run-jobs-zero", "run-jobs-word", "run-unknown-plant",
+           "unknown-command"]
 
 
 @pytest.mark.parametrize("case", CLI_IDS)
@@ -314,7 +345,8 @@ raise SystemExit(1)
 def _isolated(body: str, timeout: float = 120.0) -> str:
     code = _ISOLATED.format(body=textwrap.indent(textwrap.dedent(body), "    "))
     try:
-        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout)
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              timeout=timeout, check=False)
     except subprocess.TimeoutExpired:
         pytest.fail(f"not refused within {timeout} s: the run started")
     assert proc.returncode == 0, (proc.returncode, proc.stdout[-500:], proc.stderr[-1500:])
@@ -325,7 +357,8 @@ def _cli_isolated(args: list[str], timeout: float = 120.0) -> str:
     code = ("import resource, sys\nresource.setrlimit(resource.RLIMIT_AS, (6 << 30, 6 << 30))\n"
             "from mobman.cli import main\nraise SystemExit(main(sys.argv[1:]))\n")
     try:
-        proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=timeout)
+        proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
+                              text=True, timeout=timeout, check=False)
     except subprocess.TimeoutExpired:
         pytest.fail(f"mobman {' '.join(args)}: not refused within {timeout} s: the run started")
     assert proc.returncode == 2, (proc.returncode, proc.stderr[-1500:])
@@ -334,21 +367,24 @@ def _cli_isolated(args: list[str], timeout: float = 120.0) -> str:
 
 def _assert_steps_and_memory(text: str, field: str) -> None:
     _has(text, (field, "steps"))
-    assert any(unit in text for unit in ("GB", "TB", "PB", "GiB", "TiB", "PiB", "MB", "bytes")), text
+    units = ("GB", "TB", "PB", "GiB", "TiB", "PiB", "MB", "bytes")
+    assert any(unit in text for unit in units), text
 
 
 def test_api_absurd_horizon_refused_with_steps_and_memory():
     """``simulate(horizon=1e9)``: "horizon 1e+09 s at control period 0.01 s is 1e+11 control
     steps; recording them needs about 7e+03 GB; refused (use record='metrics' or a shorter
     horizon)"."""
-    text = _isolated("mm.simulate(sc.plant('inertia_floor'), sc.controller('robust'), sc.reference(), sc.x0(), horizon=1e9)")
+    text = _isolated("mm.simulate(sc.plant('inertia_floor'), sc.controller('robust'), "
+                     "sc.reference(), sc.x0(), horizon=1e9)")
     _assert_steps_and_memory(text, "horizon")
 
 
 def test_api_absurd_horizon_refused_even_without_recording():
     """``record="metrics"`` allocates nothing per step, but 1e11 steps would still take
     years: "horizon 1e+09 s is 1e+11 control steps (2e+11 plant steps); refused"."""
-    text = _isolated("mm.simulate(sc.plant('inertia_floor'), sc.controller('robust'), sc.reference(), sc.x0(), "
+    text = _isolated("mm.simulate(sc.plant('inertia_floor'), sc.controller('robust'), "
+                     "sc.reference(), sc.x0(), "
                      "horizon=1e9, record='metrics')")
     _has(text, ("horizon", "steps"))
 
@@ -374,7 +410,8 @@ def test_cli_run_refuses_absurd_horizon_before_work(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(BASE_TEXT)
     out = tmp_path / "out"
-    _assert_steps_and_memory(_cli_isolated(["run", str(path), "--out", str(out), "--horizon", "1e9", "--quiet"]),
+    args = ["run", str(path), "--out", str(out), "--horizon", "1e9", "--quiet"]
+    _assert_steps_and_memory(_cli_isolated(args),
                              "horizon")
     assert not out.exists()
 
@@ -383,13 +420,15 @@ def test_cli_run_refuses_absurd_plant_step(tmp_path):
     """A scenario with ``plant.dt_s = 1e-7``: exit 2, one line with the step count."""
     path = tmp_path / "s.toml"
     path.write_text(BASE_TEXT.replace("dt_s = 0.005", "dt_s = 1e-7", 1))
-    text = _cli_isolated(["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--variant", "inertia_floor"])
+    text = _cli_isolated(["run", str(path), "--out", str(tmp_path / "out"), "--quiet",
+                          "--variant", "inertia_floor"])
     _has(text, ("dt", "steps"))
 
 
 def test_cli_reproduce_refuses_absurd_horizon(tmp_path):
     """``mobman reproduce --horizon 1e9``: exit 2 with the step count and memory."""
-    _assert_steps_and_memory(_cli_isolated(["reproduce", "--out", str(tmp_path / "r"), "--horizon", "1e9", "--quiet"]),
+    args = ["reproduce", "--out", str(tmp_path / "r"), "--horizon", "1e9", "--quiet"]
+    _assert_steps_and_memory(_cli_isolated(args),
                              "horizon")
 
 
@@ -413,10 +452,12 @@ def _short(parts, **kw):
 
 API_CASES = [
     # "plant and controller are swapped: simulate(plant, controller, reference, x0, ...)"
-    ("swapped-plant-controller", lambda P: mm.simulate(P[1], P[0], P[2], P[3], horizon=0.02), ("plant", "controller")),
+    ("swapped-plant-controller", lambda P: mm.simulate(P[1], P[0], P[2], P[3], horizon=0.02),
+     ("plant", "controller")),
     # "reference must be a mobman.Reference, got str 'line'"
     ("reference-string", lambda P: _short(P, reference="line"), ("reference",)),
-    ("reference-swapped", lambda P: mm.simulate(P[0], P[1], P[3], P[2], horizon=0.02), ("reference",)),
+    ("reference-swapped", lambda P: mm.simulate(P[0], P[1], P[3], P[2], horizon=0.02),
+     ("reference",)),
     # "x0 must be an array of shape (9,) or (nbatch, 9), got 'abc'"
     ("x0-string", lambda P: _short(P, x0="abc"), ("x0", "abc")),
     ("x0-strings", lambda P: _short(P, x0=["a"] * 9), ("x0",)),
@@ -431,7 +472,8 @@ API_CASES = [
     ("horizon-bool", lambda P: _short(P, horizon=True), ("horizon", "true")),
     ("horizon-negative", lambda P: _short(P, horizon=-1.0), ("horizon", "-1")),
     ("control-period-bool", lambda P: _short(P, control_period=True), ("control_period", "true")),
-    ("control-period-string", lambda P: _short(P, control_period="0.01"), ("control_period", "'0.01'")),
+    ("control-period-string", lambda P: _short(P, control_period="0.01"),
+     ("control_period", "'0.01'")),
     # "mode must be 'zoh' or 'continuous', got 'ZOH'"
     ("mode-case", lambda P: _short(P, mode="ZOH"), ("mode", "ZOH")),
     ("labels-count", lambda P: _short(P, labels=["a", "b"]), ("labels", "2")),
