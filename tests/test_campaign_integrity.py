@@ -16,10 +16,17 @@ import signal
 from pathlib import Path
 
 import pytest
-from test_campaign_support import SMALL, assert_same_rows, cli, cli_paused, wait_for_file, write_spec
+from test_campaign_support import (
+    SMALL,
+    assert_same_rows,
+    cli,
+    cli_paused,
+    wait_for_file,
+    write_spec,
+)
 
 import mobman.campaign as mc
-import mobman.campaign.storage as storage
+from mobman.campaign import storage
 from mobman.commands.campaign import main
 
 BACKEND = "numpy"
@@ -181,7 +188,7 @@ def test_a_full_disk_while_writing_a_part_is_one_line_and_resumable(reference, t
 def test_an_impossible_out_is_one_line_before_any_simulation(reference, tmp_path, monkeypatch, capsys, kind):
     """Oracle: the CLI convention (exit 2, one line naming --out) and a simulator that
     fails the test if it is called at all."""
-    import mobman.campaign.tasks as tasks
+    from mobman.campaign import tasks
 
     spec, _, _ = reference
 

@@ -97,19 +97,9 @@ def run_on_cluster(address: str, payload: SpecPayload, todo: list[Task], seeds, 
     futures = {}
     try:
         for t in todo:
-            s, v = seeds[t.start : t.stop], values[t.start : t.stop]
-            fut = client.submit(
-                dask_task,
-                payload,
-                t,
-                s,
-                v,
-                traces,
-                backends[t.config],
-                pure=False,
-                retries=2,
-                key=f"mobman-campaign-{payload.fingerprint}-{t.part}",
-            )
+            s, v = seeds[t.start:t.stop], values[t.start:t.stop]
+            fut = client.submit(dask_task, payload, t, s, v, traces, backends[t.config], pure=False,
+                                retries=2, key=f"mobman-campaign-{payload.fingerprint}-{t.part}")
             futures[fut] = t
         for fut in as_completed(list(futures)):
             t = futures.pop(fut)
@@ -117,11 +107,9 @@ def run_on_cluster(address: str, payload: SpecPayload, todo: list[Task], seeds, 
                 result = fut.result()
             except Exception as exc:  # noqa: BLE001 - KilledWorker & co: the part stays out
                 why = f"{type(exc).__name__}: {exc}"
-                raise CampaignTaskError(
-                    f"task {t.part} failed on the cluster ({why}); "
-                    "completed parts are kept, continue with  mobman "
-                    "campaign resume"
-                ) from None
+                raise CampaignTaskError(f"task {t.part} failed on the cluster ({why}); completed "
+                                        "parts are kept, continue with  mobman campaign "
+                                        "resume") from None
             collect(t, result)
             fut.release()
     finally:

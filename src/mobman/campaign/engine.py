@@ -191,10 +191,8 @@ def _check_backends(root: Path, spec: CampaignSpec, meta: dict, seeds, values, a
             "new rows would differ from the stored ones in the last digits: resume it where it "
             "ran, or pass --allow-backend-change"
         )
-    note(
-        f"backend changed from {_describe_backends(want)} to {_describe_backends(now)} "
-        "(--allow-backend-change); the rows record which one computed them"
-    )
+    note(f"backend changed from {_describe_backends(want)} to {_describe_backends(now)} "
+         "(--allow-backend-change); the rows record which one computed them")
     meta["backends"] = now
     meta.setdefault("backend_changes", []).append(
         {"from": want, "to": now, "at": datetime.now(UTC).isoformat(timespec="seconds")})
@@ -251,20 +249,16 @@ def check_plugins(root: Path, meta: dict, allow_imports: bool) -> None:
     recorded = {p["module"] for p in plugins}
     unrecorded = [m for m in imports if m not in recorded and not is_own_module(str(m))]
     if unrecorded:
-        raise MobmanInputError(
-            f"{root}: the base scenario imports {unrecorded[0]!r}, which "
-            f"{storage.CAMPAIGN_FILE} does not record with its hash; refusing "
-            "to load it"
-        )
+        raise MobmanInputError(f"{root}: the base scenario imports {unrecorded[0]!r}, which "
+                               f"{storage.CAMPAIGN_FILE} does not record with its hash; refusing "
+                               "to load it")
     if not plugins:
         return
     if not allow_imports:
         names = ", ".join(sorted(recorded))
-        raise MobmanInputError(
-            f"{root}: the campaign's base scenario imports plug-ins ({names}), "
-            "which run code; pass --allow-imports (allow_imports=True) to load "
-            "them"
-        )
+        raise MobmanInputError(f"{root}: the campaign's base scenario imports plug-ins ({names}), "
+                               "which run code; pass --allow-imports (allow_imports=True) to load "
+                               "them")
     for p in plugins:
         try:
             digest = storage.sha256_of(Path(p["path"]))
@@ -272,11 +266,9 @@ def check_plugins(root: Path, meta: dict, allow_imports: bool) -> None:
             raise MobmanInputError(f"{root}: plug-in {p['module']} ({p['path']}) cannot be read "
                                    f"({exc.strerror or exc})") from None
         if digest != p["sha256"]:
-            raise MobmanInputError(
-                f"{root}: plug-in {p['module']} ({p['path']}) changed since the "
-                "campaign was created (its SHA-256 differs); refusing to load "
-                "it"
-            )
+            raise MobmanInputError(f"{root}: plug-in {p['module']} ({p['path']}) changed since the "
+                                   "campaign was created (its SHA-256 differs); refusing to load "
+                                   "it")
 
 
 # --- creating and opening a folder ----------------------------------------------------------
@@ -575,9 +567,8 @@ def _execute(root, jobs, scheduler, progress, on_task_done, allow_imports, allow
     storage.sweep(root)
     nrows, traces = meta["rows_per_config"], meta.get("traces")
     all_tasks = plan_tasks(nrows, len(spec.configs), meta["chunk_size"])
-    todo, repaired, failures_before = _prepare(
-        root, all_tasks, traces, note, count_failures=progress
-    )
+    todo, repaired, failures_before = _prepare(root, all_tasks, traces, note,
+                                               count_failures=progress)
     if not todo and (root / storage.MANIFEST_FILE).is_file():  # complete and verified
         manifest = storage.read_json(root / storage.MANIFEST_FILE)
         return RunSummary(root, 0, len(all_tasks), manifest["rows"], manifest["failures"], 0.0,
@@ -633,23 +624,12 @@ def _execute(root, jobs, scheduler, progress, on_task_done, allow_imports, allow
     wall = time.perf_counter() - t0
     manifest = finalize(root, spec, meta, all_tasks, wall)
     rate = (sum(t.size for t in todo) / wall) if wall > 0 and todo else float("nan")
-    return RunSummary(
-        root,
-        len(todo),
-        len(all_tasks),
-        manifest["rows"],
-        manifest["failures"],
-        wall,
-        rate,
-        True,
-        repaired,
-        {"manifest": manifest},
-    )
+    return RunSummary(root, len(todo), len(all_tasks), manifest["rows"], manifest["failures"], wall,
+                      rate, True, repaired, {"manifest": manifest})
 
 
-def finalize(
-    root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task], wall: float
-) -> dict:
+def finalize(root: Path, spec: CampaignSpec, meta: dict, all_tasks: list[Task],
+             wall: float) -> dict:
     """Verify every part once more and write ``manifest.json`` last.
 
     Parameters
@@ -687,10 +667,8 @@ def finalize(
     for t in all_tasks:
         tab = storage.read_table(root / t.rows_file, columns=["sample", "success", "wall_s"])
         if tab.column("sample").to_pylist() != list(range(t.start, t.stop)):
-            raise CampaignTaskError(
-                f"{root / t.rows_file}: expected samples "
-                f"{t.start}..{t.stop - 1}, found {tab.num_rows} rows"
-            )
+            raise CampaignTaskError(f"{root / t.rows_file}: expected samples "
+                                    f"{t.start}..{t.stop - 1}, found {tab.num_rows} rows")
         ok = tab.column("success").to_pylist()
         failures += len(ok) - sum(ok)
         compute += float(np.sum(tab.column("wall_s").to_numpy()))
