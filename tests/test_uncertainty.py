@@ -262,3 +262,28 @@ def test_a_campaign_spec_travels_to_a_worker_process():
         back._resolved["disturbance.noise.std.x"].kind
         is spec._resolved["disturbance.noise.std.x"].kind
     )
+
+
+def test_an_unknown_target_names_the_word_that_does_not_fit(scenario):
+    """Oracle: the vocabulary of the placeholder (Table 1's parameter names, the five
+    generalised coordinates), in both users' messages, on one line."""
+    pytest.importorskip("gymnasium")
+    from mobman.envs.randomization import Randomization
+
+    params = "m0, m1, m2, l1, l2, r, R, d, Iw, I0, I1, I2, g"
+    with pytest.raises(MobmanInputError) as exc:
+        parse_campaign({"samples": 1, "set": {"plant.actual.mass": 1.0}}, check=False)
+    assert f"set.plant.actual.mass: unknown target ('mass' is not a <param>: {params})" in str(
+        exc.value
+    )
+    with pytest.raises(MobmanInputError) as exc:
+        Randomization.parse(
+            {"disturbance.amplitude.z": {"dist": "uniform", "low": 0, "high": 1}}, scenario
+        )
+    msg = str(exc.value)
+    assert "'disturbance.amplitude.z' ('z' is not a <channel>: x, y, phi, theta1, theta2)" in msg
+    assert "\n" not in msg
+    with pytest.raises(
+        MobmanInputError, match=r"randomize\['reference.speed'\]: .* campaign's builder only"
+    ):
+        Randomization.parse({"reference.speed": {"dist": "uniform", "low": 0, "high": 1}}, scenario)

@@ -297,7 +297,7 @@ class CampaignSpec:
             target = resolve(name, self.context, "sample")
         except TargetError as exc:
             if exc.unknown:
-                raise self._err(f"{where}: unknown target; expected {expected('sample')}") from None
+                raise self._err(f"{where}: {exc}; expected {expected('sample')}") from None
             raise self._err(f"{where}: {exc}") from None
         self._resolved[name] = target
         if group == "distributions":

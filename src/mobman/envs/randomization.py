@@ -76,8 +76,8 @@ def _resolve(name: str, scenario) -> Target:
     except TargetError as exc:
         if exc.unknown:
             raise MobmanInputError(
-                f"randomize: unknown target {name!r}; expected {expected('episode')} "
-                "(a CampaignSpec covers the other campaign targets)"
+                f"randomize: unknown target {name!r}{str(exc).removeprefix('unknown target')}; "
+                f"expected {expected('episode')} (a CampaignSpec covers the other campaign targets)"
             ) from None
         raise MobmanInputError(f"randomize[{name!r}]: {exc}") from None
 

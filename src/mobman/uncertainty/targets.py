@@ -548,6 +548,24 @@ def expected(user: str) -> str:
     return ", ".join(shown[:-1]) + " or " + shown[-1]
 
 
+def _hint(parts: Sequence[str]) -> str:
+    """What is wrong with a name whose literal words fit a pattern: the placeholder word
+    that is not in its vocabulary (``" ('mass' is not a <param>: m0, m1, ...)"``)."""
+    for kind in TARGETS:
+        if len(parts) != len(kind.tokens):
+            continue
+        bad = [
+            (t[1:-1], p)
+            for t, p in zip(kind.tokens, parts)
+            if t.startswith("<") and p not in VOCABULARY[t[1:-1]]
+        ]
+        literal = all(t == p for t, p in zip(kind.tokens, parts) if not t.startswith("<"))
+        if literal and len(bad) == 1:
+            key, word = bad[0]
+            return f" ({word!r} is not a <{key}>: {', '.join(VOCABULARY[key])})"
+    return ""
+
+
 def resolve(name: str, ctx: TargetContext, user: str = "sample") -> Target:
     """Check a target name against the table and its context.
 
@@ -568,7 +586,8 @@ def resolve(name: str, ctx: TargetContext, user: str = "sample") -> Target:
     Raises
     ------
     TargetError
-        The name matches no pattern (``unknown``), only a campaign can set it, or the
+        The name matches no pattern (``unknown``; the message names the word that does
+        not fit, when one placeholder's does not), only a campaign can set it, or the
         context cannot take it (a parameter that varies in time, a family without its
         table, a reference field its family lacks).
     """
@@ -578,11 +597,10 @@ def resolve(name: str, ctx: TargetContext, user: str = "sample") -> Target:
         if words is not None:
             break
     else:
-        raise TargetError("unknown target", unknown=True)
+        raise TargetError("unknown target" + _hint(parts), unknown=True)
     if user not in kind.users:
         raise TargetError(
-            f"{kind.pattern} is set by a campaign's builder only (pass a CampaignSpec)",
-            unknown=True,
+            f"{kind.pattern} is set by a campaign's builder only (pass a CampaignSpec)"
         )
     kind.check(ctx, words)
     return Target(name, kind, words)
