@@ -553,8 +553,7 @@ def execute(root: Path, *, jobs: int | None = None, scheduler: str | None = None
     args = (jobs, scheduler, progress, on_task_done, allow_imports, allow_backend_change, on_note)
     if locked:
         return _execute(root, *args)
-    if not root.is_dir():
-        storage.check_campaign_dir(root)  # not a campaign folder: one line, nothing created
+    storage.check_campaign_dir(root)  # not a campaign folder: one line, and no lock file left
     with storage.folder_lock(root):
         return _execute(root, *args)
 
