@@ -36,9 +36,6 @@ import numpy.typing as npt
 
 from mobman.errors import MobmanInputError
 from mobman.uncertainty import (
-    CHANNELS,
-    INITIAL_FIELDS,
-    SINUSOID_FIELDS,
     Distribution,
     Target,
     TargetContext,
@@ -54,15 +51,6 @@ from mobman.uncertainty import base_value as _base_value
 
 FloatArray = npt.NDArray[np.float64]
 
-__all__ = [
-    "CHANNELS",
-    "INITIAL_FIELDS",
-    "SINUSOID_FIELDS",
-    "Dist",
-    "Randomization",
-    "apply",
-    "base_values",
-]
 
 #: one distribution (the table's; the name this module has always exported)
 Dist = Distribution
