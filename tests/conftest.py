@@ -21,14 +21,15 @@ def actual():
     return table1_actual()
 
 
-
 _NO_SKIP = os.environ.get("MOBMAN_NO_SKIP") == "1"
 
 
 def _fail_skip(rep) -> None:
     if _NO_SKIP and rep.skipped and not hasattr(rep, "wasxfail"):
         rep.outcome = "failed"
-        rep.longrepr = f"skipped under MOBMAN_NO_SKIP=1 (every extra is installed here): {rep.longrepr}"
+        rep.longrepr = (
+            f"skipped under MOBMAN_NO_SKIP=1 (every extra is installed here): {rep.longrepr}"
+        )
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -12,8 +12,24 @@ SITE = Path(__file__).resolve().parents[1] / "docs" / "site"
 
 def test_sphinx_site_builds_without_warnings(tmp_path):
     out = tmp_path / "html"
-    proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(SITE), str(out)],
-                          capture_output=True, text=True, env={**__import__("os").environ, "MOBMAN_BACKEND": "numpy"})
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sphinx",
+            "-W",
+            "--keep-going",
+            "-q",
+            "-b",
+            "html",
+            str(SITE),
+            str(out),
+        ],
+        capture_output=True,
+        check=False,
+        text=True,
+        env={**__import__("os").environ, "MOBMAN_BACKEND": "numpy"},
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert (out / "index.html").exists()
     assert any(out.rglob("*.html"))

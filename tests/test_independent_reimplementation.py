@@ -47,15 +47,38 @@ R_WHEEL = 0.1  # r
 HALF_TRACK = 0.15  # R (2R = 0.3)
 D_OFF = 0.3  # d
 
-NOMINAL = dict(m0=40.0, m1=6.0, m2=4.0, l1=1.1, l2=0.8, r=R_WHEEL, R=HALF_TRACK, d=D_OFF,
-               Iw=2.0, I0=2.0, I1=1.0, I2=1.0)
+NOMINAL = {
+    "m0": 40.0,
+    "m1": 6.0,
+    "m2": 4.0,
+    "l1": 1.1,
+    "l2": 0.8,
+    "r": R_WHEEL,
+    "R": HALF_TRACK,
+    "d": D_OFF,
+    "Iw": 2.0,
+    "I0": 2.0,
+    "I1": 1.0,
+    "I2": 1.0,
+}
 
 
 def actual_params(t):
     """Table 1 actual column at time t, with the floors I2 >= 0.9 and m2 >= 0.1."""
-    return dict(m0=50.0, m1=8.0, m2=max(2.0 + 2.0 * math.sin(0.5 * t), 0.1), l1=1.2, l2=1.2,
-                r=R_WHEEL, R=HALF_TRACK, d=D_OFF, Iw=2.0, I0=2.0 + math.cos(0.5 * t), I1=1.0,
-                I2=max(1.0 + math.sin(0.5 * t), 0.9))
+    return {
+        "m0": 50.0,
+        "m1": 8.0,
+        "m2": max(2.0 + 2.0 * math.sin(0.5 * t), 0.1),
+        "l1": 1.2,
+        "l2": 1.2,
+        "r": R_WHEEL,
+        "R": HALF_TRACK,
+        "d": D_OFF,
+        "Iw": 2.0,
+        "I0": 2.0 + math.cos(0.5 * t),
+        "I1": 1.0,
+        "I2": max(1.0 + math.sin(0.5 * t), 0.9),
+    }
 
 
 def S_mat(phi, d):
@@ -75,12 +98,14 @@ def M11_mat(p, phi):
     I012 = p["I0"] + p["I1"] + p["I2"]
     b = 2.0 * p["Iw"] / p["r"] ** 2
     d = p["d"]
-    mat33 = I012 + m12 * d ** 2 + 2.0 * p["Iw"] * p["R"] ** 2 / p["r"] ** 2
-    return np.array([
-        [m012 + b * s * s, -b * s * c, -m12 * d * s],
-        [-b * s * c, m012 + b * c * c, m12 * d * c],
-        [-m12 * d * s, m12 * d * c, mat33],
-    ])
+    mat33 = I012 + m12 * d**2 + 2.0 * p["Iw"] * p["R"] ** 2 / p["r"] ** 2
+    return np.array(
+        [
+            [m012 + b * s * s, -b * s * c, -m12 * d * s],
+            [-b * s * c, m012 + b * c * c, m12 * d * c],
+            [-m12 * d * s, m12 * d * c, mat33],
+        ]
+    )
 
 
 def C11_mat(p, phi, phi_dot):
@@ -89,11 +114,13 @@ def C11_mat(p, phi, phi_dot):
     b = 2.0 * p["Iw"] / p["r"] ** 2
     d = p["d"]
     c2 = math.cos(2.0 * phi)
-    return phi_dot * np.array([
-        [b * s * c, -(b / 2.0) * c2, -m12 * d * c],
-        [-(b / 2.0) * c2, -b * s * c, -m12 * d * s],
-        [0.0, 0.0, 0.0],
-    ])
+    return phi_dot * np.array(
+        [
+            [b * s * c, -(b / 2.0) * c2, -m12 * d * c],
+            [-(b / 2.0) * c2, -b * s * c, -m12 * d * s],
+            [0.0, 0.0, 0.0],
+        ]
+    )
 
 
 def M12_mat(p):
@@ -195,14 +222,19 @@ def controller(t, x, Th1, Th2, boundary_layer=0.0):
     e1 = c * (x_r - X) + s * (y_r - Y)
     e2 = -s * (x_r - X) + c * (y_r - Y)
     e3 = phi_r - phi
-    nu_d = np.array([V_R * math.cos(e3) + K1 * e1,
-                     OMEGA_R + K2 * V_R * e2 + K3 * V_R * math.sin(e3)])
+    nu_d = np.array(
+        [V_R * math.cos(e3) + K1 * e1, OMEGA_R + K2 * V_R * e2 + K3 * V_R * math.sin(e3)]
+    )
     e1_dot = omega * e2 - v + V_R * math.cos(e3)
     e2_dot = -omega * e1 + V_R * math.sin(e3) - d * omega
     e3_dot = OMEGA_R - omega
     # v_r, omega_r constant
-    nu_d_dot = np.array([-V_R * math.sin(e3) * e3_dot + K1 * e1_dot,
-                         K2 * V_R * e2_dot + K3 * V_R * math.cos(e3) * e3_dot])
+    nu_d_dot = np.array(
+        [
+            -V_R * math.sin(e3) * e3_dot + K1 * e1_dot,
+            K2 * V_R * e2_dot + K3 * V_R * math.cos(e3) * e3_dot,
+        ]
+    )
 
     # arm reference and errors ([reading]: e = q_rd - q_r, r = e_dot + k e)
     q_rd = np.array([math.sin(t), math.cos(t)])
@@ -255,8 +287,8 @@ def controller(t, x, Th1, Th2, boundary_layer=0.0):
 
 
 def reference_simulation(horizon=3.0, T=0.01, h=0.005, boundary_layer=0.0):
-    n = int(round(horizon / T))
-    sub = int(round(T / h))
+    n = round(horizon / T)
+    sub = round(T / h)
     x = np.array([3.0, 1.0, 0.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0])
     Th1 = np.zeros(4)
     Th2 = np.zeros(4)
@@ -287,12 +319,25 @@ def mobman_simulation(boundary_layer=0.0):
     sched = mm.table1_actual(floors={"I2": 0.9, "m2": 0.1})
     plant = mm.paper_plant(sched, mm.paper_disturbance(), dt=0.005)
     if boundary_layer > 0.0:
-        ctrl = mm.robust_adaptive_controller(mm.TABLE1_NOMINAL, mm.ControllerGains(boundary_layer=boundary_layer))
+        ctrl = mm.robust_adaptive_controller(
+            mm.TABLE1_NOMINAL, mm.ControllerGains(boundary_layer=boundary_layer)
+        )
     else:
         ctrl = mm.robust_adaptive_controller()
-    res = mm.simulate(plant, ctrl, mm.Reference(), mm.initial_state([3.0, 1.0, 0.0, 0.5, 0.5]),
-                      horizon=3.0, control_period=0.01)
-    return (np.asarray(res.t), np.asarray(res.x)[0], np.asarray(res.tau)[0], np.asarray(res.theta_hat)[0])
+    res = mm.simulate(
+        plant,
+        ctrl,
+        mm.Reference(),
+        mm.initial_state([3.0, 1.0, 0.0, 0.5, 0.5]),
+        horizon=3.0,
+        control_period=0.01,
+    )
+    return (
+        np.asarray(res.t),
+        np.asarray(res.x)[0],
+        np.asarray(res.tau)[0],
+        np.asarray(res.theta_hat)[0],
+    )
 
 
 def _rel_dev(a, b):
@@ -321,14 +366,16 @@ def test_oracle_shapes_and_time(runs_sign):
 
 def test_oracle_sign_controller_agrees_on_leading_interval(runs_sign):
     """Paper controller with sign(): tight agreement until round-off flips a sign."""
-    (t, X, U, TH), (mt, mX, mU, mTH) = runs_sign
+    (t, X, U, TH), (_mt, mX, mU, mTH) = runs_sign
     dev = np.maximum.reduce([_rel_dev(mX, X), _rel_dev(mU, U), _rel_dev(mTH, TH)])
     tol = 1e-8
     bad = np.nonzero(dev > tol)[0]
     n_agree = int(bad[0]) if bad.size else len(t)
-    print(f"sign(): agree to {tol:g} over {n_agree} of {len(t)} instants "
-          f"(t <= {t[n_agree - 1]:.2f} s); max dev on that interval {dev[:n_agree].max():.3e}; "
-          f"max dev overall {dev.max():.3e}")
+    print(
+        f"sign(): agree to {tol:g} over {n_agree} of {len(t)} instants "
+        f"(t <= {t[n_agree - 1]:.2f} s); max dev on that interval {dev[:n_agree].max():.3e}; "
+        f"max dev overall {dev.max():.3e}"
+    )
     # Observed: agreement to ~2e-13 over all 301 instants. Require at least the first 2 s
     # (the whole transient, with many sign changes of z and r) so that a legitimate
     # round-off sign flip late in the run does not make this test flaky.

@@ -15,18 +15,24 @@ from scipy.linalg import expm
 import mobman as mm
 from mobman import metrics, model
 from mobman import sampled_loop as stability
-from mobman.reporting import loop_prediction
-from mobman.controllers.base import ControlOutput, Controller
+from mobman.controllers.base import Controller, ControlOutput
 from mobman.plants.base import ODEChecks, ReducedODEPlant
+from mobman.reporting import loop_prediction
 from mobman.simulation import SimulationResult
 
 # --- the discrete joint-2 loop (mobman.sampled_loop) ------------------------------------------
 
 
-@pytest.mark.parametrize("kappa2, k, I_nom, T", [
-    (150.0, 5.0, 1.0, 0.01), (150.0, 5.0, 1.0, 0.001), (100.0, 3.0, 2.0, 0.02), (150.0, 5.0, 4.0, 0.01),
-    (40.0, 0.5, 0.3, 0.05),
-])
+@pytest.mark.parametrize(
+    "kappa2, k, I_nom, T",
+    [
+        (150.0, 5.0, 1.0, 0.01),
+        (150.0, 5.0, 1.0, 0.001),
+        (100.0, 3.0, 2.0, 0.02),
+        (150.0, 5.0, 4.0, 0.01),
+        (40.0, 0.5, 0.3, 0.05),
+    ],
+)
 def test_critical_inertia_is_Kd_T_over_2(kappa2, k, I_nom, T):
     """Oracle: Jury's test on ``A(J)`` in closed form. ``det A = 1 - Kd T/J + Kp T^2/(2J)``,
     ``tr A = 2 - Kd T/J - Kp T^2/(2J)``; ``1 - tr + det = Kp T^2/J > 0`` always, ``|det| < 1``
@@ -34,7 +40,9 @@ def test_critical_inertia_is_Kd_T_over_2(kappa2, k, I_nom, T):
     at ``J = Kd T/2``: the critical inertia is exactly ``(I_nom k + kappa2) T / 2``, independent
     of ``Kp``. mutants: ``Kd = I_nom / k + kappa2``, ``xtol`` dropped."""
     assert kappa2 * k * T < 2 * (I_nom * k + kappa2)
-    assert stability.critical_inertia(kappa2, k, I_nom, T) == pytest.approx((I_nom * k + kappa2) * T / 2, rel=1e-9)
+    assert stability.critical_inertia(kappa2, k, I_nom, T) == pytest.approx(
+        (I_nom * k + kappa2) * T / 2, rel=1e-9
+    )
 
 
 def test_critical_inertia_defaults_are_the_paper_loop():
@@ -57,7 +65,10 @@ def test_joint_loop_matrix_is_the_exact_zero_order_hold_map(J):
     np.testing.assert_allclose(stability.joint_loop_matrix(J, Kp, Kd, T), A, rtol=1e-12, atol=1e-14)
 
 
-@pytest.mark.parametrize("J, mean, amplitude, omega", [(0.775, 1.0, 1.0, 0.5), (1.2, 2.0, 1.5, 0.7), (0.5, 1.0, 0.8, 2.0)])
+@pytest.mark.parametrize(
+    "J, mean, amplitude, omega",
+    [(0.775, 1.0, 1.0, 0.5), (1.2, 2.0, 1.5, 0.7), (0.5, 1.0, 0.8, 2.0)],
+)
 def test_time_inertia_below_is_the_first_descending_crossing(J, mean, amplitude, omega):
     """Oracle: the closed form ``t = (pi + asin((mean - J)/amplitude)) / omega`` and its
     definition: ``mean + amplitude sin(omega t) = J`` there, decreasing, and above ``J``
@@ -79,8 +90,14 @@ def _joint2_run(J: float, horizon: float):
     _, arm = sc.reference()(0.0)
     x0 = sc.x0().copy()
     x0[3:5], x0[7:9] = arm.q_rd, arm.q_rd_dot
-    return mm.simulate(plant, sc.controller("computed_torque"), sc.reference(), x0, horizon=horizon,
-                       backend="numpy")
+    return mm.simulate(
+        plant,
+        sc.controller("computed_torque"),
+        sc.reference(),
+        x0,
+        horizon=horizon,
+        backend="numpy",
+    )
 
 
 def test_simulated_joint2_loop_is_stable_exactly_above_the_analysed_critical_inertia():
@@ -109,11 +126,19 @@ def _state_result(t: np.ndarray, state: np.ndarray) -> SimulationResult:
     nt = t.size
     z = np.zeros((1, nt, 2))
     return SimulationResult(
-        t=t, x=np.zeros((1, nt, 9)), tau=np.zeros((1, nt, 4)),
+        t=t,
+        x=np.zeros((1, nt, 9)),
+        tau=np.zeros((1, nt, 4)),
         signals={"nu_d": z.copy(), "e_platform": np.zeros((1, nt, 3)), "e_arm": z.copy()},
-        controller_state=state, q_vd=np.zeros((1, nt, 3)), nu_r=np.zeros((1, nt, 2)), q_rd=np.zeros((1, nt, 2)),
-        success=np.array([True]), failed_at_s=np.array([np.nan]), failure=np.zeros(1, np.int8),
-        message=[""], last_state=np.zeros((1, 9)),
+        controller_state=state,
+        q_vd=np.zeros((1, nt, 3)),
+        nu_r=np.zeros((1, nt, 2)),
+        q_rd=np.zeros((1, nt, 2)),
+        success=np.array([True]),
+        failed_at_s=np.array([np.nan]),
+        failure=np.zeros(1, np.int8),
+        message=[""],
+        last_state=np.zeros((1, 9)),
     )
 
 
@@ -121,7 +146,8 @@ def test_theta_hat_change_of_a_linear_history_is_slope_times_window():
     """Oracle: closed form. ``Theta_hat(t) = a + b t`` (8 entries) sampled at 0.01 s on
     [0, 20] s: the change over the last 2 s is ``|b| * 2`` (Euclidean), over the last 5 s
     ``|b| * 5``; a constant history has change 0; no state gives NaN. mutants: window
-    offset, ``searchsorted`` side, the norm, ``-1`` -> ``-2``, ``cs[:, k0]`` -> ``cs[:, k0 + 1]``."""
+    offset, ``searchsorted`` side, the norm, ``-1`` -> ``-2``,
+    ``cs[:, k0]`` -> ``cs[:, k0 + 1]``."""
     t = np.arange(2001) * 0.01
     rng = np.random.default_rng(5)
     a, b = rng.normal(size=8), rng.normal(size=8)
@@ -143,16 +169,29 @@ def _constant_plant(Mbar_diag, f=(0.0, 0.0, 0.0, 0.0), checks=None):
 
     def dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p):
         n = q.shape[0]
-        return np.broadcast_to(np.diag(diag), (n, 4, 4)).copy(), np.broadcast_to(force, (n, 4)).copy()
+        return np.broadcast_to(np.diag(diag), (n, 4, 4)).copy(), np.broadcast_to(
+            force, (n, 4)
+        ).copy()
 
-    return ReducedODEPlant(dynamics=dynamics, params=mm.TABLE1_NOMINAL, dt=0.005, name="constant",
-                           checks=checks or ODEChecks())
+    return ReducedODEPlant(
+        dynamics=dynamics,
+        params=mm.TABLE1_NOMINAL,
+        dt=0.005,
+        name="constant",
+        checks=checks or ODEChecks(),
+    )
 
 
 def _hold(plant, x0, horizon=0.02):
     sc = mm.paper_scenario()
-    return mm.simulate(plant, sc.controller("computed_torque"), sc.reference(), np.asarray(x0, float),
-                       horizon=horizon, backend="numpy")
+    return mm.simulate(
+        plant,
+        sc.controller("computed_torque"),
+        sc.reference(),
+        np.asarray(x0, float),
+        horizon=horizon,
+        backend="numpy",
+    )
 
 
 def test_check_defaults_are_the_documented_thresholds():
@@ -176,10 +215,16 @@ def test_condition_number_limit_is_sharp(factor, fails):
         assert "condition" in res.message[0] or "singular" in res.message[0]
 
 
-@pytest.mark.parametrize("index, value, fails", [
-    (5, 999.999, False), (5, 1000.0, False), (5, 1000.001, True),    # v (m/s)
-    (8, -1000.0, False), (8, -1000.001, True),                      # theta2_dot (rad/s)
-])
+@pytest.mark.parametrize(
+    "index, value, fails",
+    [
+        (5, 999.999, False),
+        (5, 1000.0, False),
+        (5, 1000.001, True),  # v (m/s)
+        (8, -1000.0, False),
+        (8, -1000.001, True),  # theta2_dot (rad/s)
+    ],
+)
 def test_speed_limit_is_sharp(index, value, fails):
     """Oracle: the check's definition, a sample diverges when ``|speed| > max_speed``
     (1e3, strict): zero acceleration keeps the speed exactly ``value``; 1000.0 passes,
@@ -215,7 +260,9 @@ def _decaying_state_controller(rate: float) -> Controller:
     def law(t, x, ref, state, nominal, gains):
         return ControlOutput(tau=np.zeros((x.shape[0], 4)), state_dot=-rate * state)
 
-    return Controller("decay", law, mm.TABLE1_NOMINAL, None, state_size=2, initial=np.array([1.0, -3.0]))
+    return Controller(
+        "decay", law, mm.TABLE1_NOMINAL, None, state_size=2, initial=np.array([1.0, -3.0])
+    )
 
 
 @pytest.mark.parametrize("mode", ["continuous", "zoh"])
@@ -228,8 +275,16 @@ def test_controller_state_is_integrated_with_the_plant(mode):
     instead of RK4."""
     sc = mm.paper_scenario()
     plant = mm.paper_plant(mm.TABLE1_NOMINAL, dt=0.005)
-    res = mm.simulate(plant, _decaying_state_controller(2.0), sc.reference(), sc.x0(), horizon=1.0,
-                      control_period=0.01, mode=mode, backend="numpy")
+    res = mm.simulate(
+        plant,
+        _decaying_state_controller(2.0),
+        sc.reference(),
+        sc.x0(),
+        horizon=1.0,
+        control_period=0.01,
+        mode=mode,
+        backend="numpy",
+    )
     c = res.controller_state[0]
     c0 = np.array([1.0, -3.0])
     if mode == "continuous":
@@ -248,8 +303,16 @@ def test_robust_adaptive_state_in_continuous_mode_matches_a_naive_rk4_loop():
     plant = mm.paper_plant(mm.TABLE1_NOMINAL, dt=0.005)
     ctrl = sc.controller("robust_adaptive")
     ref = sc.reference()
-    res = mm.simulate(plant, ctrl, ref, sc.x0(), horizon=0.05, control_period=0.01, mode="continuous",
-                      backend="numpy")
+    res = mm.simulate(
+        plant,
+        ctrl,
+        ref,
+        sc.x0(),
+        horizon=0.05,
+        control_period=0.01,
+        mode="continuous",
+        backend="numpy",
+    )
     z = np.concatenate([sc.x0()[None], ctrl.initial_state(1)], axis=1)
     h = 0.005
 
@@ -281,8 +344,15 @@ def test_q_dot_uses_the_heading():
     nu, qr_dot = np.array([[0.7, -0.3], [0.2, 0.1]]), np.array([[0.1, 0.2], [0.0, -1.0]])
     p = mm.TABLE1_NOMINAL
     d = p.d
-    expected = [[v * math.cos(phi) - w * d * math.sin(phi), v * math.sin(phi) + w * d * math.cos(phi), w, *rd]
-                for (phi, (v, w), rd) in zip(q[:, 2], nu, qr_dot)]
+    expected = [
+        [
+            v * math.cos(phi) - w * d * math.sin(phi),
+            v * math.sin(phi) + w * d * math.cos(phi),
+            w,
+            *rd,
+        ]
+        for (phi, (v, w), rd) in zip(q[:, 2], nu, qr_dot)
+    ]
     out = model.q_dot(q, nu, qr_dot, p)
     assert out.shape == (2, 5)
     np.testing.assert_allclose(out, expected, rtol=1e-14)
@@ -302,11 +372,19 @@ def _series_result(t: np.ndarray, e_link1: np.ndarray, xy: np.ndarray) -> Simula
     e_arm = np.zeros((nb, nt, 2))
     e_arm[..., 0] = e_link1
     return SimulationResult(
-        t=t, x=x, tau=np.zeros((nb, nt, 4)),
+        t=t,
+        x=x,
+        tau=np.zeros((nb, nt, 4)),
         signals={"nu_d": z.copy(), "e_platform": np.zeros((nb, nt, 3)), "e_arm": e_arm},
-        controller_state=np.zeros((nb, nt, 0)), q_vd=np.zeros((1, nt, 3)), nu_r=np.zeros((1, nt, 2)),
-        q_rd=np.zeros((1, nt, 2)), success=np.ones(nb, bool), failed_at_s=np.full(nb, np.nan),
-        failure=np.zeros(nb, np.int8), message=[""] * nb, last_state=np.zeros((nb, 9)),
+        controller_state=np.zeros((nb, nt, 0)),
+        q_vd=np.zeros((1, nt, 3)),
+        nu_r=np.zeros((1, nt, 2)),
+        q_rd=np.zeros((1, nt, 2)),
+        success=np.ones(nb, bool),
+        failed_at_s=np.full(nb, np.nan),
+        failure=np.zeros(nb, np.int8),
+        message=[""] * nb,
+        last_state=np.zeros((nb, 9)),
     )
 
 
@@ -330,7 +408,9 @@ def test_steady_state_window_is_the_closed_interval_of_the_last_5_s():
     assert metrics.max_xy(res, 5.0)[0] == 3.0
     assert metrics.max_link(res, 0, 5.0)[0] == 3.0
     assert metrics.max_xy(res)[0] == 7.0
-    assert metrics.rms_xy(res)[0] == pytest.approx(math.sqrt((99 * 49 + 25 + 9 + 500) / 2001), rel=1e-12)
+    assert metrics.rms_xy(res)[0] == pytest.approx(
+        math.sqrt((99 * 49 + 25 + 9 + 500) / 2001), rel=1e-12
+    )
 
 
 def test_window_statistics_are_per_sample():
@@ -398,13 +478,16 @@ def test_applied_torque_statistics_by_hand():
     """Oracle: hand computation. Wheel torques ``[3, 4]`` (norm 5) on every row but the
     second-to-last, ``[6, 8]`` (norm 10) there, and ``[300, 400]`` on the last row, which is
     computed at the final time and never applied: RMS ``sqrt((4 * 25 + 100) / 5)`` over the 5
-    applied rows, total variation ``3 + 4`` (one jump, onto the last applied row). mutants: ``tau[:, :-2]``, ``tau / tau``."""
+    applied rows, total variation ``3 + 4`` (one jump, onto the last applied row). mutants:
+    ``tau[:, :-2]``, ``tau / tau``."""
     t = np.arange(6) * 0.01
     res = _series_result(t, np.zeros((1, 6)), np.zeros((1, 6)))
     res.tau[0, :, 0], res.tau[0, :, 1] = 3.0, 4.0
     res.tau[0, 4, :2] = [6.0, 8.0]
     res.tau[0, 5, :2] = [300.0, 400.0]
-    assert metrics.rms_torque(res, metrics.WHEELS)[0] == pytest.approx(math.sqrt((4 * 25 + 100) / 5), rel=1e-14)
+    assert metrics.rms_torque(res, metrics.WHEELS)[0] == pytest.approx(
+        math.sqrt((4 * 25 + 100) / 5), rel=1e-14
+    )
     assert metrics.total_variation(res, metrics.WHEELS)[0] == pytest.approx(3 + 4, rel=1e-14)
 
 
@@ -431,22 +514,39 @@ def test_final_state_is_the_last_finite_row_per_sample():
     final = getattr(metrics, "final_state", None) or metrics.final_theta_hat
     np.testing.assert_array_equal(final(res), [[14.0, 15.0]])
     both = _state_result(t, cs[:1])
-    both = SimulationResult(**{**{f: getattr(both, f) for f in ("t", "tau", "q_vd", "nu_r", "q_rd")},
-                               "x": np.zeros((2, 8, 9)), "signals": {k: np.concatenate([v, v]) for k, v in both.signals.items()},
-                               "controller_state": cs, "success": np.array([True, False]),
-                               "failed_at_s": np.array([np.nan, 0.035]), "failure": np.zeros(2, np.int8),
-                               "message": ["", "x"], "last_state": np.zeros((2, 9))})
+    both = SimulationResult(
+        **{
+            **{f: getattr(both, f) for f in ("t", "tau", "q_vd", "nu_r", "q_rd")},
+            "x": np.zeros((2, 8, 9)),
+            "signals": {k: np.concatenate([v, v]) for k, v in both.signals.items()},
+            "controller_state": cs,
+            "success": np.array([True, False]),
+            "failed_at_s": np.array([np.nan, 0.035]),
+            "failure": np.zeros(2, np.int8),
+            "message": ["", "x"],
+            "last_state": np.zeros((2, 9)),
+        }
+    )
     np.testing.assert_array_equal(final(both), [[14.0, 15.0], [106.0, 107.0]])
 
 
-# --- claims' verdicts from hand-made metric rows ---------------------------------------------------
+# --- claims' verdicts from hand-made metric rows -------------------------------------------------
 
 _SS = ("ss_xy_rms_m", "ss_heading_rms_rad", "ss_link1_rms_rad", "ss_link2_rms_rad")
 
 
 def _row(ctrl, values, variant="inertia_floor", success=True, failed_at=math.nan, failure=""):
-    return {"controller": ctrl, "variant": variant, "success": success, "failed_at_s": failed_at, "failure": failure,
-            **dict(zip(_SS, values)), "rms_xy_m": 0.5, "tv_torque_wheels": 1.0, "tv_torque_arm": 1.0}
+    return {
+        "controller": ctrl,
+        "variant": variant,
+        "success": success,
+        "failed_at_s": failed_at,
+        "failure": failure,
+        **dict(zip(_SS, values)),
+        "rms_xy_m": 0.5,
+        "tv_torque_wheels": 1.0,
+        "tv_torque_arm": 1.0,
+    }
 
 
 def test_improvement_verdict_divides_by_each_baseline():
@@ -459,10 +559,13 @@ def test_improvement_verdict_divides_by_each_baseline():
     from mobman.reporting import report
 
     ra = dict(zip(_SS, (0.3,) * 4))
-    verdict, better, _ = report.improvement_verdict(ra, dict(zip(_SS, (2.0, 2.0, 0.5, 0.5))),
-                                                    dict(zip(_SS, (1.0, 1.0, 1.0, 0.5))))
+    verdict, better, _ = report.improvement_verdict(
+        ra, dict(zip(_SS, (2.0, 2.0, 0.5, 0.5))), dict(zip(_SS, (1.0, 1.0, 1.0, 0.5)))
+    )
     assert (verdict, better) == (report.PARTLY_HOLDS, 2)
-    verdict, better, _ = report.improvement_verdict(ra, dict(zip(_SS, (2.0,) * 4)), dict(zip(_SS, (1.0, 1.0, 1.0, 0.5))))
+    verdict, better, _ = report.improvement_verdict(
+        ra, dict(zip(_SS, (2.0,) * 4)), dict(zip(_SS, (1.0, 1.0, 1.0, 0.5)))
+    )
     assert (verdict, better) == (report.PARTLY_HOLDS, 3)
 
 
@@ -482,7 +585,9 @@ def _claims_table(ra_values=(0.001,) * 4):
     import pandas as pd
 
     base = (0.01, 0.02, 0.004, 0.03)
-    return pd.DataFrame([_row("computed_torque", base), _row("robust", base), _row("robust_adaptive", ra_values)])
+    return pd.DataFrame(
+        [_row("computed_torque", base), _row("robust", base), _row("robust_adaptive", ra_values)]
+    )
 
 
 def test_claim_4_without_a_theta_history_cannot_be_judged():
@@ -493,7 +598,9 @@ def test_claim_4_without_a_theta_history_cannot_be_judged():
     from mobman.reporting import report
 
     t = np.arange(2001) * 0.01
-    out = report.claims(_claims_table(), "inertia_floor", horizon_s=20.0, theta=(t, np.zeros((t.size, 0))))
+    out = report.claims(
+        _claims_table(), "inertia_floor", horizon_s=20.0, theta=(t, np.zeros((t.size, 0)))
+    )
     c = next(c for c in out if c.claim == report.CLAIM_TEXT["theta"])
     assert c.verdict == report.CANNOT_JUDGE
     assert "Θ̂" in c.evidence
@@ -503,8 +610,15 @@ def _prediction(mode: str, t_fail: float):
     from mobman.reporting.loop_prediction import Joint2Prediction
 
     fields = {f.name for f in __import__("dataclasses").fields(Joint2Prediction)}
-    kw = {"period_s": 0.01, "mode": mode, "critical_inertia": 0.775 if mode == "zoh" else math.nan, "I2": 1.0,
-          "floor": -math.inf, "t_below_s": t_fail, "t_singular_s": math.inf}
+    kw = {
+        "period_s": 0.01,
+        "mode": mode,
+        "critical_inertia": 0.775 if mode == "zoh" else math.nan,
+        "I2": 1.0,
+        "floor": -math.inf,
+        "t_below_s": t_fail,
+        "t_singular_s": math.inf,
+    }
     pred = Joint2Prediction(**{k: v for k, v in kw.items() if k in fields})
     return pred
 
@@ -519,8 +633,17 @@ def test_theorem2_verdict_is_qualified_only_for_a_sampled_loop(mode, qualified):
 
     from mobman.reporting import report
 
-    df = pd.concat([_claims_table(), pd.DataFrame([_row(c, (0.01,) * 4, variant="faithful")
-                                                   for c in ("computed_torque", "robust", "robust_adaptive")])])
+    df = pd.concat(
+        [
+            _claims_table(),
+            pd.DataFrame(
+                [
+                    _row(c, (0.01,) * 4, variant="faithful")
+                    for c in ("computed_torque", "robust", "robust_adaptive")
+                ]
+            ),
+        ]
+    )
     pred = _prediction(mode, math.inf)
     out = report.claims(df, "inertia_floor", horizon_s=20.0, faithful={"robust_adaptive": pred})
     c = next(c for c in out if c.claim == report.CLAIM_TEXT["theorem2"])
@@ -536,15 +659,27 @@ def test_theorem2_without_prediction_and_short_horizon_cannot_be_judged():
 
     from mobman.reporting import report
 
-    df = pd.concat([_claims_table(), pd.DataFrame([_row(c, (0.01,) * 4, variant="faithful")
-                                                   for c in ("computed_torque", "robust", "robust_adaptive")])])
-    c = next(c for c in report.claims(df, "inertia_floor", horizon_s=3.0)
-             if c.claim == report.CLAIM_TEXT["theorem2"])
+    df = pd.concat(
+        [
+            _claims_table(),
+            pd.DataFrame(
+                [
+                    _row(c, (0.01,) * 4, variant="faithful")
+                    for c in ("computed_torque", "robust", "robust_adaptive")
+                ]
+            ),
+        ]
+    )
+    c = next(
+        c
+        for c in report.claims(df, "inertia_floor", horizon_s=3.0)
+        if c.claim == report.CLAIM_TEXT["theorem2"]
+    )
     assert c.verdict == report.CANNOT_JUDGE
     assert "steady-state window" in c.evidence
 
 
-# --- the joint-2 prediction for a scenario's variants ----------------------------------------------
+# --- the joint-2 prediction for a scenario's variants --------------------------------------------
 
 
 def _brute_first_time(J, mean, amplitude, omega, phase, floor, strict, t_max, n=400001):
@@ -556,16 +691,19 @@ def _brute_first_time(J, mean, amplitude, omega, phase, floor, strict, t_max, n=
     return math.inf if hit.size == 0 else float(t[hit[0]])
 
 
-@pytest.mark.parametrize("J, mean, amplitude, omega, phase, floor", [
-    (0.775, 1.0, 1.0, 0.5, 0.0, -math.inf),     # Table 1's I2 and the 100 Hz limit: 6.74 s
-    (0.775, 1.0, 1.0, 0.5, 0.0, 0.9),           # inertia_floor: never
-    (0.775, 1.0, 1.0, 0.5, 0.0, 0.5),           # a floor below the limit: the schedule decides
-    (0.5, 1.0, -0.8, 2.0, 0.3, -math.inf),      # negative amplitude
-    (0.5, 1.0, 0.8, -2.0, 0.3, -math.inf),      # negative rate
-    (1.5, 1.0, 0.3, 1.0, 0.0, -math.inf),       # always below
-    (0.5, 1.0, 0.3, 1.0, 0.0, -math.inf),       # never below
-    (0.8, 1.0, 0.0, 0.0, 0.0, -math.inf),       # a constant above
-])
+@pytest.mark.parametrize(
+    "J, mean, amplitude, omega, phase, floor",
+    [
+        (0.775, 1.0, 1.0, 0.5, 0.0, -math.inf),  # Table 1's I2 and the 100 Hz limit: 6.74 s
+        (0.775, 1.0, 1.0, 0.5, 0.0, 0.9),  # inertia_floor: never
+        (0.775, 1.0, 1.0, 0.5, 0.0, 0.5),  # a floor below the limit: the schedule decides
+        (0.5, 1.0, -0.8, 2.0, 0.3, -math.inf),  # negative amplitude
+        (0.5, 1.0, 0.8, -2.0, 0.3, -math.inf),  # negative rate
+        (1.5, 1.0, 0.3, 1.0, 0.0, -math.inf),  # always below
+        (0.5, 1.0, 0.3, 1.0, 0.0, -math.inf),  # never below
+        (0.8, 1.0, 0.0, 0.0, 0.0, -math.inf),  # a constant above
+    ],
+)
 def test_first_times_against_a_dense_grid(J, mean, amplitude, omega, phase, floor):
     """Oracle: a naive loop over a 0.1 ms-spaced grid (tolerance one grid step).
     ``time_inertia_below`` (strictly below) and ``time_inertia_reaches`` (at most) of the
@@ -573,7 +711,10 @@ def test_first_times_against_a_dense_grid(J, mean, amplitude, omega, phase, floo
     branches for negative amplitude or rate, the constant case, the floor comparisons,
     the wrap of the phase into the first period."""
     t_max = 40.0
-    for fn, strict in ((stability.time_inertia_below, True), (stability.time_inertia_reaches, False)):
+    for fn, strict in (
+        (stability.time_inertia_below, True),
+        (stability.time_inertia_reaches, False),
+    ):
         got = fn(J, mean, amplitude, omega, phase, floor=floor)
         want = _brute_first_time(J, mean, amplitude, omega, phase, floor, strict, t_max)
         if math.isinf(want):
@@ -591,7 +732,8 @@ def test_touching_the_minimum_reaches_but_is_never_below():
     assert math.isinf(stability.time_inertia_below(0.0))
     assert math.isinf(stability.time_inertia_below(0.5, floor=0.5))
     assert stability.time_inertia_reaches(0.5, floor=0.5) == pytest.approx(
-        (math.pi + math.asin(0.5)) / 0.5, rel=1e-12)
+        (math.pi + math.asin(0.5)) / 0.5, rel=1e-12
+    )
 
 
 def test_predicted_joint2_loop_of_each_paper_variant():
@@ -631,5 +773,7 @@ def test_predicted_joint2_loop_of_a_constant_inertia():
     del data["plant"]["actual"]["varying"]["I2"]
     for I2, below in ((0.5, 0.0), (1.0, math.inf)):
         data["plant"]["actual"]["I2"] = I2
-        pred = loop_prediction.predict_joint2_loop(parse_scenario(data, "s.toml"), "robust_adaptive", "faithful")
+        pred = loop_prediction.predict_joint2_loop(
+            parse_scenario(data, "s.toml"), "robust_adaptive", "faithful"
+        )
         assert pred.t_below_s == below and math.isinf(pred.t_singular_s)

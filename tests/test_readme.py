@@ -9,16 +9,17 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 
 
 def _python_blocks(text: str) -> list[str]:
-    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    return re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
 
 
 def test_readme_api_example_runs(tmp_path, monkeypatch):
-    """Oracle: the README's own assertions (batch succeeds) and the faithful failure time of the report."""
+    """Oracle: the README's own assertions (batch succeeds) and the report's faithful failure
+    time."""
     monkeypatch.chdir(tmp_path)
     blocks = _python_blocks(README.read_text())
     assert blocks, "README has no python example"
     ns: dict = {}
-    exec(compile(blocks[0], "README.md", "exec"), ns)
+    exec(compile(blocks[0], "README.md", "exec"), ns)  # noqa: S102 - the README's own example
     assert ns["res"].theta_hat.shape == (64, 401, 8)
     assert not ns["one"].success[0] and 7.0 < ns["one"].failed_at_s[0] < 7.5
     assert (tmp_path / "circle.png").stat().st_size > 10_000
@@ -31,13 +32,22 @@ def test_readme_table_is_current(tmp_path):
 
     rep = reproduce(tmp_path, progress=False, timeseries=False)
     text = (tmp_path / "report.md").read_text()
-    report_table = text[text.index("| controller |"):text.index("\n\nAll metrics")]
+    report_table = text[text.index("| controller |") : text.index("\n\nAll metrics")]
     readme = README.read_text()
-    readme_table = readme[readme.index("<!-- metrics:start -->") + 23:readme.index("<!-- metrics:end -->")].strip()
+    readme_table = readme[
+        readme.index("<!-- metrics:start -->") + 23 : readme.index("<!-- metrics:end -->")
+    ].strip()
     assert readme_table == report_table.strip()
     assert len(rep.metrics) == 7
-    for name in ("fig2_computed_torque.png", "fig3_robust.png", "fig4_robust_adaptive.png",
-                 "fig5_adaptive_coefficients.png", "comparison_errors.png", "metrics.csv", "report.md"):
+    for name in (
+        "fig2_computed_torque.png",
+        "fig3_robust.png",
+        "fig4_robust_adaptive.png",
+        "fig5_adaptive_coefficients.png",
+        "comparison_errors.png",
+        "metrics.csv",
+        "report.md",
+    ):
         assert (tmp_path / name).stat().st_size > 1000
 
 
@@ -48,9 +58,11 @@ def test_readme_plants_table_is_current(tmp_path):
 
     df = compare_plants(tmp_path)
     text = (tmp_path / "plants.md").read_text()
-    table = text[text.index("| plant |"):text.index("\n\n## Where")]
+    table = text[text.index("| plant |") : text.index("\n\n## Where")]
     readme = README.read_text()
-    readme_table = readme[readme.index("<!-- plants:start -->") + 21:readme.index("<!-- plants:end -->")].strip()
+    readme_table = readme[
+        readme.index("<!-- plants:start -->") + 21 : readme.index("<!-- plants:end -->")
+    ].strip()
     assert readme_table == table.strip()
     assert df.success.all()
     # symbolic and MuJoCo are independent models of one robot: their metrics agree to 1 %

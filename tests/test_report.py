@@ -16,9 +16,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from mobman.commands.reproduce import reproduce, run_with_progress
 from mobman.metrics import STEADY_STATE_WINDOW_S
 from mobman.reporting import report as rp
 from mobman.reporting import verdicts as vd
+from mobman.reporting.loop_prediction import predict_joint2_loop
 from mobman.reporting.report import (
     CANNOT_JUDGE,
     DOES_NOT_HOLD,
@@ -34,16 +36,14 @@ from mobman.reporting.report import (
     theta_relative_change,
     tracking_status,
 )
-from mobman.commands.reproduce import reproduce, run_with_progress
-from mobman.reporting.loop_prediction import predict_joint2_loop
 from mobman.reporting.reproduction import metrics_table
 from mobman.runner import run_scenario
-from mobman.scenario import paper_scenario, parse_scenario
 from mobman.sampled_loop import (
     critical_inertia,
     time_inertia_below,
     time_inertia_reaches,
 )
+from mobman.scenario import paper_scenario, parse_scenario
 
 SS = ["ss_xy_rms_m", "ss_heading_rms_rad", "ss_link1_rms_rad", "ss_link2_rms_rad"]
 CTRLS = ("computed_torque", "robust", "robust_adaptive")
@@ -53,17 +53,38 @@ def paper_dict() -> dict:
     return tomllib.loads(resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text())
 
 
-def row(ctrl, variant="inertia_floor", values=(0.01, 0.01, 0.01, 0.01), success=True, failed_at=math.nan,
-        failure=""):
-    return {"controller": ctrl, "variant": variant, "success": success, "failed_at_s": failed_at, "failure": failure,
-            **dict(zip(SS, values)), "rms_xy_m": 0.5, "tv_torque_wheels": 1.0, "tv_torque_arm": 1.0}
+def row(
+    ctrl,
+    variant="inertia_floor",
+    values=(0.01, 0.01, 0.01, 0.01),
+    success=True,
+    failed_at=math.nan,
+    failure="",
+):
+    return {
+        "controller": ctrl,
+        "variant": variant,
+        "success": success,
+        "failed_at_s": failed_at,
+        "failure": failure,
+        **dict(zip(SS, values)),
+        "rms_xy_m": 0.5,
+        "tv_torque_wheels": 1.0,
+        "tv_torque_arm": 1.0,
+    }
 
 
 def table(ra_factor, base=(0.01, 0.02, 0.004, 0.03)) -> pd.DataFrame:
-    """Both baselines at ``base``; robust adaptive at ``ra_factor`` (scalar or per channel) times them."""
+    """Both baselines at ``base``; robust adaptive at ``ra_factor`` (scalar or per channel)
+    times them."""
     f = np.broadcast_to(np.asarray(ra_factor, dtype=float), (4,))
-    return pd.DataFrame([row("computed_torque", values=base), row("robust", values=base),
-                         row("robust_adaptive", values=tuple(np.multiply(base, f)))])
+    return pd.DataFrame(
+        [
+            row("computed_torque", values=base),
+            row("robust", values=base),
+            row("robust_adaptive", values=tuple(np.multiply(base, f))),
+        ]
+    )
 
 
 def verdict_of(cl, key):
@@ -71,7 +92,7 @@ def verdict_of(cl, key):
     return next(c for c in cl if c.claim == text)
 
 
-# ----------------------------------------------------------------- stability: the schedule and the loop
+# ------------------------------------------------------ sampled loop: the schedule and the loop
 
 
 def test_time_inertia_below_closed_form_phase_floor_and_never():
@@ -80,9 +101,14 @@ def test_time_inertia_below_closed_form_phase_floor_and_never():
     just before), and the cases with no crossing (minimum or floor at/above J)."""
     assert time_inertia_below(0.775) == pytest.approx((math.pi + math.asin(0.225)) / 0.5, abs=1e-12)
     assert time_inertia_below(0.775, 1.0, 1.0, 0.5) == pytest.approx(6.737071379536626, abs=1e-9)
-    for mean, amp, omega, phase, J in [(1.0, 1.0, 0.5, 1.2, 0.775), (2.0, -1.5, 0.3, 0.0, 1.0),
-                                       (1.0, 0.8, -0.7, 0.4, 0.5), (3.0, 1.0, 2.0, 5.9, 2.2)]:
+    for mean, amp, omega, phase, J in [
+        (1.0, 1.0, 0.5, 1.2, 0.775),
+        (2.0, -1.5, 0.3, 0.0, 1.0),
+        (1.0, 0.8, -0.7, 0.4, 0.5),
+        (3.0, 1.0, 2.0, 5.9, 2.2),
+    ]:
         t = time_inertia_below(J, mean, amp, omega, phase)
+
         def s(tt, mean=mean, amp=amp, omega=omega, phase=phase):
             return mean + amp * math.sin(omega * tt + phase)
 
@@ -97,13 +123,18 @@ def test_time_inertia_below_closed_form_phase_floor_and_never():
     assert time_inertia_below(0.0, 1.0, 1.0, 0.5) == math.inf  # touches 0, never below
     assert time_inertia_below(0.9, 0.5, 0.0, 0.0) == 0.0  # constant below: from the start
     assert time_inertia_below(0.9, 1.0, 0.0, 0.0) == math.inf
-    assert time_inertia_below(0.775, 1.0, 1.0, 0.5, 3 * math.pi / 2) == 0.0  # starts at its minimum 0
+    assert (
+        time_inertia_below(0.775, 1.0, 1.0, 0.5, 3 * math.pi / 2) == 0.0
+    )  # starts at its minimum 0
 
 
 def test_time_inertia_reaches_zero_at_3pi_and_per_sample():
-    """Oracle: 1 + sin 0.5t = 0 at 0.5t = 3 pi / 2; 1 + cos 0.5t at 0.5t = pi; arrays equal the scalar calls."""
+    """Oracle: 1 + sin 0.5t = 0 at 0.5t = 3 pi / 2; 1 + cos 0.5t at 0.5t = pi; arrays equal
+    the scalar calls."""
     assert time_inertia_reaches(0.0) == pytest.approx(3 * math.pi, abs=1e-12)
-    assert time_inertia_reaches(0.0, 1.0, 1.0, 0.5, math.pi / 2) == pytest.approx(2 * math.pi, abs=1e-12)
+    assert time_inertia_reaches(0.0, 1.0, 1.0, 0.5, math.pi / 2) == pytest.approx(
+        2 * math.pi, abs=1e-12
+    )
     assert time_inertia_reaches(0.0, floor=0.1) == math.inf
     J = np.array([0.775, 0.5, 0.0])
     np.testing.assert_allclose(time_inertia_below(J), [time_inertia_below(j) for j in J])
@@ -114,7 +145,12 @@ def test_critical_inertia_per_sample_arrays_and_spectral_radius_one():
     just above); per-sample arrays equal the scalar calls; ~ Kd T / 2."""
     from mobman.sampled_loop import spectral_radius
 
-    for kappa2, k, T in [(150.0, 5.0, 0.01), (100.0, 5.0, 0.01), (150.0, 5.0, 0.001), (50000.0, 5.0, 0.01)]:
+    for kappa2, k, T in [
+        (150.0, 5.0, 0.01),
+        (100.0, 5.0, 0.01),
+        (150.0, 5.0, 0.001),
+        (50000.0, 5.0, 0.01),
+    ]:
         J = critical_inertia(kappa2, k, 1.0, T)
         Kp, Kd = kappa2 * k, k + kappa2
         assert spectral_radius(J, Kp, Kd, T) == pytest.approx(1.0, abs=1e-8)
@@ -125,7 +161,9 @@ def test_critical_inertia_per_sample_arrays_and_spectral_radius_one():
     assert spectral_radius(1e6, 5000.0 * 50.0, 5050.0, 0.05) > 1.0
     batch = critical_inertia(np.array([150.0, 100.0]), 5.0, 1.0, 0.01)
     np.testing.assert_allclose(batch, [critical_inertia(150.0), critical_inertia(100.0)])
-    assert critical_inertia() == pytest.approx(0.775, abs=1e-9)  # the published number of the README
+    assert critical_inertia() == pytest.approx(
+        0.775, abs=1e-9
+    )  # the published number of the README
 
 
 def test_predict_joint2_loop_on_the_paper_variants():
@@ -134,8 +172,12 @@ def test_predict_joint2_loop_on_the_paper_variants():
     sc = paper_scenario()
     f = predict_joint2_loop(sc, "robust_adaptive", "faithful")
     assert (f.period_s, f.mode) == (0.01, "zoh")
-    assert f.critical_inertia == pytest.approx(0.775) and f.t_below_s == pytest.approx(6.737, abs=1e-3)
-    assert f.t_singular_s == pytest.approx(3 * math.pi) and f.t_expected_failure_s == pytest.approx(6.737, abs=1e-3)
+    assert f.critical_inertia == pytest.approx(0.775) and f.t_below_s == pytest.approx(
+        6.737, abs=1e-3
+    )
+    assert f.t_singular_s == pytest.approx(3 * math.pi) and f.t_expected_failure_s == pytest.approx(
+        6.737, abs=1e-3
+    )
     fl = predict_joint2_loop(sc, "computed_torque", "inertia_floor")
     assert fl.floor == 0.9 and fl.t_below_s == math.inf and fl.t_singular_s == math.inf
     fc = predict_joint2_loop(sc, "robust", "fast_control")
@@ -149,19 +191,33 @@ def test_predict_joint2_loop_on_the_paper_variants():
 
 def test_improvement_verdict_holds_partly_does_not():
     """Oracle: hand-made tables; the rule is robust adaptive < 0.5x *both* baselines per channel."""
-    assert verdict_of(claims(table(0.3), "inertia_floor", horizon_s=20.0), "smaller").verdict == HOLDS
-    assert verdict_of(claims(table(0.6), "inertia_floor", horizon_s=20.0), "smaller").verdict == DOES_NOT_HOLD
-    mixed = verdict_of(claims(table([0.3, 0.6, 0.3, 0.6]), "inertia_floor", horizon_s=20.0), "smaller")
+    assert (
+        verdict_of(claims(table(0.3), "inertia_floor", horizon_s=20.0), "smaller").verdict == HOLDS
+    )
+    assert (
+        verdict_of(claims(table(0.6), "inertia_floor", horizon_s=20.0), "smaller").verdict
+        == DOES_NOT_HOLD
+    )
+    mixed = verdict_of(
+        claims(table([0.3, 0.6, 0.3, 0.6]), "inertia_floor", horizon_s=20.0), "smaller"
+    )
     assert mixed.verdict == PARTLY_HOLDS and "2/4 metrics" in mixed.evidence
-    three = verdict_of(claims(table([0.3, 0.3, 0.3, 0.6]), "inertia_floor", horizon_s=20.0), "smaller")
-    assert three.verdict == PARTLY_HOLDS and "3/4 metrics" in three.evidence  # every channel, not most
+    three = verdict_of(
+        claims(table([0.3, 0.3, 0.3, 0.6]), "inertia_floor", horizon_s=20.0), "smaller"
+    )
+    assert (
+        three.verdict == PARTLY_HOLDS and "3/4 metrics" in three.evidence
+    )  # every channel, not most
     # exactly 0.5x is not "below 0.5x" (a <= mutant would count it)
     assert improvement_verdict(*(table(0.5).iloc[i] for i in (2, 0, 1)))[:2] == (DOES_NOT_HOLD, 0)
     # below one baseline only does not count (an `or` mutant would)
     df = table(0.3)
     df.loc[1, SS] = np.asarray(df.loc[2, SS], dtype=float) / 0.6  # robust_adaptive = 0.6x robust
     assert improvement_verdict(df.iloc[2], df.iloc[0], df.iloc[1])[:2] == (DOES_NOT_HOLD, 0)
-    assert "< 0.5× both baselines" in verdict_of(claims(table(0.3), "inertia_floor", horizon_s=20.0), "smaller").evidence
+    assert (
+        "< 0.5× both baselines"
+        in verdict_of(claims(table(0.3), "inertia_floor", horizon_s=20.0), "smaller").evidence
+    )
 
 
 def test_improvement_ratio_constant_is_the_one_applied(monkeypatch):
@@ -177,11 +233,15 @@ def test_persistence_verdict_at_the_visibility_threshold():
     assert persistence_verdict(row("robust", values=(2e-3, 1e-4, 1e-4, 1e-4)))[0] == PARTLY_HOLDS
     assert persistence_verdict(row("robust", values=(1e-4, 1e-4, 1e-4, 1e-4)))[0] == DOES_NOT_HOLD
     verdict, big, small = persistence_verdict(row("robust", values=(1e-3, 1e-3, 2e-3, 1e-3)))
-    assert verdict == PARTLY_HOLDS and big == ["link 1 0.002"] and len(small) == 3  # at the threshold: not above
+    assert (
+        verdict == PARTLY_HOLDS and big == ["link 1 0.002"] and len(small) == 3
+    )  # at the threshold: not above
     cl = claims(table(0.3, base=(2e-3, 2e-4, 2e-3, 2e-3)), "inertia_floor", horizon_s=20.0)
     assert verdict_of(cl, "ct").verdict == PARTLY_HOLDS
-    assert "above 1 mm / 1 mrad: x-y distance 0.002, link 1 0.002, link 2 0.002; below: heading 0.0002" \
+    assert (
+        "above 1 mm / 1 mrad: x-y distance 0.002, link 1 0.002, link 2 0.002; below: heading 0.0002"
         in verdict_of(cl, "ct").evidence
+    )
 
 
 def test_convergence_verdict_at_the_one_percent_boundary():
@@ -195,7 +255,7 @@ def test_convergence_verdict_at_the_one_percent_boundary():
         th = np.full((t.size, 8), 100.0)
         th[k0:] = 100.0 + np.asarray(changes)[None, :]  # a step inside the window
         th[-1] = 100.0 + np.asarray(changes)
-        th[:k0 + 1] = 100.0
+        th[: k0 + 1] = 100.0
         return th
 
     rel, slope = theta_relative_change(t, history([0.99] * 8))
@@ -212,7 +272,10 @@ def test_convergence_verdict_at_the_one_percent_boundary():
     c = verdict_of(claims(df, "inertia_floor", horizon_s=20.0, theta=(t, th)), "theta")
     assert c.verdict == DOES_NOT_HOLD and "over the last 2 s" in c.evidence and "< 1%" in c.evidence
     th[k0] = [99.5] * 8
-    assert verdict_of(claims(df, "inertia_floor", horizon_s=20.0, theta=(t, th)), "theta").verdict == HOLDS
+    assert (
+        verdict_of(claims(df, "inertia_floor", horizon_s=20.0, theta=(t, th)), "theta").verdict
+        == HOLDS
+    )
 
 
 def test_tracked_is_separate_from_finished_at_the_stated_thresholds():
@@ -220,7 +283,10 @@ def test_tracked_is_separate_from_finished_at_the_stated_thresholds():
     tracked; a run 1.9 m off its reference finished but did not track; a failed run or a
     horizon shorter than the window is not judged."""
     assert (rp.TRACKED_XY_M, rp.TRACKED_HEADING_RAD, rp.TRACKED_LINK_RAD) == (0.05, 0.05, 0.05)
-    assert tracking_status(row("robust", values=(0.0499, 0.0499, 0.0499, 0.0499)), 20.0) == (True, "")
+    assert tracking_status(row("robust", values=(0.0499, 0.0499, 0.0499, 0.0499)), 20.0) == (
+        True,
+        "",
+    )
     for i in range(4):
         values = [0.01] * 4
         values[i] = 0.05  # at the threshold: not below it
@@ -231,15 +297,26 @@ def test_tracked_is_separate_from_finished_at_the_stated_thresholds():
     assert tracking_status(row("robust", success=False, failed_at=7.13), 20.0)[0] is None
     assert tracking_status(row("robust"), 4.99)[0] is None
     assert tracking_status(row("robust"), STEADY_STATE_WINDOW_S)[0] is True
-    df = pd.DataFrame([row("robust", values=(1.9, 0.01, 0.01, 0.01)), row("computed_torque"),
-                       row("robust_adaptive", success=False, failed_at=7.2)])
+    df = pd.DataFrame(
+        [
+            row("robust", values=(1.9, 0.01, 0.01, 0.01)),
+            row("computed_torque"),
+            row("robust_adaptive", success=False, failed_at=7.2),
+        ]
+    )
     shown = display_table(df, 20.0)
     assert list(shown.success) == ["finished, **not tracked**", True, False]
     md = rp.markdown_table(shown)
-    assert "| robust | inertia_floor | finished, **not tracked** |" in md and "| computed_torque | inertia_floor | yes |" in md
+    assert (
+        "| robust | inertia_floor | finished, **not tracked** |" in md
+        and "| computed_torque | inertia_floor | yes |" in md
+    )
     out = outcome_table(df, 20.0)
     assert "| robust | inertia_floor | yes | – | **no** | x-y distance 1.9 m ≥ 0.05 m |" in out
-    assert "| robust_adaptive | inertia_floor | **no** | 7.2 | – | did not finish (failed at 7.200 s) |" in out
+    assert (
+        "| robust_adaptive | inertia_floor | **no** | 7.2 | – |"
+        " did not finish (failed at 7.200 s) |" in out
+    )
 
 
 def test_short_horizon_claims_cannot_be_judged():
@@ -264,7 +341,10 @@ def test_missing_controller_or_unfinished_run_cannot_be_judged():
     df = table(0.3)
     df.loc[0, "success"], df.loc[0, "failed_at_s"] = False, 4.2
     cl = claims(df, "inertia_floor", horizon_s=20.0)
-    assert verdict_of(cl, "ct").verdict == CANNOT_JUDGE and "failed at 4.200 s" in verdict_of(cl, "ct").evidence
+    assert (
+        verdict_of(cl, "ct").verdict == CANNOT_JUDGE
+        and "failed at 4.200 s" in verdict_of(cl, "ct").evidence
+    )
     assert verdict_of(cl, "smaller").verdict == CANNOT_JUDGE
     assert verdict_of(cl, "robust").judged
 
@@ -276,24 +356,51 @@ def test_theorem2_verdict_from_the_faithful_runs_and_the_prediction():
     sc = paper_scenario()
     preds = {c: predict_joint2_loop(sc, c, "faithful") for c in CTRLS}
     base = table(0.3)
-    failed = pd.concat([base, pd.DataFrame([row(c, "faithful", success=False, failed_at=7.2 + i / 10,
-                                                 failure="diverged at t = 7.2 s: ...") for i, c in enumerate(CTRLS)])])
+    failed = pd.concat(
+        [
+            base,
+            pd.DataFrame(
+                [
+                    row(
+                        c,
+                        "faithful",
+                        success=False,
+                        failed_at=7.2 + i / 10,
+                        failure="diverged at t = 7.2 s: ...",
+                    )
+                    for i, c in enumerate(CTRLS)
+                ]
+            ),
+        ]
+    )
     c = verdict_of(claims(failed, "inertia_floor", horizon_s=20.0, faithful=preds), "theorem2")
     assert c.verdict == "does not hold for the sampled loop"
     assert "robust_adaptive fails at 7.40 s (diverged)" in c.evidence and "6.74 s" in c.evidence
     finished = pd.concat([base, pd.DataFrame([row(c, "faithful") for c in CTRLS])])
     c = verdict_of(claims(finished, "inertia_floor", horizon_s=6.0, faithful=preds), "theorem2")
-    assert c.verdict == CANNOT_JUDGE and "ends before the predicted loss of stability at 6.74 s" in c.evidence
-    assert verdict_of(claims(finished, "inertia_floor", horizon_s=7.0, faithful=preds), "theorem2").verdict \
+    assert (
+        c.verdict == CANNOT_JUDGE
+        and "ends before the predicted loss of stability at 6.74 s" in c.evidence
+    )
+    assert (
+        verdict_of(
+            claims(finished, "inertia_floor", horizon_s=7.0, faithful=preds), "theorem2"
+        ).verdict
         == "holds for the sampled loop"
-    assert verdict_of(claims(base, "inertia_floor", horizon_s=20.0), "theorem2").verdict == CANNOT_JUDGE
+    )
+    assert (
+        verdict_of(claims(base, "inertia_floor", horizon_s=20.0), "theorem2").verdict
+        == CANNOT_JUDGE
+    )
 
 
 def test_explain_failure_expected_and_unexpected():
     """Oracle: the prediction of the paper's faithful variant (6.74 s, 0.775 kg m^2 at 100 Hz)."""
     pred = predict_joint2_loop(paper_scenario(), "computed_torque", "faithful")
-    assert explain_failure(pred, 7.53) == ("expected: I2(t) = 1 + sin 0.5t drops below the 100 Hz loop's critical "
-                                           "inertia 0.775 kg m^2 at 6.74 s")
+    assert explain_failure(pred, 7.53) == (
+        "expected: I2(t) = 1 + sin 0.5t drops below the 100 Hz loop's critical "
+        "inertia 0.775 kg m^2 at 6.74 s"
+    )
     assert explain_failure(pred, 5.0).startswith("unexpected: I2(t) = 1 + sin 0.5t stays above")
     assert explain_failure(None, 5.0).startswith("unexpected")
 
@@ -303,7 +410,8 @@ def test_explain_failure_expected_and_unexpected():
 
 @pytest.fixture(scope="module")
 def short_runs():
-    """The paper's three controllers on faithful and inertia_floor for 3 s (shorter than the window)."""
+    """The paper's three controllers on faithful and inertia_floor for 3 s (shorter than the
+    window)."""
     sc = paper_scenario()
     runs = [(c, v) for c in CTRLS for v in ("faithful", "inertia_floor")]
     return sc, run_scenario(sc, runs=runs, horizon=3.0, jobs=1)
@@ -313,17 +421,25 @@ def test_short_horizon_report_says_cannot_be_judged_and_gives_no_verdict(short_r
     """Oracle: the 5 s steady-state window vs a 3 s horizon (``mobman reproduce --horizon 3``)."""
     sc, results = short_runs
     df = metrics_table(results)
-    text = rp.write_report(tmp_path / "report.md", sc, results, df, plant="paper", elapsed_s=1.0).read_text()
-    claims_part = text[text.index("## The paper's claims"):text.index("## What happens")]
+    text = rp.write_report(
+        tmp_path / "report.md", sc, results, df, plant="paper", elapsed_s=1.0
+    ).read_text()
+    claims_part = text[text.index("## The paper's claims") : text.index("## What happens")]
     assert claims_part.count(f"**{CANNOT_JUDGE}**") == 5
     for verdict in (HOLDS, PARTLY_HOLDS, DOES_NOT_HOLD):
         assert f"**{verdict}" not in claims_part
     assert "the horizon 3 s is shorter than the 5 s steady-state window" in claims_part
     assert "**The horizon (3 s) is shorter than the 5 s steady-state window**" in text
-    metrics_part = text[text.index("| controller |"):text.index("\n\nAll metrics")]
-    assert "| robust | inertia_floor | finished, tracking not judged | – | – | – | – | – |" in metrics_part
+    metrics_part = text[text.index("| controller |") : text.index("\n\nAll metrics")]
+    assert (
+        "| robust | inertia_floor | finished, tracking not judged | – | – | – | – | – |"
+        in metrics_part
+    )
     assert "Why link 2" not in text  # needs the window
-    assert "- `robust`: finishes the 3 s horizon (it ends before the predicted loss of stability at 6.74 s)" in text
+    assert (
+        "- `robust`: finishes the 3 s horizon (it ends before the predicted loss of stability"
+        " at 6.74 s)" in text
+    )
 
 
 def test_scenario_without_faithful_variant_reproduces(tmp_path):
@@ -331,14 +447,16 @@ def test_scenario_without_faithful_variant_reproduces(tmp_path):
     faithful analysis says there is nothing to analyse; the default variant is still judged
     only as far as its 1 s horizon allows (not at all)."""
     data = paper_dict()
-    data["variants"] = {"baseline": {"description": "as printed, floored", "floors": {"I2": 0.9, "m2": 0.1}}}
+    data["variants"] = {
+        "baseline": {"description": "as printed, floored", "floors": {"I2": 0.9, "m2": 0.1}}
+    }
     data["default_variant"] = "baseline"
     sc = parse_scenario(data, "nofaithful.toml")
     rep = reproduce(tmp_path, horizon=1.0, progress=False, timeseries=False, scenario=sc, jobs=1)
     assert set(rep.metrics.variant) == {"baseline"}
     text = (tmp_path / "report.md").read_text()
     assert "the scenario has no `faithful` variant" in text and "nothing to analyse" in text
-    part = text[text.index("## The paper's claims"):text.index("## What happens")]
+    part = text[text.index("## The paper's claims") : text.index("## What happens")]
     assert part.count(f"**{CANNOT_JUDGE}**") == 5
     assert "red dotted line" not in text
 
@@ -359,8 +477,9 @@ def test_report_numbers_follow_the_scenario(tmp_path):
     sc = parse_scenario(data, "test.toml")
     runs = [(c, v) for c in CTRLS for v in ("faithful", "inertia_floor")]
     results = run_scenario(sc, runs=runs, horizon=1.0, jobs=1)
-    text = rp.write_report(tmp_path / "report.md", sc, results, metrics_table(results), plant="paper",
-                           elapsed_s=1.0).read_text()
+    text = rp.write_report(
+        tmp_path / "report.md", sc, results, metrics_table(results), plant="paper", elapsed_s=1.0
+    ).read_text()
     Jc = critical_inertia(100.0, 5.0, 1.0, 0.01)
     assert Jc == pytest.approx(0.525, abs=1e-9)
     t_below = time_inertia_below(Jc, 1.0, 1.0, 0.5, math.pi / 2)
@@ -381,8 +500,9 @@ def test_report_thresholds_come_from_the_named_constants(short_runs, tmp_path, m
     sc, results = short_runs
     monkeypatch.setattr(vd, "TRACKED_XY_M", 0.02)
     monkeypatch.setattr(vd, "TRACKED_HEADING_RAD", 0.03)
-    text = rp.write_report(tmp_path / "report.md", sc, results, metrics_table(results), plant="paper",
-                           elapsed_s=1.0).read_text()
+    text = rp.write_report(
+        tmp_path / "report.md", sc, results, metrics_table(results), plant="paper", elapsed_s=1.0
+    ).read_text()
     assert "below 0.02 m (x-y distance), 0.03 rad (heading) and 0.05 rad (each link)" in text
     monkeypatch.setattr(vd, "VISIBLE_XY_M", 2e-3)
     assert rp.visibility_text() == "2 mm / 1 mrad"
@@ -397,7 +517,7 @@ def test_scenario_without_robust_adaptive_reproduces_and_says_what_it_cannot_jud
     rep = reproduce(tmp_path, horizon=1.0, progress=False, timeseries=False, scenario=sc, jobs=1)
     assert set(rep.metrics.controller) == {"computed_torque", "robust"}
     text = (tmp_path / "report.md").read_text()
-    part = text[text.index("## The paper's claims"):]
+    part = text[text.index("## The paper's claims") :]
     assert part.count("needs `robust_adaptive` on `inertia_floor`") == 2
     assert "Theorem 2 is about `robust_adaptive`, which this reproduction does not run" in part
     assert not (tmp_path / "fig5_adaptive_coefficients.png").exists()
@@ -409,12 +529,23 @@ def test_console_says_the_faithful_failure_is_expected(capsys):
     after the predicted crossing of 0.775 kg m^2 at 6.74 s; one line per run, a finished
     run says whether it tracked."""
     sc = paper_scenario()
-    run_with_progress(sc, [("computed_torque", "faithful"), ("computed_torque", "inertia_floor")], plant="paper",
-                      horizon=7.6, jobs=1, show=True)
+    run_with_progress(
+        sc,
+        [("computed_torque", "faithful"), ("computed_torque", "inertia_floor")],
+        plant="paper",
+        horizon=7.6,
+        jobs=1,
+        show=True,
+    )
     out = capsys.readouterr().out
     lines = [ln.strip() for ln in out.splitlines() if " / " in ln]
-    assert ("computed_torque / faithful: FAILED at 7.530 s (expected: I2(t) = 1 + sin 0.5t drops below the 100 Hz "
-            "loop's critical inertia 0.775 kg m^2 at 6.74 s): diverged at t = 7.5300 s: |theta2_dot|") in lines[0]
+    assert (
+        "computed_torque / faithful: FAILED at 7.530 s (expected: I2(t) = 1 + sin 0.5t drops"
+        " below the 100 Hz loop's critical inertia 0.775 kg m^2 at 6.74 s): diverged at"
+        " t = 7.5300 s: |theta2_dot|"
+    ) in lines[0]
     # at 7.6 s computed torque's platform is still converging (cf. Fig. 2): finished, not tracked
-    assert lines[1].startswith("computed_torque / inertia_floor: finished the 7.6 s horizon, NOT tracked: x-y distance")
+    assert lines[1].startswith(
+        "computed_torque / inertia_floor: finished the 7.6 s horizon, NOT tracked: x-y distance"
+    )
     assert len(lines) == 2

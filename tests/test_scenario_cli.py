@@ -49,11 +49,24 @@ def test_paper_scenario_is_table1():
         ("plant.actual.m0", -5.0, "plant.actual.m0: Input should be greater than 0, got -5.0"),
         ("nominal.m1", float("nan"), "nominal.m1: Input should be a finite number, got nan"),
         ("horizon_s", "long", "horizon_s: Input should be a valid number"),
-        ("controller.gains.kappa1", [50.0, -1.0], "controller.gains.kappa1: must be positive definite, got eigenvalues [-1.0, 50.0]"),
-        ("controller.gains.Gamma2", [5.0, 5.0], "controller.gains.Gamma2: must be a 4x4 matrix or its 4 diagonal entries, got shape (2,)"),
+        (
+            "controller.gains.kappa1",
+            [50.0, -1.0],
+            "controller.gains.kappa1: must be positive definite, got eigenvalues [-1.0, 50.0]",
+        ),
+        (
+            "controller.gains.Gamma2",
+            [5.0, 5.0],
+            ("controller.gains.Gamma2: must be a 4x4 matrix or its 4 diagonal entries,"
+             " got shape (2,)"),
+        ),
         ("plant.actual.varying.mass", {"mean": 1.0}, "unknown parameter 'mass'"),
         ("plant.colour", "red", "unknown key 'plant.colour'"),
-        ("plant.model", "gazebo", "plant.model: must be one of ['paper', 'symbolic', 'mujoco'], got 'gazebo'"),
+        (
+            "plant.model",
+            "gazebo",
+            "plant.model: must be one of ['paper', 'symbolic', 'mujoco'], got 'gazebo'",
+        ),
         ("initial.q", [1.0, 2.0], "initial.q: List should have at least 5 items"),
         ("default_variant", "nope", "default_variant must name one of the variants"),
     ],
@@ -80,7 +93,9 @@ def test_cli_bad_scenario_exit_2_one_line(tmp_path, capsys):
     path = _write(tmp_path, text.replace("m0 = 50.0", "m0 = -1.0", 1))
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "plant.actual.m0: Input should be greater than 0, got -1.0" in err
+    assert (
+        err.count("\n") == 1 and "plant.actual.m0: Input should be greater than 0, got -1.0" in err
+    )
     assert "Traceback" not in err
 
 
@@ -94,10 +109,17 @@ def test_cli_invalid_toml_and_missing_file(tmp_path, capsys):
 
 def test_cli_bad_argument_in_subprocess(tmp_path):
     """Oracle: the installed entry point — exit 2, one line, no traceback."""
-    proc = subprocess.run([sys.executable, "-m", "mobman.cli", "reproduce", "--horizon", "-1"],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "mobman.cli", "reproduce", "--horizon", "-1"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert proc.returncode == 2
-    assert proc.stderr.strip() == "mobman: error: argument --horizon: --horizon must be a number of seconds > 0, got '-1'"
+    assert (
+        proc.stderr.strip()
+        == "mobman: error: argument --horizon: --horizon must be a number of seconds > 0, got '-1'"
+    )
 
 
 def test_cli_run_scenario_file(tmp_path):
@@ -109,12 +131,31 @@ def test_cli_run_scenario_file(tmp_path):
 
     text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
     text = text.replace("horizon_s = 20.0", "horizon_s = 1.0")
-    text = text.replace('names = ["computed_torque", "robust", "robust_adaptive"]', 'names = ["robust_adaptive"]')
+    text = text.replace(
+        'names = ["computed_torque", "robust", "robust_adaptive"]', 'names = ["robust_adaptive"]'
+    )
     path = _write(tmp_path, text)
-    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--variant", "inertia_floor", "--quiet", "--jobs", "1"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(path),
+                "--out",
+                str(tmp_path / "o"),
+                "--variant",
+                "inertia_floor",
+                "--quiet",
+                "--jobs",
+                "1",
+            ]
+        )
+        == 0
+    )
     df = pd.read_csv(tmp_path / "o" / "metrics.csv")
     assert list(df.controller) == ["robust_adaptive"] and list(df.variant) == ["inertia_floor"]
-    res = run_scenario(load_scenario(path), variants=["inertia_floor"], jobs=1)[("robust_adaptive", "inertia_floor")]
+    res = run_scenario(load_scenario(path), variants=["inertia_floor"], jobs=1)[
+        ("robust_adaptive", "inertia_floor")
+    ]
     from mobman.metrics import rms_xy
 
     assert df.rms_xy_m.iloc[0] == pytest.approx(float(rms_xy(res)[0]), rel=1e-12)
@@ -122,7 +163,9 @@ def test_cli_run_scenario_file(tmp_path):
 
 
 def test_scenario_check_command(tmp_path, capsys):
-    path = _write(tmp_path, resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text())
+    path = _write(
+        tmp_path, resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
+    )
     assert main(["scenario", "--check", str(path)]) == 0
     assert "ok (peng2014" in capsys.readouterr().out
 
@@ -130,8 +173,9 @@ def test_scenario_check_command(tmp_path, capsys):
 def _small_scenario(tmp_path, *, imports: str = ""):
     text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
     text = text.replace("horizon_s = 20.0", "horizon_s = 0.05")
-    text = text.replace('names = ["computed_torque", "robust", "robust_adaptive"]',
-                        'names = ["robust_adaptive"]')
+    text = text.replace(
+        'names = ["computed_torque", "robust", "robust_adaptive"]', 'names = ["robust_adaptive"]'
+    )
     return _write(tmp_path, imports + text)
 
 
@@ -163,8 +207,21 @@ def test_full_disk_is_one_line_and_leaves_no_temporary(tmp_path, capsys, monkeyp
     path = _small_scenario(tmp_path)
     out = tmp_path / "o"
     monkeypatch.setattr(mobman.io.os, "fsync", full)
-    code = main(["run", str(path), "--out", str(out), "--quiet", "--jobs", "1", "--format", "csv",
-                 "--variant", "inertia_floor"])
+    code = main(
+        [
+            "run",
+            str(path),
+            "--out",
+            str(out),
+            "--quiet",
+            "--jobs",
+            "1",
+            "--format",
+            "csv",
+            "--variant",
+            "inertia_floor",
+        ]
+    )
     monkeypatch.undo()
     err = capsys.readouterr().err
     assert code == 1 and err.count("\n") == 1 and "No space left on device" in err, err
