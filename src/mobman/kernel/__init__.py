@@ -115,7 +115,8 @@ def _forms(plant: Any, controller: Any) -> tuple[Any, Any, str | None]:
     return found[0], found[1], None
 
 
-def unsupported_reason(plant: Any, controller: Any, reference: Any, mode: str = "zoh") -> str | None:
+def unsupported_reason(plant: Any, controller: Any, reference: Any,
+                       mode: str = "zoh") -> str | None:
     """Say why the compiled path cannot run this closed loop.
 
     Parameters
@@ -148,7 +149,8 @@ def unsupported_reason(plant: Any, controller: Any, reference: Any, mode: str = 
             isinstance(s, Sinusoid) for s in params.varying.values()):
         return "the plant's parameters are not a ParameterSchedule of Sinusoids"
     if not isinstance(getattr(plant, "disturbance", None), SinusoidalDisturbance):
-        return f"disturbance {type(getattr(plant, 'disturbance', None)).__name__} has no compiled form"
+        kind = type(getattr(plant, "disturbance", None)).__name__
+        return f"disturbance {kind} has no compiled form"
     plat, arm = getattr(reference, "platform", None), getattr(reference, "arm", None)
     if not isinstance(plat, UnicycleReference) or not isinstance(arm, SinusoidArmReference):
         return "the reference is not a UnicycleReference with a SinusoidArmReference"
@@ -208,7 +210,8 @@ def _plant_arrays(plant: Any, name: str, form: Any, module: Any, nb: int, nsteps
     paux = np.asarray(form.aux(plant), dtype=float)
     paux = np.ascontiguousarray(paux.reshape(1, module.NAUX) if paux.ndim < 2 else paux)
     dist = _pack.pack_disturbance(plant.disturbance, nb)
-    shared_p = all(sched[k].shape[0] == 1 for k in ("sbase", "smean", "sfloor")) and paux.shape[0] == 1
+    shared_p = (all(sched[k].shape[0] == 1 for k in ("sbase", "smean", "sfloor"))
+                and paux.shape[0] == 1)
     shared_d = dist.shape[0] == 1
     # a stage table replaces per-sample work (the mass-matrix inverse, the sines) by one
     # row read, but only when the batch shares it and it fits in memory
@@ -324,13 +327,15 @@ def _launch(kernel: Any, nb: int, args: tuple, threads: int) -> None:
     pool = _pool(threads)
     nchunk = min(nb, 8 * threads)
     edges = np.linspace(0, nb, nchunk + 1).astype(np.int64)
-    futures = [pool.submit(kernel, int(a), int(b), args) for a, b in itertools.pairwise(edges) if b > a]
+    futures = [pool.submit(kernel, int(a), int(b), args)
+               for a, b in itertools.pairwise(edges) if b > a]
     for f in futures:
         f.result()
 
 
 def run(plant: Any, controller: Any, reference: Any, x0: Any, *, nsteps: int, control_period: float,
-        record: Any = "full", metrics_window_s: float = 5.0, threads: int | None = None) -> dict[str, Any]:
+        record: Any = "full", metrics_window_s: float = 5.0,
+        threads: int | None = None) -> dict[str, Any]:
     """Run the closed loop compiled.
 
     Parameters
@@ -427,7 +432,8 @@ def _arguments(plant: Any, controller: Any, reference: Any, x0: np.ndarray, cnam
     nsig = sum(s.size for s in controller.signals)
     ns, nrec = c0.shape[1], rec_index.size
     out = {
-        "x": np.empty((nb, nrec, 9)), "tau": np.empty((nb, nrec, 4)), "sig": np.empty((nb, nrec, nsig)),
+        "x": np.empty((nb, nrec, 9)), "tau": np.empty((nb, nrec, 4)),
+        "sig": np.empty((nb, nrec, nsig)),
         "controller_state": np.empty((nb, nrec, ns)), "code": np.empty(nb, dtype=np.int8),
         "fail_time": np.empty(nb), "fail_info": np.empty((nb, 5)), "last_state": np.empty((nb, 9)),
         "met": np.empty((nb, len(_pack.METRIC_NAMES) + ns)), "rec_index": rec_index,
@@ -438,7 +444,8 @@ def _arguments(plant: Any, controller: Any, reference: Any, x0: np.ndarray, cnam
         nsteps, P["nsub"], period, P["h"], float(checks.max_condition),
         float(checks.max_speed), float(checks.max_position), nsig,
         x0, c0, cpar,
-        P["sbase"], P["smean"], P["samp"], P["somega"], P["sphase"], P["svary"], P["sfloor"], P["paux"],
+        P["sbase"], P["smean"], P["samp"], P["somega"], P["sphase"], P["svary"], P["sfloor"],
+        P["paux"],
         P["dist"], R["rpar"], R["rpos"], R["apar"],
         P["coef_tab"], P["dist_tab"], R["rp_tab"], R["ra_tab"],
         rec_map, rec_index, kw, k0,
@@ -466,9 +473,11 @@ def _outputs(out: dict[str, Any], controller: Any) -> dict[str, Any]:
     nmet = len(_pack.METRIC_NAMES)
     metrics = {name: met[:, j] for j, name in enumerate(_pack.METRIC_NAMES)}
     res = {
-        "x": out["x"], "tau": out["tau"], "signals": signals, "controller_state": out["controller_state"],
+        "x": out["x"], "tau": out["tau"], "signals": signals,
+        "controller_state": out["controller_state"],
         "rec_index": out["rec_index"], "code": out["code"], "fail_time": out["fail_time"],
-        "fail_info": out["fail_info"], "last_state": out["last_state"], "metrics": (metrics, met[:, nmet:]),
+        "fail_info": out["fail_info"], "last_state": out["last_state"],
+        "metrics": (metrics, met[:, nmet:]),
     }
     # the shared reference tables the kernel used, at the recorded instants ((1, nrec, k)),
     # so the caller need not evaluate the reference again

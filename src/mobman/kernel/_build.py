@@ -136,8 +136,8 @@ def _header(ctrl_name: str, ctrl: Any, plant_name: str, plant: Any) -> str:
         f"# {ctrl_name!r} ({ctrl.module}) and plant {plant_name!r} ({plant.module}). Do not edit.\n"
         f"from mobman.kernel._build import as_jitted as _as_jitted\n"
         f"from {ctrl.module} import control as _control\n"
-        f"from {plant.module} import NAUX, NCOEF, coeffs as _coeffs, derivative as _derivative, \\\n"
-        f"    read_coef as _read_coef\n"
+        f"from {plant.module} import NAUX, NCOEF, coeffs as _coeffs, \\\n"
+        f"    derivative as _derivative, read_coef as _read_coef\n"
         f"_control = _as_jitted(_control)\n"
     )
 
@@ -174,7 +174,8 @@ def load_kernel(ctrl_name: str, ctrl: Any, plant_name: str, plant: Any) -> Modul
             directory.mkdir(parents=True, exist_ok=True)
             # atomic (temporary file, rename): a concurrent process never imports a
             # half-written kernel
-            write_text(path, _header(ctrl_name, ctrl, plant_name, plant) + (_HERE / "_loop.py").read_text())
+            text = _header(ctrl_name, ctrl, plant_name, plant) + (_HERE / "_loop.py").read_text()
+            write_text(path, text)
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         sys.modules[name] = mod

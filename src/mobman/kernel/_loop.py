@@ -43,14 +43,47 @@ _NMET = 15
 
 @njit(error_model="numpy")
 def _axpy(x, a, k):
-    """``x + a k`` for 9-tuples."""
+    """Return ``x + a k`` for 9-tuples (an RK4 stage state).
+
+    Parameters
+    ----------
+    x : tuple of 9 float
+        Canonical state.
+    a : float
+        Step (s): ``h / 2`` or ``h``.
+    k : tuple of 9 float
+        A stage derivative.
+
+    Returns
+    -------
+    tuple of 9 float
+        The stage state.
+    """
     return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
             x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8])
 
 
 @njit(error_model="numpy")
 def _rk4(x, h6, k1, k2, k3, k4):
-    """``x + (h/6) (k1 + 2 k2 + 2 k3 + k4)`` for 9-tuples (the order of plants.base.rk4_step)."""
+    """Return the RK4 update ``x + (h/6) (k1 + 2 k2 + 2 k3 + k4)`` for 9-tuples.
+
+    Written in the order of operations of :func:`mobman.plants.base.rk4_step`, so that the
+    compiled and the NumPy paths agree to rounding.
+
+    Parameters
+    ----------
+    x : tuple of 9 float
+        State at the start of the sub-step.
+    h6 : float
+        ``h / 6`` (s).
+    k1, k2, k3, k4 : tuple of 9 float
+        The stage derivatives.
+
+    Returns
+    -------
+    tuple of 9 float
+        State at the end of the sub-step.
+    """
     return (
         x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
         x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
@@ -66,9 +99,25 @@ def _rk4(x, h6, k1, k2, k3, k4):
 
 @njit(error_model="numpy")
 def _check_state(x, max_speed, max_pos):
-    """:func:`mobman.plants.base.check_state` for one sample: ``(status, info)`` with status
-    0 ok, 2 non-finite state (``info = [0, ...]``), 3 diverged (``info = [component,
-    value]``; the component of largest ``|x_j| / limit_j``)."""
+    """Check one sample's state as :func:`mobman.plants.base.check_state` does.
+
+    Parameters
+    ----------
+    x : tuple of 9 float
+        Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    max_speed : float
+        Bound on the five speeds (entries 5..8).
+    max_pos : float
+        Bound on the five coordinates (entries 0..4).
+
+    Returns
+    -------
+    status : int
+        0 ok, 2 non-finite state, 3 diverged.
+    info : tuple of 5 float
+        Non-finite: ``[0, ...]``; diverged: ``[component, value, ...]`` of the component of
+        largest ``|x_j| / limit_j``.
+    """
     for m in range(9):
         if not math.isfinite(x[m]):
             return 2, (0.0, 0.0, 0.0, 0.0, 0.0)
@@ -88,10 +137,35 @@ def _check_state(x, max_speed, max_pos):
 
 
 @njit(cache=True, error_model="numpy")
-def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, sphase, svary, sfloor,
-                    paux, dist, coef_tab, dist_tab):
-    """Shared stage tables: ``coef_tab (nsteps, 3 nsub, NCOEF)`` (if non-empty) and
-    ``dist_tab (nsteps, 3 nsub, 5)`` at ``t_j, t_j + h/2, t_j + h``."""
+def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, sphase, svary,
+                    sfloor, paux, dist, coef_tab, dist_tab):
+    """Tabulate the stage coefficients and disturbances shared by the batch.
+
+    At the RK4 stage times ``t_j, t_j + h/2, t_j + h`` of every sub-step ``j`` of every
+    control step. Why: with parameters shared by the batch, the mass-matrix inverse and
+    its condition (paper plant) are the same for every sample; computing them once per
+    stage time instead of once per sample and stage is most of the speed-up of a large
+    batch.
+
+    Parameters
+    ----------
+    nsteps, nsub : int
+        Control steps and RK4 sub-steps per control step.
+    period, h : float
+        Control period and sub-step (s).
+    maxc : float
+        Condition-number bound of the mass matrix.
+    sbase, smean, samp, somega, sphase, svary, sfloor : ndarray
+        The schedule (one shared row), see :func:`mobman.kernel._time.schedule`.
+    paux : ndarray, shape ``(1, NAUX)``
+        The plant's static extras.
+    dist : ndarray, shape ``(1, 4, 5)``
+        The disturbance (one shared row).
+    coef_tab : ndarray, shape ``(nsteps, 3 nsub, NCOEF)`` or empty
+        Written when non-empty: the plant's ``coeffs`` per stage.
+    dist_tab : ndarray, shape ``(nsteps, 3 nsub, 5)`` or empty
+        Written when non-empty: the disturbance per stage.
+    """
     i0 = np.int64(0)  # not a literal 0: the callees share the kernel's compilation
     S = schedule_rows(i0, sbase, smean, samp, somega, sphase, svary, sfloor)
     D = disturbance_rows(i0, dist)
@@ -114,19 +188,60 @@ def tabulate_stages(nsteps, nsub, period, h, maxc, sbase, smean, samp, somega, s
 
 @njit(nogil=True, cache=True, error_model="numpy")
 def kernel(i0, i1, args):
-    """Samples ``i0 .. i1 - 1`` (``args``: the tuple built by :func:`mobman.kernel.run`).
+    """Run the samples ``i0 .. i1 - 1`` of the batch.
 
     The GIL is released, and :func:`mobman.kernel.run` runs disjoint sample ranges on
     ``threads`` threads. (A ``parallel=True`` / ``prange`` wrapper computes the same, but
     numba's parfor lowering of this 40-argument signature adds about 3 s to the first
-    compilation, which would put the first call over its 10 s budget.)"""
+    compilation, which would put the first call over its 10 s budget.)
+
+    Parameters
+    ----------
+    i0, i1 : int
+        First and one-past-last sample.
+    args : tuple
+        The arguments built by :func:`mobman.kernel._arguments` (see :func:`_sample`).
+    """
     for i in range(i0, i1):
         _sample(i, args)
 
 
 @njit(cache=True, error_model="numpy")
 def _sample(i, args):
-    """One sample of the closed loop (see the module docstring)."""
+    """Run one sample of the closed loop (the loop of the module docstring).
+
+    Parameters
+    ----------
+    i : int
+        Sample index.
+    args : tuple
+        In this order (``nb`` the batch size, ``nrec`` the recorded rows, ``n|nb`` a
+        leading axis of 1 when shared by the batch):
+
+        - ``nsteps, nsub`` (int): control steps, RK4 sub-steps per step;
+        - ``period, h`` (float, s): control period, RK4 sub-step;
+        - ``maxc, max_speed, max_pos`` (float): the failure thresholds of
+          :class:`~mobman.plants.base.ODEChecks`;
+        - ``nsig`` (int): number of signal columns;
+        - ``x0 (nb, 9)``, ``c0 (nb, ns)``, ``cpar (n|nb, npar)``: initial states,
+          initial controller states, controller parameter rows;
+        - ``sbase, smean, samp, somega, sphase (n|nb, 13)``, ``svary (13,)``,
+          ``sfloor (n|nb, 13)``, ``paux (n|nb, NAUX)``, ``dist (n|nb, 4, 5)``: the plant;
+        - ``rpar (n|nb, N_RP)``, ``rpos (n|nb, nt, 2)``, ``apar (n|nb, 4, 2)``: the
+          reference;
+        - ``coef_tab, dist_tab, rp_tab, ra_tab``: the shared tables (empty when absent);
+        - ``rec_map (nsteps + 1,)`` (row of each step, -1: not recorded), ``rec_index
+          (nrec,)``, ``kw``, ``k0`` (first steps of the metric windows);
+        - outputs, written: ``X (nb, nrec, 9)``, ``TAU (nb, nrec, 4)``, ``SIG (nb, nrec,
+          nsig)``, ``CS (nb, nrec, ns)``, ``code (nb,) int8``, ``ftime (nb,)`` (s),
+          ``finfo (nb, 5)``, ``last (nb, 9)``, ``MET (nb, 15 + ns)``.
+
+    Notes
+    -----
+    Allowed to exceed the length limit of the code base (tests/test_codebase_layout.py):
+    one numba function keeps the whole control step (controller, RK4 stages, checks,
+    recording, metrics) in registers without call overhead.
+    """
     (nsteps, nsub, period, h, maxc, max_speed, max_pos, nsig,
      x0, c0, cpar,
      sbase, smean, samp, somega, sphase, svary, sfloor, paux, dist,
@@ -175,11 +290,13 @@ def _sample(i, args):
     for k in range(nsteps + 1):
         tk = k * period
         if use_rtab:
-            rp = (rp_tab[k, 0], rp_tab[k, 1], rp_tab[k, 2], rp_tab[k, 3], rp_tab[k, 4], rp_tab[k, 5], rp_tab[k, 6])
+            rp = (rp_tab[k, 0], rp_tab[k, 1], rp_tab[k, 2], rp_tab[k, 3], rp_tab[k, 4],
+                  rp_tab[k, 5], rp_tab[k, 6])
         else:
             rp = platform_reference(tk, k, i, rpar, rpos)
         if use_atab:
-            ra = (ra_tab[k, 0], ra_tab[k, 1], ra_tab[k, 2], ra_tab[k, 3], ra_tab[k, 4], ra_tab[k, 5])
+            ra = (ra_tab[k, 0], ra_tab[k, 1], ra_tab[k, 2], ra_tab[k, 3], ra_tab[k, 4],
+                  ra_tab[k, 5])
         else:
             ra = arm_reference(tk, i, apar)
         tau, sig = _control(tk, x, rp, ra, c, par, cdot)
@@ -235,7 +352,8 @@ def _sample(i, args):
             else:
                 cf = _coeffs(schedule_at(t, S), aux, maxc)
             if use_dtab:
-                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2], dist_tab[k, ss, 3], dist_tab[k, ss, 4])
+                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2],
+                      dist_tab[k, ss, 3], dist_tab[k, ss, 4])
             else:
                 td = disturbance_at(t, D)
             st, k1, info = _derivative(cf, x, tau, td)
@@ -248,7 +366,8 @@ def _sample(i, args):
             else:
                 cf = _coeffs(schedule_at(tm, S), aux, maxc)
             if use_dtab:
-                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2], dist_tab[k, ss, 3], dist_tab[k, ss, 4])
+                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2],
+                      dist_tab[k, ss, 3], dist_tab[k, ss, 4])
             else:
                 td = disturbance_at(tm, D)
             st, k2, info = _derivative(cf, _axpy(x, hh, k1), tau, td)
@@ -265,7 +384,8 @@ def _sample(i, args):
             else:
                 cf = _coeffs(schedule_at(te, S), aux, maxc)
             if use_dtab:
-                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2], dist_tab[k, ss, 3], dist_tab[k, ss, 4])
+                td = (dist_tab[k, ss, 0], dist_tab[k, ss, 1], dist_tab[k, ss, 2],
+                      dist_tab[k, ss, 3], dist_tab[k, ss, 4])
             else:
                 td = disturbance_at(te, D)
             st, k4, info = _derivative(cf, _axpy(x, h, k3), tau, td)

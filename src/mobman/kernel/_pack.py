@@ -149,7 +149,8 @@ def _paper_gain_values(g: Any, nb: int) -> dict[str, Any]:
         n: batch(f"gains.{n}", getattr(g, n), (), nb) for n in ("k1", "k2", "k3", "boundary_layer")
     }
     out["axle"] = 1.0 if getattr(g, "tracking", "printed") == "axle" else 0.0
-    out.update({n: batch(f"gains.{n}", getattr(g, n), (2, 2), nb) for n in ("k", "kappa1", "kappa2")})
+    out.update({n: batch(f"gains.{n}", getattr(g, n), (2, 2), nb)
+                for n in ("k", "kappa1", "kappa2")})
     out.update({n: batch(f"gains.{n}", getattr(g, n), (4,), nb)
                 for n in ("Theta1_const", "Theta2_const")})
     out.update({n: batch(f"gains.{n}", getattr(g, n), (4, 4), nb) for n in ("mu1", "mu2")})
@@ -213,13 +214,15 @@ def pack_schedule(schedule, nbatch: int) -> dict[str, np.ndarray]:
     nb = nbatch
     base = [batch(f"params.{f}", getattr(schedule.base, f), (), nb) for f in FIELDS]
     vary = np.array([f in schedule.varying for f in FIELDS])
-    sin_parts: dict[str, list[np.ndarray]] = {k: [] for k in ("mean", "amplitude", "omega", "phase")}
+    sin_parts: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("mean", "amplitude", "omega", "phase")}
     for f in FIELDS:
         s = schedule.varying.get(f)
         for k, parts in sin_parts.items():
-            parts.append(batch(f"varying.{f}.{k}", getattr(s, k), (), nb) if s is not None else np.zeros(1))
-    floors = [batch(f"floors.{f}", schedule.floors[f], (), nb) if f in schedule.floors else np.full(1, -np.inf)
-              for f in FIELDS]
+            parts.append(batch(f"varying.{f}.{k}", getattr(s, k), (), nb)
+                         if s is not None else np.zeros(1))
+    floors = [batch(f"floors.{f}", schedule.floors[f], (), nb) if f in schedule.floors
+              else np.full(1, -np.inf) for f in FIELDS]
 
     def stack(parts: list[np.ndarray], n: int) -> np.ndarray:
         return np.ascontiguousarray(np.stack([np.broadcast_to(p, (n,)) for p in parts], axis=1))
@@ -228,13 +231,15 @@ def pack_schedule(schedule, nbatch: int) -> dict[str, np.ndarray]:
     return {
         "sbase": stack(base, _rows(base)), "smean": stack(sin_parts["mean"], n_sin),
         "samp": stack(sin_parts["amplitude"], n_sin), "somega": stack(sin_parts["omega"], n_sin),
-        "sphase": stack(sin_parts["phase"], n_sin), "svary": vary, "sfloor": stack(floors, _rows(floors)),
+        "sphase": stack(sin_parts["phase"], n_sin), "svary": vary,
+        "sfloor": stack(floors, _rows(floors)),
     }
 
 
 def pack_disturbance(dist, nbatch: int) -> np.ndarray:
     """``(1|nbatch, 4, 5)``: amplitude, omega, phase, offset of a SinusoidalDisturbance."""
-    parts = [batch(f"disturbance.{k}", getattr(dist, k), (5,), nbatch) for k in ("amplitude", "omega", "phase", "offset")]
+    parts = [batch(f"disturbance.{k}", getattr(dist, k), (5,), nbatch)
+             for k in ("amplitude", "omega", "phase", "offset")]
     n = _rows(parts)
     return np.ascontiguousarray(np.stack([np.broadcast_to(p, (n, 5)) for p in parts], axis=1))
 
@@ -247,7 +252,8 @@ def pack_disturbance(dist, nbatch: int) -> np.ndarray:
 def _signal_parts(name: str, sig: Any, nb: int) -> np.ndarray:
     """``(mean, amplitude, rate, phase)`` of a :class:`~mobman.references.Signal` as
     ``(1 | nb, 4)``."""
-    parts = [batch(f"{name}.{k}", getattr(sig, k), (), nb) for k in ("mean", "amplitude", "rate", "phase")]
+    parts = [batch(f"{name}.{k}", getattr(sig, k), (), nb)
+             for k in ("mean", "amplitude", "rate", "phase")]
     n = _rows(parts)
     return np.stack([np.broadcast_to(p, (n,)) for p in parts], axis=1)
 
@@ -284,9 +290,11 @@ def pack_reference(reference: Any, nbatch: int, t_grid: np.ndarray) -> dict[str,
         "x0": batch("reference.x0", pl.x0, (), nb), "y0": batch("reference.y0", pl.y0, (), nb),
         "phi0": batch("reference.phi0", pl.phi0, (), nb),
         "d": batch("reference.d", getattr(pl, "d", 0.0), (), nb),
-        "v": _signal_parts("reference.v", pl.v, nb), "omega": _signal_parts("reference.omega", pl.omega, nb),
+        "v": _signal_parts("reference.v", pl.v, nb),
+        "omega": _signal_parts("reference.omega", pl.omega, nb),
     }
-    const = bool(np.all(np.asarray(pl.v.amplitude) == 0.0) and np.all(np.asarray(pl.omega.amplitude) == 0.0))
+    const = bool(np.all(np.asarray(pl.v.amplitude) == 0.0)
+                 and np.all(np.asarray(pl.omega.amplitude) == 0.0))
     values["const"] = np.full(1, 1.0 if const else 0.0)
     n = _rows(list(values.values()))
     rpar = np.empty((n, L.N_RP))
@@ -297,10 +305,12 @@ def pack_reference(reference: Any, nbatch: int, t_grid: np.ndarray) -> dict[str,
     else:
         rpos = axle_positions(reference, t_grid, nb)
     ar = reference.arm
-    aparts = [batch(f"arm_reference.{k}", getattr(ar, k), (2,), nb) for k in ("amplitude", "rate", "phase", "offset")]
+    aparts = [batch(f"arm_reference.{k}", getattr(ar, k), (2,), nb)
+              for k in ("amplitude", "rate", "phase", "offset")]
     na = _rows(aparts)
     apar = np.stack([np.broadcast_to(p, (na, 2)) for p in aparts], axis=1)
-    return {"rpar": np.ascontiguousarray(rpar), "rpos": np.ascontiguousarray(rpos), "apar": np.ascontiguousarray(apar)}
+    return {"rpar": np.ascontiguousarray(rpar), "rpos": np.ascontiguousarray(rpos),
+            "apar": np.ascontiguousarray(apar)}
 
 
 def axle_positions(reference, t_grid: np.ndarray, nbatch: int) -> np.ndarray:
@@ -321,16 +331,20 @@ def axle_positions(reference, t_grid: np.ndarray, nbatch: int) -> np.ndarray:
     for t in t_grid:
         q = np.asarray(pl(float(t)).q_vd, dtype=float)
         q = q.reshape(-1, 3)
-        rows.append(np.stack([q[:, 0] - d * np.cos(q[:, 2]), q[:, 1] - d * np.sin(q[:, 2])], axis=-1))
+        rows.append(np.stack([q[:, 0] - d * np.cos(q[:, 2]), q[:, 1] - d * np.sin(q[:, 2])],
+                             axis=-1))
     pos = np.stack(rows, axis=1)  # (n, nt, 2)
     if pos.shape[0] not in (1, nbatch):
-        raise MobmanInputError(f"reference positions must have 1 or {nbatch} samples, got {pos.shape[0]}")
+        raise MobmanInputError(
+            f"reference positions must have 1 or {nbatch} samples, got {pos.shape[0]}")
     return pos
 
 
-def window_indices(nsteps: int, period: float, window_s: float, change_s: float = 2.0) -> tuple[int, int]:
+def window_indices(nsteps: int, period: float, window_s: float,
+                   change_s: float = 2.0) -> tuple[int, int]:
     """``kw``: first control instant of the steady-state window (``t >= T - window - 1e-12``);
-    ``k0``: ``searchsorted(t, T - change_s - 1e-12)`` as in :func:`mobman.metrics.theta_hat_change`."""
+    ``k0``: ``searchsorted(t, T - change_s - 1e-12)`` as in
+    :func:`mobman.metrics.theta_hat_change`."""
     t = np.arange(nsteps + 1) * period
     kw = int(np.flatnonzero(t >= t[-1] - window_s - 1e-12)[0])
     k0 = int(np.searchsorted(t, t[-1] - change_s - 1e-12))
@@ -342,7 +356,8 @@ def record_rows(record, nsteps: int) -> np.ndarray:
     last), ``"metrics"`` (or 0) none."""
     if isinstance(record, str) and record == "full":
         record = 1
-    if (isinstance(record, str) and record == "metrics") or (isinstance(record, (int, np.integer)) and record == 0):
+    if (isinstance(record, str) and record == "metrics") or (
+            isinstance(record, (int, np.integer)) and record == 0):
         return np.zeros(0, dtype=np.int64)
     if isinstance(record, (int, np.integer)) and not isinstance(record, bool) and record >= 1:
         idx = np.arange(0, nsteps + 1, int(record))

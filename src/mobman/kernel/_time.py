@@ -21,14 +21,47 @@ from mobman.kernel.layout import RP_CONST, RP_D, RP_PHI0, RP_V, RP_W, RP_X0, RP_
 
 @njit(error_model="numpy")
 def row(n, i):
-    """Row of sample ``i`` in an array whose leading axis has ``n`` entries (1 or nbatch)."""
+    """Return the row of sample ``i`` in an array whose leading axis has ``n`` entries.
+
+    Parameters
+    ----------
+    n : int
+        Leading length of the array: 1 (shared by the batch) or nbatch.
+    i : int
+        Sample index.
+
+    Returns
+    -------
+    int
+        ``i`` for a per-sample array, 0 for a shared one (written ``i - i`` to keep the
+        integer type of the index: numba then compiles one version).
+    """
     return i if n > 1 else i - i  # (i - i keeps the integer type of the prange index)
 
 
 @njit(error_model="numpy")
 def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
-    """Actual parameters at ``t``: ``max(mean + amplitude sin(omega t + phase), floor)`` for
-    the varying fields, ``max(base, floor)`` for the others (``floor = -inf``: none)."""
+    """Write the actual parameters of sample ``i`` at time ``t`` into ``out``.
+
+    ``max(mean + amplitude sin(omega t + phase), floor)`` for the varying fields,
+    ``max(base, floor)`` for the others (``floor = -inf``: none), as
+    :class:`mobman.params.ParameterSchedule` evaluates them.
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    i : int
+        Sample index.
+    base, smean, samp, somega, sphase, sfloor : ndarray, shape ``(1 | nbatch, 13)``
+        The schedule of :func:`mobman.kernel._pack.pack_schedule` (fields in
+        :data:`mobman.params.PARAMETER_FIELDS` order, SI units; ``somega`` rad/s,
+        ``sphase`` rad).
+    svary : ndarray of bool, shape ``(13,)``
+        Which fields vary.
+    out : ndarray, shape ``(13,)``
+        Written.
+    """
     ib = row(base.shape[0], i)
     iv = row(smean.shape[0], i)
     i_f = row(sfloor.shape[0], i)
@@ -43,11 +76,31 @@ def schedule(t, i, base, smean, samp, somega, sphase, svary, sfloor, out):
 
 @njit(error_model="numpy")
 def schedule_rows(i, sbase, smean, samp, somega, sphase, svary, sfloor):
-    """The schedule of sample ``i`` as tuples ``(base, mean, amplitude, omega, phase, floor,
-    varying)`` of 13 each (read once per sample; :func:`schedule_at` then needs no array)."""
-    return (to_fixed_tuple(sbase[row(sbase.shape[0], i)], 13), to_fixed_tuple(smean[row(smean.shape[0], i)], 13),
-            to_fixed_tuple(samp[row(samp.shape[0], i)], 13), to_fixed_tuple(somega[row(somega.shape[0], i)], 13),
-            to_fixed_tuple(sphase[row(sphase.shape[0], i)], 13), to_fixed_tuple(sfloor[row(sfloor.shape[0], i)], 13),
+    """Return the schedule of sample ``i`` as tuples (read once per sample).
+
+    Why tuples: :func:`schedule_at` then reads no array in the step loop (an array
+    argument costs numba a reference-count update per call).
+
+    Parameters
+    ----------
+    i : int
+        Sample index.
+    sbase, smean, samp, somega, sphase, sfloor : ndarray, shape ``(1 | nbatch, 13)``
+        As in :func:`schedule`.
+    svary : ndarray of bool, shape ``(13,)``
+        Which fields vary.
+
+    Returns
+    -------
+    tuple
+        ``(base, mean, amplitude, omega, phase, floor, varying)``, 13-tuples each.
+    """
+    return (to_fixed_tuple(sbase[row(sbase.shape[0], i)], 13),
+            to_fixed_tuple(smean[row(smean.shape[0], i)], 13),
+            to_fixed_tuple(samp[row(samp.shape[0], i)], 13),
+            to_fixed_tuple(somega[row(somega.shape[0], i)], 13),
+            to_fixed_tuple(sphase[row(sphase.shape[0], i)], 13),
+            to_fixed_tuple(sfloor[row(sfloor.shape[0], i)], 13),
             to_fixed_tuple(svary, 13))
 
 
@@ -75,21 +128,50 @@ def schedule_at(t, S):
             v4 if not (floor[4] > v4) else floor[4], v5 if not (floor[5] > v5) else floor[5],
             v6 if not (floor[6] > v6) else floor[6], v7 if not (floor[7] > v7) else floor[7],
             v8 if not (floor[8] > v8) else floor[8], v9 if not (floor[9] > v9) else floor[9],
-            v10 if not (floor[10] > v10) else floor[10], v11 if not (floor[11] > v11) else floor[11],
+            v10 if not (floor[10] > v10) else floor[10],
+            v11 if not (floor[11] > v11) else floor[11],
             v12 if not (floor[12] > v12) else floor[12])
 
 
 @njit(error_model="numpy")
 def disturbance_rows(i, dist):
-    """The disturbance of sample ``i``: ``(amplitude, omega, phase, offset)``, 5 each."""
+    """Return the disturbance of sample ``i`` as tuples (read once per sample).
+
+    Parameters
+    ----------
+    i : int
+        Sample index.
+    dist : ndarray, shape ``(1 | nbatch, 4, 5)``
+        Amplitude, omega (rad/s), phase (rad) and offset of the five channels
+        ``[x, y, phi, theta1, theta2]`` (N, N, N m, N m, N m).
+
+    Returns
+    -------
+    tuple
+        ``(amplitude, omega, phase, offset)``, 5-tuples each.
+    """
     r = row(dist.shape[0], i)
-    return (to_fixed_tuple(dist[r, 0], 5), to_fixed_tuple(dist[r, 1], 5), to_fixed_tuple(dist[r, 2], 5),
-            to_fixed_tuple(dist[r, 3], 5))
+    return (to_fixed_tuple(dist[r, 0], 5), to_fixed_tuple(dist[r, 1], 5),
+            to_fixed_tuple(dist[r, 2], 5), to_fixed_tuple(dist[r, 3], 5))
 
 
 @njit(error_model="numpy")
 def disturbance_at(t, D):
-    """:func:`disturbance` from the rows of :func:`disturbance_rows`, as a 5-tuple."""
+    """Return the disturbance at ``t`` from the rows of :func:`disturbance_rows`.
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    D : tuple
+        ``(amplitude, omega, phase, offset)`` 5-tuples.
+
+    Returns
+    -------
+    tuple of 5 float
+        ``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]``
+        (N, N, N m, N m, N m).
+    """
     a, w, p, o = D
     return (o[0] + a[0] * math.sin(w[0] * t + p[0]), o[1] + a[1] * math.sin(w[1] * t + p[1]),
             o[2] + a[2] * math.sin(w[2] * t + p[2]), o[3] + a[3] * math.sin(w[3] * t + p[3]),
@@ -98,8 +180,22 @@ def disturbance_at(t, D):
 
 @njit(error_model="numpy")
 def disturbance(t, i, dist):
-    """``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]`` (a
-    5-tuple); ``dist (1|nbatch, 4, 5)`` = amplitude, omega, phase, offset."""
+    """Return the disturbance of sample ``i`` at ``t`` (array form of :func:`disturbance_at`).
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    i : int
+        Sample index.
+    dist : ndarray, shape ``(1 | nbatch, 4, 5)``
+        Amplitude, omega, phase, offset (see :func:`disturbance_rows`).
+
+    Returns
+    -------
+    tuple of 5 float
+        ``offset + amplitude sin(omega t + phase)`` on ``[x, y, phi, theta1, theta2]``.
+    """
     r = row(dist.shape[0], i)
     return (
         dist[r, 3, 0] + dist[r, 0, 0] * math.sin(dist[r, 1, 0] * t + dist[r, 2, 0]),
@@ -112,8 +208,27 @@ def disturbance(t, i, dist):
 
 @njit(error_model="numpy")
 def _signal(t, mean, a, w, ph):
-    """value, derivative and integral from 0 of ``mean + a sin(w t + ph)`` (scalars only,
-    so that the two calls share one compilation)."""
+    """Return value, derivative and integral from 0 of ``mean + a sin(w t + ph)``.
+
+    Scalars only, so that the calls for ``v`` and ``omega`` share one compilation.
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    mean, a : float
+        Mean and amplitude (unit of the signal).
+    w : float
+        Angular rate (rad/s).
+    ph : float
+        Phase (rad).
+
+    Returns
+    -------
+    value, derivative, integral : float
+        At ``t``; the integral uses the closed form (``mean t`` when ``a == 0``, which
+        also avoids ``a / w`` for a constant signal with ``w == 0``).
+    """
     arg = w * t + ph
     value = mean + a * math.sin(arg)
     deriv = a * w * math.cos(arg)
@@ -126,15 +241,35 @@ def _signal(t, mean, a, w, ph):
 
 @njit(error_model="numpy")
 def platform_reference(t, k, i, rpar, rpos):
-    """``(x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot)`` of point C at ``t = t_k``.
+    """Return the platform reference of point C at ``t = t_k``.
 
     The unicycle drives the axle point A; ``C_r = A + d [cos phi_r, sin phi_r]``. A's
     position is a closed form when ``v`` and ``omega`` are constant (line, circle), else
-    row ``k`` of the table ``rpos (1|nbatch, nt, 2)`` passed in from Python.
+    row ``k`` of the table ``rpos`` passed in from Python.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), ``k * period``.
+    k : int
+        Control step (row of ``rpos``).
+    i : int
+        Sample index.
+    rpar : ndarray, shape ``(1 | nbatch, N_RP)``
+        The row of :data:`mobman.kernel.layout.REFERENCE_PARAMS`.
+    rpos : ndarray, shape ``(1 | nbatch, nt, 2)``
+        Positions of A (m); empty when they are closed forms.
+
+    Returns
+    -------
+    tuple of 7 float
+        ``(x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot)`` (m, m, rad, m/s, rad/s,
+        m/s^2, rad/s^2).
     """
     r = row(rpar.shape[0], i)
     v, v_dot, _ = _signal(t, rpar[r, RP_V], rpar[r, RP_V + 1], rpar[r, RP_V + 2], rpar[r, RP_V + 3])
-    w, w_dot, w_int = _signal(t, rpar[r, RP_W], rpar[r, RP_W + 1], rpar[r, RP_W + 2], rpar[r, RP_W + 3])
+    w, w_dot, w_int = _signal(t, rpar[r, RP_W], rpar[r, RP_W + 1], rpar[r, RP_W + 2],
+                              rpar[r, RP_W + 3])
     phi0, d = rpar[r, RP_PHI0], rpar[r, RP_D]
     phi = phi0 + w_int
     if rpar[r, RP_CONST] != 0.0:
@@ -159,6 +294,13 @@ def platform_reference(t, k, i, rpar, rpos):
 
 @njit(error_model="numpy")
 def _arm1(t, a, w, ph, offset):
+    """Return ``offset + a sin(w t + ph)`` and its first two time derivatives (one joint).
+
+    Returns
+    -------
+    q, q_dot, q_ddot : float
+        rad, rad/s, rad/s^2.
+    """
     arg = w * t + ph
     s, c = math.sin(arg), math.cos(arg)
     return offset + a * s, a * w * c, -a * w * w * s
@@ -166,8 +308,22 @@ def _arm1(t, a, w, ph, offset):
 
 @njit(error_model="numpy")
 def arm_reference(t, i, apar):
-    """``(q_rd (2), q_rd_dot (2), q_rd_ddot (2))`` (a 6-tuple) of ``offset + amplitude
-    sin(rate t + phase)``; ``apar (1|nbatch, 4, 2)`` = amplitude, rate, phase, offset."""
+    """Return the arm reference of sample ``i`` at ``t``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    i : int
+        Sample index.
+    apar : ndarray, shape ``(1 | nbatch, 4, 2)``
+        Amplitude (rad), rate (rad/s), phase (rad), offset (rad) of both joints.
+
+    Returns
+    -------
+    tuple of 6 float
+        ``(q_rd (2), q_rd_dot (2), q_rd_ddot (2))`` (rad, rad/s, rad/s^2).
+    """
     r = row(apar.shape[0], i)
     q0, qd0, qdd0 = _arm1(t, apar[r, 0, 0], apar[r, 1, 0], apar[r, 2, 0], apar[r, 3, 0])
     q1, qd1, qdd1 = _arm1(t, apar[r, 0, 1], apar[r, 1, 1], apar[r, 2, 1], apar[r, 3, 1])
@@ -176,9 +332,25 @@ def arm_reference(t, i, apar):
 
 @njit(cache=True, error_model="numpy")
 def tabulate_references(nsteps, period, rpar, rpos, apar, rp_tab, ra_tab):
-    """Shared reference tables ``rp_tab (nt, 7)``, ``ra_tab (nt, 6)`` (each if non-empty)
-    at ``t_k = k * period``. Cached in this file together with everything it calls, so
-    numba's per-file cache check covers it."""
+    """Tabulate the references shared by the batch at ``t_k = k * period``.
+
+    Cached in this file together with everything it calls, so numba's per-file cache
+    check covers it.
+
+    Parameters
+    ----------
+    nsteps : int
+        Control steps (the tables have ``nsteps + 1`` rows).
+    period : float
+        Control period (s).
+    rpar, rpos, apar : ndarray
+        The packed reference (one shared row; see :func:`platform_reference`,
+        :func:`arm_reference`).
+    rp_tab : ndarray, shape ``(nsteps + 1, 7)`` or empty
+        Written (when non-empty): :func:`platform_reference` per row.
+    ra_tab : ndarray, shape ``(nsteps + 1, 6)`` or empty
+        Written (when non-empty): :func:`arm_reference` per row.
+    """
     i0 = np.int64(0)  # not a literal 0: the callees share the kernel's compilation
     for k in range(nsteps + 1):
         tk = k * period

@@ -43,7 +43,20 @@ from mobman.kernel.layout import (
 
 @njit(error_model="numpy")
 def sign_or_sat(x, eps):
-    """``sign(x)`` (``eps == 0``, as printed; ``sign(0) = 0``) or ``clip(x / eps, -1, 1)``."""
+    """Return ``sign(x)`` (``eps == 0``, as printed) or the boundary layer ``clip(x / eps, -1, 1)``.
+
+    Parameters
+    ----------
+    x : float
+        The switching variable (a component of ``z`` or ``r``).
+    eps : float
+        Boundary-layer width (unit of ``x``); 0 for the printed discontinuous law.
+
+    Returns
+    -------
+    float
+        In ``[-1, 1]``; ``sign(0) = 0`` and NaN passes through, as :func:`numpy.sign`.
+    """
     if eps > 0.0:
         y = x / eps
         if y > 1.0:
@@ -60,10 +73,24 @@ def sign_or_sat(x, eps):
 
 @njit(error_model="numpy")
 def kinematic(x, rp, par):
-    """Eq. (13), Eq. (14) and the analytic ``nu_d_dot``.
+    """Evaluate Eq. (13), Eq. (14) and the analytic ``nu_d_dot`` for one sample.
 
-    ``x (9)`` canonical state, ``rp (7)`` platform reference (tuples), ``par`` controller
-    parameters (array). Returns ``(e1, e2, e3, nu_d_v, nu_d_w, nu_d_dot_v, nu_d_dot_w)``.
+    Parameters
+    ----------
+    x : tuple of 9 float
+        Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    rp : tuple of 7 float
+        Platform reference ``[x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot]``.
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Controller parameters (:data:`mobman.kernel.layout.PAPER_PARAMS`): ``k1..k3``,
+        the tracking flag (``axle``: errors between the axle points) and ``d`` (m).
+
+    Returns
+    -------
+    tuple of 7 float
+        ``(e1, e2, e3, nu_d_v, nu_d_w, nu_d_dot_v, nu_d_dot_w)`` (m, m, rad, m/s, rad/s,
+        m/s^2, rad/s^2), in the order of operations of
+        :func:`mobman.controllers.kinematic.kinematic_control`.
     """
     k1, k2, k3 = par[P_K1], par[P_K2], par[P_K3]
     phi = x[2]
@@ -91,16 +118,32 @@ def kinematic(x, rp, par):
     e2_dot = -w * e1 + v_r * se3 - d * w
     e3_dot = w_r - w
     nudd_v = v_r_dot * ce3 - v_r * se3 * e3_dot + k1 * e1_dot
-    nudd_w = w_r_dot + k2 * (v_r_dot * e2 + v_r * e2_dot) + k3 * (v_r_dot * se3 + v_r * ce3 * e3_dot)
+    nudd_w = (w_r_dot + k2 * (v_r_dot * e2 + v_r * e2_dot)
+              + k3 * (v_r_dot * se3 + v_r * ce3 * e3_dot))
     return e1, e2, e3, nud_v, nud_w, nudd_v, nudd_w
 
 
 @njit(error_model="numpy")
 def arm(x, ra, par):
-    """Eqs. (20)-(21) [reading]: ``e = q_rd - q_r``, ``r = e_dot + k e``,
-    ``a_r = q_rd_ddot + k e_dot``; also ``|k e + q_rd_dot|`` (Eqs. 36, 39).
+    """Evaluate the arm errors of Eqs. (20)-(21) [reading] for one sample.
 
-    Returns ``(ea0, ea1, r0, r1, ar0, ar1, ke_qrd_norm)``.
+    ``e = q_rd - q_r``, ``r = e_dot + k e``, ``a_r = q_rd_ddot + k e_dot``; also
+    ``|k e + q_rd_dot|`` (Eqs. 36, 39).
+
+    Parameters
+    ----------
+    x : tuple of 9 float
+        Canonical state.
+    ra : tuple of 6 float
+        Arm reference ``[q_rd (2), q_rd_dot (2), q_rd_ddot (2)]`` (rad, rad/s, rad/s^2).
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Controller parameters (``k``: 2x2, row-major, 1/s).
+
+    Returns
+    -------
+    tuple of 7 float
+        ``(ea0, ea1, r0, r1, ar0, ar1, ke_qrd_norm)`` (rad, rad, rad/s, rad/s, rad/s^2,
+        rad/s^2, rad/s).
     """
     ea0 = ra[0] - x[3]
     ea1 = ra[1] - x[4]
@@ -120,7 +163,20 @@ def arm(x, ra, par):
 
 @njit(error_model="numpy")
 def wheel_torques(tbv0, tbv1, par):
-    """``tau_v = (S^T B)^-1 tau_bar_v`` with nominal ``r``, ``R``: ``(tau_right, tau_left)``."""
+    """Return the wheel torques ``tau_v = (S^T B)^-1 tau_bar_v`` with the nominal ``r``, ``R``.
+
+    Parameters
+    ----------
+    tbv0, tbv1 : float
+        Reduced platform input ``tau_bar_v``: force (N) and moment (N m).
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Controller parameters (``half_r``, ``R``: m).
+
+    Returns
+    -------
+    tuple of 2 float
+        ``(tau_right, tau_left)`` (N m).
+    """
     half_r = par[P_HALF_R]
     R = par[P_R]
     return half_r * (tbv0 + tbv1 / R), half_r * (tbv0 - tbv1 / R)
@@ -128,18 +184,56 @@ def wheel_torques(tbv0, tbv1, par):
 
 @njit(error_model="numpy")
 def paper_signals(kin, ar, z0, z1, tbv0, tbv1):
-    """The 13 paper signals (a tuple) in the order of :data:`N_PAPER_SIGNALS`."""
+    """Return the 13 signals of the paper's controllers as one tuple.
+
+    In the order of :data:`mobman.controllers.base.PAPER_SIGNALS`: ``nu_d`` (2),
+    ``e_platform`` (3), ``e_arm`` (2), ``z`` (2), ``r`` (2), ``tau_bar_v`` (2).
+
+    Parameters
+    ----------
+    kin : tuple
+        Output of :func:`kinematic`.
+    ar : tuple
+        Output of :func:`arm`.
+    z0, z1 : float
+        Velocity error ``nu - nu_d`` (m/s, rad/s), Eq. (16).
+    tbv0, tbv1 : float
+        ``tau_bar_v`` (N, N m).
+
+    Returns
+    -------
+    tuple of 13 float
+        The signals.
+    """
     return (kin[3], kin[4], kin[0], kin[1], kin[2], ar[0], ar[1], z0, z1, ar[2], ar[3], tbv0, tbv1)
 
 
 @njit(error_model="numpy")
 def robust_terms(x, rp, ra, par):
-    """Shared pieces of the robust laws: Eqs. (14), (20)-(21), (36), (39), (43), (44).
+    """Compute the pieces shared by the robust laws: Eqs. (14), (20)-(21), (36), (39), (43), (44).
 
-    Returns ``(kin, ar, z0, z1, tau_v0_0, tau_v0_1, tau_r0_0, tau_r0_1, qdot_norm,
-    nud_norm, ke_qrd)``; the nominal ``Mbar`` has the closed form of
-    :func:`mobman.model.reduced_mass_matrix` (``M11bar = diag(m012, J33)``,
-    ``S^T M12 = [[0, 0], [I12, 0]]``, ``M12^T (S nu_d_dot + S_dot nu_d) = [I12 nu_d_dot_w, 0]``).
+    The nominal ``Mbar`` has the closed form of :func:`mobman.model.reduced_mass_matrix`
+    (``M11bar = diag(m012, J33)``, ``S^T M12 = [[0, 0], [I12, 0]]``,
+    ``M12^T (S nu_d_dot + S_dot nu_d) = [I12 nu_d_dot_w, 0]``).
+
+    Parameters
+    ----------
+    x : tuple of 9 float
+        Canonical state.
+    rp : tuple of 7 float
+        Platform reference.
+    ra : tuple of 6 float
+        Arm reference.
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Controller parameters.
+
+    Returns
+    -------
+    tuple
+        ``(kin, ar, z0, z1, tau_v0_0, tau_v0_1, tau_r0_0, tau_r0_1, qdot_norm, nud_norm,
+        ke_qrd)``: the outputs of :func:`kinematic` and :func:`arm`, ``z`` (m/s, rad/s),
+        the nominal feed-forward ``tau_v0`` (N, N m) and ``tau_r0`` (N m), and the norms
+        of the regressors ``Psi1``, ``Psi2``.
     """
     kin = kinematic(x, rp, par)
     ar = arm(x, ra, par)
@@ -164,13 +258,37 @@ def robust_terms(x, rp, ra, par):
 
 @njit(error_model="numpy")
 def robust_output(x, par, terms, th, o1, o2):
-    """Eqs. (41), (42), (45), (46) given the bounds ``Theta1 = th[o1:o1+4]``,
-    ``Theta2 = th[o2:o2+4]`` (offsets, not slices: no array view in the step loop);
-    returns ``(tau (4-tuple), signals (13-tuple))``."""
+    """Evaluate Eqs. (41), (42), (45), (46) given the bounds ``Theta1``, ``Theta2``.
+
+    The bounds are read as ``th[o1:o1+4]`` and ``th[o2:o2+4]`` by offset, not sliced: no
+    array view in the step loop (each view costs a reference-count update).
+
+    Parameters
+    ----------
+    x : tuple of 9 float
+        Canonical state.
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Controller parameters (``boundary_layer``, ``kappa1``, ``kappa2``, ...).
+    terms : tuple
+        Output of :func:`robust_terms`.
+    th : ndarray
+        Holds the bounds: ``par`` itself (robust baseline, constant ``Theta``) or the
+        controller state (robust adaptive).
+    o1, o2 : int
+        Offsets of ``Theta1`` and ``Theta2`` in ``th``.
+
+    Returns
+    -------
+    tau : tuple of 4 float
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+    signals : tuple of 13 float
+        :func:`paper_signals`.
+    """
     kin, ar, z0, z1, tv00, tv01, tr00, tr01, qn, nudn, keq = terms
     eps = par[P_BL]
-    s1 = th[o1] * (qn * nudn) + th[o1 + 1] * (qn * keq) + th[o1 + 2] * qn + th[o1 + 3]  # Theta1^T Psi1, Eq. (36)
-    s2 = th[o2] * (qn * keq) + th[o2 + 1] * (qn * nudn) + th[o2 + 2] * qn + th[o2 + 3]  # Theta2^T Psi2, Eq. (39)
+    # Theta1^T Psi1 (Eq. 36) and Theta2^T Psi2 (Eq. 39)
+    s1 = th[o1] * (qn * nudn) + th[o1 + 1] * (qn * keq) + th[o1 + 2] * qn + th[o1 + 3]
+    s2 = th[o2] * (qn * keq) + th[o2 + 1] * (qn * nudn) + th[o2 + 2] * qn + th[o2 + 3]
     phi1_0 = -s1 * sign_or_sat(z0, eps)  # Eq. (45)
     phi1_1 = -s1 * sign_or_sat(z1, eps)
     r0, r1 = ar[2], ar[3]
@@ -188,9 +306,22 @@ def robust_output(x, par, terms, th, o1, o2):
 
 @njit(error_model="numpy")
 def wrap_angle(a):
-    """``(a + pi) % (2 pi) - pi`` with the floor-modulo semantics of NumPy's ``%`` (which
-    numba's float ``%`` shares); the modulo, a library call, only runs when ``a + pi`` is
-    outside ``[0, 2 pi)`` (inside it the modulo is the identity, so the result is the same)."""
+    """Return ``(a + pi) % (2 pi) - pi`` with the floor-modulo semantics of NumPy's ``%``.
+
+    numba's float ``%`` shares them; the modulo, a library call, only runs when
+    ``a + pi`` is outside ``[0, 2 pi)`` (inside it the modulo is the identity, so the
+    result is the same bit for bit and the common case costs a comparison).
+
+    Parameters
+    ----------
+    a : float
+        Angle (rad).
+
+    Returns
+    -------
+    float
+        In ``[-pi, pi)`` (rad).
+    """
     y = a + math.pi
     two_pi = 2.0 * math.pi
     if not (0.0 <= y < two_pi):

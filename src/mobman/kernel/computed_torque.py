@@ -29,8 +29,32 @@ STATE_SIZE = 0
 
 @njit(error_model="numpy")
 def control(t, x, rp, ra, c, par, cdot):
-    """``(tau (4), signals (13))`` (tuples) from ``x (9)``, references ``rp (7)``, ``ra (6)``
-    (tuples) and the parameters ``par``; no state (``c``, ``cdot`` empty)."""
+    """Evaluate the computed-torque law for one sample (module docstring).
+
+    Parameters
+    ----------
+    t : float
+        Time (s); unused (the law is time-invariant).
+    x : tuple of 9 float
+        Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    rp : tuple of 7 float
+        Platform reference ``[x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot]``.
+    ra : tuple of 6 float
+        Arm reference ``[q_rd (2), q_rd_dot (2), q_rd_ddot (2)]``.
+    c : ndarray, shape ``(ns,)``
+        Controller state (empty: a static law).
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Parameter row (:data:`mobman.kernel.layout.PAPER_PARAMS`).
+    cdot : ndarray, shape ``(ns,)``
+        State rate, not written (empty).
+
+    Returns
+    -------
+    tau : tuple of 4 float
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+    signals : tuple of 13 float
+        The paper's signals (:func:`mobman.kernel.common.paper_signals`).
+    """
     kin = kinematic(x, rp, par)
     ar = arm(x, ra, par)
     nudd_v, nudd_w = kin[5], kin[6]

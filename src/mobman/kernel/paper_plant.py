@@ -27,8 +27,22 @@ _M0, _M1, _M2, _L1, _L2, _R_WHEEL, _R_TRACK, _D, _IW, _I0, _I1, _I2, _G = range(
 
 @njit(error_model="numpy")
 def sym2_eig(a, b, c):
-    """Eigenvalues ``(lo, hi)`` of ``[[a, b], [b, c]]``; ``lo = det / hi`` keeps the small
-    one accurate."""
+    """Return the eigenvalues ``(lo, hi)`` of the symmetric ``[[a, b], [b, c]]``.
+
+    ``lo = det / hi`` instead of the difference form keeps the small eigenvalue accurate
+    (no cancellation when the matrix is nearly singular, where the condition check needs
+    it most).
+
+    Parameters
+    ----------
+    a, b, c : float
+        Entries (kg m^2).
+
+    Returns
+    -------
+    lo, hi : float
+        Smallest and largest eigenvalue.
+    """
     hi = 0.5 * (a + c) + math.hypot(0.5 * (a - c), b)
     lo = (a * c - b * b) / hi
     return lo, hi
@@ -36,9 +50,25 @@ def sym2_eig(a, b, c):
 
 @njit(error_model="numpy")
 def coeffs(p, aux, maxc):
-    """Stage coefficients (a tuple) from the actual parameters ``p (13,)``
-    (``PARAMETER_FIELDS`` order): ``[singular, eig_lo, eig_hi, 1/m012, Minv_11, Minv_12,
-    Minv_22, 1/I2, gamma, m2 g l2, 1/r, R/r, d]``."""
+    """Compute the stage coefficients of the paper plant from its actual parameters.
+
+    Parameters
+    ----------
+    p : tuple of 13 float
+        Actual parameters in :data:`mobman.params.PARAMETER_FIELDS` order (SI units).
+    aux : tuple
+        Static extras (none: ``NAUX = 0``).
+    maxc : float
+        Bound on the condition number of ``Mbar``.
+
+    Returns
+    -------
+    tuple of 13 float
+        ``[singular, eig_lo, eig_hi, 1/m012, Minv_11, Minv_12, Minv_22, 1/I2, gamma,
+        m2 g l2, 1/r, R/r, d]``: the failure flag (1.0: ``Mbar`` singular or
+        ill-conditioned), its eigenvalue bounds, the closed-form inverse of its blocks,
+        and the terms of :func:`mobman.model.reduced_bias` and of the input map.
+    """
     m0, m1, m2 = p[_M0], p[_M1], p[_M2]
     r, R, d, Iw = p[_R_WHEEL], p[_R_TRACK], p[_D], p[_IW]
     I0, I1, I2 = p[_I0], p[_I1], p[_I2]
@@ -64,18 +94,52 @@ def coeffs(p, aux, maxc):
 
 @njit(error_model="numpy")
 def read_coef(tab, k, s):
-    """Row ``tab[k, s]`` of a shared stage table as a tuple (element reads: no array view,
-    which would cost the step loop a reference count update)."""
-    return (tab[k, s, 0], tab[k, s, 1], tab[k, s, 2], tab[k, s, 3], tab[k, s, 4], tab[k, s, 5], tab[k, s, 6],
-            tab[k, s, 7], tab[k, s, 8], tab[k, s, 9], tab[k, s, 10], tab[k, s, 11], tab[k, s, 12])
+    """Return row ``tab[k, s]`` of a shared stage table as a tuple.
+
+    Element reads, not a slice: an array view would cost the step loop a reference-count
+    update.
+
+    Parameters
+    ----------
+    tab : ndarray, shape ``(nsteps, 3 nsub, NCOEF)``
+        The table of :func:`mobman.kernel._loop.tabulate_stages`.
+    k, s : int
+        Control step and stage.
+
+    Returns
+    -------
+    tuple of NCOEF float
+        As :func:`coeffs` returns.
+    """
+    return (tab[k, s, 0], tab[k, s, 1], tab[k, s, 2], tab[k, s, 3], tab[k, s, 4], tab[k, s, 5],
+            tab[k, s, 6], tab[k, s, 7], tab[k, s, 8], tab[k, s, 9], tab[k, s, 10], tab[k, s, 11],
+            tab[k, s, 12])
 
 
 @njit(error_model="numpy")
 def derivative(cf, x, u, td):
-    """``(status, xdot (9-tuple), info (5-tuple))`` of the canonical state ``x`` under the
-    held input ``u (4)`` and the disturbance ``td (5)`` (all tuples), with the stage
-    coefficients ``cf`` of :func:`coeffs`. ``status``: 0 ok; 1 singular mass matrix
-    (``info[:2]`` = eigenvalues lo, hi); 2 non-finite generalised force (``info = [1, u]``)."""
+    """Return the state derivative of the paper plant under a held input.
+
+    Parameters
+    ----------
+    cf : tuple of 13 float
+        Stage coefficients of :func:`coeffs`.
+    x : tuple of 9 float
+        Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    u : tuple of 4 float
+        Held input ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+    td : tuple of 5 float
+        Disturbance on ``[x, y, phi, theta1, theta2]`` (N, N, N m, N m, N m).
+
+    Returns
+    -------
+    status : int
+        0 ok; 1 singular mass matrix; 2 non-finite generalised force.
+    xdot : tuple of 9 float
+        ``[q_dot (5), nu_dot (2), qr_ddot (2)]``; zeros on failure.
+    info : tuple of 5 float
+        Singular: ``[eig_lo, eig_hi, 0, 0, 0]``; non-finite force: ``[1, u0..u3]``.
+    """
     zero9 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if cf[0] != 0.0:
         return 1, zero9, (cf[1], cf[2], 0.0, 0.0, 0.0)

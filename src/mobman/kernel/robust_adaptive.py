@@ -21,13 +21,35 @@ STATE_SIZE = 8
 
 @njit(error_model="numpy")
 def _adapt(par, mu, ginv, psi, norm, c, off, cdot):
-    """``Gamma^-1 (Psi |.| - mu Theta)`` into ``cdot[off:off+4]`` with ``Theta = c[off:off+4]``
-    (Eqs. 47-48)."""
+    """Write one adaptation law, ``Gamma^-1 (Psi |.| - mu Theta)``, into ``cdot[off:off+4]``.
+
+    Eqs. (47)-(48) with ``Theta = c[off:off+4]``; the matrices are read from ``par`` by
+    offset (row-major 4x4), so no array is sliced in the step loop.
+
+    Parameters
+    ----------
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Parameter row.
+    mu, ginv : int
+        Offsets of the leakage ``mu`` and of ``Gamma^-1`` in ``par``.
+    psi : tuple of 4 float
+        The regressor ``Psi1`` or ``Psi2`` (Eqs. 36, 39).
+    norm : float
+        ``|z|`` or ``|r|`` (m/s and rad/s, or rad/s).
+    c : ndarray, shape ``(8,)``
+        Controller state.
+    off : int
+        0 for ``Theta1``, 4 for ``Theta2``.
+    cdot : ndarray, shape ``(8,)``
+        Written at ``off .. off + 3``.
+    """
     t0, t1, t2, t3 = c[off], c[off + 1], c[off + 2], c[off + 3]
     g0 = psi[0] * norm - (par[mu] * t0 + par[mu + 1] * t1 + par[mu + 2] * t2 + par[mu + 3] * t3)
     g1 = psi[1] * norm - (par[mu + 4] * t0 + par[mu + 5] * t1 + par[mu + 6] * t2 + par[mu + 7] * t3)
-    g2 = psi[2] * norm - (par[mu + 8] * t0 + par[mu + 9] * t1 + par[mu + 10] * t2 + par[mu + 11] * t3)
-    g3 = psi[3] * norm - (par[mu + 12] * t0 + par[mu + 13] * t1 + par[mu + 14] * t2 + par[mu + 15] * t3)
+    g2 = psi[2] * norm - (par[mu + 8] * t0 + par[mu + 9] * t1 + par[mu + 10] * t2
+                          + par[mu + 11] * t3)
+    g3 = psi[3] * norm - (par[mu + 12] * t0 + par[mu + 13] * t1 + par[mu + 14] * t2
+                          + par[mu + 15] * t3)
     for i in range(4):
         j = ginv + 4 * i
         cdot[off + i] = par[j] * g0 + par[j + 1] * g1 + par[j + 2] * g2 + par[j + 3] * g3
@@ -35,8 +57,33 @@ def _adapt(par, mu, ginv, psi, norm, c, off, cdot):
 
 @njit(error_model="numpy")
 def control(t, x, rp, ra, c, par, cdot):
-    """``(tau (4), signals (13))`` (tuples) from ``x (9)``, ``rp (7)``, ``ra (6)`` (tuples)
-    and the state ``c (8)``; writes the state rate ``cdot (8)``."""
+    """Evaluate Theorem 2's law, Eqs. (41)-(48), for one sample.
+
+    Parameters
+    ----------
+    t : float
+        Time (s); unused (the law is time-invariant).
+    x : tuple of 9 float
+        Canonical state (m, m, rad, rad, rad, m/s, rad/s, rad/s, rad/s).
+    rp : tuple of 7 float
+        Platform reference ``[x_r, y_r, phi_r, v_r, omega_r, v_r_dot, omega_r_dot]``.
+    ra : tuple of 6 float
+        Arm reference ``[q_rd (2), q_rd_dot (2), q_rd_ddot (2)]``.
+    c : ndarray, shape ``(ns,)``
+        Controller state ``[Theta1_hat (4), Theta2_hat (4)]``.
+    par : ndarray, shape ``(N_PAPER_PARAMS,)``
+        Parameter row (:data:`mobman.kernel.layout.PAPER_PARAMS`).
+    cdot : ndarray, shape ``(ns,)``
+        State rate, written: Eqs. (47)-(48) (the kernel integrates it with forward Euler at the
+        control period).
+
+    Returns
+    -------
+    tau : tuple of 4 float
+        ``[tau_right, tau_left, tau_1, tau_2]`` (N m).
+    signals : tuple of 13 float
+        The paper's signals (:func:`mobman.kernel.common.paper_signals`).
+    """
     terms = robust_terms(x, rp, ra, par)
     out = robust_output(x, par, terms, c, 0, 4)
     qn, nudn, keq = terms[8], terms[9], terms[10]
@@ -45,6 +92,7 @@ def control(t, x, rp, ra, c, par, cdot):
     psi1 = (qn * nudn, qn * keq, qn, 1.0)  # Eq. (36)
     psi2 = (qn * keq, qn * nudn, qn, 1.0)  # Eq. (39)
     o = np.int64(0)  # offsets as int64, not literals: one compilation of _adapt for both calls
-    _adapt(par, o + P_MU1, o + P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), c, o, cdot)  # Eq. (47)
-    _adapt(par, o + P_MU2, o + P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), c, o + 4, cdot)  # Eq. (48)
+    # Eq. (47) then Eq. (48)
+    _adapt(par, o + P_MU1, o + P_G1INV, psi1, math.sqrt(z0 * z0 + z1 * z1), c, o, cdot)
+    _adapt(par, o + P_MU2, o + P_G2INV, psi2, math.sqrt(r0 * r0 + r1 * r1), c, o + 4, cdot)
     return out
