@@ -20,7 +20,7 @@ from mobman.errors import MobmanInputError
 from mobman.export import deps
 from mobman.export.matlab import cellstr, matlab_name, save_mat
 from mobman.export.model import FORMAT_VERSION
-from mobman.export.netcdf import to_netcdf
+from mobman.export.netcdf import load_dataset, to_netcdf
 from mobman.export.sidecar import read_sidecar, write_csv_pair
 
 #: Per-config columns of the rows table (the grid's config coordinate).
@@ -376,8 +376,7 @@ def read_campaign_nc(path: Path):
     pandas.DataFrame
         The rows with their original column types, sorted by config, sample.
     """
-    xr = deps.require("xarray", "reading NetCDF files")
-    ds = xr.load_dataset(path, engine=deps.netcdf_engine())
+    ds = load_dataset(path)  # variables under mobman's names (the file's are CF names)
     extra = json.loads(ds.attrs["mobman_campaign"])
     df = _campaign_from_grids(extra, ds["sample"].values, list(ds["config"].values),
                               list(ds["controller"].values), list(ds["config_label"].values),
