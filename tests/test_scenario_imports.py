@@ -59,6 +59,19 @@ def _scenario(tmp_path: Path, imports: list[str], controllers: list[str] | None 
     return path
 
 
+@pytest.fixture(autouse=True)
+def _registries_restored():
+    """The test plug-ins' controllers and plants are unregistered afterwards: the registry
+    is per process, and other tests read its listing."""
+    from mobman.registry import CONTROLLERS, PLANTS
+
+    before = [(reg, set(reg.names())) for reg in (CONTROLLERS, PLANTS)]
+    yield
+    for reg, names in before:
+        for name in set(reg.names()) - names:
+            reg.unregister(name)
+
+
 @pytest.fixture
 def plugin(tmp_path):
     """A plug-in ``plug_<id>.py`` beside the scenario: (module, controller name, file, marker).

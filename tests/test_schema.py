@@ -173,5 +173,6 @@ def test_schema_imports_pydantic_only_inside_functions():
         elif isinstance(node, ast.ImportFrom):
             module = node.module or ""
             top.add(module if module == "mobman.errors" else module.split(".")[0])
-    allowed = {"__future__", "dataclasses", "math", "typing", "collections", "mobman.errors"}
+    allowed = {"__future__", "dataclasses", "functools", "math", "typing", "collections",
+               "mobman.errors"}
     assert top <= allowed, top

@@ -38,6 +38,7 @@ library at import time; pydantic is imported inside :func:`model_for` so that
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import typing
 from collections.abc import Callable, Mapping
@@ -327,6 +328,10 @@ def _model_default(info: FieldInfo) -> object:
     return value
 
 
+# Cached: pydantic's create_model costs tens of milliseconds for a table of 18 fields, and a
+# campaign or a test suite builds the same controller's table for every scenario it loads.
+# The key is the class object itself, so a redefined dataclass gets a model of its own.
+@functools.cache
 def model_for(cls: type, *, name: str | None = None, exclude: tuple[str, ...] = (),
               base: type | None = None, doc: str | None = None) -> type:
     """Return a strict pydantic model of a parameter dataclass, generated from its metadata.
@@ -354,7 +359,8 @@ def model_for(cls: type, *, name: str | None = None, exclude: tuple[str, ...] = 
     -------
     type
         A pydantic model class; its fields are the dataclass's init fields (less
-        ``exclude``) with the same defaults (arrays as lists).
+        ``exclude``) with the same defaults (arrays as lists). The same arguments give
+        the same class (cached).
 
     Raises
     ------
