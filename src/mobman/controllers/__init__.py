@@ -6,7 +6,7 @@ Each controller module registers itself in :data:`mobman.registry.CONTROLLERS`
 of the group ``mobman.controllers`` name those modules, so the registry finds them
 without this package. This package only re-exports the common names."""
 
-from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
+from mobman.controllers.base import PAPER_SIGNALS, Controller, ControlOutput
 from mobman.controllers.computed_torque import computed_torque_controller, computed_torque_law
 from mobman.controllers.gains import PAPER_GAINS, ControllerGains
 from mobman.controllers.kinematic import arm_errors, kinematic_control, platform_errors
@@ -20,11 +20,11 @@ from mobman.registry import CONTROLLERS
 
 __all__ = [
     "CONTROLLERS",
-    "ControlOutput",
+    "PAPER_GAINS",
     "PAPER_SIGNALS",
+    "ControlOutput",
     "Controller",
     "ControllerGains",
-    "PAPER_GAINS",
     "arm_errors",
     "computed_torque_controller",
     "computed_torque_law",

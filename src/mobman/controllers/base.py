@@ -77,7 +77,7 @@ PAPER_SIGNALS = (
 
 @dataclass(frozen=True)
 class Controller:
-    """A control law with its nominal parameters, its own parameters, its initial state and what it emits.
+    """A control law with its nominal model, its own parameters, initial state and signals.
 
     ``controller(t, x, ref, state)`` evaluates ``law(t, x, ref, state, nominal, gains)``
     (see the module docstring).
@@ -122,10 +122,12 @@ class Controller:
         from mobman.errors import MobmanInputError
 
         if not callable(self.law):
-            raise MobmanInputError(f"controller {self.name!r}: law must be callable, got {type(self.law).__name__}")
+            raise MobmanInputError(
+                f"controller {self.name!r}: law must be callable, got {type(self.law).__name__}")
         if not isinstance(self.nominal, RobotParams):
             raise MobmanInputError(
-                f"controller {self.name!r}: nominal must be a RobotParams, got {type(self.nominal).__name__}"
+                f"controller {self.name!r}: nominal must be a RobotParams, "
+                f"got {type(self.nominal).__name__}"
             )
         init = np.array(self.initial, dtype=float)
         if init.shape[-1:] != (self.state_size,) or init.ndim > 2:
@@ -138,7 +140,8 @@ class Controller:
         labels = tuple(self.state_labels) or tuple(f"state_{i}" for i in range(self.state_size))
         if len(labels) != self.state_size:
             raise MobmanInputError(
-                f"controller {self.name!r}: {len(labels)} state labels for a state of size {self.state_size}"
+                f"controller {self.name!r}: {len(labels)} state labels for a state of size "
+                f"{self.state_size}"
             )
         object.__setattr__(self, "state_labels", labels)
         object.__setattr__(self, "signals", tuple(self.signals))
@@ -167,7 +170,8 @@ class Controller:
                 from mobman.errors import MobmanInputError
 
                 raise MobmanInputError(
-                    f"controller {self.name!r}: per-sample initial state has {init.shape[0]} rows, batch has {nbatch}"
+                    f"controller {self.name!r}: per-sample initial state has {init.shape[0]} "
+                    f"rows, batch has {nbatch}"
                 )
             return init.copy()
         return np.tile(init, (nbatch, 1)).reshape(nbatch, self.state_size)
@@ -175,7 +179,8 @@ class Controller:
     def __call__(self, t: float, x: FloatArray, ref: tuple, state: FloatArray) -> ControlOutput:
         return self.law(t, x, ref, state, self.nominal, self.gains)
 
-    def step(self, t: float, x: FloatArray, ref: tuple, state: FloatArray, period: float) -> tuple[ControlOutput, FloatArray]:
+    def step(self, t: float, x: FloatArray, ref: tuple, state: FloatArray,
+             period: float) -> tuple[ControlOutput, FloatArray]:
         """Evaluate the sampled (zero-order-hold) controller and advance its state.
 
         ``next_state = state + period * state_dot``: forward Euler of the state rate

@@ -16,15 +16,16 @@ from __future__ import annotations
 
 import numpy as np
 
-import mobman.model as model
-from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
+from mobman.controllers.base import PAPER_SIGNALS, Controller, ControlOutput
 from mobman.controllers.gains import PAPER_GAINS, ControllerGains, matvec
 from mobman.controllers.kinematic import arm_errors, kinematic_control
+from mobman.model import reduced_bias, reduced_mass_matrix, wheel_torques
 from mobman.params import TABLE1_NOMINAL, RobotParams
 from mobman.registry import ControllerSpec, register_controller
 
 
-def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
+def computed_torque_law(t, x, ref, state, nominal: RobotParams,
+                        gains: ControllerGains) -> ControlOutput:
     """Return the computed-torque baseline's torques (the module docstring gives the law).
 
     ``[tau_bar_v; tau_r] = Mbar_nom [nu_d_dot; q_rd_ddot + k e_dot] + h_nom
@@ -55,21 +56,24 @@ def computed_torque_law(t, x, ref, state, nominal: RobotParams, gains: Controlle
     """
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
-    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d), gains.tracking)
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3,
+                            np.asarray(nominal.d), gains.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
     z = nu - kin.nu_d
     acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)
-    tau_red = np.einsum("nij,nj->ni", model.reduced_mass_matrix(q, nominal), acc) + model.reduced_bias(
+    tau_red = np.einsum("nij,nj->ni", reduced_mass_matrix(q, nominal), acc) + reduced_bias(
         q, nu, qr_dot, nominal
     )
     tau_bar_v = tau_red[:, :2] - matvec(gains.kappa1, z)
     tau_r = tau_red[:, 2:] + matvec(gains.kappa2, arm.r)
-    tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
-    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r, "tau_bar_v": tau_bar_v}
+    tau = np.concatenate([wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r,
+               "tau_bar_v": tau_bar_v}
     return ControlOutput(tau, np.zeros((x.shape[0], 0)), signals)
 
 
-def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL,
+                               gains: ControllerGains = PAPER_GAINS) -> Controller:
     """Build the computed-torque baseline (registered as ``"computed_torque"``).
 
     Parameters
@@ -84,7 +88,8 @@ def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: Con
     Controller
         :func:`computed_torque_law` with no state, emitting :data:`PAPER_SIGNALS`.
     """
-    return Controller("computed_torque", computed_torque_law, nominal, gains, 0, np.zeros(0), signals=PAPER_SIGNALS)
+    return Controller("computed_torque", computed_torque_law, nominal, gains, 0, np.zeros(0),
+                      signals=PAPER_SIGNALS)
 
 
 register_controller(ControllerSpec(

@@ -98,7 +98,8 @@ def axle_points(q_v: FloatArray, d: float | FloatArray) -> FloatArray:
 
 
 def kinematic_control(
-    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1, k2, k3, d: float | FloatArray,
+    q_v: FloatArray, nu: FloatArray, ref: PlatformReferenceSample, k1, k2, k3,
+    d: float | FloatArray,
     tracking: str = "printed",
 ) -> KinematicOutput:
     """Return the kinematic control law of Eq. (14) and its analytic time derivative.
@@ -149,14 +150,16 @@ def kinematic_control(
     v_r, w_r = ref.nu_r[..., 0], ref.nu_r[..., 1]
     v_r_dot, w_r_dot = ref.nu_r_dot[..., 0], ref.nu_r_dot[..., 1]
     se3, ce3 = np.sin(e3), np.cos(e3)
-    nu_d = np.stack([v_r * ce3 + k1 * e1, w_r + k2 * v_r * e2 + k3 * v_r * se3], axis=-1)  # Eq. (14)
+    # Eq. (14)
+    nu_d = np.stack([v_r * ce3 + k1 * e1, w_r + k2 * v_r * e2 + k3 * v_r * se3], axis=-1)
     e1_dot = w * e2 - v + v_r * ce3
     e2_dot = -w * e1 + v_r * se3 - d * w
     e3_dot = w_r - w
     nu_d_dot = np.stack(
         [
             v_r_dot * ce3 - v_r * se3 * e3_dot + k1 * e1_dot,
-            w_r_dot + k2 * (v_r_dot * e2 + v_r * e2_dot) + k3 * (v_r_dot * se3 + v_r * ce3 * e3_dot),
+            (w_r_dot + k2 * (v_r_dot * e2 + v_r * e2_dot)
+             + k3 * (v_r_dot * se3 + v_r * ce3 * e3_dot)),
         ],
         axis=-1,
     )
@@ -185,7 +188,8 @@ class ArmErrors:
     a_r: FloatArray
 
 
-def arm_errors(q_r: FloatArray, qr_dot: FloatArray, ref: ArmReferenceSample, k: FloatArray) -> ArmErrors:
+def arm_errors(q_r: FloatArray, qr_dot: FloatArray, ref: ArmReferenceSample,
+               k: FloatArray) -> ArmErrors:
     """Return the arm tracking errors of Eqs. (20)-(21).
 
     [reading] The text prints ``e = q_r - q_rd`` and ``r = e + k e_dot``; Eq. (22) and

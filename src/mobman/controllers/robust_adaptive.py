@@ -23,10 +23,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-import mobman.model as model
-from mobman.controllers.base import PAPER_SIGNALS, ControlOutput, Controller
+from mobman.controllers.base import PAPER_SIGNALS, Controller, ControlOutput
 from mobman.controllers.gains import PAPER_GAINS, ControllerGains, col, matvec
 from mobman.controllers.kinematic import arm_errors, kinematic_control
+from mobman.model import reduced_bias, reduced_mass_matrix_of, wheel_torques
 from mobman.params import TABLE1_NOMINAL, RobotParams
 from mobman.registry import ControllerSpec, register_controller
 
@@ -52,7 +52,8 @@ def sign_or_sat(x: FloatArray, boundary_layer: float | FloatArray) -> FloatArray
     if np.ndim(boundary_layer):
         eps = col(np.asarray(boundary_layer))
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(eps > 0, np.clip(x / np.where(eps > 0, eps, 1.0), -1.0, 1.0), np.sign(x))
+            return np.where(eps > 0, np.clip(x / np.where(eps > 0, eps, 1.0), -1.0, 1.0),
+                            np.sign(x))
     if boundary_layer > 0:
         return np.clip(x / boundary_layer, -1.0, 1.0)
     return np.sign(x)
@@ -63,17 +64,20 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
     n = x.shape[0]
-    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3, np.asarray(nominal.d), gains.tracking)
+    kin = kinematic_control(q[:, :3], nu, ref_p, gains.k1, gains.k2, gains.k3,
+                            np.asarray(nominal.d), gains.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, gains.k)
     # Section 6's matrices in closed form (tests/test_controllers.py checks them against the
     # products): M11bar = S^T M11 S = diag(m012, J33), S^T M12 = [[0, 0], [I12, 0]],
     # M22 = diag(I12, I2), and the phi row of S nu_d_dot + S_dot nu_d is nu_d_dot[1].
-    M = model.reduced_mass_matrix_of(nominal)
+    M = reduced_mass_matrix_of(nominal)
     I12, I2 = M[:, 2, 2], M[:, 3, 3]
     nd_dot, a_r = kin.nu_d_dot, arm.a_r
-    tau_v0 = np.stack([M[:, 0, 0] * nd_dot[:, 0], M[:, 1, 1] * nd_dot[:, 1] + I12 * a_r[:, 0]], axis=-1)  # Eq. (43)
+    # Eq. (43)
+    tau_v0 = np.stack([M[:, 0, 0] * nd_dot[:, 0], M[:, 1, 1] * nd_dot[:, 1] + I12 * a_r[:, 0]],
+                      axis=-1)
     if gains.coriolis:  # option: the nominal C11bar nu of Eq. (9), gamma omega [[0, -1], [1, 0]] nu
-        tau_v0 = tau_v0 + model.reduced_bias(q, nu, qr_dot, nominal)[:, :2]
+        tau_v0 = tau_v0 + reduced_bias(q, nu, qr_dot, nominal)[:, :2]
     tau_r0 = np.stack([I12 * a_r[:, 0] + I12 * nd_dot[:, 1], I2 * a_r[:, 1]], axis=-1)  # Eq. (44)
     v, omega = nu[:, 0], nu[:, 1]
     s, c = np.sin(q[:, 2]), np.cos(q[:, 2])
@@ -90,17 +94,22 @@ def _nominal_terms(t, x, ref, nominal: RobotParams, gains: ControllerGains):
     return kin, arm, z, tau_v0, tau_r0, Psi1, Psi2
 
 
-def _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains, state_dot):
-    phi1 = -np.sum(Theta1 * Psi1, axis=1)[:, None] * sign_or_sat(z, gains.boundary_layer)  # Eq. (45)
-    phi2 = -np.sum(Theta2 * Psi2, axis=1)[:, None] * sign_or_sat(arm.r, gains.boundary_layer)  # Eq. (46)
+def _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains,
+                   state_dot):
+    """Eqs. (41), (42), (45), (46): the torques from the terms shared by both robust laws."""
+    # Eqs. (45) and (46)
+    phi1 = -np.sum(Theta1 * Psi1, axis=1)[:, None] * sign_or_sat(z, gains.boundary_layer)
+    phi2 = -np.sum(Theta2 * Psi2, axis=1)[:, None] * sign_or_sat(arm.r, gains.boundary_layer)
     tau_bar_v = tau_v0 - matvec(gains.kappa1, z) + phi1  # Eq. (41)
     tau_r = tau_r0 + matvec(gains.kappa2, arm.r) - phi2  # Eq. (42)
-    tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
-    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r, "tau_bar_v": tau_bar_v}
+    tau = np.concatenate([wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": arm.r,
+               "tau_bar_v": tau_bar_v}
     return ControlOutput(tau, state_dot, signals)
 
 
-def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
+def robust_adaptive_law(t, x, ref, state, nominal: RobotParams,
+                        gains: ControllerGains) -> ControlOutput:
     """Return the robust adaptive control law of Theorem 2 (Eqs. 41-48).
 
     Torques from Eqs. (41)-(46) with the current estimates and the estimates' rate from
@@ -136,7 +145,8 @@ def robust_adaptive_law(t, x, ref, state, nominal: RobotParams, gains: Controlle
     Theta1_dot = matvec(gains.Gamma1_inv, Psi1 * z_norm - matvec(gains.mu1, Theta1))  # Eq. (47)
     Theta2_dot = matvec(gains.Gamma2_inv, Psi2 * r_norm - matvec(gains.mu2, Theta2))  # Eq. (48)
     state_dot = np.concatenate([Theta1_dot, Theta2_dot], axis=1)
-    return _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains, state_dot)
+    return _robust_output(kin, arm, z, tau_v0, tau_r0, Psi1, Psi2, Theta1, Theta2, nominal, gains,
+                          state_dot)
 
 
 def robust_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -> ControlOutput:
@@ -178,7 +188,8 @@ def robust_law(t, x, ref, state, nominal: RobotParams, gains: ControllerGains) -
 THETA_LABELS = tuple(f"Theta{b}_hat_{i}" for b in (1, 2) for i in range(4))
 
 
-def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL,
+                               gains: ControllerGains = PAPER_GAINS) -> Controller:
     """Build the paper's robust adaptive controller (registered as ``"robust_adaptive"``).
 
     Parameters
@@ -201,7 +212,8 @@ def robust_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: Con
     )
 
 
-def robust_controller(nominal: RobotParams = TABLE1_NOMINAL, gains: ControllerGains = PAPER_GAINS) -> Controller:
+def robust_controller(nominal: RobotParams = TABLE1_NOMINAL,
+                      gains: ControllerGains = PAPER_GAINS) -> Controller:
     """Build the robust baseline without adaptation (registered as ``"robust"``).
 
     Parameters

@@ -52,10 +52,10 @@ from dataclasses import dataclass, fields
 import numpy as np
 import numpy.typing as npt
 
-import mobman.model as model
 from mobman.controllers.base import PAPER_SIGNALS, Controller, ControlOutput
 from mobman.controllers.kinematic import arm_errors, kinematic_control
 from mobman.errors import MobmanInputError
+from mobman.model import reduced_bias, reduced_mass_matrix, reduced_mass_matrix_of, wheel_torques
 from mobman.params import TABLE1_NOMINAL, RobotParams
 from mobman.registry import ControllerSpec, SignalSpec, register_controller
 
@@ -312,14 +312,14 @@ def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams, params: SmoothAd
     p_hat = np.clip(state[:, 4], P.p_min, P.p_max)
     # full nominal inverse dynamics (Coriolis C11bar nu and gravity F2 included), Eqs. (43)-(44) completed
     acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)
-    h0 = np.einsum("nij,nj->ni", model.reduced_mass_matrix(q, nominal), acc) + model.reduced_bias(q, nu, qr_dot, nominal)
+    h0 = np.einsum("nij,nj->ni", reduced_mass_matrix(q, nominal), acc) + reduced_bias(q, nu, qr_dot, nominal)
     sin_t2 = np.sin(q[:, 4])
     h0[:, 3] += (p_hat - _nominal_gravity_coefficient(nominal)) * sin_t2  # gravity with the estimated m2 g l2
     phi1 = robust_term(z, P.rho1, P.eta1)
     phi2 = robust_term(r, P.rho2, P.eta2)
     tau_bar_v = h0[:, :2] - P.kappa1 * z - delta1 - phi1
     tau_r = h0[:, 2:] + P.kappa2 * r + delta2 + phi2
-    tau = np.concatenate([model.wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
+    tau = np.concatenate([wheel_torques(tau_bar_v, nominal), tau_r], axis=1)
     # projected adaptation (no leakage, no drift)
     raw = state
     T = np.reshape(P.period, (-1, 1))
@@ -519,7 +519,7 @@ def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01, nominal: R
     """
     from mobman.stability import critical_inertia
 
-    M = model.reduced_mass_matrix_of(nominal)[0]
+    M = reduced_mass_matrix_of(nominal)[0]
     m_min = actual_mass_min or (float(M[0, 0]), float(M[1, 1]))
     slope = np.asarray(params.kappa1, dtype=float) + np.asarray(params.rho1, dtype=float) / np.asarray(params.eta1)
     return {
@@ -569,7 +569,7 @@ def lyapunov(x: FloatArray, ref, state: FloatArray, nominal: RobotParams, params
     kin = kinematic_control(q[:, :3], nu, ref_p, params.k1, params.k2, params.k3, np.asarray(nominal.d), params.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, _diag(params.k))
     w = np.concatenate([nu - kin.nu_d, -arm.r], axis=1)
-    Mbar = model.reduced_mass_matrix(q, actual)
+    Mbar = reduced_mass_matrix(q, actual)
     kin_energy = 0.5 * np.einsum("ni,nij,nj->n", w, Mbar, w)
     rates = np.concatenate([np.broadcast_to(params.gamma1, (x.shape[0], 2)), np.broadcast_to(params.gamma2, (x.shape[0], 2)),
                             np.broadcast_to(np.reshape(params.gamma_p, (-1, 1)), (x.shape[0], 1))], axis=1)

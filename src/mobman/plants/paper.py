@@ -13,8 +13,8 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-import mobman.model as model
 from mobman.disturbances import zero_disturbance
+from mobman.model import reduced_dynamics, reduced_forcing, reduced_mass_matrix_of
 from mobman.params import ParameterSchedule, RobotParams
 from mobman.plants.base import ODEChecks, ReducedODEPlant
 from mobman.registry import PlantSpec, register_plant
@@ -57,14 +57,14 @@ def paper_plant(
         parameters of another type.
     """
     return ReducedODEPlant(
-        dynamics=model.reduced_dynamics,
+        dynamics=reduced_dynamics,
         params=params,
         disturbance=disturbance or zero_disturbance(),
         dt=dt,
         name="paper",
         checks=checks or ODEChecks(),
-        mass_matrix=model.reduced_mass_matrix_of,
-        forcing=model.reduced_forcing,
+        mass_matrix=reduced_mass_matrix_of,
+        forcing=reduced_forcing,
     )
 
 

@@ -140,14 +140,16 @@ def _symbols() -> dict[str, Any]:
     x, y, phi, th1, th2, psR, psL = me.dynamicsymbols("x y phi theta1 theta2 psi_right psi_left")
     v, om, w1, w2 = me.dynamicsymbols("v omega theta1_dot theta2_dot")
     par = {
-        name: sm.Symbol(name, positive=True) if name in ("r", "R", "g", "m0") else sm.Symbol(name, real=True)
+        name: (sm.Symbol(name, positive=True) if name in ("r", "R", "g", "m0")
+               else sm.Symbol(name, real=True))
         for name in PARAMETER_FIELDS
     }
     asm = {name: sm.Symbol(name, real=True) for name in ASSUMPTION_SYMBOLS}
     u_in = sm.symbols("tau_right tau_left tau_1 tau_2", real=True)
     tau_d = sm.symbols("tau_d1_x tau_d1_y tau_d1_phi tau_d2_1 tau_d2_2", real=True)
-    return dict(t=t, x=x, y=y, phi=phi, th1=th1, th2=th2, psR=psR, psL=psL, v=v, om=om, w1=w1,
-                w2=w2, par=par, asm=asm, u_in=u_in, tau_d=tau_d)
+    return {"t": t, "x": x, "y": y, "phi": phi, "th1": th1, "th2": th2, "psR": psR, "psL": psL,
+            "v": v, "om": om, "w1": w1, "w2": w2, "par": par, "asm": asm, "u_in": u_in,
+            "tau_d": tau_d}
 
 
 def _frames(sy: Mapping[str, Any]) -> dict[str, Any]:
@@ -176,7 +178,7 @@ def _frames(sy: Mapping[str, Any]) -> dict[str, Any]:
     WR.orient_axis(P, P.y, sy["psR"])
     WL = me.ReferenceFrame("WL")
     WL.orient_axis(P, P.y, sy["psL"])
-    return dict(N=N, P=P, L1=L1, L2=L2, WR=WR, WL=WL, a2=a2)
+    return {"N": N, "P": P, "L1": L1, "L2": L2, "WR": WR, "WL": WL, "a2": a2}
 
 
 def _points(sy: Mapping[str, Any], fr: Mapping[str, Any]) -> dict[str, Any]:
@@ -209,7 +211,8 @@ def _points(sy: Mapping[str, Any], fr: Mapping[str, Any]) -> dict[str, Any]:
     G1 = J1.locatenew("G1", l1 / 2 * L1.x)
     J2 = J1.locatenew("J2", l1 * L1.x)
     G2 = J2.locatenew("G2", -l2 * L2.z)
-    return dict(O=O, C=C, G=G, WRc=WRc, WLc=WLc, KR=KR, KL=KL, J1=J1, G1=G1, J2=J2, G2=G2)
+    return {"O": O, "C": C, "G": G, "WRc": WRc, "WLc": WLc, "KR": KR, "KL": KL, "J1": J1,
+            "G1": G1, "J2": J2, "G2": G2}
 
 
 def _kinematics(sy: Mapping[str, Any], fr: Mapping[str, Any], pt: Mapping[str, Any]) -> tuple:
@@ -283,8 +286,9 @@ def _bodies(sy: Mapping[str, Any], fr: Mapping[str, Any], pt: Mapping[str, Any])
     P, L1, L2 = fr["P"], fr["L1"], fr["L2"]
     G, WRc, WLc, G1, G2 = pt["G"], pt["WRc"], pt["WLc"], pt["G1"], pt["G2"]
     chassis = me.RigidBody("chassis", G, P, m0 - 2 * mw, (me.inertia(P, I0 / 2, I0 / 2, I0), G))
-    wheel_r = me.RigidBody("wheel_right", WRc, fr["WR"], mw, (me.inertia(P, Iw / 2, Iw, Iw / 2), WRc))
-    wheel_l = me.RigidBody("wheel_left", WLc, fr["WL"], mw, (me.inertia(P, Iw / 2, Iw, Iw / 2), WLc))
+    wheel_inertia = me.inertia(P, Iw / 2, Iw, Iw / 2)
+    wheel_r = me.RigidBody("wheel_right", WRc, fr["WR"], mw, (wheel_inertia, WRc))
+    wheel_l = me.RigidBody("wheel_left", WLc, fr["WL"], mw, (wheel_inertia, WLc))
     link1 = me.RigidBody("link1", G1, L1, m1, (me.inertia(L1, Ja, I1, I1), G1))
     link2 = me.RigidBody("link2", G2, L2, m2, (me.inertia(L2, I2, I2, Ja), G2))
     return [chassis, wheel_r, wheel_l, link1, link2]
@@ -371,7 +375,8 @@ def _results(sy: Mapping[str, Any], fr: Mapping[str, Any], pt: Mapping[str, Any]
         input_matrix=forcing.jacobian(u_in), disturbance_matrix=forcing.jacobian(tau_d),
         bias=-forcing.subs(zero_loads),
         kinetic_energy=plain(sum(body.kinetic_energy(N) for body in bodies)),
-        potential_energy=plain(sum(body.mass * g * body.masscenter.pos_from(O).dot(N.z) for body in bodies)),
+        potential_energy=plain(sum(body.mass * g * body.masscenter.pos_from(O).dot(N.z)
+                                   for body in bodies)),
         kinematics=plain(sm.Matrix(qdot_rhs)),
         kinematic_residuals={p.name: residual(p) for p in
                              (pt[n] for n in ("C", "G", "WRc", "WLc", "J1", "G1", "J2", "G2"))},
