@@ -31,10 +31,11 @@ df = pd.read_parquet(folder / "run.parquet")
 print(df[["t", "x", "y", "theta2", "tau_1", "e_arm.e_link2"]].head())
 
 # %%
-# NetCDF / xarray: dimensions ``sample`` and ``time``, units as attributes.
+# NetCDF / xarray (CF-1.10): dimensions ``sample`` and ``time``, units as attributes;
+# names with ``_`` for ``.`` (``mobman_name`` gives the column back).
 ds = xr.load_dataset(folder / "run.nc")
 print(ds["theta2"])
-ax = ds["e_arm.e_link2"].sel(sample=0).plot()
+ax = ds["e_arm_e_link2"].sel(sample=0).plot()
 
 # %%
 # MATLAB: time down the rows, ``x(:, 4, 1)`` is theta1 of the first sample.
