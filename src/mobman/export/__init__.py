@@ -30,13 +30,14 @@ Layouts (the user's view; ``k`` is a block's number of components):
     (:mod:`mobman.export.sidecar`). Read it with ``pandas.read_parquet`` /
     ``pandas.read_csv``, DuckDB, polars, R ``arrow``, or MATLAB ``parquetread``
     (R2019a+).
-``nc`` (NetCDF-4, via xarray)
+``nc`` (NetCDF-4, via xarray, CF-1.10: :mod:`mobman.export.netcdf`)
     A :class:`xarray.Dataset` with dimensions ``sample`` and ``time``: one variable per
-    scalar series, named as the table columns, with ``units`` and ``long_name``
-    attributes (CF style: ``ds["theta1"].sel(sample=0).plot()`` labels its axes);
-    coordinates ``time`` (s), ``sample`` and ``label``; per-sample variables
-    ``success``, ``failed_at_s``, ``failure``, ``message``, ``last_state (sample,
-    state)``, ``metric.<name>``; run facts as global attributes.
+    scalar series, named as the table columns with ``_`` for ``.`` (``nu_d_v_d``; the
+    attribute ``mobman_name`` gives the column back), with ``units`` and ``long_name``
+    attributes (``ds["theta1"].sel(sample=0).plot()`` labels its axes); coordinates
+    ``time`` (s), ``sample`` and ``label``; per-sample variables ``success`` and
+    ``failure`` (flags), ``failed_at_s``, ``message``, ``last_state_<label>`` (one per
+    state component), ``metric_<name>``; run facts as global attributes.
     ``ds[["x", "y", "phi"]].to_array("signal")`` gives a ``(signal, sample, time)``
     stack. A dict of results goes into one group
     per run (``xr.open_dataset(path, group="robust_adaptive/inertia_floor")``).
