@@ -208,3 +208,35 @@ def test_tuning_spec_passes_allow_imports_to_its_campaign(tmp_path):
     assert not ran.exists()
     assert tuning.load_tune(tmp_path / "t.toml", allow_imports=True).campaign.scenario.plugins
     assert ran.exists()
+
+
+def test_a_controller_with_its_own_parameters_is_tuned_on_its_fields(tmp_path):
+    """Oracle: SmoothAdaptiveParams' fields. The search names one of them, the campaign's
+    parameters of the law are the baseline (trial 0), and the best scenario carries the
+    law's whole parameter table, so ``mobman run`` runs what was tuned."""
+    import pandas as pd
+
+    spec = tuning.parse_tune(
+        {
+            "name": "sa",
+            "controller": "smooth_adaptive",
+            "samples": 2,
+            "horizon_s": 0.5,
+            "trials": 2,
+            "search": {"kappa2": {"low": 20.0, "high": 80.0}},
+        }
+    )
+    r = tuning.tune(spec, tmp_path / "sa")
+    trials = pd.read_csv(tmp_path / "sa" / "trials.csv")
+    first = trials.loc[trials["trial"] == 0].iloc[0]
+    assert bool(first["paper_gains"]) and first["kappa2"] == 40.0  # the law's own default
+    sc = mm.load_scenario(tmp_path / "sa" / "best_scenario.toml")
+    params = sc.controller("smooth_adaptive").gains
+    assert tuple(np.asarray(params.kappa2)) == (r.best_params["kappa2"],) * 2
+    assert (float(params.k1), float(params.k2), float(params.k3)) == (10.0, 5.0, 4.0)
+    with pytest.raises(
+        MobmanInputError, match=r"search.Gamma1: unknown gain; expected one of \['k1'"
+    ):
+        tuning.parse_tune(
+            {"controller": "smooth_adaptive", "search": {"Gamma1": {"low": 1.0, "high": 2.0}}}
+        )
