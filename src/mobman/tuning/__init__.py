@@ -33,15 +33,25 @@ Spec (TOML; units SI; unknown keys are errors)::
     chattering_weight = 1e-6
     failure_error = 10.0
 
-    [search.kappa1]                  # a ControllerGains field; a matrix gain is value * I
+    [search.kappa1]                  # a gain; a vector is [value] * n, a matrix value * I
     low = 10.0
     high = 300.0
     log = true
 
-Output folder: ``study.db`` (Optuna's SQLite storage: run the command again to resume
-up to ``trials`` complete trials), ``trials.csv``, ``pareto.csv``, ``pareto.png``,
+A search names numeric fields of the tuned controller's parameter dataclass (the one gain
+vocabulary, :func:`mobman.uncertainty.targets.gain_fields`): the
+:class:`~mobman.controllers.gains.ControllerGains` fields for the paper's controllers,
+the law's own fields for another (``smooth_adaptive``: ``kappa2``, ``rho1``, ...).
+
+Output folder: ``study.db`` (Optuna's SQLite storage, addressed from the folder's path:
+any folder name, ``%`` and ``?`` included; run the command again to resume up to
+``trials`` complete trials), ``trials.csv``, ``pareto.csv``, ``pareto.png``,
 ``best_scenario.toml`` (the base scenario with the best gains, which ``mobman run``
-accepts) and ``report.md`` last.
+accepts) and ``report.md`` last (:mod:`mobman.tuning.outputs`).
+
+Modules: :mod:`~mobman.tuning.spec` (the TOML file), :mod:`~mobman.tuning.scoring`
+(CVaR and chattering on the campaign's samples), :mod:`~mobman.tuning.study` (the Optuna
+study and its storage), :mod:`~mobman.tuning.outputs` (the files).
 """
 
 from __future__ import annotations
