@@ -68,17 +68,29 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    """Run the subcommand.
+    """Run the subcommand: tune (or resume), then print one summary line.
+
+    The line gives the complete trials, the best scalarised objective against the paper's
+    gains' (and the change in per cent) and the files written.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed arguments.
+        Parsed arguments: ``spec``, ``out``, ``trials``, ``jobs``, ``quiet``,
+        ``allow_imports``.
 
     Returns
     -------
     int
-        Exit status 0 (bad input raises :class:`~mobman.errors.MobmanInputError`).
+        Exit status 0.
+
+    Raises
+    ------
+    MobmanInputError
+        An invalid spec, a base scenario with ``imports`` and no ``--allow-imports``, an
+        output folder that cannot be written (the CLI prints one line, exit 2).
+    MissingExtraError
+        Optuna is not installed (``pip install 'mobman[tune]'``).
     """
     from mobman.tuning import tune
 
