@@ -185,6 +185,29 @@ def test_a_run_is_cf(engine, result, tmp_path, cf_checker):
         assert not [n for n in nc.dimensions if n == "state"]
 
 
+@pytest.mark.parametrize("controller", ["computed_torque", "robust", "smooth_adaptive"])
+def test_every_controller_is_cf(controller, tmp_path, cf_checker):
+    """Oracle: the registry's signal and state units (``smooth_adaptive``'s estimates in N
+    and N m: the final-state metrics carry them; the state change, over mixed units, is
+    ``"1"``)."""
+    import netCDF4
+
+    sc = mm.paper_scenario()
+    res = mm.simulate(sc.plant("inertia_floor"), sc.controller(controller), sc.reference(),
+                      np.tile(sc.x0(), (2, 1)), horizon=0.05)
+    path = export.write(res, tmp_path / "run.nc")
+    assert_clean(*cf_checker(path))
+    spec = mm.CONTROLLERS[controller]
+    with netCDF4.Dataset(path) as nc:
+        for s in spec.signals:
+            for lab, unit in zip(s.labels, s.units):
+                assert nc[f"{s.name}_{lab}"].units == (unit or "1"), (s.name, lab)
+        for lab, unit in zip(spec.state_labels, spec.state_units or ("",) * 99):
+            assert nc[f"metric_final_{lab}"].units == (unit or "1"), lab
+        if len(set(spec.state_units)) > 1:
+            assert nc["metric_state_change_last2s"].units == "1"
+
+
 def _group_as_file(src, group: str, dst) -> None:
     """Copy one group of a file, bytes as stored, into a file of its own (the checker
     reads the root group only); the root's ``Conventions`` comes along."""

@@ -166,34 +166,60 @@ def failure_flags() -> dict[str, Any]:
                   "why the sample stopped (mobman.plants.base.Failure code)")
 
 
-def _metric_attrs(name: str, state_unit: str = "") -> dict[str, Any]:
+def _metric_attrs(name: str, state_units: dict[str, str] | None = None) -> dict[str, Any]:
     """Return ``units`` and ``long_name`` of a metric.
 
     Parameters
     ----------
     name : str
         The metric's name (``rms_xy_m``, ``final_Theta1_hat_0``).
-    state_unit : str, optional
-        The controller state's unit where all its entries share one (the unit of
-        ``state_change_last2s`` and of ``final_<label>``).
+    state_units : dict of str to str, optional
+        The controller state's unit per label (the unit of ``final_<label>``; the state
+        change's where all entries share one).
 
     Returns
     -------
     dict
         Its unit from :data:`mobman.metrics.METRIC_UNITS` (the state's for the state
-        change and the final states; ``"1"`` for a metric mobman does not declare) and
-        its one-line description.
+        change and the final states; ``"1"`` where mobman declares none, or the state's
+        units are mixed) and its one-line description.
     """
     from mobman.metrics import METRICS
 
+    state_units = state_units or {}
     known = {m.name: m for m in METRICS}
     if name in known:
         m = known[name]
-        unit = m.unit or (state_unit if m.quantity == "state" else "")
+        shared = set(state_units.values())
+        unit = m.unit or (shared.pop() if m.quantity == "state" and len(shared) == 1 else "")
         return {"units": cf_units(unit), "long_name": m.doc}
     if name.startswith("final_"):
-        return {"units": cf_units(state_unit), "long_name": f"final value of {name[6:]}"}
+        label = name.removeprefix("final_")
+        return {"units": cf_units(state_units.get(label)), "long_name": f"final value of {label}"}
     return {"units": "1", "long_name": f"metric {name}"}
+
+
+def _controller_state_units(controllers) -> dict[str, str]:
+    """Return the unit of each controller-state label of registered controllers.
+
+    Parameters
+    ----------
+    controllers : iterable of str
+        Controller names (those not registered here are left out).
+
+    Returns
+    -------
+    dict
+        ``{label: unit}`` from the registry entries' ``state_labels`` and ``state_units``.
+    """
+    from mobman.registry import CONTROLLERS
+
+    out: dict[str, str] = {}
+    for name in controllers:
+        spec = CONTROLLERS.get(name)
+        if spec is not None and spec.state_units:
+            out.update(zip(spec.state_labels, spec.state_units))
+    return out
 
 
 def _target_unit(name: str) -> str | None:
@@ -236,7 +262,8 @@ _KNOWN = {
 }
 
 
-def _default_attrs(name: str, values: np.ndarray) -> dict[str, Any]:
+def _default_attrs(name: str, values: np.ndarray,
+                   state_units: dict[str, str] | None = None) -> dict[str, Any]:
     """Return the CF attributes of a variable that its Dataset does not give.
 
     Parameters
@@ -245,6 +272,8 @@ def _default_attrs(name: str, values: np.ndarray) -> dict[str, Any]:
         mobman's name of the variable.
     values : ndarray
         Its values (the dtype decides text, flags and numbers).
+    state_units : dict of str to str, optional
+        Controller-state label to unit (for ``final_<label>`` metrics).
 
     Returns
     -------
@@ -263,7 +292,7 @@ def _default_attrs(name: str, values: np.ndarray) -> dict[str, Any]:
     if name in _KNOWN:
         return dict(_KNOWN[name])
     metric = name.removeprefix("metric.")
-    attrs = _metric_attrs(metric)
+    attrs = _metric_attrs(metric, state_units)
     if attrs["long_name"] != f"metric {metric}":
         return attrs
     unit = _target_unit(name) if "." in name else None
@@ -295,13 +324,16 @@ def cf_encode(ds, root: bool = True):
     taken = {str(d).lower() for d in ds.dims}
     renames: dict[str, str] = {}
     out = ds.copy()
+    # a campaign's final_<label> metrics: the units of its controllers' states
+    state_units = _controller_state_units(
+        c.get("controller", "") for c in _campaign_of(ds.attrs).get("configs", []))
     for name in ds.variables:
         v = ds[name]
         mobman = str(v.attrs.get(NAME_ATTR, name))
         attrs = {**v.attrs, NAME_ATTR: mobman}
         if "long_name" not in attrs or (v.dtype.kind not in _TEXT_KINDS and "units" not in attrs
                                         and "flag_values" not in attrs):
-            attrs = {**_default_attrs(mobman, v.values), **attrs}
+            attrs = {**_default_attrs(mobman, v.values, state_units), **attrs}
         if "units" in attrs:
             attrs["units"] = cf_units(attrs["units"])
         if v.dtype.kind == "b":
@@ -355,8 +387,8 @@ def _global_attrs(attrs: dict, root: bool) -> dict[str, Any]:
     return {**cf, **rest}
 
 
-def _campaign_title(attrs: dict) -> str:
-    """Return the title of a campaign's Dataset (``""`` for one that is not a campaign's).
+def _campaign_of(attrs: dict) -> dict:
+    """Return the ``campaign.json`` a campaign's Dataset records (``{}`` for another).
 
     Parameters
     ----------
@@ -365,15 +397,34 @@ def _campaign_title(attrs: dict) -> str:
 
     Returns
     -------
-    str
-        ``mobman campaign <name>: <n> configurations x <n> samples``.
+    dict
+        The campaign's metadata (``name``, ``samples``, ``configs``, ...).
     """
     try:
         meta = json.loads(attrs["mobman_campaign"])["campaign"]
-        return (f"mobman campaign {meta.get('name', '')}: {len(meta['configs'])} "
-                f"configurations x {meta.get('samples', '?')} samples")
     except (KeyError, TypeError, ValueError):
+        return {}
+    return meta if isinstance(meta, dict) else {}
+
+
+def _campaign_title(attrs: dict) -> str:
+    """Return the title of a campaign's Dataset (``""`` for one that is not a campaign's).
+
+    Parameters
+    ----------
+    attrs : dict
+        The Dataset's attributes.
+
+    Returns
+    -------
+    str
+        ``mobman campaign <name>: <n> configurations x <n> samples``.
+    """
+    meta = _campaign_of(attrs)
+    if not meta:
         return ""
+    return (f"mobman campaign {meta.get('name', '')}: {len(meta.get('configs', []))} "
+            f"configurations x {meta.get('samples', '?')} samples")
 
 
 def _series_variables(flat: FlatResult) -> dict[str, Any]:
@@ -402,13 +453,13 @@ def _series_variables(flat: FlatResult) -> dict[str, Any]:
     return data
 
 
-def _state_unit(flat: FlatResult) -> str:
-    """Return the unit all controller-state entries share (``""`` if none or mixed)."""
+def _state_units(flat: FlatResult) -> dict[str, str]:
+    """Return the unit of each controller-state label of a result (empty: no state)."""
     try:
-        units = set(flat.block("controller_state").units)
+        b = flat.block("controller_state")
     except KeyError:
-        return ""
-    return units.pop() if len(units) == 1 else ""
+        return {}
+    return dict(zip(b.labels, b.units))
 
 
 def _outcome_variables(flat: FlatResult) -> dict[str, Any]:
@@ -440,9 +491,9 @@ def _outcome_variables(flat: FlatResult) -> dict[str, Any]:
             ("sample",), np.ascontiguousarray(flat.last_state[:, j]),
             {"units": cf_units(unit), "long_name": f"last good value of {label}",
              "component": label})
-    state_unit = _state_unit(flat)
+    state_units = _state_units(flat)
     for k, v in flat.metrics.items():
-        data[f"metric.{k}"] = (("sample",), np.asarray(v, float), _metric_attrs(k, state_unit))
+        data[f"metric.{k}"] = (("sample",), np.asarray(v, float), _metric_attrs(k, state_units))
     return data
 
 
