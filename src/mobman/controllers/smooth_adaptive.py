@@ -1,4 +1,4 @@
-"""Smooth adaptive control: full nominal feed-forward, projected integral adaptation, a continuous robust term.
+"""Smooth adaptive control: nominal feed-forward, projected integral adaptation, smooth robust term.
 
 A law built from the paper's design (Eqs. 14, 16, 20-21, 41-44) where the reproduction
 found it falls short: Eqs. (43)-(44) leave out the nominal Coriolis and gravity terms
@@ -33,7 +33,7 @@ integral action during the initial transient.
 in the transient) and has slope ``rho / eta`` at zero (a high gain at small errors). The
 sampled loop sets how thin the layer may be: :func:`sampled_loop_check` evaluates, for
 the gains and the control period, the discrete platform velocity loops and the joint-2
-loop of :mod:`mobman.stability` extended by the integral state, and returns the critical
+loop of :mod:`mobman.sampled_loop` extended by the integral state, and returns the critical
 inertia of joint 2 (the paper's gains: 0.775 kg m^2, these defaults: see the function).
 
 The Lyapunov argument (``docs/smooth_adaptive.md``): with
@@ -47,7 +47,7 @@ unmatched remainder is bounded by ``rho``: ``V`` decreases outside that residual
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import numpy.typing as npt
@@ -58,6 +58,7 @@ from mobman.errors import MobmanInputError
 from mobman.model import reduced_bias, reduced_mass_matrix, reduced_mass_matrix_of, wheel_torques
 from mobman.params import TABLE1_NOMINAL, RobotParams
 from mobman.registry import ControllerSpec, SignalSpec, register_controller
+from mobman.schema import meta
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -76,6 +77,8 @@ _CHANNEL_FIELDS = ("k", "kappa1", "kappa2", "rho1", "rho2", "eta1", "eta2", "gam
 _SCALAR_FIELDS = ("k1", "k2", "k3", "gamma_p", "p_min", "p_max", "period")
 _NONNEGATIVE = ("rho1", "rho2", "gamma1", "gamma2", "gamma_p", "delta1_max", "delta2_max")
 _POSITIVE = ("k", "kappa1", "kappa2", "eta1", "eta2", "k1", "k2", "k3", "period")
+_GT0 = (0.0, None)  # with exclusive=True: > 0
+_GE0 = (0.0, None)  # >= 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +96,8 @@ class SmoothAdaptiveParams:
     k2 : float, optional
         1/m^2, Eq. (14) (default 5.0).
     k3 : float, optional
-        1/m, Eq. (14): 2 sqrt(k2) - d k2, critical damping of the lateral loop (paper: 4) (default 2.972).
+        1/m, Eq. (14): 2 sqrt(k2) - d k2, critical damping of the lateral loop (paper: 4)
+        (default 2.972).
     tracking : str, optional
         "printed" (Eq. 13 at C) or "axle" (curved references) (default "printed").
     k : tuple[float, float], optional
@@ -134,25 +138,47 @@ class SmoothAdaptiveParams:
         ``p_min > p_max``, or an unknown ``tracking``; the message names the field.
     """
 
-    k1: float = 10.0  # 1/s, Eq. (14)
-    k2: float = 5.0  # 1/m^2, Eq. (14)
-    k3: float = 2.972  # 1/m, Eq. (14): 2 sqrt(k2) - d k2, critical damping of the lateral loop (paper: 4)
-    tracking: str = "printed"  # "printed" (Eq. 13 at C) or "axle" (curved references)
-    k: tuple[float, float] = (10.0, 10.0)  # 1/s, r = e_dot + k e (Eq. 21)
-    kappa1: tuple[float, float] = (50.0, 50.0)  # N s/m, N m s: linear velocity feedback
-    kappa2: tuple[float, float] = (40.0, 40.0)  # N m s/rad: linear feedback on r
-    rho1: tuple[float, float] = (40.0, 40.0)  # N, N m: bound of the robust term on z
-    rho2: tuple[float, float] = (20.0, 20.0)  # N m: bound of the robust term on r
-    eta1: tuple[float, float] = (0.02, 0.02)  # m/s, rad/s: boundary layer on z
-    eta2: tuple[float, float] = (0.5, 0.5)  # rad/s: boundary layer on r
-    gamma1: tuple[float, float] = (10000.0, 10000.0)  # N/(m/s)/s, N m/(rad/s)/s: rate of delta1_hat
-    gamma2: tuple[float, float] = (2000.0, 2000.0)  # N m/(rad/s)/s: rate of delta2_hat
-    gamma_p: float = 2000.0  # N m/(rad/s)/s: rate of p_hat
-    delta1_max: tuple[float, float] = (20.0, 20.0)  # N, N m: box of delta1_hat
-    delta2_max: tuple[float, float] = (20.0, 20.0)  # N m: box of delta2_hat
-    p_min: float = 0.0  # N m: box of p_hat = m2 g l2
-    p_max: float = 80.0  # N m
-    period: float = 0.01  # s: the update period the projection is exact for (the control period)
+    k1: float = field(default=10.0, metadata=meta(
+        "1/s", (), _GT0, "kinematic gain on e1, Eq. (14)", exclusive=True))
+    k2: float = field(default=5.0, metadata=meta(
+        "1/m^2", (), _GT0, "kinematic gain on v_r e2, Eq. (14)", exclusive=True))
+    k3: float = field(default=2.972, metadata=meta(
+        "1/m", (), _GT0, "kinematic gain on v_r sin e3, Eq. (14): 2 sqrt(k2) - d k2, "
+        "critical damping of the lateral loop (paper: 4)", exclusive=True))
+    tracking: str = field(default="printed", metadata=meta(
+        "", (), None, '"printed" (Eq. 13 at C) or "axle" (curved references)',
+        choices=("printed", "axle")))
+    k: tuple[float, float] = field(default=(10.0, 10.0), metadata=meta(
+        "1/s", (2,), _GT0, "arm filter r = e_dot + k e (Eq. 21)", exclusive=True))
+    kappa1: tuple[float, float] = field(default=(50.0, 50.0), metadata=meta(
+        "N s/m, N m s", (2,), _GT0, "linear velocity feedback", exclusive=True))
+    kappa2: tuple[float, float] = field(default=(40.0, 40.0), metadata=meta(
+        "N m s/rad", (2,), _GT0, "linear feedback on r", exclusive=True))
+    rho1: tuple[float, float] = field(default=(40.0, 40.0), metadata=meta(
+        "N, N m", (2,), _GE0, "bound of the robust term on z"))
+    rho2: tuple[float, float] = field(default=(20.0, 20.0), metadata=meta(
+        "N m", (2,), _GE0, "bound of the robust term on r"))
+    eta1: tuple[float, float] = field(default=(0.02, 0.02), metadata=meta(
+        "m/s, rad/s", (2,), _GT0, "boundary layer on z", exclusive=True))
+    eta2: tuple[float, float] = field(default=(0.5, 0.5), metadata=meta(
+        "rad/s", (2,), _GT0, "boundary layer on r", exclusive=True))
+    gamma1: tuple[float, float] = field(default=(10000.0, 10000.0), metadata=meta(
+        "N/(m/s)/s, N m/(rad/s)/s", (2,), _GE0, "rate of delta1_hat"))
+    gamma2: tuple[float, float] = field(default=(2000.0, 2000.0), metadata=meta(
+        "N m/(rad/s)/s", (2,), _GE0, "rate of delta2_hat"))
+    gamma_p: float = field(default=2000.0, metadata=meta(
+        "N m/(rad/s)/s", (), _GE0, "rate of p_hat"))
+    delta1_max: tuple[float, float] = field(default=(20.0, 20.0), metadata=meta(
+        "N, N m", (2,), _GE0, "box of delta1_hat"))
+    delta2_max: tuple[float, float] = field(default=(20.0, 20.0), metadata=meta(
+        "N m", (2,), _GE0, "box of delta2_hat"))
+    p_min: float = field(default=0.0, metadata=meta(
+        "N m", (), None, "lower end of the box of p_hat = m2 g l2"))
+    p_max: float = field(default=80.0, metadata=meta(
+        "N m", (), None, "upper end of the box of p_hat"))
+    period: float = field(default=0.01, metadata=meta(
+        "s", (), _GT0, "the update period the projection is exact for (the control period)",
+        exclusive=True))
 
     def __post_init__(self) -> None:
         for name in _CHANNEL_FIELDS + _SCALAR_FIELDS:
@@ -162,28 +188,34 @@ class SmoothAdaptiveParams:
             try:
                 arr = np.array(value, dtype=float)
             except (TypeError, ValueError):
-                raise MobmanInputError(f"smooth_adaptive.{name} must be numbers, got {value!r}") from None
+                raise MobmanInputError(
+                    f"smooth_adaptive.{name} must be numbers, got {value!r}") from None
             if name in _CHANNEL_FIELDS:
                 if arr.ndim == 0:
                     arr = np.full(2, float(arr))
                 if arr.shape[-1:] != (2,) or arr.ndim > 2:
                     raise MobmanInputError(
-                        f"smooth_adaptive.{name} must have shape (2,) or (nbatch, 2), got {arr.shape}")
+                        f"smooth_adaptive.{name} must have shape (2,) or (nbatch, 2), "
+                        f"got {arr.shape}")
             elif arr.ndim > 1:
-                raise MobmanInputError(f"smooth_adaptive.{name} must be a number or (nbatch,), got shape {arr.shape}")
+                raise MobmanInputError(
+                    f"smooth_adaptive.{name} must be a number or (nbatch,), got shape {arr.shape}")
             if not np.all(np.isfinite(arr)):
                 raise MobmanInputError(f"smooth_adaptive.{name} must be finite, got {arr.tolist()}")
             if name in _POSITIVE and np.any(arr <= 0):
-                raise MobmanInputError(f"smooth_adaptive.{name} must be positive, got {arr.tolist()}")
+                raise MobmanInputError(
+                    f"smooth_adaptive.{name} must be positive, got {arr.tolist()}")
             if name in _NONNEGATIVE and np.any(arr < 0):
                 raise MobmanInputError(f"smooth_adaptive.{name} must be >= 0, got {arr.tolist()}")
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         if np.any(self.p_min > self.p_max):
             raise MobmanInputError(
-                f"smooth_adaptive.p_min must not exceed p_max, got p_min={self.p_min.tolist()}, p_max={self.p_max.tolist()}")
+                f"smooth_adaptive.p_min must not exceed p_max, got p_min={self.p_min.tolist()}, "
+                f"p_max={self.p_max.tolist()}")
         if self.tracking not in ("printed", "axle"):
-            raise MobmanInputError(f"smooth_adaptive.tracking must be 'printed' or 'axle', got {self.tracking!r}")
+            raise MobmanInputError(
+                f"smooth_adaptive.tracking must be 'printed' or 'axle', got {self.tracking!r}")
 
     def replace(self, **changes) -> SmoothAdaptiveParams:
         """Return a copy with some fields changed (validated again).
@@ -206,7 +238,9 @@ class SmoothAdaptiveParams:
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         unknown = set(changes) - set(values)
         if unknown:
-            raise MobmanInputError(f"smooth_adaptive: unknown parameter {min(unknown)!r}; expected one of {sorted(values)}")
+            raise MobmanInputError(
+                f"smooth_adaptive: unknown parameter {min(unknown)!r}; "
+                f"expected one of {sorted(values)}")
         values.update(changes)
         return SmoothAdaptiveParams(**values)
 
@@ -234,7 +268,8 @@ def robust_term(s: FloatArray, rho: FloatArray, eta: FloatArray) -> FloatArray:
     return rho * s / (np.abs(s) + eta)
 
 
-def project_rate(value: FloatArray, rate: FloatArray, low: FloatArray, high: FloatArray, period: float) -> FloatArray:
+def project_rate(value: FloatArray, rate: FloatArray, low: FloatArray, high: FloatArray,
+                 period: float) -> FloatArray:
     """Return the box projection of an adaptation rate for a controller updated every ``period``.
 
     The projected rate is ``(clip(value + period * rate, low, high) - value) / period``:
@@ -274,8 +309,9 @@ def _nominal_gravity_coefficient(nominal: RobotParams) -> FloatArray:
     return np.asarray(nominal.m2 * nominal.g * nominal.l2, dtype=float)
 
 
-def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams, params: SmoothAdaptiveParams) -> ControlOutput:
-    """Return the smooth adaptive law's torques and estimate rates (the module docstring gives the law).
+def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams,
+                        params: SmoothAdaptiveParams) -> ControlOutput:
+    """Return the smooth adaptive law's torques and estimate rates (law: module docstring).
 
     Parameters
     ----------
@@ -302,7 +338,8 @@ def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams, params: SmoothAd
     ref_p, ref_a = ref
     P = params
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
-    kin = kinematic_control(q[:, :3], nu, ref_p, P.k1, P.k2, P.k3, np.asarray(nominal.d), P.tracking)
+    kin = kinematic_control(q[:, :3], nu, ref_p, P.k1, P.k2, P.k3, np.asarray(nominal.d),
+                            P.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, _diag(P.k))
     z = nu - kin.nu_d  # Eq. (16)
     r = arm.r  # Eq. (21)
@@ -310,11 +347,14 @@ def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams, params: SmoothAd
     delta1 = np.clip(state[:, 0:2], -P.delta1_max, P.delta1_max)
     delta2 = np.clip(state[:, 2:4], -P.delta2_max, P.delta2_max)
     p_hat = np.clip(state[:, 4], P.p_min, P.p_max)
-    # full nominal inverse dynamics (Coriolis C11bar nu and gravity F2 included), Eqs. (43)-(44) completed
+    # full nominal inverse dynamics (Coriolis C11bar nu and gravity F2 included),
+    # Eqs. (43)-(44) completed
     acc = np.concatenate([kin.nu_d_dot, arm.a_r], axis=1)
-    h0 = np.einsum("nij,nj->ni", reduced_mass_matrix(q, nominal), acc) + reduced_bias(q, nu, qr_dot, nominal)
+    h0 = (np.einsum("nij,nj->ni", reduced_mass_matrix(q, nominal), acc)
+          + reduced_bias(q, nu, qr_dot, nominal))
     sin_t2 = np.sin(q[:, 4])
-    h0[:, 3] += (p_hat - _nominal_gravity_coefficient(nominal)) * sin_t2  # gravity with the estimated m2 g l2
+    # gravity with the estimated m2 g l2
+    h0[:, 3] += (p_hat - _nominal_gravity_coefficient(nominal)) * sin_t2
     phi1 = robust_term(z, P.rho1, P.eta1)
     phi2 = robust_term(r, P.rho2, P.eta2)
     tau_bar_v = h0[:, :2] - P.kappa1 * z - delta1 - phi1
@@ -325,11 +365,11 @@ def smooth_adaptive_law(t, x, ref, state, nominal: RobotParams, params: SmoothAd
     T = np.reshape(P.period, (-1, 1))
     d1_dot = project_rate(raw[:, 0:2], P.gamma1 * z, -P.delta1_max, P.delta1_max, T)
     d2_dot = project_rate(raw[:, 2:4], P.gamma2 * r, -P.delta2_max, P.delta2_max, T)
-    p_dot = project_rate(raw[:, 4:5], (P.gamma_p * r[:, 1] * sin_t2)[:, None], np.reshape(P.p_min, (-1, 1)),
-                         np.reshape(P.p_max, (-1, 1)), T)
+    p_dot = project_rate(raw[:, 4:5], (P.gamma_p * r[:, 1] * sin_t2)[:, None],
+                         np.reshape(P.p_min, (-1, 1)), np.reshape(P.p_max, (-1, 1)), T)
     state_dot = np.concatenate([d1_dot, d2_dot, p_dot], axis=1)
-    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": r, "tau_bar_v": tau_bar_v,
-               "phi_robust": np.concatenate([phi1, phi2], axis=1)}
+    signals = {"nu_d": kin.nu_d, "e_platform": kin.e, "e_arm": arm.e, "z": z, "r": r,
+               "tau_bar_v": tau_bar_v, "phi_robust": np.concatenate([phi1, phi2], axis=1)}
     return ControlOutput(tau, state_dot, signals)
 
 
@@ -361,9 +401,11 @@ def smooth_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, params=Non
         for name in ("k1", "k2", "k3"):
             value = np.asarray(getattr(params, name), dtype=float)
             kin[name] = float(value) if value.ndim == 0 else value
-        params = SmoothAdaptiveParams(tracking=params.tracking if isinstance(params.tracking, str) else "printed", **kin)
+        tracking = params.tracking if isinstance(params.tracking, str) else "printed"
+        params = SmoothAdaptiveParams(tracking=tracking, **kin)
     elif not isinstance(params, SmoothAdaptiveParams):
-        raise MobmanInputError(f"smooth_adaptive: params must be a SmoothAdaptiveParams, got {type(params).__name__}")
+        raise MobmanInputError(
+            f"smooth_adaptive: params must be a SmoothAdaptiveParams, got {type(params).__name__}")
     p0 = np.clip(_nominal_gravity_coefficient(nominal), params.p_min, params.p_max)
     if p0.ndim == 0:
         initial = np.array([0.0, 0.0, 0.0, 0.0, float(p0)])
@@ -375,7 +417,8 @@ def smooth_adaptive_controller(nominal: RobotParams = TABLE1_NOMINAL, params=Non
 
 # --- the sampled loop and the Lyapunov function -------------------------------------------------
 
-def joint_loop_matrix_pi(J: float, Kp: float, Kd: float, Ki: float, T: float, k: float) -> np.ndarray:
+def joint_loop_matrix_pi(J: float, Kp: float, Kd: float, Ki: float, T: float,
+                         k: float) -> np.ndarray:
     """Return the discrete error map of a sampled joint loop with the integral estimate.
 
     Near the reference a joint is ``J e_ddot = -u`` with, held over each period ``T``,
@@ -387,7 +430,7 @@ def joint_loop_matrix_pi(J: float, Kp: float, Kd: float, Ki: float, T: float, k:
              [  - Kp T / J,      1 - Kd T / J,     -T / J   ],
              [  T Ki k,          T Ki,              1       ]]
 
-    With ``Ki = 0`` the top-left block is :func:`mobman.stability.joint_loop_matrix`
+    With ``Ki = 0`` the top-left block is :func:`mobman.sampled_loop.joint_loop_matrix`
     (the zero-order hold of a double integrator is exact).
 
     Parameters
@@ -414,7 +457,8 @@ def joint_loop_matrix_pi(J: float, Kp: float, Kd: float, Ki: float, T: float, k:
     ])
 
 
-def joint_gains(params: SmoothAdaptiveParams, nominal: RobotParams = TABLE1_NOMINAL, joint: int = 1):
+def joint_gains(params: SmoothAdaptiveParams, nominal: RobotParams = TABLE1_NOMINAL,
+                joint: int = 1):
     """Return the linearised ``(Kp, Kd, Ki, k)`` of one joint loop near the reference.
 
     ``u = M22 k e_dot + (kappa2 + rho2/eta2) r + delta_hat``: ``Kd = I k + kappa2 +
@@ -441,9 +485,10 @@ def joint_gains(params: SmoothAdaptiveParams, nominal: RobotParams = TABLE1_NOMI
     return kap * k, I_nom * k + kap, float(params.gamma2[joint]), k
 
 
-def stable_inertia_range(params: SmoothAdaptiveParams, T: float = 0.01, nominal: RobotParams = TABLE1_NOMINAL,
+def stable_inertia_range(params: SmoothAdaptiveParams, T: float = 0.01,
+                         nominal: RobotParams = TABLE1_NOMINAL,
                          joint: int = 1) -> tuple[float, float]:
-    """Return the range of actual inertia over which the sampled joint loop (with integral state) is stable.
+    """Return the actual inertias for which the sampled joint loop (integral state) is stable.
 
     The loop of :func:`joint_loop_matrix_pi` is stable while the spectral radius is
     below one. Too small an inertia loses it through the sampling (the paper's failure,
@@ -470,8 +515,14 @@ def stable_inertia_range(params: SmoothAdaptiveParams, T: float = 0.01, nominal:
         ``J_high = inf`` if stable up to 1e3 kg m^2.
     """
     Kp, Kd, Ki, k = joint_gains(params, nominal, joint)
-    size = 3 if Ki > 0 else 2  # without adaptation delta_hat is a constant (eigenvalue 1): the PD block decides
-    radius = lambda J: float(np.max(np.abs(np.linalg.eigvals(joint_loop_matrix_pi(J, Kp, Kd, Ki, T, k)[:size, :size]))))
+    # without adaptation delta_hat is a constant (eigenvalue 1): the PD block decides
+    size = 3 if Ki > 0 else 2
+
+    def radius(J: float) -> float:
+        """Spectral radius of the loop at inertia J (kg m^2)."""
+        m = joint_loop_matrix_pi(J, Kp, Kd, Ki, T, k)[:size, :size]
+        return float(np.max(np.abs(np.linalg.eigvals(m))))
+
     grid = np.logspace(-4, 3, 141)
     rad = np.array([radius(J) for J in grid])
     if rad.min() >= 1.0:
@@ -489,7 +540,8 @@ def stable_inertia_range(params: SmoothAdaptiveParams, T: float = 0.01, nominal:
     return float(low), float(high)
 
 
-def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01, nominal: RobotParams = TABLE1_NOMINAL,
+def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01,
+                       nominal: RobotParams = TABLE1_NOMINAL,
                        actual_mass_min: tuple[float, float] | None = None) -> dict[str, float]:
     """Check the gains against the sampled (zero-order-hold) loops.
 
@@ -497,7 +549,7 @@ def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01, nominal: R
     sampled at ``T`` converges without sign alternation (no chattering) while the
     one-step factor ``g_i = (kappa1_i + rho1_i/eta1_i) T / M_i`` is below 1 (and is stable
     below 2). Arm: :func:`stable_inertia_range` of both joints, and for comparison
-    :func:`mobman.stability.critical_inertia` of the paper's gains.
+    :func:`mobman.sampled_loop.critical_inertia` of the paper's gains.
 
     Parameters
     ----------
@@ -517,11 +569,12 @@ def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01, nominal: R
         ``J1_high`` (the stable inertia ranges, kg m^2), ``J2_critical_paper`` (kg m^2,
         the paper's gains), ``Kd2`` (N m s/rad).
     """
-    from mobman.stability import critical_inertia
+    from mobman.sampled_loop import critical_inertia
 
     M = reduced_mass_matrix_of(nominal)[0]
     m_min = actual_mass_min or (float(M[0, 0]), float(M[1, 1]))
-    slope = np.asarray(params.kappa1, dtype=float) + np.asarray(params.rho1, dtype=float) / np.asarray(params.eta1)
+    slope = (np.asarray(params.kappa1, dtype=float)
+             + np.asarray(params.rho1, dtype=float) / np.asarray(params.eta1))
     return {
         "g_v": float(slope[0] * T / m_min[0]),
         "g_omega": float(slope[1] * T / m_min[1]),
@@ -532,8 +585,9 @@ def sampled_loop_check(params: SmoothAdaptiveParams, T: float = 0.01, nominal: R
     }
 
 
-def lyapunov(x: FloatArray, ref, state: FloatArray, nominal: RobotParams, params: SmoothAdaptiveParams,
-             actual: RobotParams, delta_true: FloatArray, p_true: float | FloatArray) -> FloatArray:
+def lyapunov(x: FloatArray, ref, state: FloatArray, nominal: RobotParams,
+             params: SmoothAdaptiveParams, actual: RobotParams, delta_true: FloatArray,
+             p_true: float | FloatArray) -> FloatArray:
     """Return ``V = 1/2 w^T Mbar w + 1/2 sum_j (hat_j - true_j)^2 / gamma_j`` along a trajectory.
 
     ``w = [z; -r]`` (Eqs. 16, 21), ``Mbar`` the *actual* reduced mass matrix, the
@@ -566,15 +620,18 @@ def lyapunov(x: FloatArray, ref, state: FloatArray, nominal: RobotParams, params
     """
     ref_p, ref_a = ref
     q, nu, qr_dot = x[:, :5], x[:, 5:7], x[:, 7:9]
-    kin = kinematic_control(q[:, :3], nu, ref_p, params.k1, params.k2, params.k3, np.asarray(nominal.d), params.tracking)
+    kin = kinematic_control(q[:, :3], nu, ref_p, params.k1, params.k2, params.k3,
+                            np.asarray(nominal.d), params.tracking)
     arm = arm_errors(q[:, 3:5], qr_dot, ref_a, _diag(params.k))
     w = np.concatenate([nu - kin.nu_d, -arm.r], axis=1)
     Mbar = reduced_mass_matrix(q, actual)
     kin_energy = 0.5 * np.einsum("ni,nij,nj->n", w, Mbar, w)
-    rates = np.concatenate([np.broadcast_to(params.gamma1, (x.shape[0], 2)), np.broadcast_to(params.gamma2, (x.shape[0], 2)),
-                            np.broadcast_to(np.reshape(params.gamma_p, (-1, 1)), (x.shape[0], 1))], axis=1)
-    err = state - np.concatenate([np.broadcast_to(delta_true, (x.shape[0], 4)),
-                                  np.broadcast_to(np.reshape(p_true, (-1, 1)), (x.shape[0], 1))], axis=1)
+    n = x.shape[0]
+    rates = np.concatenate([np.broadcast_to(params.gamma1, (n, 2)),
+                            np.broadcast_to(params.gamma2, (n, 2)),
+                            np.broadcast_to(np.reshape(params.gamma_p, (-1, 1)), (n, 1))], axis=1)
+    err = state - np.concatenate([np.broadcast_to(delta_true, (n, 4)),
+                                  np.broadcast_to(np.reshape(p_true, (-1, 1)), (n, 1))], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         adapt = 0.5 * np.sum(np.where(rates > 0, err * err / rates, 0.0), axis=1)
     return kin_energy + adapt
@@ -606,6 +663,7 @@ register_controller(ControllerSpec(
     name="smooth_adaptive", factory=smooth_adaptive_controller, params_type=SmoothAdaptiveParams,
     signals=SIGNALS, state_labels=STATE_LABELS, state_units=STATE_UNITS,
     title="Smooth adaptive control",
-    description="full nominal feed-forward, box-projected integral adaptation, continuous robust term",
+    description="full nominal feed-forward, box-projected integral adaptation, "
+                "continuous robust term",
     rank=3,
 ))
