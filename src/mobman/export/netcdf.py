@@ -527,7 +527,7 @@ def to_xarray(result):  # -> xarray.Dataset
             for name, (dims, values, attrs) in data.items()}
     coords = {
         "time": ("time", flat.t, {"units": "s", "long_name": "time since the start of the run"}),
-        "sample": ("sample", np.arange(flat.nbatch, dtype=np.int32), dict(_KNOWN["sample"])),
+        "sample": ("sample", np.arange(flat.nbatch, dtype=np.int64), dict(_KNOWN["sample"])),
         "label": ("sample", np.asarray(flat.sample_labels, dtype=object),
                   dict(_KNOWN["label"])),
     }
