@@ -6,6 +6,7 @@ aside); the stored design (seeds, values); the plant's divergence threshold.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -97,13 +98,16 @@ def test_replay_reports_a_row_that_differs(reference, tmp_path):
     assert p.returncode == 1 and "DIFFERS from its row in ss_link2_rms_rad" in out
 
 
-@pytest.mark.parametrize("signum, code, jobs", [(signal.SIGINT, 130, 2), (signal.SIGTERM, 143, 1),
-                                                (signal.SIGKILL, -9, 1)], ids=["ctrl-c", "sigterm", "kill-9"])
-def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, tmp_path, signum, code, jobs):
+@pytest.mark.parametrize("signum, code, jobs, background", [
+    (signal.SIGINT, 130, 2, False), (signal.SIGINT, 130, 2, True), (signal.SIGTERM, 143, 1, False),
+    (signal.SIGKILL, -9, 1, False)], ids=["ctrl-c", "ctrl-c-background-job", "sigterm", "kill-9"])
+def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, tmp_path, signum, code, jobs,
+                                                                    background):
     """Oracle: the uninterrupted run. A run is stopped once its second part is stored
     (Ctrl-C with two worker processes, SIGTERM or kill -9 in one process; the run waits at
     that point until the signal arrives, so the test does not race it on a loaded
-    machine): Ctrl-C / SIGTERM print one line and exit 130 / 143 with the workers gone;
+    machine; Ctrl-C also to a run started as a background job of a script, which inherits
+    SIGINT as ignored): Ctrl-C / SIGTERM print one line and exit 130 / 143 with the workers gone;
     what is on disk is the two complete, recorded parts, no temporary, no manifest;
     ``resume`` then ends with exactly the uninterrupted rows, none lost or duplicated."""
     import psutil
@@ -113,10 +117,11 @@ def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, t
     spec, _, rows = reference
     root = tmp_path / "run"
     p, ready, _ = cli_paused(tmp_path, 2, "stored", "run", str(spec), "--out", str(root), "--jobs", str(jobs),
-                             "--chunk-size", "2", "--backend", BACKEND, "--quiet")
+                             "--chunk-size", "2", "--backend", BACKEND, "--quiet", background=background)
     wait_for_file(ready, p)
-    children = psutil.Process(p.pid).children(recursive=True)
-    p.send_signal(signum)
+    pid = int(ready.read_text())
+    children = psutil.Process(pid).children(recursive=True)
+    os.kill(pid, signum)
     _, err = p.communicate(timeout=60)
     assert p.returncode == code, err
     if signum != signal.SIGKILL:

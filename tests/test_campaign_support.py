@@ -150,10 +150,11 @@ def cli(*args: str, env: dict | None = None, **kw) -> subprocess.Popen:
 #: ``python -c PAUSED READY GO N WHERE mobman-args...``: the real command line
 #: (``mobman.cli.main``) with one seam: when the N-th rows part is stored and recorded
 #: (WHERE = "stored"), or written to its temporary name and not yet renamed (WHERE = "tmp"),
-#: the process creates READY and waits until GO exists (or a signal arrives). A test then
-#: acts at a known point of the run, however loaded the machine is, instead of racing it.
+#: the process writes its pid into READY and waits until GO exists (or a signal arrives).
+#: A test then acts at a known point of the run, however loaded the machine is, instead of
+#: racing it.
 PAUSED = r"""
-import sys, time
+import os, sys, time
 from pathlib import Path
 import mobman.campaign.storage as storage
 ready, go, n, where = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
@@ -161,7 +162,7 @@ count = [0]
 write, record = storage._write_parquet, storage.record_part
 
 def pause():
-    ready.write_text("ready")
+    ready.write_text(str(os.getpid()))
     while not go.exists():
         time.sleep(0.01)
 
@@ -185,16 +186,21 @@ sys.exit(main(sys.argv[5:]))
 """
 
 
-def cli_paused(tmp: Path, n: int, where: str, *args: str) -> tuple[subprocess.Popen, Path, Path]:
+def cli_paused(tmp: Path, n: int, where: str, *args: str,
+               background: bool = False) -> tuple[subprocess.Popen, Path, Path]:
     """``mobman campaign ARGS`` in a subprocess that pauses at the ``n``-th rows part.
 
-    Returns the process, the READY file it creates when it pauses and the GO file that
-    lets it continue (see :data:`PAUSED`).
+    Returns the process, the READY file it creates (holding its pid) when it pauses and the
+    GO file that lets it continue (see :data:`PAUSED`). ``background``: started as a
+    background job of a non-interactive shell (``bash -c "... & wait"``), which starts it
+    with SIGINT ignored; the returned process is then the shell.
     """
     ready, go = tmp / f"ready-{n}-{where}", tmp / f"go-{n}-{where}"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([sys.executable, "-c", PAUSED, str(ready), str(go), str(n), where, "campaign",
-                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    cmd = [sys.executable, "-c", PAUSED, str(ready), str(go), str(n), where, "campaign", *args]
+    if background:
+        cmd = ["bash", "-c", 'trap "" INT; "$@" & wait $!', "bash", *cmd]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     return proc, ready, go
 
 
