@@ -156,8 +156,11 @@ def test_parquet_is_a_plain_long_table_with_units(result, tmp_path):
     df = pd.read_parquet(path)
     assert len(df) == result.nbatch * result.t.size
     np.testing.assert_array_equal(df["theta2"].to_numpy(), result.x[..., 4].ravel())
-    np.testing.assert_array_equal(df["e_arm.e_link1"].to_numpy(), result.e_arm[..., 0].ravel())
+    # stored names are SQL-safe (mobman.export.names): e_arm.e_link1 -> e_arm_e_link1
+    np.testing.assert_array_equal(df["e_arm_e_link1"].to_numpy(), result.e_arm[..., 0].ravel())
+    assert set(df["controller"]) == {"robust_adaptive"}
     schema = pq.read_schema(path)
+    assert schema.field("e_arm_e_link1").metadata[b"mobman_name"] == b"e_arm.e_link1"
     assert schema.field("phi").metadata[b"unit"] == b"rad"
     assert schema.field("tau_1").metadata[b"unit"] == b"N m"
     assert schema.field("t").metadata[b"unit"] == b"s"

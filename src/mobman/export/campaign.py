@@ -20,6 +20,14 @@ from mobman.errors import MobmanInputError
 from mobman.export import deps
 from mobman.export.matlab import cellstr, matlab_name, save_mat
 from mobman.export.model import FORMAT_VERSION
+from mobman.export.names import (
+    column_name,
+    column_names,
+    field_metadata,
+    mobman_names,
+    state_units,
+    units_frame,
+)
 from mobman.export.netcdf import load_dataset, to_netcdf
 from mobman.export.sidecar import read_sidecar, write_csv_pair
 
@@ -214,7 +222,9 @@ def campaign_to_mat_dict(rows, meta) -> dict[str, Any]:
     inputs, outcomes = _campaign_columns(rows, meta)
     by_sample = _by_sample(rows, configs, samples)
     taken: set[str] = set()
-    in_fields = {matlab_name(c, taken): by_sample[c].to_numpy().reshape(-1, 1) for c in inputs}
+    # stored names first (plant.actual.R -> plant_actual_half_track_R), as every table has
+    in_fields = {matlab_name(column_name(c), taken): by_sample[c].to_numpy().reshape(-1, 1)
+                 for c in inputs}
     taken = set()
     out_fields = {}
     for c in outcomes:
@@ -231,8 +241,53 @@ def campaign_to_mat_dict(rows, meta) -> dict[str, Any]:
     }
 
 
+def stored_rows(rows, meta: dict):
+    """Return a campaign's rows under their stored names, and the names' mapping.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The rows under mobman's names (:func:`campaign_table`).
+    meta : dict
+        The campaign's ``campaign.json``.
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        The same rows, columns renamed by :func:`mobman.export.names.column_names`.
+    columns : dict
+        ``mobman name -> stored column``, in table order.
+    """
+    columns = column_names(rows.columns)
+    return rows.rename(columns=columns), columns
+
+
+def campaign_units(rows, meta: dict, columns: dict):  # -> pandas.DataFrame
+    """Return the units table of a campaign's rows (:mod:`mobman.export.names`).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The rows (mobman's names).
+    meta : dict
+        The campaign's ``campaign.json`` (its controllers' state units).
+    columns : dict
+        ``mobman name -> stored column``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per column: stored name, unit, description, mobman's name.
+    """
+    controllers = [str(c["controller"]) for c in meta.get("configs", [])]
+    return units_frame(columns, state_units(controllers))
+
+
 def write_campaign_parquet(rows, meta: dict, path: Path) -> None:
     """Write a campaign's rows to Parquet (``campaign.json`` in the schema metadata).
+
+    Columns are stored under :func:`mobman.export.names.column_name` (their field
+    metadata keeps the unit and mobman's name).
 
     Parameters
     ----------
@@ -248,15 +303,22 @@ def write_campaign_parquet(rows, meta: dict, path: Path) -> None:
     pa = deps.require("pyarrow", "writing Parquet files")
     pq = deps.require("pyarrow.parquet", "writing Parquet files")
     extra = json.dumps(_campaign_meta(meta, rows), default=str).encode()
-    table = pa.Table.from_pandas(rows, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
-                                           b"mobman_campaign": extra})
+    frame, columns = stored_rows(rows, meta)
+    info = campaign_units(rows, meta, columns)
+    meta_of = {r.name: field_metadata(r.mobman_name, r.unit) for r in info.itertuples()}
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    schema = pa.schema([f.with_metadata(meta_of.get(f.name, {})) for f in table.schema],
+                       metadata={**(table.schema.metadata or {}), b"mobman_campaign": extra})
+    table = table.cast(schema)
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp, compression="zstd")
 
 
 def write_campaign_csv(rows, meta: dict, path: Path) -> None:
     """Write a campaign's rows to CSV and its sidecar (:mod:`mobman.export.sidecar`).
+
+    Columns are stored under :func:`mobman.export.names.column_name`; the sidecar's
+    ``columns`` maps them back.
 
     Parameters
     ----------
@@ -267,8 +329,9 @@ def write_campaign_csv(rows, meta: dict, path: Path) -> None:
     path : pathlib.Path
         The CSV.
     """
-    write_csv_pair(path, _campaign_meta(meta, rows),
-                   lambda tmp: rows.to_csv(tmp, index=False, na_rep="NaN"))
+    frame, columns = stored_rows(rows, meta)
+    write_csv_pair(path, {**_campaign_meta(meta, rows), "columns": columns},
+                   lambda tmp: frame.to_csv(tmp, index=False, na_rep="NaN"))
 
 
 def write_campaign_nc(rows, meta: dict, path: Path) -> None:
@@ -329,7 +392,8 @@ def read_campaign_parquet(path: Path):
     raw = (table.schema.metadata or {}).get(b"mobman_campaign")
     if raw is None:
         raise MobmanInputError(f"{path}: not a mobman campaign export")
-    return _restore_dtypes(table.to_pandas(), json.loads(raw)["dtypes"])
+    df = table.to_pandas().rename(columns=mobman_names(table.schema))
+    return _restore_dtypes(df, json.loads(raw)["dtypes"])
 
 
 def read_campaign_csv(path: Path):
@@ -347,7 +411,9 @@ def read_campaign_csv(path: Path):
     """
     import pandas as pd
 
-    dtypes = read_sidecar(path)["dtypes"]
+    side = read_sidecar(path)
+    stored = side.get("columns") or {c: c for c in side["dtypes"]}  # older exports: as is
+    dtypes = {stored.get(c, c): d for c, d in side["dtypes"].items()}
     num = [c for c, d in dtypes.items() if d.startswith(("float", "int", "uint", "bool"))]
     # integer columns parse as their dtype directly; floats and booleans are cast after
     # "NaN" has been read as a missing value, text stays text ("NA" is a label, not NaN)
@@ -360,6 +426,7 @@ def read_campaign_csv(path: Path):
             df[c] = df[c].astype(bool)
         elif d == "object" or d.startswith("str"):
             df[c] = df[c].astype(str).astype(d if d.startswith("str") else object)
+    df = df.rename(columns={v: k for k, v in stored.items()})
     return df.sort_values(["config", "sample"], kind="stable").reset_index(drop=True)
 
 
