@@ -445,7 +445,7 @@ def _series_variables(flat: FlatResult) -> dict[str, Any]:
     for b in flat.blocks:
         for j, c in enumerate(b.columns):
             label = b.labels[j]
-            long_name = LONG_NAMES.get(c) or (f"{b.description} ({label})" if b.description
+            long_name = LONG_NAMES.get(c) or (f"{label}: {b.description}" if b.description
                                               else f"{b.name.replace('_', ' ')} {label}")
             attrs = {"units": cf_units(b.units[j]), "long_name": long_name, "block": b.name,
                      "component": label, NAME_ATTR: c}
