@@ -7,9 +7,12 @@ itself and with xarray.
 The checker (4.1, the newest release) knows CF versions up to 1.8 and calls a file whose
 ``Conventions`` is ``CF-1.10`` "not CF" (cedadev/cf-checker#120, open):
 :func:`cf_checker` registers 1.9 and 1.10 with it so that it runs every check it has (all
-those of CF-1.8; CF-1.9 and 1.10 only relaxed or added rules mobman's files do not use),
-and :func:`test_the_unpatched_checker_only_refuses_the_version` shows that this is the
-only thing the unpatched checker holds against the file.
+those of CF-1.8), and :func:`test_the_unpatched_checker_only_refuses_the_version` shows
+that the version is the only thing the unpatched checker holds against the file. What
+CF-1.9 and 1.10 add concerns features mobman's files do not use (domain variables,
+compression by coordinate subsampling, ...); the relaxation they use, 64-bit and
+unsigned integer types (sample indices, a campaign's seeds), the checker does not object
+to.
 
 The checker downloads the CF standard-name, area-type and region tables by default;
 :func:`cf_tables` writes stand-ins in the tables' XML layout (what ``cfchecker``'s parsers
