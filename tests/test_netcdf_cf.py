@@ -150,6 +150,23 @@ def engine(request, monkeypatch):
     return request.param
 
 
+def _attrs(v) -> dict:
+    """A variable's attributes, read with netCDF4 or xarray."""
+    return {a: v.getncattr(a) for a in v.ncattrs()} if hasattr(v, "ncattrs") else dict(v.attrs)
+
+
+def _series(variables, block: str, component: str):
+    """Return the variable of one series, found by its ``block`` and ``component``
+    attributes; its name is its ``mobman_name`` (the table column, ``nu_d.v_d``) with
+    ``_`` for every character CF does not allow."""
+    found = [n for n, v in variables.items()
+             if _attrs(v).get("block") == block and _attrs(v).get("component") == component]
+    assert len(found) == 1, (block, component, found)
+    v = variables[found[0]]
+    assert found[0] == re.sub(r"[^A-Za-z0-9_]", "_", _attrs(v)["mobman_name"]), found[0]
+    return v
+
+
 def _values(nc, name):
     v = nc.variables[name]
     v.set_auto_mask(False)
@@ -170,10 +187,12 @@ def test_a_run_is_cf(engine, result, tmp_path, cf_checker):
     with netCDF4.Dataset(path) as nc:
         assert_cf_layout(nc, cfunits)
         v = nc.variables
-        assert v["nu_d_v_d"].mobman_name == "nu_d.v_d" and v["nu_d_v_d"].units == "m/s"
-        np.testing.assert_array_equal(_values(nc, "nu_d_v_d"), result.signals["nu_d"][..., 0])
+        v_d = _series(v, "nu_d", "v_d")
+        assert v_d.units == "m/s"
+        np.testing.assert_array_equal(_values(nc, v_d.name), result.signals["nu_d"][..., 0])
         np.testing.assert_array_equal(_values(nc, "x"), result.x[..., 0])  # NaN where NaN
-        assert v["tau_bar_v_moment"].units == "N m" and v["Theta1_hat_0"].units == "1"
+        assert _series(v, "tau_bar_v", "moment").units == "N m"
+        assert _series(v, "controller_state", "Theta1_hat_0").units == "1"
         for j, (lab, unit) in enumerate(zip(export.STATE_LABELS, export.STATE_UNITS)):
             assert v[f"last_state_{lab}"].units == unit
             assert v[f"last_state_{lab}"].mobman_name == f"last_state.{lab}"
@@ -204,7 +223,7 @@ def test_every_controller_is_cf(controller, tmp_path, cf_checker):
     with netCDF4.Dataset(path) as nc:
         for s in spec.signals:
             for lab, unit in zip(s.labels, s.units):
-                assert nc[f"{s.name}_{lab}"].units == (unit or "1"), (s.name, lab)
+                assert _series(nc.variables, s.name, lab).units == (unit or "1"), (s.name, lab)
         for lab, unit in zip(spec.state_labels, spec.state_units or ("",) * 99):
             assert nc[f"metric_final_{lab}"].units == (unit or "1"), lab
         if len(set(spec.state_units)) > 1:
@@ -311,9 +330,9 @@ def test_xarray_users_see_cf_names_and_units(result, tmp_path):
 
     path = export.write(result, tmp_path / "run.nc")
     with xr.open_dataset(path) as ds:
-        assert ds["nu_d_v_d"].attrs["units"] == "m/s"
-        assert ds["nu_d_v_d"].attrs["mobman_name"] == "nu_d.v_d"
-        assert ds["nu_d_v_d"].dims == ("sample", "time")
+        v_d = _series(ds.data_vars, "nu_d", "v_d")
+        assert v_d.attrs["units"] == "m/s" and v_d.dims == ("sample", "time")
+        np.testing.assert_array_equal(v_d.values, result.signals["nu_d"][..., 0])
         assert ds["time"].dtype == np.float64 and ds["time"].attrs["units"] == "s"
         assert list(ds["label"].values) == result.labels
         assert [str(m) for m in ds["message"].values] == result.message
