@@ -85,6 +85,7 @@ The package (floor 8 of the architecture in :mod:`mobman`; it imports lower floo
 ``mobman.export.campaign``     campaign folders as one file, and back
 ``mobman.export.formats``      the format table
 ``mobman.export.deps``         optional libraries, the target folder and its sweep
+``mobman.export.names``        stored column names (SQL-safe), the units table
 ``mobman.export.api``          :func:`write`, :func:`read`, :func:`write_campaign`, ...
 =============================  =======================================================
 """
@@ -92,7 +93,7 @@ The package (floor 8 of the architecture in :mod:`mobman`; it imports lower floo
 from __future__ import annotations
 
 from mobman.export import deps
-from mobman.export.api import read, read_campaign, read_flat, write, write_campaign
+from mobman.export.api import read, read_campaign, read_flat, write, write_campaign, write_folder
 from mobman.export.campaign import (
     campaign_table,
     campaign_to_mat_dict,
@@ -139,5 +140,5 @@ __all__ = [
     "atomic_path", "campaign_table", "campaign_to_mat_dict", "campaign_to_xarray",
     "csv_sidecar", "flatten", "format_of", "from_xarray", "is_campaign_dir", "read",
     "read_campaign", "read_flat", "require_format", "to_mat_dict", "to_table", "to_xarray",
-    "write", "write_campaign",
+    "write", "write_campaign", "write_folder",
 ]

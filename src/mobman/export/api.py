@@ -205,3 +205,69 @@ def read_campaign(path: str | os.PathLike, format: str | None = None):
     if not path.exists():
         raise MobmanInputError(f"campaign export {str(path)!r} does not exist")
     return _read_with(fmt, fmt.read_campaign, path)
+
+
+def write_folder(results, folder: str | os.PathLike, format: str, *, stem: str = "timeseries",
+                 tables=None) -> list[Path]:
+    """Write each result of a dict to its own file of one folder, one schema for all.
+
+    What ``mobman run`` writes: ``STEM_<controller>_<variant>.<suffix>`` per run. Parquet
+    and CSV files all have the same columns, the union of the runs' series columns
+    under their stored names (:mod:`mobman.export.names`), a run's missing ones null,
+    and a ``controller`` column; so ``pandas.read_parquet``, polars and DuckDB read the
+    folder's files as one table. ``units.csv`` (:func:`mobman.export.names.write_units`)
+    describes their columns and those of ``tables``.
+
+    Parameters
+    ----------
+    results : dict
+        ``{(controller, variant) | name: SimulationResult}``.
+    folder : str or path-like
+        The folder (created).
+    format : str
+        One of :data:`~mobman.export.FORMATS`.
+    stem : str, optional
+        File name prefix.
+    tables : dict of str to pandas.DataFrame, optional
+        Other tables of the folder (``metrics.csv``) whose columns the units table
+        also describes (by mobman's names: the metrics are already safe).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, ``units.csv`` last (Parquet and CSV only).
+
+    Raises
+    ------
+    MissingExtraError
+        The format's library is not installed.
+    """
+    import pandas as pd
+
+    from mobman.export import names
+    from mobman.export import tables as tab
+    from mobman.export.flatten import flatten
+
+    folder = Path(folder)
+    fmt = require_format(format_named(format).name)
+    items, _ = run_items(results)
+    flats = [flatten(res) for _, _, res in items]
+    columns = list(dict.fromkeys(c for f in flats for c in tab.series_columns(f)))
+    prepare_target(folder / f"{stem}{fmt.suffixes[0]}")  # creates and sweeps the folder
+    paths = []
+    for name, _, res in items:
+        path = folder / f"{stem}_{name.replace('/', '_')}{fmt.suffixes[0]}"
+        if fmt.name in ("parquet", "csv"):
+            writer = tab.write_parquet if fmt.name == "parquet" else tab.write_csv
+            writer([("", None, res)], False, path, columns)
+        else:
+            fmt.write([("", None, res)], False, path)
+        paths.append(path)
+    if fmt.name in ("parquet", "csv"):
+        layout = {"is_dict": False, "columns": names.column_names(columns),
+                  "runs": [{"layout": f.layout()} for f in flats]}
+        frames = [tab.series_units(layout)]
+        frames += [names.units_frame({c: names.column_name(c) for c in t.columns})
+                   for t in (tables or {}).values()]
+        paths.append(names.write_units(folder, pd.concat(frames, ignore_index=True)))
+    return paths

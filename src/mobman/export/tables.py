@@ -172,7 +172,8 @@ def series_units(manifest: dict):  # -> pandas.DataFrame
     Parameters
     ----------
     manifest : dict
-        The table's manifest (:func:`_table_and_manifest`).
+        The table's manifest (:func:`_table_and_manifest`), or any dict with
+        ``is_dict``, ``columns`` and the runs' ``layout``.
 
     Returns
     -------
@@ -184,9 +185,10 @@ def series_units(manifest: dict):  # -> pandas.DataFrame
     for run in manifest["runs"]:
         for b in run["layout"]["blocks"]:
             units.update(zip(b["columns"], b["units"]))
-            for c, lab in zip(b["columns"], b["labels"]):
-                docs.setdefault(c, f"{b['description'] or b['name']}: {lab}"
-                                if b["kind"] == "signal" else docs.get(c, c))
+            if b["kind"] in ("signal", "controller_state"):
+                what = b["description"] or b["name"].replace("_", " ")
+                for c, lab in zip(b["columns"], b["labels"]):
+                    docs.setdefault(c, f"{what}: {lab}")
     fixed = ["run"] if manifest["is_dict"] else []
     fixed += ["controller", "sample", "label", "t"]
     return units_frame({**{c: c for c in fixed}, **manifest["columns"]}, units, docs)
