@@ -106,15 +106,22 @@ def test_page_numbers_are_the_statistics_of_the_rows(campaign, model):
 
 def test_stored_series_give_back_the_rows_metrics(campaign, model):
     """Oracle: the row's in-loop metric ``rms_link2_rad`` and ``max_xy_m`` recomputed from the
-    stored (re-simulated, undecimated: 51 instants) time series of every completed sample."""
+    stored (re-simulated, undecimated: 51 instants) time series of every completed sample;
+    a failed one's series end at its row's failure time."""
     root, _ = campaign
     rows = storage.read_rows(root)
     ts = model["timeseries"]
-    assert ts["stride"] == 1 and len(ts["samples"]) == 24
+    assert len(ts["samples"]) == 24
     done = rows[rows["success"]]
     assert len(done) > 10
-    for r in done.itertuples():
+    for r in rows.itertuples():
         s = ts["samples"][str(r.sample)][str(r.config)]
+        t = _decode(s["t"]).astype(float)
+        assert s["stride"] == 1 and t[0] == 0
+        if not r.success:
+            assert t[-1] < r.failed_at_s <= t[-1] + 0.01 + 1e-6  # the last instant reached (f4)
+            continue
+        assert t.size == 51 and t[-1] == pytest.approx(0.5)
         e2, xy = _decode(s["link2"]).astype(float), _decode(s["xy"]).astype(float)
         assert math.sqrt(np.mean(e2 ** 2)) == pytest.approx(r.rms_link2_rad, rel=1e-5)
         assert np.max(xy) == pytest.approx(r.max_xy_m, rel=1e-5)
@@ -169,7 +176,7 @@ def _browser():
     return sync_playwright
 
 
-def test_page_in_a_real_browser(campaign, tmp_path):
+def test_page_in_a_real_browser(campaign, model, tmp_path):
     """Oracle: the campaign's counts in the page's plotly data (24 samples per trace set, one
     ECDF per config, one parallel-coordinates line per sample), no console error, a click on
     a point and on a table line that show that sample, a screenshot with contrast."""
@@ -209,7 +216,9 @@ def test_page_in_a_real_browser(campaign, tmp_path):
         assert tab.inner_text("#sample-id") == str(s)
         assert f"mobman campaign replay {root} {s} --config 0" in tab.inner_text("#sample-info")
         n = tab.evaluate("document.getElementById('series').data.map(t => t.y.length)")
-        assert len(n) == 2 * 8 and min(n) == 51  # 8 signals x 2 configs, 51 instants each
+        stored = model["timeseries"]["samples"][str(s)]
+        want = [_decode(stored[k]["t"]).size for k in ("0", "1") for _ in range(8)]
+        assert n == want  # 8 signals x 2 configs, the instants each run reached
         # a click on the last line of the worst-samples table
         last = tab.locator("#worst-table tr.row").last
         want = int(last.get_attribute("data-sample"))

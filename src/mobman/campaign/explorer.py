@@ -211,11 +211,11 @@ def _series_block(spec, meta, seeds, values, worst, configs, max_points: int):
         if w["sample"] not in chosen:
             chosen.append(w["sample"])
     ser = simulate_series(spec, meta, seeds, values, chosen, configs, max_points)
-    samples = {str(s): {str(k): {key: b64(v, "f4") for key, v in d.items()}
+    samples = {str(s): {str(k): {key: v if key == "stride" else b64(v, "f4")
+                                 for key, v in d.items()}
                         for k, d in per.items()}
                for s, per in ser["samples"].items()}
-    return {"t": b64(ser["t"], "f4"), "stride": ser["stride"],
-            "backends": {str(k): v for k, v in ser["backends"].items()},
+    return {"backends": {str(k): v for k, v in ser["backends"].items()},
             "dt": spec.control_period,
             "series": [{"key": k, "what": w, "unit": u} for k, w, u in SERIES],
             "samples": samples}

@@ -7,7 +7,8 @@ record (the compiled loop when the campaign ran on it), the calls
 :func:`mobman.campaign.replay.replay_sample` makes, but all chosen samples of a config in
 one batch (a sample's numbers do not depend on the batch it runs in: the campaign's
 chunks and replay's batch of one agree bit for bit). Each series is decimated to at most
-``max_points`` instants so that the page stays small.
+``max_points`` instants so that the page stays small (the instants up to its failure
+for a sample that failed).
 
 Series per sample and config (:data:`SERIES`): the distance of C to its reference (m),
 the heading error ``e3`` (rad), the two link tracking errors (rad) and the four applied
@@ -42,19 +43,24 @@ def _stride(nt: int, max_points: int) -> int:
     return max(1, math.ceil(nt / max(max_points, 1)))
 
 
-def _series_of(res, b: int, keep: slice) -> dict[str, np.ndarray]:
-    """The :data:`SERIES` of batch member ``b`` of ``res`` at the instants ``keep``."""
-    xy = xy_distance(res)
-    head = heading_error(res)
-    out = {
-        "xy": xy[b if xy.shape[0] > 1 else 0, keep],
-        "heading": head[b if head.shape[0] > 1 else 0, keep],
-    }
+def _series_of(res, b: int, max_points: int) -> dict[str, np.ndarray]:
+    """The :data:`SERIES` of batch member ``b`` of ``res`` and their instants ``t``.
+
+    The instants up to the last one the sample reached (all of them when it completed),
+    every ``ceil(n / max_points)``-th and the last: a sample that failed early keeps the
+    resolution of its divergence.
+    """
+    xy, head = xy_distance(res), heading_error(res)
+    pick = (lambda a: a[b if a.shape[0] > 1 else 0])
+    reached = np.flatnonzero(np.isfinite(res.x[b]).all(axis=-1))
+    n = int(reached[-1]) + 1 if reached.size else 1
+    keep = np.unique(np.r_[np.arange(0, n, _stride(n, max_points)), n - 1])
+    out = {"t": res.t[keep], "xy": pick(xy)[keep], "heading": pick(head)[keep]}
     for j in (0, 1):
-        e = link_error(res, j)
-        out[f"link{j + 1}"] = e[b if e.shape[0] > 1 else 0, keep]
+        out[f"link{j + 1}"] = pick(link_error(res, j))[keep]
     for k, (key, _, _) in enumerate(SERIES[4:]):
         out[key] = res.tau[b, keep, k]
+    out["stride"] = _stride(n, max_points)
     return out
 
 
@@ -77,15 +83,17 @@ def simulate_series(spec, meta: dict, seeds, values, samples: list[int], configs
     configs : list of ControllerConfig
         The configs.
     max_points : int, optional
-        Most instants kept per series (every ``ceil(nt / max_points)``-th).
+        Most instants kept per series (about; every ``ceil(n / max_points)``-th of the
+        ``n`` the sample reached, and the last).
 
     Returns
     -------
     dict
-        ``{"t": (nkeep,) s, "stride": int, "backends": {config: backend},
-        "samples": {sample: {config: {key: (nkeep,)}}}}``; empty ``samples`` when none.
+        ``{"backends": {config: backend}, "samples": {sample: {config: series}}}``, a
+        series being ``{"t": (nkeep,) s, key: (nkeep,) for each of SERIES, "stride": int}``;
+        empty ``samples`` when none.
     """
-    out: dict = {"t": np.zeros(0), "stride": 1, "backends": {}, "samples": {}}
+    out: dict = {"backends": {}, "samples": {}}
     if not samples:
         return out
     idx = np.asarray(sorted(set(samples)), dtype=np.int64)
@@ -93,12 +101,9 @@ def simulate_series(spec, meta: dict, seeds, values, samples: list[int], configs
         backend = meta["backends"][cfg.index]
         inputs = build_chunk(spec, values[idx], seeds[idx])
         res = simulate_chunk(spec, inputs, cfg, record="full", backend=backend)
-        keep = slice(None, None, _stride(res.t.size, max_points))
-        out["t"] = res.t[keep]
-        out["stride"] = keep.step
         out["backends"][cfg.index] = res.backend
         for b, s in enumerate(idx):
-            out["samples"].setdefault(int(s), {})[cfg.index] = _series_of(res, b, keep)
+            out["samples"].setdefault(int(s), {})[cfg.index] = _series_of(res, b, max_points)
     return out
 
 

@@ -9,7 +9,7 @@
                       "#7f7f7f", "#ff7f0e"];
   const FONT = {family: "DejaVu Sans, Helvetica, Arial, sans-serif", size: 12};
   const CONF = {responsive: true, displaylogo: false};
-  const api = {model: M, ready: null, shown: null, errors: []};
+  const api = {model: M, ready: null, shown: null, errors: [], timings: {}};
   window.mobmanExplorer = api;
 
   function decode(o) {
@@ -50,7 +50,6 @@
     outcome: decode(c.rows.outcome), primary: decode(c.rows.primary),
     failed_at: decode(c.rows.failed_at)} : {}));
   const TS = M.timeseries;
-  const TS_T = TS ? decode(TS.t) : null;
   const $ = (id) => document.getElementById(id);
   const cfgSel = $("cfg"), fx = $("fx"), fy = $("fy"), metricSel = $("metric");
   const firstRun = CFGS.findIndex((c) => c.rows);
@@ -83,6 +82,7 @@
   function parcoordsTraces(ci) {
     const oc = CFGS[ci].outcome, idx = [];
     for (const i of LINES) if (oc[i] !== 255) idx.push(i);
+    idx.sort((a, b) => oc[b] - oc[a] || a - b);  // failed lines drawn last, on top
     const pick = (arr) => Float32Array.from(idx, (i) => arr[i]);
     const dims = INPUTS.map((p) => ({
       label: withUnit(p.name.replace(/^plant\.actual\./, ""), p.unit),
@@ -92,6 +92,7 @@
                ticktext: M.outcomes});
     return [{type: "parcoords", labelangle: -28, labelside: "top", dimensions: dims,
              labelfont: {size: 11}, tickfont: {size: 10},
+             rangefont: {size: 1, color: "rgba(0,0,0,0)"},
              line: {color: colour, cmin: 0, cmax: 2, showscale: false,
                     colorscale: [[0, COLORS[0]], [0.5, COLORS[1]], [1, COLORS[2]]]}}];
   }
@@ -145,7 +146,7 @@
       const per = stored[String(c.index)];
       if (!per) return;
       PANELS.forEach(([keys], p) => keys.forEach((key, j) => traces.push({
-        type: "scatter", mode: "lines", x: TS_T, y: decode(per[key]),
+        type: "scatter", mode: "lines", x: decode(per.t), y: decode(per[key]),
         name: c.label, legendgroup: c.label, showlegend: p === 0 && j === 0,
         line: {color: CFG_COLORS[ci % CFG_COLORS.length], width: 1.4,
                dash: j === 0 ? "solid" : "dot"},
@@ -188,9 +189,12 @@
       `<td>${outcomeCell(c, sample)}</td><td><code>${esc(M.root === "" ? "" :
       `mobman campaign replay ${M.root} ${sample} --config ${c.index}`)}</code></td></tr>`);
     const stored = TS && TS.samples[String(sample)];
+    const strides = stored ? Object.values(stored).map((s) => s.stride) : [];
     const note = stored ? `Time series re-simulated from the sample's seed (backend ` +
-      `${esc(Object.values(TS.backends).join(", "))}), every ${TS.stride}-th control instant ` +
-      `(${fmt(TS.stride * TS.dt)} s); dotted: the second signal of a panel.` :
+      `${esc([...new Set(Object.values(TS.backends))].join(", "))}), ` +
+      (Math.max(...strides) > 1 ? `every ${Math.max(...strides)}-th control instant at most` :
+        "every control instant") + ` (control period ${fmt(TS.dt)} s), up to the last instant ` +
+      `reached for a failed run; dotted: the second signal of a panel.` :
       `Time series not stored in this page (it carries those of the worst samples); ` +
       `<code>mobman campaign replay ${esc(M.root)} ${sample}</code> writes them (CSV and figure).`;
     $("sample-info").innerHTML = `<div class="inputs">${inputs}</div>` +
@@ -253,6 +257,19 @@
     const recs = S.configs[SLABELS[+scfg.value]] || [];
     return [...new Set(recs.map((r) => r.output))];
   }
+  // the failure map opens on the two inputs the failures of the first config depend on most
+  // (|rho| or ST of the failure indicator), else of the primary metric, else the first two
+  function strongestInputs() {
+    const recs = S.configs[SLABELS[0]] || [];
+    const outs = new Set(recs.map((r) => r.output));
+    const out = outs.has("failed") ? "failed" : M.primary;
+    const score = (r) => S.method === "sobol" ? r.ST : Math.abs(r.rho);
+    const order = recs.filter((r) => r.output === out && score(r) !== null && isFinite(score(r)))
+      .sort((a, b) => score(b) - score(a)).map((r) => INPUTS.findIndex((p) => p.name === r.input));
+    const pick = [...new Set(order.concat(INPUTS.map((_, i) => i)))];
+    return [pick[0] || 0, pick.length > 1 ? pick[1] : 0];
+  }
+
   function drawSens() {
     const recs = (S.configs[SLABELS[+scfg.value]] || []).filter(
       (r) => r.output === sensOutputs()[+sout.value]);
@@ -298,25 +315,39 @@
     const runCfgs = CFGS.map((c) => c.label + (c.rows ? "" : " (no rows yet)"));
     options(cfgSel, runCfgs, Math.max(firstRun, 0));
     const names = INPUTS.map((p) => withUnit(p.name, p.unit));
-    options(fx, names, 0);
-    options(fy, names, Math.min(1, names.length - 1));
+    const [ax, ay] = strongestInputs();
+    options(fx, names, ax);
+    options(fy, names, ay);
     options(metricSel, M.ecdf.map((e) => withUnit(e.metric, e.unit)),
             Math.max(0, M.ecdf.findIndex((e) => e.metric === M.primary)));
     options(scfg, SLABELS, 0);
-    options(sout, sensOutputs(), 0);
+    options(sout, sensOutputs(), Math.max(0, sensOutputs().indexOf("failed")));
     $("sens-what").textContent = S.method === "sobol" ? S.what + "." : S.what +
       "; of the failure indicator (1 = failed) over all samples, of a metric over the " +
       "completed ones.";
     worstTable();
   }
 
-  function drawAll() {
-    const plots = [];
-    if (INPUTS.length && firstRun >= 0) plots.push(drawParcoords(), drawFailmap());
-    else $("space").insertAdjacentHTML("beforeend", '<p class="note">No sampled inputs.</p>');
-    plots.push(drawEcdf(), drawPaired(), drawSens());
-    if (M.worst.length) plots.push(showSample(M.worst[0].sample, M.worst[0].config));
-    return Promise.all(plots);
+  // one plot after the other, each timed (ms, into mobmanExplorer.timings)
+  async function timed(name, draw) {
+    const t0 = performance.now();
+    await draw();
+    api.timings[name] = performance.now() - t0;
+  }
+  async function drawAll() {
+    api.timings.script = performance.now();
+    if (INPUTS.length && firstRun >= 0) {
+      await timed("failmap", drawFailmap);
+      await timed("parcoords", drawParcoords);
+    } else {
+      $("space").insertAdjacentHTML("beforeend", '<p class="note">No sampled inputs.</p>');
+    }
+    await timed("ecdf", drawEcdf);
+    await timed("paired", drawPaired);
+    await timed("sensitivity", drawSens);
+    if (M.worst.length) {
+      await timed("sample", () => showSample(M.worst[0].sample, M.worst[0].config));
+    }
   }
 
   function wire() {
