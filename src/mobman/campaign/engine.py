@@ -158,14 +158,14 @@ def resolve_backends(spec: CampaignSpec, requested: str, seeds, values) -> list[
 def _kernel_reasons(spec: CampaignSpec, seeds, values) -> list[str | None]:
     """Per config, why the compiled kernel cannot run its loop (None: it can)."""
     try:
-        from mobman import kernel
+        from mobman.kernel import available, unsupported_reason
 
-        if not kernel.available():
+        if not available():
             return ["numba is not installed (pip install 'mobman[fast]')"] * len(spec.configs)
         inputs = build_chunk(spec, values[:1], seeds[:1])
         mode = spec.scenario.mode(spec.variant)
-        return [kernel.unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference,
-                                          mode) for c in spec.configs]
+        return [unsupported_reason(inputs.plant, build_controller(spec, c), inputs.reference, mode)
+                for c in spec.configs]
     except ImportError as exc:  # the kernel package itself failed to import
         return [f"the compiled backend did not import ({exc})"] * len(spec.configs)
 
