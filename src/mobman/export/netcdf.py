@@ -25,7 +25,10 @@ What makes the files CF (checked by the CF checker ``cfchecks`` in
   ``flag_meanings``; ``failure`` lists :class:`mobman.plants.base.Failure`);
 * text (sample labels, messages, a campaign's controllers) is stored as character arrays
   (a trailing ``<name>_strlen`` dimension, UTF-8), never as a string coordinate, and
-  ``label`` is a CF label variable (an auxiliary coordinate of ``sample``).
+  ``label`` is a CF label variable (an auxiliary coordinate of ``sample``);
+* a dict's groups are named by the same rule, part by part (``("robust_adaptive",
+  "inertia_floor")`` is the group ``robust_adaptive/inertia_floor``); ``mobman_runs``
+  gives each run's name, key and group.
 
 :func:`from_xarray` and :func:`load_dataset` read files of this layout and of the one
 before it (dotted variable names, ``last_state (sample, state)``).
