@@ -558,18 +558,18 @@ def summary_metrics(res: SimulationResult, window_s: float | None = None) -> lis
 # ---- the running form (the NumPy loop) --------------------------------------------------
 
 
-def _sum_of_squares(a: FloatArray, channels: slice) -> FloatArray:
-    """``sum_i a[:, i]**2`` over ``channels``, added left to right (the kernel's order)."""
-    s = a[:, channels.start] ** 2
-    for j in range(channels.start + 1, channels.stop):
+def _sum_of_squares(a: FloatArray, columns: tuple[int, ...]) -> FloatArray:
+    """``sum_i a[:, i]**2`` over ``columns``, added left to right (the kernel's order)."""
+    s = a[:, columns[0]] ** 2
+    for j in columns[1:]:
         s = s + a[:, j] ** 2
     return s
 
 
-def _sum_of_finite(a: FloatArray, channels: slice) -> FloatArray:
-    """``sum_i a[:, i]`` over ``channels`` with NaN read as 0 (a failed sample's rows)."""
-    s = np.nan_to_num(a[:, channels.start])
-    for j in range(channels.start + 1, channels.stop):
+def _sum_of_finite(a: FloatArray, columns: tuple[int, ...]) -> FloatArray:
+    """``sum_i a[:, i]`` over ``columns`` with NaN read as 0 (a failed sample's rows)."""
+    s = np.nan_to_num(a[:, columns[0]])
+    for j in columns[1:]:
         s = s + np.nan_to_num(a[:, j])
     return s
 
@@ -612,6 +612,15 @@ class MetricsAccumulator:
         self.n_tau = np.zeros(nb)
         self.tau_squares = {q: np.zeros(nb) for q in self.torques}
         self.tau_variation = {q: np.zeros(nb) for q in self.torques}
+        # the same arrays, laid out for update(): one pass per quantity, no lookups by key
+        # (this runs at every control instant of the NumPy loop)
+        self._tracked = tuple(
+            (TRACKING[q], self.squares.get((q, "run")), self.squares.get((q, "steady")),
+             self.maxima.get((q, "run")), self.maxima.get((q, "steady")))
+            for q in self.quantities)
+        self._torque_sums = tuple((tuple(range(TORQUES[q].start, TORQUES[q].stop)),
+                                   self.tau_squares[q], self.tau_variation[q])
+                                  for q in self.torques)
         self.prev_tau = np.full((nb, 4), np.nan)
         self.c_k0 = np.full((nb, ns), np.nan)
         self.c_last = np.full((nb, ns), np.nan)
@@ -641,25 +650,36 @@ class MetricsAccumulator:
         rp, ra = ref_k
         q_vd = np.broadcast_to(rp.q_vd, x[:, :3].shape)
         q_rd = np.broadcast_to(ra.q_rd, x[:, 3:5].shape)
-        values = {q: TRACKING[q](x, q_vd, q_rd)[a] for q in self.quantities}
-        windows = ("run", "steady") if self.in_window[k] else ("run",)
-        for w in windows:
-            self.count[w][a] += 1
-        for (q, w), s in self.squares.items():
-            if w in windows:
-                s[a] += values[q] ** 2
-        for (q, w), m in self.maxima.items():
-            if w in windows:
-                m[a] = np.fmax(m[a], values[q])
+        steady = bool(self.in_window[k])
+        self.count["run"][a] += 1
+        if steady:
+            self.count["steady"][a] += 1
+        for f, sq_run, sq_steady, max_run, max_steady in self._tracked:
+            value = f(x, q_vd, q_rd)[a]
+            if not steady:
+                sq_steady = max_steady = None
+            if sq_run is not None or sq_steady is not None:
+                square = value ** 2
+                if sq_run is not None:
+                    sq_run[a] += square
+                if sq_steady is not None:
+                    sq_steady[a] += square
+            if max_run is not None:
+                max_run[a] = np.fmax(max_run[a], value)
+            if max_steady is not None:
+                max_steady[a] = np.fmax(max_steady[a], value)
         if k < self.N:  # applied torques only
             ta = tau[a]
             self.n_tau[a] += 1
-            for q in self.torques:
-                self.tau_squares[q][a] += _sum_of_squares(ta, TORQUES[q])
+            for columns, sq, _ in self._torque_sums:
+                if len(columns) == 2:  # both of mobman's (wheels, arm): no call per instant
+                    sq[a] += ta[:, columns[0]] ** 2 + ta[:, columns[1]] ** 2
+                else:
+                    sq[a] += _sum_of_squares(ta, columns)
             if k > 0:
                 dtau = np.abs(ta - self.prev_tau[a])
-                for q in self.torques:
-                    self.tau_variation[q][a] += _sum_of_finite(dtau, TORQUES[q])
+                for columns, _, variation in self._torque_sums:
+                    variation[a] += _sum_of_finite(dtau, columns)
             self.prev_tau[a] = ta
         if k == self.k0_state:
             self.c_k0[a] = c[a]
