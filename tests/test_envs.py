@@ -281,3 +281,167 @@ def test_missing_gymnasium_gives_install_hint(monkeypatch):
     monkeypatch.setitem(sys.modules, "gymnasium", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'mobman\[gym\]'"):
         importlib.import_module("mobman.envs")
+
+
+def test_registered_max_episode_steps_truncates_there():
+    """Oracle: the spec's ``max_episode_steps`` (the paper scenario's 20 s at 0.01 s) is
+    Gymnasium's TimeLimit: with a longer episode of its own (30 s), ``make`` truncates at
+    exactly that step; ``max_episode_steps=`` to ``make`` replaces it."""
+    sc = mm.paper_scenario()
+    v = sc.model.default_variant
+    spec = gym.spec(ENV_ID)
+    assert spec.max_episode_steps == mobman.envs.MAX_EPISODE_STEPS
+    assert spec.max_episode_steps == round(sc.model.horizon_s / sc.control_period(v)) == 2000
+    env = gym.make(ENV_ID, time_limit_s=30.0, torque_limit=[1e-9] * 4)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(4))[2:4] for _ in range(2000)]
+    assert flags[-1] == (False, True) and set(flags[:-1]) == {(False, False)}
+    short = gym.make(ENV_ID, max_episode_steps=7)
+    short.reset(seed=0)
+    flags = [short.step(np.zeros(4))[2:4] for _ in range(7)]
+    assert flags == [(False, False)] * 6 + [(False, True)]
+
+
+def test_controller_policy_of_a_made_env_reproduces_the_simulator():
+    """``controller_policy(env)`` on a ``gymnasium.make`` env (wrappers: TimeLimit,
+    OrderEnforcing, PassiveEnvChecker) builds the scenario's robust adaptive controller at
+    the env's period. Oracle: ``mobman.simulate`` bit for bit, as with the controller."""
+    sc = mm.paper_scenario()
+    v = sc.model.default_variant
+    res = mm.simulate(
+        sc.plant(v),
+        sc.controller("robust_adaptive"),
+        sc.reference(),
+        sc.x0(),
+        horizon=0.5,
+        control_period=sc.control_period(v),
+        **_numpy_backend(),
+    )
+    env = gym.make(ENV_ID, time_limit_s=0.5)
+    assert not isinstance(env, PaperTrackingEnv)  # wrapped
+    policy = controller_policy(env)
+    assert policy.control_period == env.unwrapped.control_period
+    states, actions, *_ = _episode(env, policy)
+    np.testing.assert_array_equal(states, res.x[0])
+    np.testing.assert_array_equal(actions, res.tau[0, :-1])
+    assert policy.controller.name == "robust_adaptive"
+    assert controller_policy(env, controller="computed_torque").controller.name == (
+        "computed_torque"
+    )
+    with pytest.raises(MobmanInputError, match="takes a mobman controller or a mobman env"):
+        controller_policy(object())
+
+
+_RANDOMIZE = {
+    "plant.actual.m0": {"dist": "uniform", "low": 0.8, "high": 1.2, "relative": "factor"},
+    "plant.actual.varying.I2.mean": {
+        "dist": "uniform",
+        "low": 0.8,
+        "high": 1.2,
+        "relative": "factor",
+    },
+    "disturbance.amplitude.theta2": {"dist": "uniform", "low": 0.0, "high": 3.0},
+    "initial.x": {"dist": "uniform", "low": -0.1, "high": 0.1, "relative": "offset"},
+}
+
+
+#: the compiled step and NumPy's agree to rounding: a few ulps per step, grown by the
+#: closed loop over tens of steps
+_ROUNDING = 1e-11
+
+
+def _compare_vector_envs(num_envs, nsteps, *, backend="auto", reset_at=None, **kwargs):
+    """Step mobman's vector env and Gymnasium's SyncVectorEnv of single envs with the same
+    seeds and actions; return the number of episode ends seen (autoresets)."""
+    fast = gym.make_vec(
+        ENV_ID,
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        backend=backend,
+        **kwargs,
+    )
+    sync = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="sync", **kwargs)
+    assert type(fast).__name__ == "PaperTrackingVectorEnv"
+    assert isinstance(sync, gym.vector.SyncVectorEnv)
+    o1, i1 = fast.reset(seed=5)
+    o2, i2 = sync.reset(seed=5)
+    np.testing.assert_array_equal(o1, o2)
+    for name in kwargs.get("randomize", {}):
+        np.testing.assert_array_equal(i1["sample_values"][name], i2["sample_values"][name])
+    rng = np.random.default_rng(0)
+    high = fast.single_action_space.high
+    ends = 0
+    for k in range(nsteps):
+        a = rng.uniform(-1.2 * high, 1.2 * high, (num_envs, 4))  # some clipped
+        if reset_at is not None and k == reset_at:
+            mask = np.zeros(num_envs, dtype=bool)
+            mask[num_envs // 2] = True
+            r1 = fast.reset(options={"reset_mask": mask})
+            r2 = sync.reset(options={"reset_mask": mask.copy()})
+            np.testing.assert_allclose(r1[0], r2[0], rtol=_ROUNDING, atol=_ROUNDING)
+        obs1, rew1, term1, trunc1, info1 = fast.step(a)
+        obs2, rew2, term2, trunc2, info2 = sync.step(a)
+        np.testing.assert_allclose(obs1, obs2, rtol=_ROUNDING, atol=_ROUNDING)
+        np.testing.assert_allclose(rew1, rew2, rtol=_ROUNDING, atol=_ROUNDING)
+        np.testing.assert_array_equal(term1, term2)
+        np.testing.assert_array_equal(trunc1, trunc2)
+        np.testing.assert_array_equal(info1["_t"], info2["_t"])
+        np.testing.assert_allclose(info1["t"][info1["_t"]], info2["t"][info2["_t"]], rtol=1e-15)
+        ends += int(np.sum(term1 | trunc1))
+    fast.close()
+    sync.close()
+    return ends
+
+
+def test_vector_env_matches_64_single_envs():
+    """Oracle: Gymnasium's SyncVectorEnv of 64 single environments (``make_vec(...,
+    vectorization_mode="sync")``) with the same seeds (``s + i``) and actions: the same
+    observations and rewards (to rounding: the compiled step's sums against NumPy's), the
+    same terminations (|C_r - C| beyond 1.45 m), truncations (20 steps) and
+    next-step autoresets, and a partial reset of one env (``reset_mask``)."""
+    ends = _compare_vector_envs(
+        64, 45, reset_at=10, time_limit_s=0.2, max_xy_error_m=1.45, randomize=_RANDOMIZE
+    )
+    assert ends > 64  # every env truncated once at least, some terminated
+
+
+def test_vector_env_numpy_path_and_same_step_autoreset():
+    """The NumPy fallback (each episode's own plant step) against the same oracle, and the
+    SAME_STEP mode: the ended episode's last observation in ``final_obs``, its first
+    observation returned at once, as SyncVectorEnv does."""
+    assert (
+        _compare_vector_envs(4, 12, backend="numpy", time_limit_s=0.05, randomize=_RANDOMIZE) == 8
+    )
+    mode = gym.vector.AutoresetMode.SAME_STEP
+    fast = gym.make_vec(ENV_ID, num_envs=3, time_limit_s=0.03, autoreset_mode=mode)
+    sync = gym.make_vec(
+        ENV_ID,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": mode},
+        num_envs=3,
+        time_limit_s=0.03,
+    )
+    assert fast.metadata["autoreset_mode"] == mode
+    fast.reset(seed=1)
+    sync.reset(seed=1)
+    for _ in range(3):
+        a = np.full((3, 4), 50.0)
+        r1, r2 = fast.step(a), sync.step(a)
+    np.testing.assert_allclose(r1[0], r2[0], rtol=1e-12, atol=1e-12)
+    assert r1[3].all() and r2[3].all()
+    for i in range(3):
+        np.testing.assert_allclose(
+            r1[4]["final_obs"][i], r2[4]["final_obs"][i], rtol=1e-12, atol=1e-12
+        )
+
+
+def test_make_vec_default_is_the_vector_entry_point():
+    env = gym.make_vec(ENV_ID, num_envs=2, time_limit_s=0.1)
+    assert isinstance(env.unwrapped, mobman.envs.vector.PaperTrackingVectorEnv)
+    assert env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    assert env.observation_space.shape == (2, len(OBS_LABELS))
+    assert env.action_space.shape == (2, 4)
+    with pytest.raises(MobmanInputError, match=r"step\(\) called before reset\(\)"):
+        env.step(np.zeros((2, 4)))
+    with pytest.raises(MobmanInputError, match="num_envs must be a whole number >= 1"):
+        mobman.envs.vector.PaperTrackingVectorEnv(0)

@@ -18,7 +18,9 @@ Importing this package registers:
 
 Without the import, Gymnasium's ``module:id`` form imports it:
 ``gym.make("mobman.envs:mobman/PaperTracking-v0")``. A mobman controller is a ready-made
-baseline policy: :func:`controller_policy`.
+baseline policy: :func:`controller_policy` (``controller_policy(env)`` takes a made
+environment). ``gym.make_vec("mobman/PaperTracking-v0", num_envs=64)`` steps all episodes
+in one compiled call (:mod:`mobman.envs.vector`) instead of 64 copies.
 The version suffix changes whenever an episode's numbers would change (dynamics,
 observation, reward, termination).
 """
@@ -45,14 +47,25 @@ from mobman.envs.tracking import (
 )
 
 ENV_IDS = ("mobman/PaperTracking-v0",)
+#: the registered episode length in steps: the paper scenario's 20 s at 0.01 s
+MAX_EPISODE_STEPS = 2000
 
 
 def register_envs() -> None:
     """Register mobman's environments with Gymnasium (idempotent; also the target of a
-    ``gymnasium.envs`` entry point)."""
+    ``gymnasium.envs`` entry point).
+
+    ``mobman/PaperTracking-v0`` has ``max_episode_steps`` :data:`MAX_EPISODE_STEPS`
+    (``gymnasium.make`` adds its ``TimeLimit``; pass ``max_episode_steps=`` to ``make``
+    for a longer scenario) and a ``vector_entry_point``,
+    :class:`mobman.envs.vector.PaperTrackingVectorEnv`.
+    """
     if "mobman/PaperTracking-v0" not in gymnasium.registry:
         gymnasium.register(
-            id="mobman/PaperTracking-v0", entry_point="mobman.envs.tracking:PaperTrackingEnv"
+            id="mobman/PaperTracking-v0",
+            entry_point="mobman.envs.tracking:PaperTrackingEnv",
+            vector_entry_point="mobman.envs.vector:PaperTrackingVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
         )
 
 
@@ -62,6 +75,7 @@ __all__ = [
     "ACTION_LABELS",
     "DEFAULT_TORQUE_LIMIT",
     "ENV_IDS",
+    "MAX_EPISODE_STEPS",
     "OBS_LABELS",
     "OBS_UNITS",
     "ControllerPolicy",

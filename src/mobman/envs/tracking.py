@@ -528,19 +528,42 @@ def observation_parts(obs: FloatArray):
     )
 
 
-def controller_policy(controller, control_period: float = 0.01) -> ControllerPolicy:
+def controller_policy(
+    source, control_period: float | None = None, *, controller="robust_adaptive"
+) -> ControllerPolicy:
     """Return a mobman controller as a policy (see :class:`ControllerPolicy`).
 
     Parameters
     ----------
-    controller : Controller
-        The controller.
-    control_period : float
-        The environment's control period, s.
+    source : Controller or gymnasium.Env
+        The controller; or an environment (made with ``gymnasium.make``, wrappers and
+        all, or a :class:`PaperTrackingEnv`): then the policy runs ``controller`` built by
+        the environment's scenario, at the environment's control period.
+    control_period : float, optional
+        The control period, s (default: the environment's; 0.01 s for a controller).
+    controller : str or Controller
+        With an environment: the registered controller name (default the paper's
+        ``"robust_adaptive"``) or a controller.
 
     Returns
     -------
     ControllerPolicy
         ``policy(obs, info) -> action``.
+
+    Raises
+    ------
+    MobmanInputError
+        ``source`` is neither a controller nor a mobman environment.
     """
-    return ControllerPolicy(controller, control_period)
+    env = getattr(source, "unwrapped", None)  # a wrapper's attributes are the env's own
+    if isinstance(env, PaperTrackingEnv):
+        if isinstance(controller, str):
+            controller = env.scenario.controller(controller)
+        period = env.control_period if control_period is None else control_period
+        return ControllerPolicy(controller, float(period))
+    if not (hasattr(source, "initial_state") and hasattr(source, "step")):
+        raise MobmanInputError(
+            "controller_policy takes a mobman controller or a mobman environment, got "
+            f"{type(source).__name__}"
+        )
+    return ControllerPolicy(source, 0.01 if control_period is None else control_period)
