@@ -31,7 +31,7 @@ floor  modules                                                    what they are
                                                                   its result
 7      ``scenario``, ``uncertainty``, ``runner``                  scenarios as TOML data; the one
                                                                   target table; a scenario's runs
-8      ``campaign``, ``export``, ``interop``, ``tuning``          robustness campaigns, file
+8      ``campaign``, ``export``, ``control_interop``, ``tuning``  robustness campaigns, file
                                                                   formats, python-control, tuning
 9      ``reporting``, ``animation``, ``envs``                     figures and reports, animations,
                                                                   Gymnasium environments

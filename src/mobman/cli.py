@@ -113,6 +113,22 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if argv is not None:
             restore_signal_handlers(previous)
+        else:
+            _ignore_signals_from_now_on()
+
+
+def _ignore_signals_from_now_on() -> None:
+    """Ignore SIGINT and SIGTERM for the rest of the process (the real command line only).
+
+    The outcome is decided and said; what is left is the interpreter's own shutdown. At
+    its end CPython puts the default disposition back in place of a Python handler, so a
+    second Ctrl-C arriving then killed the process by the signal (exit status -2 instead
+    of 130) after the one line had been written. Ignored signals stay ignored.
+    """
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
 
 
 def _dispatch(args: argparse.Namespace) -> int:

@@ -183,9 +183,10 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and kill the workers.
 
     The workers are listed *before* the pool is shut down (``shutdown`` forgets them) and
-    killed with SIGKILL: a worker holds nothing to clean up (the parent writes every
-    file), and a worker still starting has SIGTERM blocked, so SIGTERM could reach it
-    only once it had started to work on a task of a parent that is gone.
+    killed with SIGKILL: a worker's SIGTERM disposition is the default (death without
+    clean-up) anyway, and a worker still starting has SIGTERM blocked, so SIGTERM could
+    reach it only once it had started on a task of a parent that is gone. A temporary
+    file a killed worker leaves is removed by :func:`mobman.io.sweep_temporaries`.
 
     Parameters
     ----------
