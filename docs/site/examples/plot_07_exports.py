@@ -28,7 +28,7 @@ for suffix in (".parquet", ".nc", ".mat", ".csv"):
 # %%
 # Parquet: a long table (one row per sample and time), units in the column metadata.
 df = pd.read_parquet(folder / "run.parquet")
-print(df[["t", "x", "y", "theta2", "tau_1", "e_arm.e_link2"]].head())
+print(df[["controller", "t", "x", "y", "theta2", "tau_1", "e_arm_e_link2"]].head())
 
 # %%
 # NetCDF / xarray (CF-1.10): dimensions ``sample`` and ``time``, units as attributes;
