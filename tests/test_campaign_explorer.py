@@ -151,7 +151,7 @@ def test_parcoords_sampling_keeps_failures_and_says_so():
     assert failed[idx].sum() == 2500  # at most half of the lines are failures
     assert "5000 of 100000 samples" in note and "2500 of the 3000" in note
     idx, note = parcoords_subset(failed[:4000], 5000)
-    assert idx.size == 4000 and note == "all 4000 samples drawn."
+    assert idx.size == 4000 and note == "All 4000 samples drawn."
 
 
 def test_model_counts_every_sample(campaign):

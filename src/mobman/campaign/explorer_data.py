@@ -147,7 +147,7 @@ def parcoords_subset(failed_any: npt.NDArray[np.bool_], cap: int, seed: int = 0)
     """
     n = failed_any.size
     if n <= cap:
-        return np.arange(n), f"all {n} samples drawn."
+        return np.arange(n), f"All {n} samples drawn."
     rng = np.random.default_rng(seed)
     bad, good = np.flatnonzero(failed_any), np.flatnonzero(~failed_any)
     nbad = min(bad.size, cap // 2)
@@ -348,9 +348,9 @@ def worst_records(spec, by_cfg: dict, configs, primary: str, root, count: int) -
         g = by_cfg.get(c.index)
         if g is None:
             continue
-        failed = g[~g["success"]].sort_values("failed_at_s")
-        ok = g[g["success"]].sort_values(primary, ascending=False)
-        for r in (list(failed.itertuples()) + list(ok.itertuples()))[:count]:
+        failed = g[~g["success"]].sort_values("failed_at_s").iloc[:count]
+        ok = g[g["success"]].sort_values(primary, ascending=False).iloc[:count - len(failed)]
+        for r in [*failed.itertuples(), *ok.itertuples()]:
             out.append({"config": c.index, "label": c.label, "sample": int(r.sample),
                         "success": bool(r.success), "failed_at_s": _num(r.failed_at_s),
                         "failure": str(r.failure or ""), "message": str(r.message or ""),
