@@ -59,8 +59,13 @@ from mobman.campaign.report import KEY_METRICS, metric_columns
 from mobman.campaign.report_figures import PAIRED_METRICS
 from mobman.errors import MissingExtraError, MobmanInputError
 
-MAX_LINES = 5000
-"""Most lines of the parallel-coordinates plot (more samples are sampled down)."""
+MAX_LINES = 2000
+"""Most lines of the parallel-coordinates plot (more samples are sampled down).
+
+Why 2000: plotly draws parallel coordinates with WebGL, at a cost proportional to the
+lines; in a browser without a GPU (software WebGL, as in a headless CI browser) that is
+the page's slowest plot, and more lines over 28 axes are a solid band anyway. Failures
+stay visible: they get up to half the lines (:func:`explorer_data.parcoords_subset`)."""
 MAX_POINTS = 400
 """Most instants of a stored time series."""
 PAGE = "report.html"
