@@ -12,6 +12,7 @@ every public name of :mod:`mobman.control_interop` (the same objects)::
 from __future__ import annotations
 
 from mobman.control_interop import (
+    DISTURBANCE_LABELS,
     REFERENCE_LABELS,
     STATE_LABELS,
     TORQUE_LABELS,
@@ -22,8 +23,9 @@ from mobman.control_interop import (
     reference_nlsys,
     reference_samples,
     reference_vector,
+    smoothed,
 )
 
-__all__ = ["REFERENCE_LABELS", "STATE_LABELS", "TORQUE_LABELS", "MobmanSystems", "as_nlsys",
-           "controller_nlsys", "plant_nlsys", "reference_nlsys", "reference_samples",
-           "reference_vector"]
+__all__ = ["DISTURBANCE_LABELS", "REFERENCE_LABELS", "STATE_LABELS", "TORQUE_LABELS",
+           "MobmanSystems", "as_nlsys", "controller_nlsys", "plant_nlsys", "reference_nlsys",
+           "reference_samples", "reference_vector", "smoothed"]
