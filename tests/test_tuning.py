@@ -240,3 +240,96 @@ def test_a_controller_with_its_own_parameters_is_tuned_on_its_fields(tmp_path):
         tuning.parse_tune(
             {"controller": "smooth_adaptive", "search": {"Gamma1": {"low": 1.0, "high": 2.0}}}
         )
+
+
+def _run_tune(tmp_path, *extra, stderr=None):
+    """``mobman tune`` in a subprocess with piped stdout (and stderr unless given)."""
+    import os
+    import subprocess
+    from pathlib import Path
+
+    spec_path = tmp_path / "spec.toml"
+    spec_path.write_text(tuning.toml_dumps(SPEC))
+    env = {**os.environ, "MOBMAN_BACKEND": "numpy"}
+    return subprocess.run(
+        [
+            str(Path(sys.executable).with_name("mobman")),
+            "tune",
+            str(spec_path),
+            "--out",
+            str(tmp_path / "o"),
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=stderr or subprocess.PIPE,
+        env=env,
+        timeout=600,
+        check=True,
+    )
+
+
+def test_tune_output_is_clean_on_pipes(tmp_path):
+    """Oracle: the bytes of the two pipes. stdout is the one summary line (nothing from
+    Optuna: no log line, no progress bar); stderr, not a terminal, gets plain progress
+    lines and no carriage return."""
+    res = _run_tune(tmp_path)
+    out, err = res.stdout.decode(), res.stderr.decode()
+    assert out.count("\n") == 1 and out.startswith("3 trials; best objective "), out
+    assert "\r" not in out + err and "[I " not in out + err and "Trial " not in out + err
+    lines = [ln for ln in err.splitlines() if ln.startswith("tune: ")]
+    assert [ln.split(",")[0] for ln in lines] == ["tune: 1/3", "tune: 2/3", "tune: 3/3"]
+    assert "best objective" in lines[-1]
+    (tmp_path / "q").mkdir()
+    quiet = _run_tune(tmp_path / "q", "--quiet")
+    assert quiet.stderr == b"" and quiet.stdout.decode().count("\n") == 1
+
+
+def test_tune_progress_is_one_line_on_a_terminal(tmp_path):
+    """Oracle: a pseudo-terminal as stderr. The progress line is redrawn in place (``\\r``)
+    and ended once; stdout (a pipe) is still the one summary line."""
+    import os
+
+    master, slave = os.openpty()
+    try:
+        res = _run_tune(tmp_path, stderr=slave)
+        os.close(slave)
+        chunks = []
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # EIO: the terminal's other end is closed
+                break
+            if not data:
+                break
+            chunks.append(data)
+    finally:
+        os.close(master)
+    err = b"".join(chunks).decode()
+    # the terminal writes the final newline as \r\n (onlcr)
+    assert err.endswith("\r\n") and "\n" not in err[:-2]
+    frames = err[:-2].split("\r")
+    assert frames[0] == "" and [f.split(",")[0] for f in frames[1:]] == [
+        "tune: 1/3",
+        "tune: 2/3",
+        "tune: 3/3",
+    ]
+    assert res.stdout.decode().count("\n") == 1
+
+
+def test_study_names_its_metrics(tmp_path):
+    """Oracle: Optuna reading the stored study back: its metric names are the objectives'
+    (the trials.csv columns), and the trials dataframe carries them instead of values_0."""
+    import optuna
+
+    tuning.tune(tuning.parse_tune({**SPEC, "trials": 2}), tmp_path / "s")
+    study = optuna.load_study(
+        study_name="tiny", storage=tuning.study.sqlite_url(tmp_path / "s" / "study.db")
+    )
+    assert study.metric_names == ["error_cvar", "chattering"] == list(tuning.study.METRIC_NAMES)
+    cols = set(study.trials_dataframe().columns)
+    assert {"values_error_cvar", "values_chattering"} <= cols and "values_0" not in cols
+    import pandas as pd
+
+    csv = pd.read_csv(tmp_path / "s" / "trials.csv")
+    df = study.trials_dataframe()
+    np.testing.assert_array_equal(df["values_error_cvar"], csv["error_cvar"])

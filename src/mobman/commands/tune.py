@@ -2,9 +2,14 @@
 campaign objective (see :mod:`mobman.tuning`); running it again resumes the study.
 
 Options: ``--trials N`` (complete trials to reach), ``--jobs N`` (trials in parallel
-threads), ``--quiet`` (no progress bar), ``--allow-imports`` (the campaign's base
+threads), ``--quiet`` (no progress), ``--allow-imports`` (the campaign's base
 scenario may import the plug-in modules it names: they run as Python code). The study
 lives in ``DIR/study.db``, addressed from the folder's path (any folder name works).
+
+Output: stdout gets the one summary line only; the progress (trials done, best objective
+so far) goes to stderr, one updating line on a terminal and a plain line at about every
+tenth of the trials otherwise (:mod:`mobman.tuning.progress`); Optuna logs warnings only,
+to stderr.
 """
 
 from __future__ import annotations
@@ -56,7 +61,7 @@ def register(subparsers) -> argparse.ArgumentParser:
         default=1,
         help="trials run in parallel threads (default: 1)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument(
         "--allow-imports",
         action="store_true",
@@ -68,7 +73,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    """Run the subcommand: tune (or resume), then print one summary line.
+    """Run the subcommand: tune (or resume), then print one summary line (stdout).
 
     The line gives the complete trials, the best scalarised objective against the paper's
     gains' (and the change in per cent) and the files written.

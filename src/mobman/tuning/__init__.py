@@ -51,7 +51,10 @@ accepts) and ``report.md`` last (:mod:`mobman.tuning.outputs`).
 
 Modules: :mod:`~mobman.tuning.spec` (the TOML file), :mod:`~mobman.tuning.scoring`
 (CVaR and chattering on the campaign's samples), :mod:`~mobman.tuning.study` (the Optuna
-study and its storage), :mod:`~mobman.tuning.outputs` (the files).
+study and its storage), :mod:`~mobman.tuning.outputs` (the files),
+:mod:`~mobman.tuning.progress` (the progress line on stderr). The study names its two
+objectives (``error_cvar``, ``chattering``: ``study.metric_names``, as in trials.csv and
+optuna-dashboard).
 """
 
 from __future__ import annotations

@@ -3,14 +3,21 @@
 from __future__ import annotations
 
 import json
+import math
 import time
+import warnings
 from pathlib import Path
 
 from mobman.errors import MissingExtraError, MobmanInputError
 from mobman.io import check_output_dir
 from mobman.tuning.outputs import TuneResult, write_outputs
+from mobman.tuning.progress import LineProgress
 from mobman.tuning.scoring import Evaluator, Score, gain_value, paper_value
 from mobman.tuning.spec import TuneSpec, load_tune, params_type
+
+#: the study's two objectives (both minimised), named in the study (``set_metric_names``)
+#: as in trials.csv: the CVaR of the error and the chattering
+METRIC_NAMES = ("error_cvar", "chattering")
 
 
 def _optuna():
@@ -106,7 +113,9 @@ def tune(
     jobs : int
         Trials run in parallel threads.
     progress : bool
-        Show Optuna's progress bar and log.
+        Write the trials done and the best objective so far to stderr (one updating line
+        on a terminal, a plain line at about every tenth of the trials otherwise). Optuna
+        logs warnings only, to stderr, either way: stdout gets nothing from the study.
     allow_imports : bool
         Let the campaign's base scenario import its plug-ins (a spec given as a file).
 
@@ -132,8 +141,10 @@ def tune(
     target = int(trials or m.trials)
     t0 = time.perf_counter()
     evaluator = Evaluator(spec)
-    if not progress:
-        optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # Optuna's INFO line per trial would bury the summary; its warnings go to stderr
+    # (its default handler), and its progress bar is not used (tqdm's \r frames, and it
+    # routes the log through tqdm.write, to stdout)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = study_storage(out / "study.db")
     fingerprint = json.dumps(
         {"spec": m.model_dump(exclude={"trials"}), "campaign": spec.campaign.spec_text},
@@ -147,6 +158,9 @@ def tune(
         sampler=_sampler(optuna, m.sampler, m.seed),
         load_if_exists=True,
     )
+    with warnings.catch_warnings():  # "experimental" since Optuna 3.2, stable in use
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        study.set_metric_names(list(METRIC_NAMES))  # the trials.csv names, not values_0
     if study.user_attrs.get("fingerprint", fingerprint) != fingerprint:
         raise MobmanInputError(
             f"{out / 'study.db'} holds a study of another spec named {m.name!r}; "
@@ -166,12 +180,34 @@ def tune(
         trial.set_user_attr("failures", s.failures)
         return s.error, s.chattering
 
-    complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
-    if target > complete:
-        study.optimize(
-            objective, n_trials=target - complete, n_jobs=jobs, show_progress_bar=progress
-        )
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if target > len(done):
+        callbacks = [_progress_callback(optuna, done, target)] if progress else []
+        try:
+            study.optimize(objective, n_trials=target - len(done), n_jobs=jobs, callbacks=callbacks)
+        finally:
+            for cb in callbacks:
+                cb.line.close()
     return write_outputs(spec, study, out, wall_s=time.perf_counter() - t0)
+
+
+def _progress_callback(optuna, done: list, target: int):
+    """An Optuna callback that reports the complete trials and the best scalarised
+    objective so far on stderr (:class:`mobman.tuning.progress.LineProgress`); the
+    trials already complete (a resumed study) count."""
+    line = LineProgress("tune", target)
+    objectives = [t.user_attrs["objective"] for t in done if "objective" in t.user_attrs]
+    state = {"done": len(done), "best": min(objectives, default=math.inf)}
+
+    def callback(study, trial) -> None:
+        if trial.state != optuna.trial.TrialState.COMPLETE:
+            return
+        state["done"] += 1
+        state["best"] = min(state["best"], trial.user_attrs.get("objective", math.inf))
+        line.update(state["done"], f"best objective {state['best']:.4g}")
+
+    callback.line = line
+    return callback
 
 
 def _start(study, spec: TuneSpec, evaluator: Evaluator, fingerprint: str) -> None:
