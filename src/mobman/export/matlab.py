@@ -2,7 +2,8 @@
 
 ``t (nt, 1)``; each block ``(nt, k, nbatch)`` as MATLAB's ``lsim`` / ``step`` lay out
 their outputs; structs ``signals``, ``labels``, ``units``, ``metrics``, ``info``; the
-per-sample outcome as ``(nbatch, 1)`` columns. A dict of results is one struct per run
+per-sample outcome as ``(nbatch, 1)`` columns, with ``failure_codes`` and
+``failure_meanings`` (the legend of the ``failure`` codes). A dict of results is one struct per run
 under ``runs`` with MATLAB-safe field names (``run_names`` maps them back).
 """
 
@@ -88,6 +89,24 @@ def matlab_name(name: str, taken: set[str]) -> str:
     return out
 
 
+def failure_legend() -> tuple[np.ndarray, np.ndarray]:
+    """Return the legend of the ``failure`` codes: :class:`mobman.plants.base.Failure`.
+
+    Returns
+    -------
+    failure_codes : ndarray of int8, shape (n, 1)
+        ``0 .. 4``.
+    failure_meanings : ndarray of object, shape (n, 1)
+        The members' names, lower case (``ok``, ``singular_mass_matrix``, ``non_finite``,
+        ``diverged``, ``plant_error``; the NetCDF ``flag_meanings``), as a cellstr:
+        ``failure_meanings{failure(i) + 1}`` in MATLAB names sample ``i``'s code.
+    """
+    from mobman.plants.base import Failure
+
+    codes = np.array([[f.value] for f in Failure], dtype=np.int8)
+    return codes, cellstr(f.name.lower() for f in Failure)
+
+
 def to_mat_dict(result) -> dict[str, Any]:
     """Return the MATLAB variables of one result, as ``scipy.io.savemat`` takes them.
 
@@ -101,7 +120,8 @@ def to_mat_dict(result) -> dict[str, Any]:
     dict
         ``t (nt, 1)``, ``x``, ``tau``, references and ``controller_state`` as ``(nt, k,
         nbatch)``, structs ``signals``, ``labels``, ``units``, ``metrics``, ``info``, and
-        the per-sample columns (:mod:`mobman.export`).
+        the per-sample columns (:mod:`mobman.export`) with the legend of ``failure``
+        (``failure_codes``, ``failure_meanings``: :func:`failure_legend`).
     """
     flat = result if isinstance(result, FlatResult) else flatten(result)
     nb = flat.nbatch
@@ -122,6 +142,7 @@ def to_mat_dict(result) -> dict[str, Any]:
     out["success"] = flat.success.reshape(nb, 1)
     out["failed_at_s"] = flat.failed_at_s.reshape(nb, 1)
     out["failure"] = flat.failure.reshape(nb, 1)
+    out["failure_codes"], out["failure_meanings"] = failure_legend()
     out["message"] = cellstr(flat.message)
     out["last_state"] = flat.last_state
     out["metrics"] = {k: np.asarray(v, float).reshape(nb, 1) for k, v in flat.metrics.items()}
