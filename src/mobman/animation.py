@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -619,12 +620,46 @@ def write_frames(frames, path: str | os.PathLike, fps: float) -> Path:
     return path
 
 
+def _with_progress(frames, total: int, stream=None):
+    """Yield the frames, reporting ``animate: frame k/total`` on ``stream`` (stderr).
+
+    On a terminal one line is redrawn in place (``\\r``) and ended after the last frame;
+    otherwise a plain line is written at about every tenth of the frames and at the last.
+
+    Parameters
+    ----------
+    frames : iterable of ndarray
+        The frames (rendered lazily, as they are pulled).
+    total : int
+        How many there are.
+    stream : file object, optional
+        Default ``sys.stderr``.
+
+    Yields
+    ------
+    ndarray
+        The frames, unchanged.
+    """
+    stream = stream if stream is not None else sys.stderr
+    tty = bool(getattr(stream, "isatty", None) and stream.isatty())
+    every = max(1, -(-total // 10))  # ceil(total / 10)
+    for k, frame in enumerate(frames, 1):
+        if tty or k % every == 0 or k == total:
+            text = f"animate: frame {k}/{total}"
+            stream.write("\r" + text if tty else text + "\n")
+            stream.flush()
+        yield frame
+    if tty:
+        stream.write("\n")
+        stream.flush()
+
+
 def animate(result, path: str | os.PathLike, *, samples: Sequence[int] | None = None,
             run: str | None = None, fps: float = 10.0, speed: float = 1.0,
             start: float | None = None, end: float | None = None,
             trail_s: float | None = None, window_m: float = 5.0, width_px: int = 800,
             height_px: int = 440, geometry: Geometry | None = None,
-            title: str | None = None) -> Path:
+            title: str | None = None, progress: bool = False) -> Path:
     """Animate a run to a GIF or an MP4.
 
     Parameters
@@ -653,6 +688,9 @@ def animate(result, path: str | os.PathLike, *, samples: Sequence[int] | None = 
         Dimensions of the drawn robot (default: Table 1's nominal ones).
     title : str, optional
         Figure title.
+    progress : bool
+        Report the frames rendered out of the total on stderr: one updating line on a
+        terminal, a plain line at about every tenth of the frames otherwise.
 
     Returns
     -------
@@ -671,8 +709,11 @@ def animate(result, path: str | os.PathLike, *, samples: Sequence[int] | None = 
     if Path(path).suffix.lower() not in FORMATS:
         raise MobmanInputError(
             f"animation file must end in one of {sorted(FORMATS)}, got {str(path)!r}")
-    frames = render_frames(result, samples=samples, run=run, settings=settings,
-                           geometry=geometry, title=title)
+    flat = _pick(_as_flat(result), run)
+    frames = render_frames(flat, samples=samples, settings=settings, geometry=geometry,
+                           title=title)
+    if progress:
+        frames = _with_progress(frames, len(frame_times(flat.t, settings)))
     return write_frames(frames, path, fps)
 
 
