@@ -10,10 +10,12 @@ from mobman.controllers import ControllerGains, kinematic_control, robust_adapti
 from mobman.controllers.robust_adaptive import sign_or_sat
 from mobman.errors import MobmanInputError
 from mobman.params import TABLE1_NOMINAL
-from mobman.references import ArmReferenceSample, Reference, circle, figure_eight, straight_line
+from mobman.references import Reference, circle, figure_eight, straight_line
 
 
-@pytest.mark.parametrize("ref", [straight_line(), circle(0.7, 2.5, 1.0, -1.0, 0.3), figure_eight(0.6, 12.0)])
+@pytest.mark.parametrize(
+    "ref", [straight_line(), circle(0.7, 2.5, 1.0, -1.0, 0.3), figure_eight(0.6, 12.0)]
+)
 def test_nu_d_dot_matches_finite_differences(rng, ref):
     """Oracle: central differences of nu_d(t, q_v(t)) along q_v_dot = S(phi) nu (Eqs. 12, 14)."""
     p = TABLE1_NOMINAL
@@ -32,7 +34,9 @@ def test_nu_d_dot_matches_finite_differences(rng, ref):
 def test_platform_errors_are_eq13():
     """Oracle: Eq. (13) by hand at phi = 90 deg: e1 = y_r - y, e2 = -(x_r - x)."""
     ref = straight_line(0.5, 1.0, 2.0, math.pi / 2)
-    out = kinematic_control(np.array([[0.0, 0.0, math.pi / 2]]), np.zeros((1, 2)), ref(0.0), 10, 5, 4, 0.3)
+    out = kinematic_control(
+        np.array([[0.0, 0.0, math.pi / 2]]), np.zeros((1, 2)), ref(0.0), 10, 5, 4, 0.3
+    )
     np.testing.assert_allclose(out.e[0], [2.0, -1.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(out.nu_d[0], [0.5 + 10 * 2.0, 5 * 0.5 * -1.0], atol=1e-14)
 
@@ -78,7 +82,9 @@ def test_robust_adaptive_law_by_hand(rng):
     e = ra.q_rd - x[0, 3:5]
     e_dot = ra.q_rd_dot - x[0, 7:9]
     r = e_dot + 5 * e
-    qdot = np.array([x[0, 5] * c - p.d * s * x[0, 6], x[0, 5] * s + p.d * c * x[0, 6], x[0, 6], *x[0, 7:9]])
+    qdot = np.array(
+        [x[0, 5] * c - p.d * s * x[0, 6], x[0, 5] * s + p.d * c * x[0, 6], x[0, 6], *x[0, 7:9]]
+    )
     nq = np.linalg.norm(qdot)
     Psi1 = np.array([nq * np.linalg.norm(nu_d), nq * np.linalg.norm(5 * e + ra.q_rd_dot), nq, 1.0])
     Psi2 = np.array([Psi1[1], Psi1[0], nq, 1.0])
@@ -113,9 +119,18 @@ def test_boundary_layer_saturates():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"kappa1": [50.0, -1.0]}, "gains.kappa1 must be positive definite, got eigenvalues [-1.0, 50.0]"),
-        ({"kappa2": np.ones((3, 3))}, "gains.kappa2 must be a 2x2 matrix or its 2 diagonal entries, got shape (3, 3)"),
-        ({"Gamma1": [[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}, "gains.Gamma1 must be symmetric"),
+        (
+            {"kappa1": [50.0, -1.0]},
+            "gains.kappa1 must be positive definite, got eigenvalues [-1.0, 50.0]",
+        ),
+        (
+            {"kappa2": np.ones((3, 3))},
+            "gains.kappa2 must be a 2x2 matrix or its 2 diagonal entries, got shape (3, 3)",
+        ),
+        (
+            {"Gamma1": [[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]},
+            "gains.Gamma1 must be symmetric",
+        ),
         ({"k1": -3.0}, "gains.k1 must be a number > 0, got -3.0"),
         ({"Theta1_0": [0, 0, -1, 0]}, "gains.Theta1_0 must be >= 0 element-wise"),
         ({"boundary_layer": float("nan")}, "gains.boundary_layer must be a number >= 0"),

@@ -83,8 +83,14 @@ def test_agrees_with_numpy_path(sc, plant_name, controller, case):
     variant = "faithful" if case == "faithful" else "inertia_floor"
     horizon = {"inertia_floor": 20.0, "faithful": 10.0, "circle": 10.0}[case]
     plant = sc.plant(variant, plant_name)
-    fast, slow = both(plant, sc.controller(controller), _reference(sc, case), sc.x0(), horizon=horizon,
-                      control_period=sc.control_period(variant))
+    fast, slow = both(
+        plant,
+        sc.controller(controller),
+        _reference(sc, case),
+        sc.x0(),
+        horizon=horizon,
+        control_period=sc.control_period(variant),
+    )
     assert_same_run(fast, slow)
     if case == "faithful":
         assert fast.failure[0] == Failure.DIVERGED
@@ -98,7 +104,10 @@ def test_axle_tracking_on_a_circle(sc):
 
     d = float(sc.nominal.d)
     base = circle(0.5, 2.0, 2.0, 2.0, math.pi / 4)
-    ref = Reference(UnicycleReference(base.x0, base.y0, base.phi0, base.v, base.omega, d=d), SinusoidArmReference())
+    ref = Reference(
+        UnicycleReference(base.x0, base.y0, base.phi0, base.v, base.omega, d=d),
+        SinusoidArmReference(),
+    )
     ctrl = mobman.robust_adaptive_controller(sc.nominal, sc.gains.replace(tracking="axle"))
     fast, slow = both(sc.plant("inertia_floor"), ctrl, ref, sc.x0(), horizon=8.0)
     assert_same_run(fast, slow)
@@ -107,7 +116,9 @@ def test_axle_tracking_on_a_circle(sc):
 def test_varying_reference_uses_the_position_table(sc):
     """A figure-eight (omega_r varies): positions from the reference's own quadrature."""
     ref = Reference(mobman.figure_eight(0.5, 20.0, 2.0, 2.0, 0.0), SinusoidArmReference())
-    fast, slow = both(sc.plant("inertia_floor"), sc.controller("robust_adaptive"), ref, sc.x0(), horizon=6.0)
+    fast, slow = both(
+        sc.plant("inertia_floor"), sc.controller("robust_adaptive"), ref, sc.x0(), horizon=6.0
+    )
     assert_same_run(fast, slow)
 
 
@@ -118,7 +129,9 @@ def test_singular_mass_matrix_same_time_and_eigenvalues(sc, plant_name):
     w = 50.0
     phase = -math.pi / 2 - w * 0.1  # 1 + sin(w t + phase) = 0 at t = 0.1 s
     base = sc.schedule("inertia_floor").base
-    sched = ParameterSchedule(base=base, varying={"I2": Sinusoid(1.0, 1.0, w, phase), "m2": Sinusoid(2.0, 2.0, w, phase)})
+    sched = ParameterSchedule(
+        base=base, varying={"I2": Sinusoid(1.0, 1.0, w, phase), "m2": Sinusoid(2.0, 2.0, w, phase)}
+    )
     plant = make_plant(plant_name, sched, sc.disturbance(), dt=0.005)
     fast, slow = both(plant, sc.controller("computed_torque"), sc.reference(), sc.x0(), horizon=0.3)
     assert fast.failure[0] == Failure.SINGULAR_MASS_MATRIX
@@ -144,7 +157,7 @@ def _batch_parts(sc, nb: int = 4):
         v["I2"] = Sinusoid(1.0, 1.0, 0.5, float(phase[i]))
         s = ParameterSchedule(base=base.base, varying=v, floors={"I2": float(floor[i]), "m2": 0.1})
         g = sc.gains.replace(kappa2=kappa2[i], k1=float(k1[i]))
-        return s, g, x0[i:i + 1]
+        return s, g, x0[i : i + 1]
 
     return sched, sc.gains.replace(kappa2=kappa2, k1=k1), x0, alone
 
@@ -153,23 +166,32 @@ def _batch_parts(sc, nb: int = 4):
 def test_sample_in_batch_equals_sample_alone(sc, controller):
     """Oracle: the same sample run alone (bit for bit); and the batch against NumPy."""
     sched, gains, x0, alone = _batch_parts(sc)
-    make = {"computed_torque": mobman.computed_torque_controller, "robust": mobman.robust_controller,
-            "robust_adaptive": mobman.robust_adaptive_controller}[controller]
+    make = {
+        "computed_torque": mobman.computed_torque_controller,
+        "robust": mobman.robust_controller,
+        "robust_adaptive": mobman.robust_adaptive_controller,
+    }[controller]
     ctrl = make(sc.nominal, gains)
     plant = make_plant("paper", sched, sc.disturbance())
     batch = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba")
     assert batch.success[0] and not batch.success[1]  # floors 0.9 and none (faithful)
     for i in range(x0.shape[0]):
         s, g, xi = alone(i)
-        one = simulate(make_plant("paper", s, sc.disturbance()), make(sc.nominal, g), sc.reference(), xi,
-                       horizon=12.0, backend="numba")
-        np.testing.assert_array_equal(batch.x[i:i + 1], one.x)
-        np.testing.assert_array_equal(batch.tau[i:i + 1], one.tau)
-        np.testing.assert_array_equal(batch.controller_state[i:i + 1], one.controller_state)
+        one = simulate(
+            make_plant("paper", s, sc.disturbance()),
+            make(sc.nominal, g),
+            sc.reference(),
+            xi,
+            horizon=12.0,
+            backend="numba",
+        )
+        np.testing.assert_array_equal(batch.x[i : i + 1], one.x)
+        np.testing.assert_array_equal(batch.tau[i : i + 1], one.tau)
+        np.testing.assert_array_equal(batch.controller_state[i : i + 1], one.controller_state)
         assert batch.failure[i] == one.failure[0] and batch.message[i] == one.message[0]
-        np.testing.assert_array_equal(batch.failed_at_s[i:i + 1], one.failed_at_s)
+        np.testing.assert_array_equal(batch.failed_at_s[i : i + 1], one.failed_at_s)
         for name, value in one.metrics.items():
-            np.testing.assert_array_equal(batch.metrics[name][i:i + 1], value, err_msg=name)
+            np.testing.assert_array_equal(batch.metrics[name][i : i + 1], value, err_msg=name)
     slow = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numpy")
     ok = batch.success
     assert_same_run(batch.select(list(np.flatnonzero(ok))), slow.select(list(np.flatnonzero(ok))))
@@ -188,9 +210,19 @@ def test_metrics_only_equals_metrics_of_full_recording(sc):
     sched, gains, x0, _ = _batch_parts(sc)
     plant = make_plant("paper", sched, sc.disturbance())
     ctrl = mobman.robust_adaptive_controller(sc.nominal, gains)
-    full = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba", metrics_window_s=4.0)
-    only = simulate(plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba", metrics_window_s=4.0,
-                    record="metrics")
+    full = simulate(
+        plant, ctrl, sc.reference(), x0, horizon=12.0, backend="numba", metrics_window_s=4.0
+    )
+    only = simulate(
+        plant,
+        ctrl,
+        sc.reference(),
+        x0,
+        horizon=12.0,
+        backend="numba",
+        metrics_window_s=4.0,
+        record="metrics",
+    )
     assert only.x.shape == (4, 0, 9)
     expected = series_metrics(full, 4.0)
     for name, value in expected.items():
@@ -240,11 +272,19 @@ def test_compiled_code_is_cached_on_disk(sc, tmp_path):
     """The generated kernel module and numba's index files are in the cache directory."""
     from mobman.kernel._build import cache_dir
 
-    simulate(sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), sc.x0(), horizon=0.1,
-             backend="numba")
+    simulate(
+        sc.plant("inertia_floor"),
+        sc.controller("robust"),
+        sc.reference(),
+        sc.x0(),
+        horizon=0.1,
+        backend="numba",
+    )
     d = cache_dir()
     assert list(d.glob("mobman_kernel_robust_paper_*.py"))
-    assert list(d.glob("__pycache__/mobman_kernel_robust_paper_*.nbi")) or list(d.rglob("*robust_paper*.nbi"))
+    assert list(d.glob("__pycache__/mobman_kernel_robust_paper_*.nbi")) or list(
+        d.rglob("*robust_paper*.nbi")
+    )
 
 
 def test_a_later_process_loads_the_kernel_from_the_cache(sc):
@@ -252,15 +292,21 @@ def test_a_later_process_loads_the_kernel_from_the_cache(sc):
     import subprocess
     import sys
 
-    simulate(sc.plant("inertia_floor"), sc.controller("robust"), sc.reference(), sc.x0(), horizon=0.1,
-             backend="numba")
+    simulate(
+        sc.plant("inertia_floor"),
+        sc.controller("robust"),
+        sc.reference(),
+        sc.x0(),
+        horizon=0.1,
+        backend="numba",
+    )
     code = (
         "import mobman\n"
         "from mobman.simulation import simulate\n"
         "from mobman.kernel._build import _LOADED\n"
         "sc = mobman.paper_scenario()\n"
-        "simulate(sc.plant('inertia_floor'), sc.controller('robust'), sc.reference(), sc.x0(), horizon=0.1,"
-        " backend='numba')\n"
+        "simulate(sc.plant('inertia_floor'), sc.controller('robust'), sc.reference(), sc.x0(),"
+        " horizon=0.1, backend='numba')\n"
         "mod = next(m for k, m in _LOADED.items() if (k[0], k[2]) == ('robust', 'paper'))\n"
         "st = mod.kernel.stats\n"
         "print(sum(st.cache_hits.values()), sum(st.cache_misses.values()))\n"
@@ -316,7 +362,9 @@ def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
         e = ra.q_rd - x[:, 3:5]
         tau_r = gains.kp * e + gains.kd * (ra.q_rd_dot - x[:, 7:9])
         f, m = -gains.kv * x[:, 5], -gains.kv * x[:, 6]
-        tau = np.stack([0.05 * (f + m / 0.15), 0.05 * (f - m / 0.15), tau_r[:, 0], tau_r[:, 1]], axis=1)
+        tau = np.stack(
+            [0.05 * (f + m / 0.15), 0.05 * (f - m / 0.15), tau_r[:, 0], tau_r[:, 1]], axis=1
+        )
         return ControlOutput(tau, np.zeros((x.shape[0], 0)), {"e_arm": e})
 
     signals = (SignalSpec("e_arm", ("e1", "e2"), ("rad", "rad")),)
@@ -324,11 +372,15 @@ def test_register_a_compiled_controller(sc, tmp_path, monkeypatch):
     def factory(nominal=sc.nominal, gains=PDTest()):
         return Controller("pd_test", law, nominal, gains, signals=signals)
 
-    register_controller(ControllerSpec("pd_test", factory, PDTest, signals,
-                                       compiled="mobman_test_pd_law:COMPILED"))
+    register_controller(
+        ControllerSpec("pd_test", factory, PDTest, signals, compiled="mobman_test_pd_law:COMPILED")
+    )
     try:
         ctrl = CONTROLLERS["pd_test"].build()
-        assert kernel.unsupported_reason(sc.plant("inertia_floor"), ctrl, sc.reference(), "zoh") is None
+        assert (
+            kernel.unsupported_reason(sc.plant("inertia_floor"), ctrl, sc.reference(), "zoh")
+            is None
+        )
         fast, slow = both(sc.plant("inertia_floor"), ctrl, sc.reference(), sc.x0(), horizon=1.0)
         assert rel_error(fast.x, slow.x) <= RTOL and rel_error(fast.tau, slow.tau) <= RTOL
         assert rel_error(fast.signals["e_arm"], slow.signals["e_arm"]) <= RTOL
@@ -351,10 +403,19 @@ def test_a_renamed_law_keeps_its_compiled_form(sc):
         return robust_law(t, x, ref, state, nominal, gains)
 
     def factory(nominal=sc.nominal, gains=sc.gains):
-        return Controller("robust_renamed", a_law_by_any_other_name, nominal, gains, signals=PAPER_SIGNALS)
+        return Controller(
+            "robust_renamed", a_law_by_any_other_name, nominal, gains, signals=PAPER_SIGNALS
+        )
 
-    register_controller(ControllerSpec("robust_renamed", factory, ControllerGains, PAPER_SIGNALS,
-                                       compiled="mobman.kernel.forms:ROBUST"))
+    register_controller(
+        ControllerSpec(
+            "robust_renamed",
+            factory,
+            ControllerGains,
+            PAPER_SIGNALS,
+            compiled="mobman.kernel.forms:ROBUST",
+        )
+    )
     try:
         ctrl = CONTROLLERS["robust_renamed"].build(sc.nominal, sc.gains)
         assert spec_of(ctrl).name == "robust_renamed"
@@ -373,8 +434,11 @@ def test_forms_come_from_the_specs_only(sc):
     from mobman.kernel import forms
     from mobman.registry import CONTROLLERS, PLANTS
 
-    expected = {"computed_torque": forms.COMPUTED_TORQUE, "robust": forms.ROBUST,
-                "robust_adaptive": forms.ROBUST_ADAPTIVE}
+    expected = {
+        "computed_torque": forms.COMPUTED_TORQUE,
+        "robust": forms.ROBUST,
+        "robust_adaptive": forms.ROBUST_ADAPTIVE,
+    }
     for name, form in expected.items():
         assert CONTROLLERS[name].load_compiled() is form
     assert CONTROLLERS["smooth_adaptive"].load_compiled() is None
@@ -383,7 +447,8 @@ def test_forms_come_from_the_specs_only(sc):
     assert PLANTS["mujoco"].load_compiled() is None
     stranger = Controller("stranger", robust_law, sc.nominal, sc.gains, signals=PAPER_SIGNALS)
     assert "'stranger' has no compiled form" in kernel.unsupported_reason(
-        sc.plant("inertia_floor"), stranger, sc.reference(), "zoh")
+        sc.plant("inertia_floor"), stranger, sc.reference(), "zoh"
+    )
 
 
 def test_parameter_layout_is_computed_from_one_list():
@@ -400,8 +465,10 @@ def test_parameter_layout_is_computed_from_one_list():
     sc = mobman.paper_scenario()
     ctrl = sc.controller("robust_adaptive")
     par, _ = _pack.paper_controller_params(ctrl, 1)
-    np.testing.assert_array_equal(par[0, layout.P_KAPPA1:layout.P_KAPPA1 + 4], np.ravel(sc.gains.kappa1))
-    np.testing.assert_array_equal(par[0, layout.P_MU2:layout.P_MU2 + 16], np.ravel(sc.gains.mu2))
+    np.testing.assert_array_equal(
+        par[0, layout.P_KAPPA1 : layout.P_KAPPA1 + 4], np.ravel(sc.gains.kappa1)
+    )
+    np.testing.assert_array_equal(par[0, layout.P_MU2 : layout.P_MU2 + 16], np.ravel(sc.gains.mu2))
     assert par[0, layout.P_R] == sc.nominal.R and par[0, layout.P_HALF_R] == 0.5 * sc.nominal.r
     assert layout.N_RP == 13 and layout.RP_CONST == 12
 
@@ -410,9 +477,7 @@ def test_kernel_cache_key_covers_the_generated_module_name(monkeypatch, tmp_path
     """Regression: a cached kernel refers to the generated symbolic module by name; the
     same code under another module name must give another kernel (numba could not rebuild
     the stale kernel's environment: ModuleNotFoundError)."""
-    from mobman.kernel import _build, symbolic_plant
-
-    from mobman.kernel import forms
+    from mobman.kernel import _build, forms, symbolic_plant
 
     ctrl, plant = forms.ROBUST, forms.SYMBOLIC_PLANT
     before = _build._key(ctrl, plant)

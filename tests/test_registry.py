@@ -44,8 +44,11 @@ def test_pd_gravity_law_against_hand_computation(pd_gravity):
     e = ref[1].q_rd - x[0, 3:5]
     e_dot = ref[1].q_rd_dot - x[0, 7:9]
     grav = np.array([0.0, 4.0 * 9.81 * 0.8 * np.sin(0.4)])
-    np.testing.assert_allclose(out.tau[0, 2:], np.array([300.0, 200.0]) * e + np.array([30.0, 20.0]) * e_dot + grav,
-                               rtol=1e-13)
+    np.testing.assert_allclose(
+        out.tau[0, 2:],
+        np.array([300.0, 200.0]) * e + np.array([30.0, 20.0]) * e_dot + grav,
+        rtol=1e-13,
+    )
     assert set(out.signals) == {"nu_d", "e_arm"}
 
 
@@ -53,8 +56,24 @@ def test_user_controller_runs_from_a_scenario_file_next_to_the_papers(tmp_path, 
     """Oracle: mobman run writes one metrics row per declared controller; the user's law
     tracks (its x-y error at 12 s is below 3 cm, from above 1 m at the start)."""
     out = tmp_path / "run"
-    rc = main(["run", str(EXAMPLES / "pd_gravity.toml"), "--variant", "inertia_floor", "--horizon", "12",
-               "--out", str(out), "--quiet", "--format", "csv", "--backend", "numpy", "--allow-imports"])
+    rc = main(
+        [
+            "run",
+            str(EXAMPLES / "pd_gravity.toml"),
+            "--variant",
+            "inertia_floor",
+            "--horizon",
+            "12",
+            "--out",
+            str(out),
+            "--quiet",
+            "--format",
+            "csv",
+            "--backend",
+            "numpy",
+            "--allow-imports",
+        ]
+    )
     assert rc == 0, capsys.readouterr().err
     df = pd.read_csv(out / "metrics.csv")
     assert list(df.controller) == ["computed_torque", "robust", "robust_adaptive", "pd_gravity"]
@@ -70,12 +89,19 @@ def test_user_controller_runs_from_a_scenario_file_next_to_the_papers(tmp_path, 
 def test_scenario_rejects_unknown_controller_and_bad_params(tmp_path):
     text = (EXAMPLES / "pd_gravity.toml").read_text()
     bad = tmp_path / "bad.toml"
-    bad.write_text(text.replace('"robust_adaptive", "pd_gravity"]', '"robust_adaptive", "pd_gravty"]'))
-    with pytest.raises(MobmanInputError, match=r"controller.names: unknown controller 'pd_gravty'; expected one of"):
+    bad.write_text(
+        text.replace('"robust_adaptive", "pd_gravity"]', '"robust_adaptive", "pd_gravty"]')
+    )
+    with pytest.raises(
+        MobmanInputError, match=r"controller.names: unknown controller 'pd_gravty'; expected one of"
+    ):
         mm.load_scenario(bad, allow_imports=True)
     bad.write_text(text.replace("kp = [400.0, 400.0]", 'kp = ["400", 400.0]'))
     (tmp_path / "pd_gravity.py").write_text((EXAMPLES / "pd_gravity.py").read_text())
-    with pytest.raises(MobmanInputError, match=r"controller.params.pd_gravity: kp.0: Input should be a valid number"):
+    with pytest.raises(
+        MobmanInputError,
+        match=r"controller.params.pd_gravity: kp.0: Input should be a valid number",
+    ):
         mm.load_scenario(bad, allow_imports=True)
     bad.write_text(text.replace("kp = [400.0, 400.0]", "kq = [400.0, 400.0]"))
     with pytest.raises(MobmanInputError, match=r"controller.params.pd_gravity: unknown key 'kq'"):
@@ -88,12 +114,23 @@ def test_controller_that_does_not_emit_a_declared_signal_is_stopped_at_once():
 
     spec = mm.SignalSpec("nu_d", ("v_d", "omega_d"), ("m/s", "rad/s"))
     ctrl = mm.Controller("silent", law, mm.TABLE1_NOMINAL, None, signals=(spec,))
-    with pytest.raises(MobmanInputError, match=r"controller 'silent' declares signal 'nu_d' but did not return it"):
-        mm.simulate(mm.paper_plant(mm.TABLE1_NOMINAL), ctrl, mm.Reference(), mm.paper_scenario().x0(), horizon=0.1)
+    with pytest.raises(
+        MobmanInputError, match=r"controller 'silent' declares signal 'nu_d' but did not return it"
+    ):
+        mm.simulate(
+            mm.paper_plant(mm.TABLE1_NOMINAL),
+            ctrl,
+            mm.Reference(),
+            mm.paper_scenario().x0(),
+            horizon=0.1,
+        )
 
 
 def test_registry_lookup_and_duplicates():
-    with pytest.raises(MobmanInputError, match=r"controller must be one of \['computed_torque', 'robust', 'robust_adaptive'"):
+    with pytest.raises(
+        MobmanInputError,
+        match=r"controller must be one of \['computed_torque', 'robust', 'robust_adaptive'",
+    ):
         CONTROLLERS["nope"]
     spec = CONTROLLERS["robust"]
     with pytest.raises(MobmanInputError, match="already registered"):
@@ -116,10 +153,15 @@ def test_figures_do_not_touch_the_global_backend(tmp_path):
     """Regression (issue 6): importing the figures switched the user's matplotlib backend."""
     import subprocess
 
-    code = ("import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt; import mobman as mm;"
-            "sc = mm.paper_scenario(); r = mm.simulate(sc.plant('inertia_floor'), sc.controller('robust'),"
-            f" sc.reference(), sc.x0(), horizon=0.2, backend='numpy'); r.plot(r'{tmp_path / 'f.png'}');"
-            "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend(); assert plt.get_fignums() == []")
+    code = (
+        "import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot as plt;"
+        " import mobman as mm;"
+        "sc = mm.paper_scenario(); r = mm.simulate(sc.plant('inertia_floor'),"
+        " sc.controller('robust'),"
+        f" sc.reference(), sc.x0(), horizon=0.2, backend='numpy'); r.plot(r'{tmp_path / 'f.png'}');"
+        "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend();"
+        " assert plt.get_fignums() == []"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
     assert (tmp_path / "f.png").stat().st_size > 10_000
 
@@ -131,14 +173,31 @@ def test_simulation_layer_does_not_import_reporting():
 
     src = Path(mm.__file__).parent
     core = []
-    for name in ("simulation", "metrics", "model", "params", "references", "disturbances", "registry"):
+    for name in (
+        "simulation",
+        "metrics",
+        "model",
+        "params",
+        "references",
+        "disturbances",
+        "registry",
+    ):
         # a module, or a package (a module split into a folder of its own)
-        core += [src / f"{name}.py"] if (src / f"{name}.py").exists() else sorted((src / name).glob("*.py"))
+        core += (
+            [src / f"{name}.py"]
+            if (src / f"{name}.py").exists()
+            else sorted((src / name).glob("*.py"))
+        )
     core += sorted((src / "plants").glob("*.py")) + sorted((src / "controllers").glob("*.py"))
     for path in core:
         for node in ast.walk(ast.parse(path.read_text())):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             assert not any(n.startswith("mobman.reporting") for n in names), (path.name, names)
 
 
@@ -179,7 +238,11 @@ def test_user_controller_with_a_compiled_form_runs_on_numba(tmp_path):
         fast = mm.simulate(plant, ctrl, ref, sc.x0(), horizon=2.0, backend="numba")
         slow = mm.simulate(plant, ctrl, ref, sc.x0(), horizon=2.0, backend="numpy")
         assert fast.backend == "numba" and fast.backend_note == ""
-        for a, b in ((fast.x, slow.x), (fast.tau, slow.tau), (fast.signals["e_arm"], slow.signals["e_arm"])):
+        for a, b in (
+            (fast.x, slow.x),
+            (fast.tau, slow.tau),
+            (fast.signals["e_arm"], slow.signals["e_arm"]),
+        ):
             scale = np.max(np.abs(b), axis=1, keepdims=True)
             assert np.max(np.abs(a - b) / np.maximum(scale, 1e-300)) <= 1e-12
         key = _build._key(module.COMPILED, forms.PAPER_PLANT)

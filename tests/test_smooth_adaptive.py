@@ -31,8 +31,17 @@ def _run_continuous(actual, disturbance, params, horizon=6.0):
     plant = make_plant("paper", ParameterSchedule(actual), disturbance, dt=0.001)
     ctrl = sa.smooth_adaptive_controller(TABLE1_NOMINAL, params)
     ref = sc.reference()
-    res = mobman.simulate(plant, ctrl, ref, sc.x0(), horizon=horizon, control_period=0.01, mode="continuous",
-                          record="full", backend="numpy")
+    res = mobman.simulate(
+        plant,
+        ctrl,
+        ref,
+        sc.x0(),
+        horizon=horizon,
+        control_period=0.01,
+        mode="continuous",
+        record="full",
+        backend="numpy",
+    )
     assert res.success[0], res.message[0]
     return res, ref
 
@@ -45,7 +54,9 @@ def _V_and_dissipation(res, ref, params, actual, delta_true, p_true):
     for i, t in enumerate(res.t):
         x = res.x[:, i]
         s = res.controller_state[:, i]
-        V[i] = sa.lyapunov(x, ref(float(t)), s, TABLE1_NOMINAL, params, actual, delta_true, p_true)[0]
+        V[i] = sa.lyapunov(x, ref(float(t)), s, TABLE1_NOMINAL, params, actual, delta_true, p_true)[
+            0
+        ]
         w = np.concatenate([res.signals["z"][0, i], -res.signals["r"][0, i]])
         wKw[i] = float(np.sum(K * w * w))
     return V, wKw
@@ -60,9 +71,12 @@ def test_V_decreases_with_constant_remainders():
     params = sa.SmoothAdaptiveParams()
     actual = TABLE1_NOMINAL.replace(l2=1.2)
     offset = np.array([0.0, 0.0, 2.0, 1.0, -1.5])  # tau_d on [x, y, phi, theta1, theta2]
-    dist = SinusoidalDisturbance(amplitude=np.zeros(5), omega=np.zeros(5), phase=np.zeros(5), offset=offset)
+    dist = SinusoidalDisturbance(
+        amplitude=np.zeros(5), omega=np.zeros(5), phase=np.zeros(5), offset=offset
+    )
     res, ref = _run_continuous(actual, dist, params)
-    # the remainders the estimates converge to: delta1 = -S^T tau_d1 (moment: -tau_d[phi]), delta2 = tau_d2
+    # the remainders the estimates converge to: delta1 = -S^T tau_d1 (moment: -tau_d[phi]),
+    # delta2 = tau_d2
     delta_true = np.array([0.0, -offset[2], offset[3], offset[4]])
     p_true = float(actual.m2 * actual.g * actual.l2)
     V, wKw = _V_and_dissipation(res, ref, params, actual, delta_true, p_true)
@@ -82,12 +96,16 @@ def test_V_decreases_outside_the_residual_set():
     actual = TABLE1_NOMINAL
     sc = mobman.paper_scenario()
     res, ref = _run_continuous(actual, sc.disturbance(), params)
-    V, wKw = _V_and_dissipation(res, ref, params, actual, np.zeros(4), float(actual.m2 * actual.g * actual.l2))
+    V, wKw = _V_and_dissipation(
+        res, ref, params, actual, np.zeros(4), float(actual.m2 * actual.g * actual.l2)
+    )
     budget = float(np.sum(params.rho1 * params.eta1) + np.sum(params.rho2 * params.eta2))
     outside = (wKw[:-1] > budget) & (wKw[1:] > budget)
     assert outside.sum() > 50  # the check is not vacuous: the transient lies outside
     dV = np.diff(V)
-    assert np.all(dV[outside] < 0), f"V increased outside the residual set at t = {res.t[:-1][outside][dV[outside] >= 0]}"
+    assert np.all(dV[outside] < 0), (
+        f"V increased outside the residual set at t = {res.t[:-1][outside][dV[outside] >= 0]}"
+    )
     # and the trajectory ends inside the residual set
     assert wKw[-1] <= budget
 
@@ -96,13 +114,17 @@ def test_joint_loop_matrix_reduces_to_mobman_stability():
     """Oracle: mobman.stability.joint_loop_matrix (the PD loop) is the top-left block
     when the integral rate is zero."""
     A = sa.joint_loop_matrix_pi(0.9, 750.0, 155.0, 0.0, 0.01, 5.0)
-    np.testing.assert_allclose(A[:2, :2], joint_loop_matrix(0.9, 750.0, 155.0, 0.01), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        A[:2, :2], joint_loop_matrix(0.9, 750.0, 155.0, 0.01), rtol=0, atol=1e-15
+    )
 
 
 def test_stable_range_low_edge_is_the_papers_critical_inertia():
     """Oracle: mobman.stability.critical_inertia (0.775 kg m^2 for the paper's joint 2)
     for the same PD gains (no robust slope, no integral rate)."""
-    params = sa.SmoothAdaptiveParams(k=(5.0, 5.0), kappa2=(150.0, 150.0), rho2=(0.0, 0.0), gamma2=(0.0, 0.0))
+    params = sa.SmoothAdaptiveParams(
+        k=(5.0, 5.0), kappa2=(150.0, 150.0), rho2=(0.0, 0.0), gamma2=(0.0, 0.0)
+    )
     low, high = sa.stable_inertia_range(params, 0.01)
     assert low == pytest.approx(critical_inertia(150.0, 5.0, 1.0, 0.01), rel=1e-6)
     assert high == math.inf
@@ -141,7 +163,9 @@ def test_robust_term_properties():
         assert np.all(np.abs(phi) < rho)
         assert np.all(s * (d - phi) <= rho * eta + 1e-12)
     h = 1e-9
-    np.testing.assert_allclose(sa.robust_term(np.full((1, 2), h), rho, eta)[0] / h, rho / eta, rtol=1e-6)
+    np.testing.assert_allclose(
+        sa.robust_term(np.full((1, 2), h), rho, eta)[0] / h, rho / eta, rtol=1e-6
+    )
 
 
 def test_projection_keeps_the_box_and_never_moves_away():
@@ -157,7 +181,9 @@ def test_projection_keeps_the_box_and_never_moves_away():
         assert np.all((nxt >= low - 1e-12) & (nxt <= high + 1e-12))
         assert np.all(np.abs(nxt - true) <= np.abs(value + T * rate - true) + 1e-12)
     inside = np.array([[0.5, -1.0]])
-    np.testing.assert_array_equal(sa.project_rate(inside, np.array([[1.0, 2.0]]), low, high, T), [[1.0, 2.0]])
+    np.testing.assert_array_equal(
+        sa.project_rate(inside, np.array([[1.0, 2.0]]), low, high, T), [[1.0, 2.0]]
+    )
 
 
 def test_estimates_stay_in_their_boxes_on_the_paper_scenario():
@@ -165,8 +191,16 @@ def test_estimates_stay_in_their_boxes_on_the_paper_scenario():
     recorded estimate lies in its box: no drift, whatever the initial transient does."""
     sc = mobman.paper_scenario()
     P = sa.SmoothAdaptiveParams()
-    res = mobman.simulate(sc.plant("inertia_floor"), sc.controller("smooth_adaptive", P), sc.reference(), sc.x0(),
-                          horizon=20.0, control_period=0.01, record="full", backend="numpy")
+    res = mobman.simulate(
+        sc.plant("inertia_floor"),
+        sc.controller("smooth_adaptive", P),
+        sc.reference(),
+        sc.x0(),
+        horizon=20.0,
+        control_period=0.01,
+        record="full",
+        backend="numpy",
+    )
     st = res.controller_state[0]
     assert np.all(np.abs(st[:, 0:2]) <= P.delta1_max + 1e-9)
     assert np.all(np.abs(st[:, 2:4]) <= P.delta2_max + 1e-9)
@@ -175,8 +209,12 @@ def test_estimates_stay_in_their_boxes_on_the_paper_scenario():
     # README "Results" (`mobman reproduce`, same scenario): best of the three per channel
     # and 2x computed torque's torque total variation
     m = res.metrics
-    best = {"ss_xy_rms_m": 0.000195, "ss_heading_rms_rad": 0.000374, "ss_link1_rms_rad": 0.000228,
-            "ss_link2_rms_rad": 0.0101}
+    best = {
+        "ss_xy_rms_m": 0.000195,
+        "ss_heading_rms_rad": 0.000374,
+        "ss_link1_rms_rad": 0.000228,
+        "ss_link2_rms_rad": 0.0101,
+    }
     for key, value in best.items():
         assert m[key][0] <= value, key
     assert m["tv_torque_wheels"][0] <= 2 * 282
@@ -185,11 +223,15 @@ def test_estimates_stay_in_their_boxes_on_the_paper_scenario():
 
 def test_params_validation_names_the_field():
     """Oracle: the messages (pattern 5 of the style guide)."""
-    with pytest.raises(MobmanInputError, match=r"smooth_adaptive.eta1 must be positive, got \[0.0, 0.02\]"):
+    with pytest.raises(
+        MobmanInputError, match=r"smooth_adaptive.eta1 must be positive, got \[0.0, 0.02\]"
+    ):
         sa.SmoothAdaptiveParams(eta1=(0.0, 0.02))
     with pytest.raises(MobmanInputError, match=r"smooth_adaptive.gamma1 must be >= 0"):
         sa.SmoothAdaptiveParams(gamma1=(-1.0, 1.0))
-    with pytest.raises(MobmanInputError, match=r"smooth_adaptive.kappa1 must have shape \(2,\) or \(nbatch, 2\)"):
+    with pytest.raises(
+        MobmanInputError, match=r"smooth_adaptive.kappa1 must have shape \(2,\) or \(nbatch, 2\)"
+    ):
         sa.SmoothAdaptiveParams(kappa1=(1.0, 2.0, 3.0))
     with pytest.raises(MobmanInputError, match="p_min must not exceed p_max"):
         sa.SmoothAdaptiveParams(p_min=10.0, p_max=1.0)
@@ -218,12 +260,22 @@ def test_per_sample_params_equal_single_runs():
     by sample, the numbers of each setting run alone."""
     sc = mobman.paper_scenario()
     settings = [sa.SmoothAdaptiveParams(), sa.SmoothAdaptiveParams(rho1=(10.0, 5.0), gamma_p=100.0)]
-    batch = sa.SmoothAdaptiveParams(rho1=np.stack([s.rho1 for s in settings]),
-                                    gamma_p=np.array([float(s.gamma_p) for s in settings]))
+    batch = sa.SmoothAdaptiveParams(
+        rho1=np.stack([s.rho1 for s in settings]),
+        gamma_p=np.array([float(s.gamma_p) for s in settings]),
+    )
     kw = {"horizon": 1.0, "control_period": 0.01, "record": "metrics", "backend": "numpy"}
     plant = sc.plant("inertia_floor")
-    both = mobman.simulate(plant, sc.controller("smooth_adaptive", batch), sc.reference(), np.tile(sc.x0(), (2, 1)), **kw)
+    both = mobman.simulate(
+        plant,
+        sc.controller("smooth_adaptive", batch),
+        sc.reference(),
+        np.tile(sc.x0(), (2, 1)),
+        **kw,
+    )
     for i, s in enumerate(settings):
-        one = mobman.simulate(plant, sc.controller("smooth_adaptive", s), sc.reference(), sc.x0(), **kw)
+        one = mobman.simulate(
+            plant, sc.controller("smooth_adaptive", s), sc.reference(), sc.x0(), **kw
+        )
         for key in ("rms_xy_m", "rms_link2_rad", "tv_torque_wheels"):
             assert both.metrics[key][i] == pytest.approx(one.metrics[key][0], rel=1e-12, abs=1e-15)

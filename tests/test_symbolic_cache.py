@@ -12,8 +12,9 @@ def _evaluate():
     rng = np.random.default_rng(7)
     q, nu = rng.normal(size=(4, 5)), rng.normal(size=(4, 2))
     qd, u = rng.normal(size=(4, 2)), rng.normal(size=(4, 4))
-    return symbolic.symbolic_reduced_dynamics(q, nu, qd, u, rng.normal(size=3), rng.normal(size=2),
-                                              TABLE1_NOMINAL)
+    return symbolic.symbolic_reduced_dynamics(
+        q, nu, qd, u, rng.normal(size=3), rng.normal(size=2), TABLE1_NOMINAL
+    )
 
 
 @pytest.fixture

@@ -44,9 +44,10 @@ def bias(q, nu, qr_dot, p, **kw):
 # (a) mass matrix ------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("label,p", [("nominal", TABLE1_NOMINAL)] + [
-    (f"actual(t={t})", ACTUAL(t)) for t in REGULAR_TIMES
-])
+@pytest.mark.parametrize(
+    "label,p",
+    [("nominal", TABLE1_NOMINAL)] + [(f"actual(t={t})", ACTUAL(t)) for t in REGULAR_TIMES],
+)
 def test_mass_matrix_symmetric_positive_definite(label, p):
     """Oracle: Kane's mass matrix is the Gram matrix of the partial velocities, so
     ``M = M^T > 0`` for physical parameters (Table 1 nominal and actual)."""
@@ -102,7 +103,9 @@ def test_batch_parameters_equal_single_runs():
     for i in range(n):
         sl = slice(i, i + 1)
         pi = TABLE1_NOMINAL.replace(m2=float(m2[i]), I2=float(I2[i]))
-        Mi, fi = symbolic_reduced_dynamics(q[sl], nu[sl], qr_dot[sl], u[sl], tau_d1[sl], tau_d2[sl], pi)
+        Mi, fi = symbolic_reduced_dynamics(
+            q[sl], nu[sl], qr_dot[sl], u[sl], tau_d1[sl], tau_d2[sl], pi
+        )
         np.testing.assert_allclose(Mb[sl], Mi, rtol=1e-15, atol=0)
         np.testing.assert_allclose(fb[sl], fi, rtol=1e-14, atol=1e-14)
 
@@ -176,7 +179,9 @@ def test_no_lateral_slip_of_G_along_a_run():
         hist.append(X)
     H = np.stack(hist, axis=1)  # (n, nstep, 9)
     qv = H[:, :, :3]
-    qv_dot = (qv[:, :-4] - 8 * qv[:, 1:-3] + 8 * qv[:, 3:-1] - qv[:, 4:]) / (12 * h)  # (n, nstep-4, 3)
+    qv_dot = (qv[:, :-4] - 8 * qv[:, 1:-3] + 8 * qv[:, 3:-1] - qv[:, 4:]) / (
+        12 * h
+    )  # (n, nstep-4, 3)
     phi = qv[:, 2:-2, 2]
     lateral = -np.sin(phi) * qv_dot[..., 0] + np.cos(phi) * qv_dot[..., 1] - p.d * qv_dot[..., 2]
     assert np.max(np.abs(H[:, :, 6])) * p.d > 0.1  # the check is sensitive
@@ -205,7 +210,9 @@ def test_paper_and_symbolic_coincide_for_point_platform_and_inertia_only_arm():
     [[m0,0,0,0],[0,I0+I12,I12,0],[0,I12,I12,0],[0,0,0,I2]]``, zero bias, at any state."""
     p = TABLE1_NOMINAL.replace(d=0.0, Iw=0.0, m1=0.0, m2=0.0, I1=1.3, I2=0.7)
     q, nu, qr_dot = random_states(np.random.default_rng(7), 100)
-    cmp = compare_with_paper(q, nu, qr_dot, p, geometry_assumptions={"mw": 0.0, "link_axial_inertia": 0.7})
+    cmp = compare_with_paper(
+        q, nu, qr_dot, p, geometry_assumptions={"mw": 0.0, "link_axial_inertia": 0.7}
+    )
     np.testing.assert_allclose(cmp.dMbar, 0.0, atol=1e-12)
     np.testing.assert_allclose(cmp.dbias, 0.0, atol=1e-12)
     assert abs(cmp.Mbar_symbolic[0, 1, 2] - 2.0) < 1e-12  # I12 = 1.3 + 0.7
@@ -220,7 +227,9 @@ def test_paper_and_symbolic_differ_by_rolling_wheel_terms_at_d_zero():
     p = TABLE1_NOMINAL.replace(d=0.0, m1=0.0, m2=0.0)
     mw = 1.5
     q, nu, qr_dot = random_states(np.random.default_rng(8), 50)
-    cmp = compare_with_paper(q, nu, qr_dot, p, geometry_assumptions={"mw": mw, "link_axial_inertia": p.I2})
+    cmp = compare_with_paper(
+        q, nu, qr_dot, p, geometry_assumptions={"mw": mw, "link_axial_inertia": p.I2}
+    )
     expected = np.diag([2 * p.Iw / p.r**2, p.Iw + 2 * mw * p.R**2, 0.0, 0.0])
     np.testing.assert_allclose(cmp.dMbar, np.broadcast_to(expected, (50, 4, 4)), atol=1e-12)
     np.testing.assert_allclose(cmp.dbias, 0.0, atol=1e-10)
@@ -233,10 +242,14 @@ def test_platform_alone_is_textbook_differential_drive():
     p = TABLE1_NOMINAL.replace(m1=0.0, m2=0.0, I1=0.0, I2=0.0)
     mw = 1.0
     q, nu, qr_dot = random_states(np.random.default_rng(9), 50)
-    cmp = compare_with_paper(q, nu, qr_dot, p, geometry_assumptions={"mw": mw, "link_axial_inertia": 0.0})
+    cmp = compare_with_paper(
+        q, nu, qr_dot, p, geometry_assumptions={"mw": mw, "link_axial_inertia": 0.0}
+    )
     b = 2 * p.Iw / p.r**2
     expected = np.diag([p.m0 + b, p.I0 + p.Iw + 2 * mw * p.R**2 + b * p.R**2])
-    np.testing.assert_allclose(cmp.Mbar_symbolic[:, :2, :2], np.broadcast_to(expected, (50, 2, 2)), rtol=1e-13)
+    np.testing.assert_allclose(
+        cmp.Mbar_symbolic[:, :2, :2], np.broadcast_to(expected, (50, 2, 2)), rtol=1e-13
+    )
     np.testing.assert_allclose(cmp.bias_symbolic[:, :2], 0.0, atol=1e-10)
     np.testing.assert_allclose(cmp.Mbar_symbolic[:, 2:, :], 0.0, atol=1e-14)
     # the paper's differs already in [omega, omega] by (m0 + b) d^2 (m0 put at C)
@@ -267,7 +280,9 @@ def test_generalised_inputs_are_paper_STB_and_identity():
     dv = derive()
     r, R, d = dv.params["r"], dv.params["R"], dv.params["d"]
     phi = dv.q[2]
-    expected_B = sm.Matrix([[1 / r, 1 / r, 0, 0], [R / r, -R / r, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    expected_B = sm.Matrix(
+        [[1 / r, 1 / r, 0, 0], [R / r, -R / r, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    )
     assert sm.simplify(dv.input_matrix - expected_B) == sm.zeros(4, 4)
     S = sm.Matrix([[sm.cos(phi), -d * sm.sin(phi)], [sm.sin(phi), d * sm.cos(phi)], [0, 1]])
     expected_D = -sm.diag(S.T, sm.eye(2))
@@ -280,7 +295,9 @@ def test_generalised_inputs_are_paper_STB_and_identity():
     p = ACTUAL(1.0)
     _, f = symbolic_reduced_dynamics(q, nu, qr_dot, u, tau_d1, tau_d2, p)
     _, f0 = symbolic_reduced_dynamics(q, nu, qr_dot, *zero_loads(n), p)
-    np.testing.assert_allclose(f - f0, model.generalized_inputs(q, u, tau_d1, tau_d2, p), atol=1e-12)
+    np.testing.assert_allclose(
+        f - f0, model.generalized_inputs(q, u, tau_d1, tau_d2, p), atol=1e-12
+    )
 
 
 # (f) gravity ----------------------------------------------------------------------------
@@ -317,10 +334,14 @@ def test_symbolic_plant_interface_and_validation():
     assert plant.name == "symbolic" and plant.dt == 0.0025
     with pytest.raises(MobmanInputError, match=r"unknown keys \['wheel_mass'\]"):
         symbolic_plant(TABLE1_NOMINAL, geometry_assumptions={"wheel_mass": 1.0})
-    with pytest.raises(MobmanInputError, match=r"params.m0 must exceed .* 2\*mw = 100.0 kg, got 40.0"):
+    with pytest.raises(
+        MobmanInputError, match=r"params.m0 must exceed .* 2\*mw = 100.0 kg, got 40.0"
+    ):
         symbolic_plant(TABLE1_NOMINAL, geometry_assumptions={"mw": 50.0})
     with pytest.raises(MobmanInputError, match=r"q must have shape \(nbatch, 5\), got \(5,\)"):
-        symbolic_reduced_dynamics(np.zeros(5), np.zeros((1, 2)), np.zeros((1, 2)), *zero_loads(1), TABLE1_NOMINAL)
+        symbolic_reduced_dynamics(
+            np.zeros(5), np.zeros((1, 2)), np.zeros((1, 2)), *zero_loads(1), TABLE1_NOMINAL
+        )
     assert set(symbolic.timings()) == {"derive", "lambdify"}
 
 
@@ -340,10 +361,14 @@ def test_drawing_uses_the_model_geometry(tmp_path):
     pts = robot_points(geom, th1, th2)
     q = np.array([[0.0, 0.0, 0.0, th1, th2]])
     zero = np.zeros((1, 2))
-    V = {m: kinetic_and_potential_energy(q, zero, zero, TABLE1_NOMINAL.replace(m1=m, m2=m))[1][0]
-         for m in (1.0, 2.0)}
+    V = {
+        m: kinetic_and_potential_energy(q, zero, zero, TABLE1_NOMINAL.replace(m1=m, m2=m))[1][0]
+        for m in (1.0, 2.0)
+    }
     # with m1 = m2 = m, dV/dm = g (z_G1 + z_G2)
-    assert (V[2.0] - V[1.0]) / TABLE1_NOMINAL.g == pytest.approx(pts["G1"][2] + pts["G2"][2], rel=1e-12)
+    assert (V[2.0] - V[1.0]) / TABLE1_NOMINAL.g == pytest.approx(
+        pts["G1"][2] + pts["G2"][2], rel=1e-12
+    )
     np.testing.assert_allclose(pts["C"] - pts["G"], [geom.d, 0.0, 0.0])
     np.testing.assert_allclose(pts["wheel_left"] - pts["wheel_right"], [0.0, 2 * geom.R, 0.0])
     np.testing.assert_allclose(np.linalg.norm(pts["G2"] - pts["J2"]), geom.l2)

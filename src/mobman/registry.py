@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import importlib.util
-import inspect
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
@@ -244,6 +243,8 @@ def _default_nominal(spec: ControllerSpec) -> Any:
     Why from the signature: the registry must not import the parameter module (it sits
     below everything it registers), and the factory already declares its default.
     """
+    import inspect  # here: only a build without a nominal model needs it
+
     try:
         first = next(iter(inspect.signature(spec.factory).parameters.values()), None)
     except (TypeError, ValueError):  # a builtin or C callable without a signature
