@@ -426,6 +426,42 @@ def test_a_renamed_law_keeps_its_compiled_form(sc):
         CONTROLLERS.unregister("robust_renamed")
 
 
+def test_a_registered_name_on_another_law_is_not_compiled(sc):
+    """Regression (issue 13, found in review): a name is a claim, the law is the proof. A
+    hand-made controller that reuses the name "robust" with a law of its own must not be
+    run with the robust baseline's compiled form (that would silently simulate a different
+    controller); a plant reusing "paper" with other dynamics likewise. Oracle: the NumPy
+    path of the same objects, and the registered law/dynamics declared on the specs."""
+    import dataclasses
+
+    from mobman.controllers.base import Controller
+    from mobman.controllers.robust_adaptive import robust_law
+    from mobman.model import reduced_dynamics
+    from mobman.registry import CONTROLLERS, PLANTS, spec_of
+
+    assert CONTROLLERS["robust"].law is robust_law
+    assert PLANTS["paper"].dynamics is reduced_dynamics
+    registered = CONTROLLERS["robust"].build(sc.nominal, sc.gains)
+    assert spec_of(registered) is CONTROLLERS["robust"]
+
+    def my_law(t, x, ref, state, nominal, gains):  # the robust law with the torques halved
+        out = robust_law(t, x, ref, state, nominal, gains)
+        return dataclasses.replace(out, tau=0.5 * out.tau)
+
+    impostor = Controller("robust", my_law, sc.nominal, sc.gains, signals=registered.signals)
+    assert spec_of(impostor) is None
+    plant = sc.plant("inertia_floor")
+    res = simulate(plant, impostor, sc.reference(), sc.x0(), horizon=0.2)
+    assert res.backend == "numpy"
+    ref = simulate(plant, impostor, sc.reference(), sc.x0(), horizon=0.2, backend="numpy")
+    np.testing.assert_array_equal(res.x, ref.x)
+    real = simulate(plant, registered, sc.reference(), sc.x0(), horizon=0.2, backend="numpy")
+    assert np.abs(res.tau - real.tau).max() > 1e-3  # it really is another controller
+
+    other = dataclasses.replace(plant, dynamics=lambda *a: reduced_dynamics(*a))
+    assert other.name == "paper" and spec_of(other, "plant") is None
+
+
 def test_forms_come_from_the_specs_only(sc):
     """Oracle: the registry. Every built-in spec names its compiled form; the kernel finds
     nothing for an unregistered name even when the law is a built-in one."""

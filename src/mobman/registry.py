@@ -159,6 +159,11 @@ class ControllerSpec:
     rank : int, optional
         Position in the registry's listing (built-ins 0, 1, ...; default
         :data:`DEFAULT_RANK`, after them).
+    law : callable or None, optional
+        The law the controllers built by ``factory`` evaluate (``controller.law``). When
+        given, :func:`spec_of` matches a live controller to this spec only if its ``law``
+        *is* this function (identity, not name): a hand-made ``Controller("robust",
+        my_law, ...)`` is then not mistaken for the registered one and runs on NumPy.
 
     Raises
     ------
@@ -177,6 +182,7 @@ class ControllerSpec:
     description: str = ""
     compiled: str | None = None
     rank: int = DEFAULT_RANK
+    law: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
         _check_name("controller", self.name)
@@ -278,6 +284,11 @@ class PlantSpec:
     compiled : str or None, optional
         Its compiled form, ``"module:attribute"`` naming a
         :class:`mobman.kernel.CompiledPlant`; None: NumPy only.
+    dynamics : callable or None, optional
+        The reduced-dynamics function of the plants built by ``factory``
+        (``plant.dynamics``). When given, :func:`spec_of` matches a live plant to this
+        spec only if its ``dynamics`` *is* this function, so a plant of one's own that
+        happens to carry the name is never run with this spec's compiled form.
     rank : int, optional
         Position in the registry's listing; default :data:`DEFAULT_RANK`.
 
@@ -295,6 +306,7 @@ class PlantSpec:
     has_dt: bool = True  # the factory takes the integration step
     compiled: str | None = None
     rank: int = DEFAULT_RANK
+    dynamics: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
         _check_name("plant", self.name)
@@ -545,9 +557,10 @@ def spec_of(obj: Any, kind: str | None = None) -> ControllerSpec | PlantSpec | N
     """Return the registered spec of a live controller or plant.
 
     The object names its spec: an attribute ``spec`` (a spec, or a registered name), else
-    its ``name`` (what the registered factories set). Nothing else is matched: not the
-    law's or the dynamics' module or function name, so renaming a function keeps the
-    controller on its compiled form.
+    its ``name`` (what the registered factories set). A spec that declares its ``law``
+    (``dynamics`` for a plant) matches only an object whose function *is* that one, so a
+    hand-made object that reuses a registered name runs on NumPy. Function names and
+    modules are never compared: renaming a function keeps the part on its compiled form.
 
     Parameters
     ----------
@@ -568,9 +581,18 @@ def spec_of(obj: Any, kind: str | None = None) -> ControllerSpec | PlantSpec | N
         kind = "controller" if hasattr(obj, "law") else "plant"
     registry = CONTROLLERS if kind == "controller" else PLANTS
     name = own if isinstance(own, str) else getattr(obj, "name", None)
-    if isinstance(name, str) and name in registry:
-        return registry[name]
-    return None
+    if not (isinstance(name, str) and name in registry):
+        return None
+    spec = registry[name]
+    # A name is a claim; the function is the proof. A spec that declares its law (or
+    # dynamics) matches only objects that evaluate that very function, so a hand-made
+    # object reusing a registered name never gets the registered compiled form.
+    declared = getattr(spec, "law" if kind == "controller" else "dynamics", None)
+    actual = getattr(obj, "law" if kind == "controller" else "dynamics", None)
+    if declared is not None and actual is not declared \
+            and getattr(actual, "func", None) is not declared:  # or a functools.partial of it
+        return None
+    return spec
 
 
 def make_controller(name: str, nominal: Any = None, params: Any = None) -> Any:

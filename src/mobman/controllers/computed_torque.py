@@ -93,7 +93,8 @@ def computed_torque_controller(nominal: RobotParams = TABLE1_NOMINAL,
 
 
 register_controller(ControllerSpec(
-    name="computed_torque", factory=computed_torque_controller, params_type=ControllerGains,
+    name="computed_torque", factory=computed_torque_controller, law=computed_torque_law,
+    params_type=ControllerGains,
     signals=PAPER_SIGNALS, title="Computed torque control",
     description="the paper's ref. [17] (law not printed): nominal coupled inverse dynamics plus PD",
     compiled="mobman.kernel.forms:COMPUTED_TORQUE", rank=0,

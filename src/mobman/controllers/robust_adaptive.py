@@ -232,13 +232,15 @@ def robust_controller(nominal: RobotParams = TABLE1_NOMINAL,
 
 
 register_controller(ControllerSpec(
-    name="robust", factory=robust_controller, params_type=ControllerGains, signals=PAPER_SIGNALS,
+    name="robust", factory=robust_controller, law=robust_law, params_type=ControllerGains,
+    signals=PAPER_SIGNALS,
     title="Robust control (constant $\\Theta$)",
     description="the paper's ref. [20]: Eqs. (41)-(46) with constant Theta = gains.Theta*_const",
     compiled="mobman.kernel.forms:ROBUST", rank=1,
 ))
 register_controller(ControllerSpec(
-    name="robust_adaptive", factory=robust_adaptive_controller, params_type=ControllerGains,
+    name="robust_adaptive", factory=robust_adaptive_controller,
+    law=robust_adaptive_law, params_type=ControllerGains,
     signals=PAPER_SIGNALS, state_labels=THETA_LABELS, state_units=("",) * 8,
     title="Robust adaptive control",
     description="Theorem 2: Eqs. (41)-(48), adaptive bounds Theta1_hat, Theta2_hat",

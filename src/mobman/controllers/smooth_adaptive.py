@@ -660,7 +660,8 @@ def residual_radius(params: SmoothAdaptiveParams) -> float:
 
 
 register_controller(ControllerSpec(
-    name="smooth_adaptive", factory=smooth_adaptive_controller, params_type=SmoothAdaptiveParams,
+    name="smooth_adaptive", factory=smooth_adaptive_controller,
+    law=smooth_adaptive_law, params_type=SmoothAdaptiveParams,
     signals=SIGNALS, state_labels=STATE_LABELS, state_units=STATE_UNITS,
     title="Smooth adaptive control",
     description="full nominal feed-forward, box-projected integral adaptation, "

@@ -71,6 +71,6 @@ def paper_plant(
 SPEC = register_plant(PlantSpec(
     "paper", paper_plant, title="paper model (Section 6)",
     description="the paper's coupled reduced model, RK4",
-    compiled="mobman.kernel.forms:PAPER_PLANT", rank=0,
+    compiled="mobman.kernel.forms:PAPER_PLANT", rank=0, dynamics=reduced_dynamics,
 ))
 """The registration of the paper plant (entry point ``paper`` of ``mobman.plants``)."""

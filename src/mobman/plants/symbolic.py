@@ -561,6 +561,7 @@ SPEC = register_plant(PlantSpec(
     "symbolic", symbolic_plant, title="rigid body (SymPy, Kane)",
     description="the physical robot derived with Kane's method, RK4",
     compiled="mobman.kernel.forms:SYMBOLIC_PLANT", rank=1,
+    dynamics=_reduced_dynamics,
 ))
 """The registration of the symbolic plant (entry point ``symbolic`` of ``mobman.plants``)."""
 
