@@ -53,5 +53,5 @@ def pd_brake_controller(nominal, gains: BrakeGains) -> Controller:
 SIGNALS = (SignalSpec("e_arm", ("e_link1", "e_link2"), ("rad", "rad")),)
 COMPILED = CompiledController(module=__name__, pack=pack)
 register_controller(ControllerSpec("pd_brake", pd_brake_controller, BrakeGains, SIGNALS,
-                                   title="PD + gravity, platform brake",
+                                   title="PD + gravity, platform brake", law=pd_brake_law,
                                    compiled=f"{__name__}:COMPILED"))
