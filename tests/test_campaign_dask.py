@@ -20,7 +20,8 @@ BACKEND = "numpy"
 
 @pytest.fixture(scope="module")
 def cluster():
-    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=None)
     yield c
     c.close()
 
@@ -36,7 +37,8 @@ def local(tmp_path_factory):
 def test_local_cluster_gives_the_rows_of_a_local_run(cluster, local, tmp_path):
     """Oracle: the local single-process run (chunks of 4) against the cluster (chunks of 3)."""
     spec, rows = local
-    s = mc.run_campaign(spec, tmp_path / "run", chunk_size=3, scheduler=cluster.scheduler_address, backend=BACKEND)
+    s = mc.run_campaign(spec, tmp_path / "run", chunk_size=3, scheduler=cluster.scheduler_address,
+                        backend=BACKEND)
     assert s.complete and s.rows == len(rows)
     assert_same_rows(storage.read_rows(tmp_path / "run"), rows)
 
@@ -71,7 +73,8 @@ def test_lost_worker_then_resume_gives_the_rows_of_a_local_run(cluster, local, t
 
 
 def test_unreachable_scheduler_is_one_line(tmp_path, local):
-    """Oracle: the CLI convention, exit 2 with one line naming --scheduler, before any folder is made."""
+    """Oracle: the CLI convention, exit 2 with one line naming --scheduler, before any folder
+    is made."""
     import contextlib
     import io
 

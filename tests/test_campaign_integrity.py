@@ -89,12 +89,14 @@ def test_every_part_is_recorded_with_its_sha256_and_row_count(reference):
         assert rec["rows"] == pa.parquet.ParquetFile(path).metadata.num_rows
         assert storage.ledger(root)[rec["file"]].sha256 == rec["sha256"]
     meta = storage.read_json(root / storage.CAMPAIGN_FILE)
-    assert meta["design_sha256"] == hashlib.sha256((root / storage.DESIGN_FILE).read_bytes()).hexdigest()
+    design = (root / storage.DESIGN_FILE).read_bytes()
+    assert meta["design_sha256"] == hashlib.sha256(design).hexdigest()
     assert meta["backends"] == [BACKEND] * 3 and meta["plugins"] == []
 
 
 @pytest.mark.parametrize("how", ["flip", "delete", "truncate"])
-def test_a_damaged_part_is_named_by_report_and_replay_and_recomputed_by_resume(reference, tmp_path, how):
+def test_a_damaged_part_is_named_by_report_and_replay_and_recomputed_by_resume(reference, tmp_path,
+                                                                              how):
     """Oracle: the uninterrupted rows and hashlib of the recomputed part. One part of a
     complete campaign has a bit flipped, is deleted or cut to half: report and replay
     (of a sample in that part) refuse with one line naming it, exit 2 (no ArrowInvalid
@@ -113,7 +115,8 @@ def test_a_damaged_part_is_named_by_report_and_replay_and_recomputed_by_resume(r
     assert "this session ran 1 of 9 tasks" in out, out
     assert_same_rows(storage.read_rows(root), rows)
     rec = {r["file"]: r for r in storage.read_json(root / storage.MANIFEST_FILE)["parts"]}[DAMAGED]
-    assert rec["sha256"] == hashlib.sha256((root / DAMAGED).read_bytes()).hexdigest() and rec["rows"] == 4
+    assert rec["sha256"] == hashlib.sha256((root / DAMAGED).read_bytes()).hexdigest()
+    assert rec["rows"] == 4
     p = cli("report", str(root))
     assert p.communicate(timeout=300) and p.returncode == 0
 
@@ -133,7 +136,8 @@ def test_a_flipped_byte_in_a_stopped_campaign_is_recomputed_not_kept(reference, 
     _one_line(cli("report", str(root)), 2, first)
     notes: list[str] = []
     summary = mc.resume_campaign(root, jobs=1, on_note=notes.append)
-    assert summary.repaired == [first] and summary.tasks_run == 7 and len(notes) == 1 and first in notes[0]
+    assert summary.repaired == [first] and summary.tasks_run == 7
+    assert len(notes) == 1 and first in notes[0]
     assert_same_rows(storage.read_rows(root), rows)
 
 
@@ -144,8 +148,8 @@ def test_a_running_folder_is_locked_and_its_temporary_part_kept(reference, tmp_p
     and delete nothing: the first run then completes (exit 0) with exactly the rows."""
     spec, _, rows = reference
     root = tmp_path / "run"
-    a, ready, go = cli_paused(tmp_path, 1, "tmp", "run", str(spec), "--out", str(root), "--jobs", "1",
-                              "--chunk-size", "4", "--backend", BACKEND, "--quiet")
+    a, ready, go = cli_paused(tmp_path, 1, "tmp", "run", str(spec), "--out", str(root), "--jobs",
+                              "1", "--chunk-size", "4", "--backend", BACKEND, "--quiet")
     wait_for_file(ready, a)
     tmps = list((root / "rows").glob(".*.tmp"))
     assert len(tmps) == 1
@@ -158,7 +162,8 @@ def test_a_running_folder_is_locked_and_its_temporary_part_kept(reference, tmp_p
     assert_same_rows(storage.read_rows(root), rows)
 
 
-def test_a_full_disk_while_writing_a_part_is_one_line_and_resumable(reference, tmp_path, monkeypatch, capsys):
+def test_a_full_disk_while_writing_a_part_is_one_line_and_resumable(reference, tmp_path,
+                                                                    monkeypatch, capsys):
     """Oracle: the uninterrupted rows. The third part's write fails with ENOSPC: exit 1,
     one line saying so and naming resume; the two parts before are kept and recorded, no
     temporary is left; resume (with space again) ends with exactly the rows."""
@@ -174,10 +179,11 @@ def test_a_full_disk_while_writing_a_part_is_one_line_and_resumable(reference, t
         write(table, path)
 
     monkeypatch.setattr(storage, "_write_parquet", full)
-    code = main(["campaign", "run", str(spec), "--out", str(root), "--jobs", "1", "--chunk-size", "4",
-                 "--backend", BACKEND, "--quiet"])
+    code = main(["campaign", "run", str(spec), "--out", str(root), "--jobs", "1", "--chunk-size",
+                 "4", "--backend", BACKEND, "--quiet"])
     err = capsys.readouterr().err
-    assert code == 1 and err.count("\n") == 1 and "no space left on device" in err and "resume" in err, err
+    assert code == 1 and err.count("\n") == 1, err
+    assert "no space left on device" in err and "resume" in err, err
     assert len(storage.ledger(root)) == 2 and not list((root / "rows").glob(".*"))
     monkeypatch.setattr(storage, "_write_parquet", write)
     mc.resume_campaign(root, jobs=1)
@@ -185,7 +191,8 @@ def test_a_full_disk_while_writing_a_part_is_one_line_and_resumable(reference, t
 
 
 @pytest.mark.parametrize("kind", ["proc", "file", "below-a-file"])
-def test_an_impossible_out_is_one_line_before_any_simulation(reference, tmp_path, monkeypatch, capsys, kind):
+def test_an_impossible_out_is_one_line_before_any_simulation(reference, tmp_path, monkeypatch,
+                                                             capsys, kind):
     """Oracle: the CLI convention (exit 2, one line naming --out) and a simulator that
     fails the test if it is called at all."""
     from mobman.campaign import tasks
@@ -197,8 +204,10 @@ def test_an_impossible_out_is_one_line_before_any_simulation(reference, tmp_path
 
     monkeypatch.setattr(tasks, "simulate_chunk", never)
     (tmp_path / "f").write_text("x")
-    out = {"proc": "/proc/mobman-h4/run", "file": str(tmp_path / "f"), "below-a-file": str(tmp_path / "f" / "x")}
-    code = main(["campaign", "run", str(spec), "--out", out[kind], "--jobs", "1", "--backend", BACKEND, "--quiet"])
+    out = {"proc": "/proc/mobman-h4/run", "file": str(tmp_path / "f"),
+           "below-a-file": str(tmp_path / "f" / "x")}
+    code = main(["campaign", "run", str(spec), "--out", out[kind], "--jobs", "1", "--backend",
+                 BACKEND, "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "--out" in err, err
 
@@ -220,8 +229,8 @@ def test_resume_on_another_backend_is_refused_unless_allowed(tmp_path):
     with pytest.raises(mc.CampaignInterrupted):
         mc.execute(root, jobs=1, progress=False, on_task_done=_stop_after(1))
     env = {"MOBMAN_BACKEND": "numpy"}
-    _one_line(cli("resume", str(root), "--jobs", "1", "--quiet", env=env), 2, "--allow-backend-change",
-              "numba", "numpy")
+    _one_line(cli("resume", str(root), "--jobs", "1", "--quiet", env=env), 2,
+              "--allow-backend-change", "numba", "numpy")
     assert len(storage.ledger(root)) == 1
     p = cli("resume", str(root), "--jobs", "1", "--quiet", "--allow-backend-change", env=env)
     _, err = p.communicate(timeout=300)
@@ -230,7 +239,8 @@ def test_resume_on_another_backend_is_refused_unless_allowed(tmp_path):
     assert meta["backends"] == ["numpy"] * 3 and meta["backend_changes"][0]["from"] == ["numba"] * 3
     rows = storage.read_rows(root)
     first = rows[(rows["config"] == 0) & (rows["sample"] < 4)]
-    assert set(first["backend"]) == {"numba"} and set(rows.drop(first.index)["backend"]) == {"numpy"}
+    assert set(first["backend"]) == {"numba"}
+    assert set(rows.drop(first.index)["backend"]) == {"numpy"}
     for sample in (1, 6):  # one row of each backend
         res = mc.replay_sample(root, sample, config=0, figure=False, timeseries=False)
         assert res[0].matches, res[0].mismatches
@@ -263,19 +273,22 @@ def test_plugins_are_recorded_by_hash_and_never_run_unless_allowed(tmp_path):
     _one_line(cli("check", str(spec)), 2, "--allow-imports")
     _one_line(cli("run", str(spec), "--out", str(root), "--quiet"), 2, "--allow-imports")
     assert not log.exists() and not (root / storage.CAMPAIGN_FILE).exists()
-    p = cli("run", str(spec), "--out", str(root), "--jobs", "1", "--backend", BACKEND, "--quiet", "--allow-imports")
+    p = cli("run", str(spec), "--out", str(root), "--jobs", "1", "--backend", BACKEND, "--quiet",
+            "--allow-imports")
     assert p.communicate(timeout=300) and p.returncode == 0 and log.exists()
     meta = storage.read_json(root / storage.CAMPAIGN_FILE)
     assert meta["plugins"] == [{"module": "marker_plugin", "path": str(plugin.resolve()),
                                 "sha256": hashlib.sha256(plugin.read_bytes()).hexdigest()}]
     log.unlink()
-    for args in (("report", str(root)), ("replay", str(root), "0", "--no-figure"), ("resume", str(root))):
+    commands = (("report", str(root)), ("replay", str(root), "0", "--no-figure"),
+                ("resume", str(root)))
+    for args in commands:
         _one_line(cli(*args), 2, "marker_plugin", "--allow-imports")
     p = cli("report", str(root), "--allow-imports")
     assert p.communicate(timeout=300) and p.returncode == 0 and log.exists()
     log.unlink()
     plugin.write_text(plugin.read_text() + "# changed\n")
-    for args in (("report", str(root)), ("replay", str(root), "0", "--no-figure"), ("resume", str(root))):
+    for args in commands:
         _one_line(cli(*args, "--allow-imports"), 2, "marker_plugin", "changed")
     meta["plugins"] = []
     (root / storage.CAMPAIGN_FILE).write_text(json.dumps(meta))
@@ -288,8 +301,8 @@ def test_sigterm_to_a_paused_run_leaves_only_recorded_parts(reference, tmp_path)
     one line, the temporary removed, the parts before it recorded and verified."""
     spec, _, rows = reference
     root = tmp_path / "run"
-    p, ready, _ = cli_paused(tmp_path, 3, "tmp", "run", str(spec), "--out", str(root), "--jobs", "1",
-                             "--chunk-size", "4", "--backend", BACKEND, "--quiet")
+    p, ready, _ = cli_paused(tmp_path, 3, "tmp", "run", str(spec), "--out", str(root), "--jobs",
+                             "1", "--chunk-size", "4", "--backend", BACKEND, "--quiet")
     wait_for_file(ready, p)
     p.send_signal(signal.SIGTERM)
     _one_line(p, 143, "terminated: 2 of 9 tasks complete", "resume")

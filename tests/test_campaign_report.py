@@ -75,13 +75,15 @@ def test_report_has_every_section_and_is_written_last(campaign):
     differences, sensitivity, worst samples); report.md is newer than every figure."""
     root, report = campaign
     text = report.read_text()
-    for section in ("## Failures", "## Metrics per controller config", "## Paired differences", "## Ranking",
+    for section in ("## Failures", "## Metrics per controller config", "## Paired differences",
+                    "## Ranking",
                     "## Sensitivity", "## Worst samples", "Spearman", "CVaR 5 %", "95 % Wilson"):
         assert section in text
     figs = sorted((root / "figures").glob("*.png"))
     assert {f.name for f in figs} == {"ecdf.png", "paired.png", "sensitivity.png"}
     for f in figs:
-        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f.stat().st_mtime <= report.stat().st_mtime
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f.stat().st_mtime <= report.stat().st_mtime
     # the failure indicator is driven by the link-2 inertia (the discrete-loop analysis)
     assert "`failed` | `plant.actual.varying.I2.mean` | -" in text
 
@@ -111,6 +113,7 @@ high = 6.283185307179586
     text = mc.write_report(tmp_path / "run").read_text()
     assert "Sobol' indices" in text
     rows = storage.read_rows(tmp_path / "run")
-    si = stats.sobol_indices(["initial.phi_deg", "disturbance.phase.x"], rows["ss_heading_rms_rad"].to_numpy(float))
+    si = stats.sobol_indices(["initial.phi_deg", "disturbance.phase.x"],
+                             rows["ss_heading_rms_rad"].to_numpy(float))
     assert si.ST[0] > 0.5 and si.ST[0] > si.ST[1]
     assert "| `ss_heading_rms_rad` | `initial.phi_deg` |" in text

@@ -101,8 +101,8 @@ def test_replay_reports_a_row_that_differs(reference, tmp_path):
 @pytest.mark.parametrize("signum, code, jobs, background", [
     (signal.SIGINT, 130, 2, False), (signal.SIGINT, 130, 2, True), (signal.SIGTERM, 143, 1, False),
     (signal.SIGKILL, -9, 1, False)], ids=["ctrl-c", "ctrl-c-background-job", "sigterm", "kill-9"])
-def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, tmp_path, signum, code, jobs,
-                                                                    background):
+def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, tmp_path, signum,
+                                                                    code, jobs, background):
     """Oracle: the uninterrupted run. A run is stopped once its second part is stored
     (Ctrl-C with two worker processes, SIGTERM or kill -9 in one process; the run waits at
     that point until the signal arrives, so the test does not race it on a loaded
@@ -116,8 +116,9 @@ def test_stopped_campaign_resumes_to_exactly_the_uninterrupted_rows(reference, t
 
     spec, _, rows = reference
     root = tmp_path / "run"
-    p, ready, _ = cli_paused(tmp_path, 2, "stored", "run", str(spec), "--out", str(root), "--jobs", str(jobs),
-                             "--chunk-size", "2", "--backend", BACKEND, "--quiet", background=background)
+    p, ready, _ = cli_paused(tmp_path, 2, "stored", "run", str(spec), "--out", str(root), "--jobs",
+                             str(jobs), "--chunk-size", "2", "--backend", BACKEND, "--quiet",
+                             background=background)
     wait_for_file(ready, p)
     pid = int(ready.read_text())
     children = psutil.Process(pid).children(recursive=True)
@@ -170,7 +171,8 @@ high = 1.5
     assert (~low["success"]).all() and (low["failure"] == "diverged").all()
     assert (low["failed_at_s"] < 1.0).all() and low["message"].str.len().gt(0).all()
     assert low["ss_link2_rms_rad"].isna().all()
-    assert high["success"].all() and np.isfinite(high["ss_link2_rms_rad"]).all() and (high["failure"] == "").all()
+    assert high["success"].all() and np.isfinite(high["ss_link2_rms_rad"]).all()
+    assert (high["failure"] == "").all()
 
 
 def test_traces_are_decimated_and_progress_is_shown(tmp_path):
@@ -178,13 +180,15 @@ def test_traces_are_decimated_and_progress_is_shown(tmp_path):
     per sample); the first row is the initial state of the design. Progress (stderr) shows
     samples done, samples/s, failures and the ETA."""
     spec = write_spec(tmp_path, samples=4, horizon=0.5)
-    p = cli("run", str(spec), "--out", str(tmp_path / "run"), "--jobs", "1", "--traces", "10", "--backend", BACKEND)
+    p = cli("run", str(spec), "--out", str(tmp_path / "run"), "--jobs", "1", "--traces", "10",
+            "--backend", BACKEND)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
     for word in ("samples", "samples/s", "failed", "ETA"):
         assert word in err
     pa = storage.pyarrow()
-    tr = pa.concat_tables([pa.parquet.read_table(f) for f in (tmp_path / "run" / "traces").glob("part-*-k000.parquet")])
+    parts = (tmp_path / "run" / "traces").glob("part-*-k000.parquet")
+    tr = pa.concat_tables([pa.parquet.read_table(f) for f in parts])
     tr = tr.to_pandas()
     assert len(tr) == 4 * 6 and np.allclose(sorted(set(tr["t"])), np.linspace(0, 0.5, 6))
     design = storage.read_design(tmp_path / "run")
@@ -220,7 +224,8 @@ def test_disturbance_families_are_pure_functions_of_time(tmp_path):
     assert abs(area - 0.3) < 1e-3
     rng = np.random.default_rng(5)
     ph = np.stack([BandLimitedNoise.draw_phases(rng, 64) for _ in range(3)])
-    nz = BandLimitedNoise(np.tile([1.0, 0.5, 0.0, 0.2, 0.1], (3, 1)), noise_frequencies((0.5, 2.0), 64), ph)
+    amplitudes = np.tile([1.0, 0.5, 0.0, 0.2, 0.1], (3, 1))
+    nz = BandLimitedNoise(amplitudes, noise_frequencies((0.5, 2.0), 64), ph)
     t = np.arange(0.0, 200.0, 0.01)
     v = np.array([np.concatenate(nz(tt), axis=1) for tt in t])  # (nt, 3, 5)
     assert np.allclose(v.std(axis=0)[0], [1.0, 0.5, 0.0, 0.2, 0.1], rtol=0.05)
@@ -252,27 +257,32 @@ def test_compiled_backend_rows_do_not_depend_on_chunk_size(tmp_path):
 
     d = s._design
     inputs = build_chunk(s, d.values, d.seed)
-    if kernel.unsupported_reason(inputs.plant, build_controller(s, s.configs[0]), inputs.reference) is not None:
+    ctrl = build_controller(s, s.configs[0])
+    if kernel.unsupported_reason(inputs.plant, ctrl, inputs.reference) is not None:
         pytest.skip("the compiled kernel does not cover this loop")
     mc.run_campaign(spec, tmp_path / "a", jobs=1, chunk_size=8, backend="numba")
     mc.run_campaign(spec, tmp_path / "b", jobs=1, chunk_size=3, backend="numba")
     assert_same_rows(storage.read_rows(tmp_path / "a"), storage.read_rows(tmp_path / "b"))
-    assert all(r.matches for r in mc.replay_sample(tmp_path / "a", 6, figure=False, timeseries=False))
+    res = mc.replay_sample(tmp_path / "a", 6, figure=False, timeseries=False)
+    assert all(r.matches for r in res)
 
 
 @pytest.mark.parametrize("family, extra", [
     ("line", ""),
     ("circle", '[distributions."reference.radius"]\ndist = "uniform"\nlow = 2.0\nhigh = 5.0\n'),
-    ("figure_eight", '[distributions."reference.period_s"]\ndist = "uniform"\nlow = 10.0\nhigh = 30.0\n'),
+    ("figure_eight",
+     '[distributions."reference.period_s"]\ndist = "uniform"\nlow = 10.0\nhigh = 30.0\n'),
 ])
-def test_reference_families_equal_the_packaged_constructors_sample_by_sample(tmp_path, family, extra):
+def test_reference_families_equal_the_packaged_constructors_sample_by_sample(tmp_path, family,
+                                                                             extra):
     """Oracle: ``mobman.references.straight_line / circle / figure_eight`` built for each
     sample alone from its drawn speed, radius or period and start pose; the batch
     reference must give the same q_vd and nu_r at t = 0.7 s and 3.1 s."""
     from mobman import references as R
     from mobman.campaign.build import _values, build_reference
 
-    text = write_spec(tmp_path, samples=5).read_text().replace('family = "line"', f'family = "{family}"')
+    text = write_spec(tmp_path, samples=5).read_text()
+    text = text.replace('family = "line"', f'family = "{family}"')
     text += '\n[distributions."reference.x0"]\ndist = "uniform"\nlow = -1.0\nhigh = 1.0\n' + extra
     (tmp_path / "f.toml").write_text(text)
     spec = mc.load_campaign(tmp_path / "f.toml")
@@ -290,4 +300,5 @@ def test_reference_families_equal_the_packaged_constructors_sample_by_sample(tmp
             one = R.figure_eight(v, col["reference.period_s"][i], x0, y0, phi0)
         for t in (0.7, 3.1):
             a, b = batch(t), one(t)
-            assert np.allclose(a.q_vd[i], b.q_vd, rtol=0, atol=1e-9) and np.allclose(a.nu_r[i], b.nu_r, atol=1e-12)
+            assert np.allclose(a.q_vd[i], b.q_vd, rtol=0, atol=1e-9)
+            assert np.allclose(a.nu_r[i], b.nu_r, atol=1e-12)

@@ -80,8 +80,8 @@ def test_sobol_indices_of_the_ishigami_function(tmp_path):
     through the campaign's own Saltelli design (three uniform inputs on [-pi, pi])."""
     text = "\n".join([
         'samples = 1024', 'design = "saltelli"', 'seed = 3', 'horizon_s = 0.5',
-        *[f'[distributions."initial.{t}"]\ndist = "uniform"\nlow = -3.141592653589793\nhigh = 3.141592653589793'
-          for t in ("theta1", "theta2", "v")],
+        *[f'[distributions."initial.{t}"]\ndist = "uniform"\n'
+          'low = -3.141592653589793\nhigh = 3.141592653589793' for t in ("theta1", "theta2", "v")],
     ])
     (tmp_path / "ishigami.toml").write_text(text + "\n")
     spec = load_campaign(tmp_path / "ishigami.toml")

@@ -144,7 +144,8 @@ def cli(*args: str, env: dict | None = None, **kw) -> subprocess.Popen:
     ``env`` adds variables to this process's environment."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
     return subprocess.Popen([sys.executable, "-m", "mobman.cli", "campaign", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            **kw)
 
 
 #: ``python -c PAUSED READY GO N WHERE mobman-args...``: the real command line
@@ -205,12 +206,14 @@ def cli_paused(tmp: Path, n: int, where: str, *args: str,
 
 
 def wait_for_file(path: Path, proc: subprocess.Popen, timeout: float = 300.0) -> None:
-    """Block until ``path`` exists (the event a paused process signals); fail if the process ends."""
+    """Block until ``path`` exists (the event a paused process signals); fail if the process
+    ends first."""
     t0 = time.monotonic()
     while not path.exists():
         if proc.poll() is not None:
-            out, err = proc.communicate()
-            raise AssertionError(f"the process ended (exit {proc.returncode}) before {path.name}: {err[-2000:]}")
+            _, err = proc.communicate()
+            raise AssertionError(f"the process ended (exit {proc.returncode}) before {path.name}: "
+                                 f"{err[-2000:]}")
         if time.monotonic() - t0 > timeout:
             raise TimeoutError(f"no {path} after {timeout} s")
         time.sleep(0.01)
