@@ -12,7 +12,7 @@ or damaged campaign resumes to exactly the rows of an uninterrupted one.
 :mod:`~mobman.campaign.replay` reruns one sample alone with its full time series.
 
 Modules, lowest first (each imports only those above it in this list): ``errors``,
-``storage``, ``spec``/``build``/``design``/``disturbances``, ``tasks``, ``cluster``,
+``storage``, ``lock``, ``spec``/``build``/``design``/``disturbances``, ``tasks``, ``cluster``,
 ``progress``, ``engine``, ``replay``, ``stats``, ``report``; this package only re-exports.
 
 >>> import mobman.campaign as mc                                      # doctest: +SKIP
@@ -28,7 +28,6 @@ from importlib import resources
 from pathlib import Path
 
 import mobman.io as mio
-from mobman.campaign import storage
 from mobman.campaign.engine import RunSummary, create_campaign, execute
 from mobman.campaign.errors import (
     CampaignDamaged,
@@ -37,6 +36,7 @@ from mobman.campaign.errors import (
     CampaignStorageError,
     CampaignTaskError,
 )
+from mobman.campaign.lock import folder_lock
 from mobman.campaign.spec import CampaignSpec, load_campaign, parse_campaign
 from mobman.campaign.tasks import load_spec
 
@@ -82,7 +82,7 @@ def run_campaign(spec: CampaignSpec | str | Path, out: str | Path, *, jobs: int 
 
         check_scheduler(scheduler)
     mio.check_output_dir(out)
-    with storage.folder_lock(out, "run_campaign"):
+    with folder_lock(out, "run_campaign"):
         create_campaign(spec, spec.data, out, chunk_size=chunk_size, jobs=jobs, traces=traces,
                         backend=backend, locked=True)
         return execute(out, jobs=jobs, scheduler=scheduler, progress=progress,

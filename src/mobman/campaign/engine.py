@@ -33,6 +33,7 @@ from mobman.campaign.errors import (
     CampaignStorageError,
     CampaignTaskError,
 )
+from mobman.campaign.lock import folder_lock
 from mobman.campaign.progress import Progress
 from mobman.campaign.spec import CampaignSpec
 from mobman.campaign.tasks import (
@@ -324,7 +325,7 @@ def create_campaign(spec: CampaignSpec, data: dict, root: Path, *, chunk_size: i
     if locked:
         return _create(spec, data, root, chunk_size, jobs, traces, backend)
     mio.check_output_dir(root)
-    with storage.folder_lock(root, "create_campaign"):
+    with folder_lock(root, "create_campaign"):
         return _create(spec, data, root, chunk_size, jobs, traces, backend)
 
 
@@ -554,7 +555,7 @@ def execute(root: Path, *, jobs: int | None = None, scheduler: str | None = None
     if locked:
         return _execute(root, *args)
     storage.check_campaign_dir(root)  # not a campaign folder: one line, and no lock file left
-    with storage.folder_lock(root):
+    with folder_lock(root):
         return _execute(root, *args)
 
 

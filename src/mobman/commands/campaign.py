@@ -239,8 +239,8 @@ def cmd_run(args) -> int:
         Exit status (0 done; errors via :func:`_guard`).
     """
     import mobman.io as mio
-    from mobman.campaign import storage
     from mobman.campaign.engine import create_campaign, execute
+    from mobman.campaign.lock import folder_lock
     from mobman.campaign.tasks import load_spec
 
     spec = load_spec(args.spec, allow_imports=args.allow_imports)
@@ -249,7 +249,7 @@ def cmd_run(args) -> int:
 
         check_scheduler(args.scheduler)
     mio.check_output_dir(args.out)
-    with storage.folder_lock(args.out):
+    with folder_lock(args.out):
         create_campaign(spec, spec.data, args.out, chunk_size=args.chunk_size, jobs=args.jobs,
                         traces=args.traces, backend=args.backend, locked=True)
         summary = execute(args.out, jobs=args.jobs, scheduler=args.scheduler,
