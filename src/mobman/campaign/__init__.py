@@ -13,7 +13,8 @@ or damaged campaign resumes to exactly the rows of an uninterrupted one.
 
 Modules, lowest first (each imports only those above it in this list): ``errors``,
 ``storage``, ``lock``, ``spec``/``build``/``design``/``disturbances``, ``tasks``, ``cluster``,
-``progress``, ``engine``, ``replay``, ``stats``, ``report``; this package only re-exports.
+``progress``, ``engine``, ``replay``, ``stats``, ``report_figures``, ``report``; this package
+only re-exports.
 
 >>> import mobman.campaign as mc                                      # doctest: +SKIP
 >>> spec = mc.load_campaign("paper_uncertainty.toml")
