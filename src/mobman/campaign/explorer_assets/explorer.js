@@ -336,18 +336,17 @@
   }
   async function drawAll() {
     api.timings.script = performance.now();
-    if (INPUTS.length && firstRun >= 0) {
-      await timed("failmap", drawFailmap);
-      await timed("parcoords", drawParcoords);
-    } else {
-      $("space").insertAdjacentHTML("beforeend", '<p class="note">No sampled inputs.</p>');
-    }
+    const space = INPUTS.length && firstRun >= 0;
+    if (space) await timed("failmap", drawFailmap);
+    else $("space").insertAdjacentHTML("beforeend", '<p class="note">No sampled inputs.</p>');
     await timed("ecdf", drawEcdf);
     await timed("paired", drawPaired);
     await timed("sensitivity", drawSens);
     if (M.worst.length) {
       await timed("sample", () => showSample(M.worst[0].sample, M.worst[0].config));
     }
+    // last: WebGL parallel coordinates cost the most (in proportion to their lines)
+    if (space) await timed("parcoords", drawParcoords);
   }
 
   function wire() {
