@@ -131,7 +131,7 @@ def generated_source() -> str:
     Returns
     -------
     str
-        ``"<module name>\n<source>"``.
+        ``"<module name>\\n<source>"``.
     """
     path = _generated_path()
     return f"{path.stem}\n{path.read_text()}"
