@@ -14,11 +14,13 @@ them. Plug-ins load from their own file without changing ``sys.path``, and
 
 Modules (floor 7 of the package's layering; none imports the ``mobman`` root package):
 
+===========  =========================================================================
 ``models``   the pydantic schema of each TOML table (parameters and gains generated from
-             the dataclasses' field metadata, :mod:`mobman.schema`);
-``plugins``  finding, hashing and running plug-ins;
-``core``     :class:`Scenario`, the validated scenario and its builders;
-``loader``   :func:`load_scenario`, :func:`parse_scenario`, :func:`paper_scenario`.
+             the dataclasses' field metadata, :mod:`mobman.schema`)
+``plugins``  finding, hashing and running plug-ins
+``core``     :class:`Scenario`, the validated scenario and its builders
+``loader``   :func:`load_scenario`, :func:`parse_scenario`, :func:`paper_scenario`
+===========  =========================================================================
 """
 
 from __future__ import annotations
