@@ -44,3 +44,15 @@ def pytest_runtest_makereport(item, call):
 def pytest_make_collect_report(collector):
     outcome = yield
     _fail_skip(outcome.get_result())
+
+
+@pytest.fixture(autouse=True)
+def _settings_follow_the_environment():
+    """mobman.config reads the environment once per process; a test that sets
+    ``MOBMAN_BACKEND`` or a cache folder with ``monkeypatch.setenv`` must see it, and the
+    next test must not inherit it: the cached settings are dropped around every test."""
+    from mobman.config import settings
+
+    settings.cache_clear()
+    yield
+    settings.cache_clear()
