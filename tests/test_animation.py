@@ -210,3 +210,75 @@ def test_animate_command(result, tmp_path):
 
     with Image.open(tmp_path / "a.gif") as im:
         assert im.n_frames == 3
+
+
+class _Terminal:
+    """A stream that says it is a terminal and records what is written."""
+
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_lines_closed_form():
+    """Oracle: the frame counts. On a terminal one line is redrawn per frame (``\\r``) and
+    ended once; elsewhere a plain line every ceil(total / 10) frames and at the last."""
+    import io
+
+    frames = [np.zeros((2, 2, 3), np.uint8)] * 23
+    term = _Terminal()
+    assert len(list(animation._with_progress(iter(frames), 23, term))) == 23
+    assert term.text == "".join(f"\ranimate: frame {k}/23" for k in range(1, 24)) + "\n"
+    plain = io.StringIO()
+    list(animation._with_progress(iter(frames), 23, plain))
+    assert plain.getvalue().splitlines() == [
+        f"animate: frame {k}/23" for k in (3, 6, 9, 12, 15, 18, 21, 23)
+    ]
+
+
+def test_animate_reports_progress_on_stderr(result, tmp_path, capsys):
+    """The frames rendered out of :func:`animation.frame_times`' count, on stderr only."""
+    settings = animation.AnimationSettings(**SMALL, end=0.6)
+    total = len(animation.frame_times(export.flatten(result).t, settings))
+    animation.animate(result, tmp_path / "p.gif", **SMALL, end=0.6, progress=True)
+    out, err = capsys.readouterr()
+    assert out == "" and "\r" not in err
+    assert err.splitlines()[-1] == f"animate: frame {total}/{total}" and total == 4
+    animation.animate(result, tmp_path / "q.gif", **SMALL, end=0.6)
+    assert capsys.readouterr() == ("", "")  # the library is quiet by default
+
+
+def test_animate_command_progress_through_pipes(result, tmp_path):
+    """Oracle: the bytes of the pipes of ``mobman animate``: stdout is the one ``wrote``
+    line; stderr has the progress lines (plain: not a terminal), the last one the total."""
+    import os
+    import subprocess
+    from pathlib import Path
+
+    src = export.write(result, tmp_path / "run.mat")
+    cmd = [
+        str(Path(sys.executable).with_name("mobman")),
+        "animate",
+        str(src),
+        "--out",
+        str(tmp_path / "c.gif"),
+        "--fps",
+        "5",
+        "--end",
+        "0.8",
+    ]
+    env = {**os.environ, "MOBMAN_BACKEND": "numpy"}
+    res = subprocess.run(cmd, capture_output=True, env=env, timeout=600, check=True)
+    out, err = res.stdout.decode(), res.stderr.decode()
+    assert out == f"wrote {tmp_path / 'c.gif'}\n"
+    assert "\r" not in err and err.splitlines()[-1] == "animate: frame 5/5"
+    quiet = subprocess.run([*cmd, "--quiet"], capture_output=True, env=env, timeout=600, check=True)
+    assert quiet.stderr == b"" and quiet.stdout.decode().startswith("wrote ")

@@ -1,6 +1,10 @@
 """``mobman animate RESULT --out FILE.gif|.mp4``: the robot from above beside the arm's
 side view, from a result file written by mobman (``.parquet``, ``.nc``, ``.mat``,
-``.csv``; see :mod:`mobman.animation`)."""
+``.csv``; see :mod:`mobman.animation`).
+
+stdout gets the one ``wrote FILE`` line; the frames rendered out of the total go to
+stderr (one updating line on a terminal, a plain line at about every tenth of the frames
+otherwise; none with ``--quiet``)."""
 
 from __future__ import annotations
 
@@ -50,6 +54,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--window", type=number("--window"), default=5.0,
                    help="side of the top view that follows the robot, m (default: 5)")
     p.add_argument("--title", default=None, help="figure title")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress (frames rendered / total) on stderr")
     p.set_defaults(func=run)
     return p
 
@@ -78,6 +84,7 @@ def run(args) -> int:
 
     path = animate(args.result, args.out, samples=args.sample, run=args.run, fps=args.fps,
                    speed=args.speed, start=args.start, end=args.end, trail_s=args.trail,
-                   window_m=args.window, title=args.title)
+                   window_m=args.window, title=args.title,
+                   progress=not getattr(args, "quiet", False))
     print(f"wrote {path}")
     return 0
