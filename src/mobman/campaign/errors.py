@@ -1,14 +1,14 @@
 """What can stop a campaign command, each with its one-line message and exit status.
 
-==========================  ======  ==============================================
-exception                   exit    when
-==========================  ======  ==============================================
-:class:`CampaignDamaged`    2       a part or the design missing or changed on disk
-:class:`CampaignLocked`     1       another process runs the same folder
-:class:`CampaignStorageError`  1    a write into the folder failed (full disk)
-:class:`CampaignTaskError`  1       a task could not be computed (a lost worker)
-:class:`CampaignInterrupted`  130 / 143  Ctrl-C or SIGTERM stopped the run
-==========================  ======  ==============================================
+=============================  =========  ==============================================
+exception                      exit       when
+=============================  =========  ==============================================
+:class:`CampaignDamaged`       2          a part or the design missing or changed on disk
+:class:`CampaignLocked`        1          another process runs the same folder
+:class:`CampaignStorageError`  1          a write into the folder failed (full disk)
+:class:`CampaignTaskError`     1          a task could not be computed (a lost worker)
+:class:`CampaignInterrupted`   130 / 143  Ctrl-C or SIGTERM stopped the run
+=============================  =========  ==============================================
 
 In every case the parts completed before are kept and ``mobman campaign resume DIR``
 continues (after the cause is removed).
