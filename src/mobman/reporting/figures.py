@@ -7,13 +7,13 @@ canvas), so the user's backend and pyplot state are never touched, and matplotli
 imported only when this module is: :meth:`mobman.simulation.SimulationResult.plot` calls
 :func:`plot_result` through a lazy import.
 
-============================  ====================================================
-:func:`controller_figure`     Figs. 2-4: path, errors, links, torques of one run
-:func:`adaptive_coefficients_figure`  Fig. 5: the adaptive estimates against time
-:func:`comparison_figure`     the controllers' errors on log axes
-:func:`plant_overlay_figure`  every (plant, controller) of ``mobman plants``
-:func:`plot_result`           ``SimulationResult.plot``: Figs. 2-4 of one sample
-============================  ====================================================
+======================================  ==================================================
+:func:`controller_figure`               Figs. 2-4: path, errors, links, torques of one run
+:func:`adaptive_coefficients_figure`    Fig. 5: the adaptive estimates against time
+:func:`comparison_figure`               the controllers' errors on log axes
+:func:`plant_overlay_figure`            every (plant, controller) of ``mobman plants``
+:func:`plot_result`                     ``SimulationResult.plot``: Figs. 2-4 of one sample
+======================================  ==================================================
 """
 
 from __future__ import annotations
