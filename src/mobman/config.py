@@ -6,13 +6,14 @@ Every environment variable mobman honours is read here, the first time
 behaviour of a long-lived process fixed after start-up, and makes the variables one
 documented list instead of lookups scattered through the code.
 
-=========================  ================================================================
-variable                   meaning
-=========================  ================================================================
-``MOBMAN_BACKEND``         pins ``backend="auto"`` to ``"numpy"`` or ``"numba"`` for a process
-``MOBMAN_CACHE_DIR``       root of mobman's caches (default ``~/.cache/mobman``)
-``MOBMAN_KERNEL_CACHE_DIR``  where compiled kernels are kept (default ``<cache>/kernel``)
-=========================  ================================================================
+============================  =============================================================
+variable                      meaning
+============================  =============================================================
+``MOBMAN_BACKEND``            pins ``backend="auto"`` to ``"numpy"`` or ``"numba"`` for a
+                              process
+``MOBMAN_CACHE_DIR``          root of mobman's caches (default ``~/.cache/mobman``)
+``MOBMAN_KERNEL_CACHE_DIR``   where compiled kernels are kept (default ``<cache>/kernel``)
+============================  =============================================================
 """
 
 from __future__ import annotations
