@@ -1,8 +1,11 @@
 """``mobman run SCENARIO --out DIR``: every controller and variant of a scenario file.
 
 Writes per run a time series (Parquet by default when pyarrow is installed, else CSV;
-``--format``) and a figure, then ``metrics.csv`` (last but for the comparison figures:
-its presence means the runs' files are complete) and one comparison figure per variant.
+``--format``) and a figure, ``units.csv``, then ``metrics.csv`` (last but for the comparison
+figures: its presence means the runs' files are complete) and one comparison figure per
+variant. The time series of Parquet and CSV share one schema: a ``controller`` column and
+the union of the controllers' columns under SQL-safe names (:func:`mobman.export.write_folder`),
+so ``polars.scan_parquet("DIR/timeseries_*.parquet")`` and DuckDB read them as one table.
 The output folder and the scenario are checked before any simulation.
 """
 
@@ -138,13 +141,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     out.mkdir(parents=True, exist_ok=True)
     df = metrics_table(results)
-    for (c, v), res in results.items():
-        if fmt == "csv":
-            res.to_csv(out / f"timeseries_{c}_{v}.csv")
-        else:
-            from mobman.export import write
+    from mobman.export import write_folder
 
-            write(res, out / f"timeseries_{c}_{v}.{fmt}", fmt)
+    # one schema for the folder's time series (a controller column, the union of the
+    # controllers' signals and states, SQL-safe names) and units.csv beside them
+    write_folder(results, out, fmt, tables={"metrics": df})
+    for (c, v), res in results.items():
         title = f"{figures.CONTROLLER_TITLES.get(c, c)} — {scenario.name}"
         figures.controller_figure(res, out / f"fig_{c}_{v}.png", title=title)
     with atomic_path(out / "metrics.csv") as tmp:  # the summary last: the rest is complete
