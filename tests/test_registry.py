@@ -79,8 +79,11 @@ def test_user_controller_runs_from_a_scenario_file_next_to_the_papers(tmp_path, 
     assert list(df.controller) == ["computed_torque", "robust", "robust_adaptive", "pd_gravity"]
     assert df.success.all()
     ts = pd.read_csv(out / "timeseries_pd_gravity_inertia_floor.csv")
-    assert {"v_d", "omega_d", "e_link1", "e_link2"} <= set(ts.columns)
-    assert not any(c.startswith("Theta") for c in ts.columns)  # only what the controller declares
+    # one schema for the folder's time series (issue 16): SQL-safe names, a controller
+    # column, and the other controllers' columns (the adaptive estimates) empty here
+    assert {"nu_d_v_d", "nu_d_omega_d", "e_arm_e_link1", "e_arm_e_link2"} <= set(ts.columns)
+    assert set(ts["controller"]) == {"pd_gravity"}
+    assert ts[[c for c in ts.columns if c.startswith("Theta")]].isna().all().all()
     last = ts.iloc[-1]
     assert np.hypot(last.x_r - last.x, last.y_r - last.y) < 0.03
     assert (out / "fig_pd_gravity_inertia_floor.png").stat().st_size > 10_000
