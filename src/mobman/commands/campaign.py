@@ -62,9 +62,10 @@ def register(subparsers) -> None:
     sub = p.add_subparsers(dest="campaign_command", required=True)
 
     r = sub.add_parser("run", help="run a campaign spec into a new folder")
-    r.add_argument("spec", type=Path,
-                   help="campaign spec (TOML); see mobman/campaign/examples/paper_uncertainty.toml")
+    r.add_argument("spec", help="campaign spec: a TOML file, or the name of a packaged example "
+                                "(e.g. paper_uncertainty, in mobman/campaign/examples/)")
     r.add_argument("--out", type=Path, required=True, help="campaign folder to create")
+    _samples_option(r)
     _execution_args(r)
     r.add_argument("--chunk-size", type=whole_number("--chunk-size"), default=None,
                    help="samples per chunk (default: about 4 chunks per worker, at most 1024); "
@@ -103,13 +104,109 @@ def register(subparsers) -> None:
 
     t = sub.add_parser("report", help="write report.md and figures for a campaign folder")
     t.add_argument("dir", type=Path, help="campaign folder")
+    t.add_argument("--html", action="store_true",
+                   help="also write report.html: one self-contained page (offline, plotly) to "
+                        "explore the campaign (extra mobman[campaign])")
+    t.add_argument("--tracked-below", type=float, default=None, metavar="VALUE",
+                   help="with --html: a completed sample 'tracked' when its primary metric is at "
+                        "most VALUE, in the metric's unit (default 0.05 m or 0.05 rad)")
+    t.add_argument("--stored", type=int, default=None, metavar="K",
+                   help="with --html: the page carries the time series of the K worst samples "
+                        "per config, re-simulated (default: the spec's report.worst; 0: none)")
     allow_imports_option(t)
     t.set_defaults(func=cmd_report)
 
     c = sub.add_parser("check", help="validate a campaign spec and print what it would run")
-    c.add_argument("spec", type=Path, help="campaign spec (TOML)")
+    c.add_argument("spec", help="campaign spec: a TOML file or a packaged example's name")
+    _samples_option(c)
     allow_imports_option(c)
     c.set_defaults(func=cmd_check)
+
+
+def _samples_option(p) -> None:
+    """Add ``--samples N`` (the spec's ``samples`` replaced) to ``run`` or ``check``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
+    p.add_argument("--samples", type=whole_number("--samples"), default=None, metavar="N",
+                   help="samples per controller config instead of the spec's (for a Saltelli "
+                        "design its base N); the folder's copy of the spec says N")
+
+
+def spec_path(text: str) -> Path:
+    """The spec file ``text`` names: a file, else a packaged example of that name.
+
+    A file wins over a packaged example of the same name.
+
+    Parameters
+    ----------
+    text : str
+        The ``SPEC`` argument: a path, or ``NAME`` / ``NAME.toml`` of
+        ``mobman/campaign/examples/``.
+
+    Returns
+    -------
+    pathlib.Path
+        The file to read.
+
+    Raises
+    ------
+    MobmanInputError
+        Neither a file nor a packaged example (one line naming the packaged ones).
+    """
+    from mobman.campaign import example_spec
+
+    path = Path(text)
+    if path.is_file():
+        return path
+    folder = example_spec("x").parent
+    names = sorted(f.stem for f in folder.glob("*.toml"))
+    stem = text.removesuffix(".toml")
+    if stem in names and "/" not in text:
+        return example_spec(stem)
+    raise MobmanInputError(f"campaign spec {text!r} is neither a file nor a packaged example "
+                           f"({', '.join(names)})")
+
+
+def load_spec_arg(args):
+    """The spec of ``args.spec`` (a file or a packaged name), with ``--samples`` applied.
+
+    The override rewrites the spec's ``samples = ...`` line, so the campaign folder's copy
+    of the spec is the spec that ran.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``spec``, ``samples`` and ``allow_imports``.
+
+    Returns
+    -------
+    CampaignSpec
+        The validated spec.
+
+    Raises
+    ------
+    MobmanInputError
+        An unknown spec, an invalid spec (one line).
+    """
+    import re
+    import tomllib
+
+    from mobman.campaign.spec import parse_campaign
+    from mobman.campaign.tasks import load_spec
+
+    path = spec_path(args.spec)
+    spec = load_spec(path, allow_imports=args.allow_imports)
+    if args.samples is None or args.samples == spec.model.samples:
+        return spec
+    text, n = re.subn(r"(?m)^samples\s*=\s*[0-9_]+[ \t]*(#.*)?$", f"samples = {args.samples}",
+                      path.read_text())
+    data = tomllib.loads(text) if n == 1 else {**spec.data, "samples": args.samples}
+    return parse_campaign(data, str(path), base_dir=path.parent,
+                          spec_text=text if n == 1 else None, allow_imports=args.allow_imports)
 
 
 def _execution_args(p) -> None:
@@ -241,9 +338,7 @@ def cmd_run(args) -> int:
     import mobman.io as mio
     from mobman.campaign.engine import create_campaign, execute
     from mobman.campaign.lock import folder_lock
-    from mobman.campaign.tasks import load_spec
-
-    spec = load_spec(args.spec, allow_imports=args.allow_imports)
+    spec = load_spec_arg(args)
     if args.scheduler is not None:
         from mobman.campaign.cluster import check_scheduler
 
@@ -336,7 +431,10 @@ def cmd_replay(args) -> int:
 
 @_guard
 def cmd_report(args) -> int:
-    """``mobman campaign report DIR``: write report.md (verified rows only).
+    """``mobman campaign report DIR [--html]``: write report.md (verified rows only).
+
+    With ``--html`` also ``report.html``, the explorer page
+    (:func:`mobman.campaign.explorer.write_explorer`), written before report.md.
 
     Parameters
     ----------
@@ -350,6 +448,12 @@ def cmd_report(args) -> int:
     """
     from mobman.campaign.report import write_report
 
+    if args.html:  # the page first: report.md last, its presence means the rest is there
+        from mobman.campaign.explorer import write_explorer
+
+        page = write_explorer(args.dir, tracked_below=args.tracked_below, stored=args.stored,
+                              allow_imports=args.allow_imports)
+        print(f"wrote {page}")
     print(f"wrote {write_report(args.dir, allow_imports=args.allow_imports)}")
     return 0
 
@@ -370,11 +474,9 @@ def cmd_check(args) -> int:
     int
         Exit status (0 valid; 2 invalid, one line naming the field).
     """
-    from mobman.campaign.tasks import load_spec
-
-    spec = load_spec(args.spec, allow_imports=args.allow_imports)
+    spec = load_spec_arg(args)
     n = spec.nrows_per_config
-    print(f"{args.spec}: ok ({spec.model.name}: {n} samples x {len(spec.configs)} configs = "
+    print(f"{spec.source}: ok ({spec.model.name}: {n} samples x {len(spec.configs)} configs = "
           f"{n * len(spec.configs)} runs of {spec.horizon:g} s; {len(spec.targets)} sampled "
           f"inputs; design {spec.model.design})")
     for c in spec.configs:
