@@ -51,11 +51,10 @@ from mobman.campaign.explorer_data import (
     parcoords_subset,
     per_sample,
     replay_command,
-    sensitivity_records,
     worst_records,
 )
 from mobman.campaign.explorer_series import SERIES, simulate_series
-from mobman.campaign.report import KEY_METRICS, metric_columns
+from mobman.campaign.report import KEY_METRICS, metric_columns, sensitivity_records
 from mobman.campaign.report_figures import PAIRED_METRICS
 from mobman.errors import MissingExtraError, MobmanInputError
 

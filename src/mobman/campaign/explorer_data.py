@@ -267,57 +267,6 @@ def failure_records(by_cfg: dict, configs) -> list[dict]:
     return out
 
 
-def sensitivity_records(spec, g, values: FloatArray, outputs: list[str], seed: int) -> list[dict]:
-    """Sensitivity of each output to each sampled input for one config, as report.md has it.
-
-    A Saltelli design gives Sobol' indices (:func:`~mobman.campaign.stats.sobol_indices`:
-    ``S1``, ``ST`` and their 95 % bootstrap half-widths); any other design Spearman's rho
-    with its Fisher-z interval (:func:`~mobman.campaign.stats.spearman_ci`). The failure
-    indicator (1 = failed) is an output when the config has failures; an output that is
-    not finite everywhere or constant has no Sobol' indices (the estimator needs every
-    sample), exactly as in the report.
-
-    Parameters
-    ----------
-    spec : CampaignSpec
-        The campaign (design, targets, ``second_order``).
-    g : pandas.DataFrame
-        The config's rows in sample order (failed samples' metrics NaN).
-    values : ndarray, shape (nsamples, ntargets)
-        The design's sampled values, indexed by sample id.
-    outputs : list of str
-        The metrics analysed.
-    seed : int
-        Seed of the bootstrap intervals.
-
-    Returns
-    -------
-    list of dict
-        Per (output, input): ``output, input`` and ``S1, S1_conf, ST, ST_conf`` (Sobol') or
-        ``rho, lo, hi, n`` (Spearman).
-    """
-    names = list(spec.targets)
-    failed = (~g["success"]).to_numpy(float)
-    cols = list(outputs) + (["failed"] if failed.any() else [])
-    x = values[g["sample"].to_numpy(dtype=np.int64)]
-    out = []
-    for m in cols:
-        y = failed if m == "failed" else g[m].to_numpy(float)
-        if spec.model.design == "saltelli":
-            if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
-                continue
-            si = stats.sobol_indices(names, y, second_order=spec.model.second_order, seed=seed)
-            out += [{"output": m, "input": nm, "S1": float(si.S1[i]),
-                     "S1_conf": float(si.S1_conf[i]), "ST": float(si.ST[i]),
-                     "ST_conf": float(si.ST_conf[i])} for i, nm in enumerate(names)]
-        else:
-            for i, nm in enumerate(names):
-                r = stats.spearman_ci(x[:, i], y)
-                out.append({"output": m, "input": nm, "rho": r.rho, "lo": r.lo, "hi": r.hi,
-                            "n": r.n})
-    return out
-
-
 def worst_records(spec, by_cfg: dict, configs, primary: str, root, count: int) -> list[dict]:
     """The worst samples per config: failed first (earliest first), then the largest primary.
 
@@ -392,5 +341,5 @@ def _num(v) -> float | None:
 __all__ = [
     "OUTCOMES", "box_stats", "default_tolerance", "ecdf_curve", "failure_records", "metric_unit",
     "outcome_codes", "paired_records", "parcoords_subset", "per_sample", "replay_command",
-    "sensitivity_records", "worst_records",
+    "worst_records",
 ]

@@ -20,7 +20,7 @@ import numpy as np
 
 import mobman.io as mio
 from mobman.campaign import stats, storage
-from mobman.campaign.engine import open_campaign
+from mobman.campaign.engine import design_arrays, open_campaign
 from mobman.campaign.report_figures import PAIRED_METRICS, ecdf_figure, heat_figure, paired_figure
 from mobman.errors import MobmanInputError
 
@@ -147,7 +147,9 @@ def write_report(
     lines += _metrics_section(out, figdir, by_cfg, configs, metrics, key)
     lines += _paired_section(out, figdir, by_cfg, configs, key)
     lines += _ranking_section(by_cfg, configs, key)
-    lines += _sensitivity_section(spec, out, figdir, by_cfg, configs, key, bootstrap_seed)
+    values = design_arrays(root, spec)[1]  # the sampled inputs, by sample id
+    lines += _sensitivity_section(spec, out, figdir, by_cfg, configs, key, bootstrap_seed,
+                                  values)
     lines += _worst_section(spec, by_cfg, configs, primary, root)
     lines += [
         "---",
@@ -519,52 +521,98 @@ def _ranking_section(by_cfg, configs, key) -> list[str]:
     return lines + _table(["metric", "order by median (share of samples best)"], rows) + [""]
 
 
-def _sobol_config(spec, g, names, outputs, seed) -> tuple[list[list[str]], np.ndarray]:
+def sensitivity_records(spec, g, values: np.ndarray, outputs: list[str], seed: int) -> list[dict]:
+    """Sensitivity of each output to each sampled input for one config, as report.md has it.
+
+    A Saltelli design gives Sobol' indices (:func:`~mobman.campaign.stats.sobol_indices`:
+    ``S1``, ``ST`` and their 95 % bootstrap half-widths); any other design Spearman's rho
+    with its Fisher-z interval (:func:`~mobman.campaign.stats.spearman_ci`). The failure
+    indicator (1 = failed) is an output when the config has failures; an output that is
+    not finite everywhere or constant has no Sobol' indices (the estimator needs every
+    sample), exactly as in the report.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (design, targets, ``second_order``).
+    g : pandas.DataFrame
+        The config's rows in sample order (failed samples' metrics NaN).
+    values : ndarray, shape (nsamples, ntargets)
+        The design's sampled values, indexed by sample id.
+    outputs : list of str
+        The metrics analysed.
+    seed : int
+        Seed of the bootstrap intervals.
+
+    Returns
+    -------
+    list of dict
+        Per (output, input): ``output, input`` and ``S1, S1_conf, ST, ST_conf`` (Sobol') or
+        ``rho, lo, hi, n`` (Spearman).
+    """
+    names = list(spec.targets)
+    failed = (~g["success"]).to_numpy(float)
+    cols = list(outputs) + (["failed"] if failed.any() else [])
+    x = values[g["sample"].to_numpy(dtype=np.int64)]
+    out = []
+    for m in cols:
+        y = failed if m == "failed" else g[m].to_numpy(float)
+        if spec.model.design == "saltelli":
+            if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
+                continue
+            si = stats.sobol_indices(names, y, second_order=spec.model.second_order, seed=seed)
+            out += [{"output": m, "input": nm, "S1": float(si.S1[i]),
+                     "S1_conf": float(si.S1_conf[i]), "ST": float(si.ST[i]),
+                     "ST_conf": float(si.ST_conf[i])} for i, nm in enumerate(names)]
+        else:
+            for i, nm in enumerate(names):
+                r = stats.spearman_ci(x[:, i], y)
+                out.append({"output": m, "input": nm, "rho": r.rho, "lo": r.lo, "hi": r.hi,
+                            "n": r.n})
+    return out
+
+
+def _sobol_config(spec, g, values, names, outputs, seed) -> tuple[list[list[str]], np.ndarray]:
     """Sobol' indices of one config: table rows and the ST matrix ``(inputs, outputs)``.
 
     An output with a failed sample (NaN) or without variance gets no indices (NaN column).
+    The numbers are :func:`sensitivity_records`' (the explorer page shows the same).
     """
-    cols = list(outputs)
-    failed = (~g["success"]).to_numpy(float)
-    if failed.any():
-        cols.append("failed")
-    rows, mat = [], np.full((len(names), len(cols)), np.nan)
-    for jcol, m in enumerate(cols):
-        y = failed if m == "failed" else g[m].to_numpy(float)
-        if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
-            continue  # the estimator needs every sample, and a constant output has no variance
-        si = stats.sobol_indices(names, y, second_order=spec.model.second_order, seed=seed)
-        mat[:, jcol] = si.ST
-        for i, nm in enumerate(names):
-            rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(si.S1[i])} ± {_fmt(si.S1_conf[i])}",
-                         f"{_fmt(si.ST[i])} ± {_fmt(si.ST_conf[i])}"])
+    recs = sensitivity_records(spec, g, values, outputs, seed)
+    cols = list(outputs) + (["failed"] if (~g["success"]).any() else [])
+    mat = np.full((len(names), len(cols)), np.nan)
+    rows = []
+    for r in recs:
+        mat[names.index(r["input"]), cols.index(r["output"])] = r["ST"]
+        rows.append([f"`{r['output']}`", f"`{r['input']}`",
+                     f"{_fmt(r['S1'])} ± {_fmt(r['S1_conf'])}",
+                     f"{_fmt(r['ST'])} ± {_fmt(r['ST_conf'])}"])
     return rows, mat
 
 
-def _spearman_config(g, names, outputs) -> tuple[list[list[str]], np.ndarray]:
+def _spearman_config(spec, g, values, names, outputs) -> tuple[list[list[str]], np.ndarray]:
     """Spearman's rho of one config: the three strongest inputs per output, and the rho matrix.
 
-    The failure indicator (1 = failed) is an output when a sample failed.
+    The failure indicator (1 = failed) is an output when a sample failed. The numbers are
+    :func:`sensitivity_records`' (the explorer page shows the same).
     """
-    failed = (~g["success"]).to_numpy(float)
-    cols = outputs + (["failed"] if failed.any() else [])
+    recs = sensitivity_records(spec, g, values, outputs, 0)
+    cols = list(outputs) + (["failed"] if (~g["success"]).any() else [])
     mat = np.full((len(names), len(cols)), np.nan)
     rows = []
     for jcol, m in enumerate(cols):
-        y = failed if m == "failed" else g[m].to_numpy(float)
         found = []
-        for i, nm in enumerate(names):
-            r = stats.spearman_ci(g[nm].to_numpy(float), y)
-            mat[i, jcol] = r.rho
-            found.append((abs(r.rho) if math.isfinite(r.rho) else -1, nm, r))
+        for r in (r for r in recs if r["output"] == m):
+            mat[names.index(r["input"]), jcol] = r["rho"]
+            found.append((abs(r["rho"]) if math.isfinite(r["rho"]) else -1, r))
         found.sort(key=lambda t: -t[0])
-        for _, nm, r in found[:3]:
-            rows.append([f"`{m}`", f"`{nm}`", f"{_fmt(r.rho)} [{_fmt(r.lo)}, {_fmt(r.hi)}]",
-                         str(r.n)])
+        for _, r in found[:3]:
+            rows.append([f"`{m}`", f"`{r['input']}`",
+                         f"{_fmt(r['rho'])} [{_fmt(r['lo'])}, {_fmt(r['hi'])}]", str(r["n"])])
     return rows, mat
 
 
-def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[str]:
+def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed, values) -> list[str]:
     """Sobol' indices (a Saltelli design) or Spearman correlations, per config, and the heat map.
 
     Parameters
@@ -581,6 +629,8 @@ def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[
         The campaign's key metrics (those of ``PAIRED_METRICS`` are analysed).
     seed : int
         Seed of the Sobol' bootstrap.
+    values : ndarray, shape (nsamples, ntargets)
+        The design's sampled inputs, by sample id.
 
     Returns
     -------
@@ -611,10 +661,10 @@ def _sensitivity_section(spec, out, figdir, by_cfg, configs, key, seed) -> list[
         if g is None:
             continue
         if sobol:
-            rows, heat[c.label] = _sobol_config(spec, g, names, outputs, seed)
+            rows, heat[c.label] = _sobol_config(spec, g, values, names, outputs, seed)
             lines += [f"**`{c.label}`**", ""] + _table(["output", "input", "S1", "ST"], rows) + [""]
         else:
-            rows, heat[c.label] = _spearman_config(g, names, outputs)
+            rows, heat[c.label] = _spearman_config(spec, g, values, names, outputs)
             lines += [f"**`{c.label}`** (three strongest inputs per output)", ""]
             lines += _table(["output", "input", "rho [95 %]", "n"], rows) + [""]
     if heat:
