@@ -39,11 +39,13 @@ from mobman.campaign.spec import CampaignSpec
 from mobman.campaign.tasks import (
     SpecPayload,
     Task,
+    named_table,
     parse_stored,
     plan_tasks,
     pool_task,
     run_task,
     worker_init,
+    write_units,
 )
 from mobman.errors import MobmanInputError
 
@@ -368,7 +370,9 @@ def _create(spec, data, root: Path, chunk_size, jobs, traces, backend) -> dict:
         **{k: v for k, v in spec.describe().items() if k not in ("rows_per_config",)},
     }
     try:
-        meta["design_sha256"] = storage.write_table(root / storage.DESIGN_FILE, pa.table(cols))
+        meta["design_sha256"] = storage.write_table(root / storage.DESIGN_FILE,
+                                                    named_table(pa, cols, {}))
+        write_units(root, spec, bool(traces))
         storage.write_json(root / storage.CAMPAIGN_FILE, meta)  # last: its presence means created
     except OSError as exc:
         raise MobmanInputError(f"{root}: cannot write the campaign "
@@ -554,7 +558,11 @@ def execute(root: Path, *, jobs: int | None = None, scheduler: str | None = None
     args = (jobs, scheduler, progress, on_task_done, allow_imports, allow_backend_change, on_note)
     if locked:
         return _execute(root, *args)
-    storage.check_campaign_dir(root)  # not a campaign folder: one line, and no lock file left
+    # not a campaign folder: one line, and no lock file left; parts of two layouts would not
+    # share one schema, so a folder of another format is read (report, export) but not resumed
+    if storage.check_campaign_dir(root).get("format") != storage.FORMAT_VERSION:
+        raise MobmanInputError(f"{root}: written by an earlier mobman (dotted column names); "
+                               "report and export read it, resume does not: run the spec again")
     with folder_lock(root):
         return _execute(root, *args)
 

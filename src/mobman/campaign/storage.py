@@ -17,6 +17,9 @@ Layout of ``DIR``::
                         part's row count and SHA-256
     .lock               the folder lock of the process running the campaign
                         (:mod:`mobman.campaign.lock`)
+    units.csv           per column of the tables: its SQL-safe stored name (one schema for
+                        all parts), unit, description, mobman's name (``plant.actual.R``:
+                        what read_rows and read_design give back); mobman.export.names
     report.md, figures/ written by ``mobman campaign report``
 
 Every file is written to a hidden temporary name in its folder, flushed and
@@ -47,8 +50,10 @@ import mobman.io as mio
 from mobman.campaign.errors import CampaignDamaged, CampaignStorageError
 from mobman.errors import MissingExtraError, MobmanInputError
 
-FORMAT_VERSION = 2
-"""Version of the folder layout (2: parts carry checksums, the folder a lock)."""
+FORMAT_VERSION = 3
+"""Version of the folder layout (2: parts with checksums, a lock; 3: safe names, units.csv)."""
+READ_FORMATS = (2, 3)
+"""Versions this mobman reads (report, replay, export); it resumes only its own."""
 CAMPAIGN_FILE = "campaign.json"
 DESIGN_FILE = "design.parquet"
 MANIFEST_FILE = "manifest.json"
@@ -580,8 +585,9 @@ def check_campaign_dir(root: Path) -> dict:
     if not path.is_file():
         raise MobmanInputError(f"{root} is not a campaign folder (no {CAMPAIGN_FILE})")
     meta = read_json(path)
-    if meta.get("format") != FORMAT_VERSION:
-        raise MobmanInputError(f"{path}: format {meta.get('format')!r} is not supported (expected "
+    fmt = meta.get("format")
+    if fmt not in READ_FORMATS:
+        raise MobmanInputError(f"{path}: format {fmt!r} is not supported (expected "
                                f"{FORMAT_VERSION}: parts with checksums); run the spec again with "
                                "mobman campaign run")
     return meta
@@ -670,10 +676,17 @@ def read_rows(root: Path, columns: list[str] | None = None):
         raise MobmanInputError(f"{root}: no result rows yet")
     if columns is not None:
         columns = list(dict.fromkeys(["config", "sample", *columns]))
-    tables = [read_table(f, columns=columns) for f in files]
-    table = pa.concat_tables(tables, promote_options="default")  # configs differ in state metrics
+    tables = [_by_mobman_names(f, columns) for f in files]
+    table = pa.concat_tables(tables, promote_options="default")  # format 2: parts differ
     df = table.to_pandas()
     return df.sort_values(["config", "sample"], kind="stable").reset_index(drop=True)
+
+
+def _by_mobman_names(path: Path, columns: list[str] | None):
+    """A part (only ``columns`` when given) under mobman's names (:mod:`mobman.export.names`)."""
+    from mobman.export.names import stored_columns, to_mobman_names
+
+    return to_mobman_names(read_table(path, columns=stored_columns(path, columns)))
 
 
 def read_design(root: Path):
@@ -707,4 +720,4 @@ def read_design(root: Path):
             f"{path} is damaged (its SHA-256 differs from the one in "
             f"{CAMPAIGN_FILE}); the campaign must be run again"
         )
-    return read_table(path).to_pandas()
+    return _by_mobman_names(path, None).to_pandas()

@@ -156,6 +156,44 @@ def _failure_names(codes: npt.NDArray) -> list[str]:
     return out
 
 
+def metric_columns(spec: CampaignSpec) -> list[str]:
+    """The metric columns of every rows part of a campaign, in order.
+
+    Known before anything runs, so every part of a folder has one schema: the metrics of
+    :data:`mobman.metrics.METRICS`, then ``final_<label>`` for the state of every config's
+    controller (the union over the configs, from the registry entries; a config whose
+    controller lacks one stores null).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+
+    Returns
+    -------
+    list of str
+        Column names.
+    """
+    from mobman.export.names import state_columns
+    from mobman.metrics import METRICS
+
+    return [m.name for m in METRICS] + state_columns(c.controller for c in spec.configs)
+
+
+def named_table(pa, cols: dict, units: dict):
+    """The Arrow table of ``cols`` (mobman's names) under the stored names.
+
+    Every field carries its unit and mobman's name in its metadata
+    (:mod:`mobman.export.names`).
+    """
+    from mobman.export.names import column_names, describe, field_metadata
+
+    stored = column_names(cols)
+    fields = [pa.field(stored[k], v.type, metadata=field_metadata(k, describe(k, units)[0]))
+              for k, v in cols.items()]
+    return pa.Table.from_arrays(list(cols.values()), schema=pa.schema(fields))
+
+
 def rows_table(spec: CampaignSpec, config, samples, seeds, values, res, wall_s: float):
     """The Parquet rows of one task, one per sample.
 
@@ -180,8 +218,13 @@ def rows_table(spec: CampaignSpec, config, samples, seeds, values, res, wall_s: 
     -------
     pyarrow.Table
         Columns sample, seed, config, controller, config_label, the targets, success,
-        failed_at_s, failure, failure_code, message, the metrics, backend, wall_s.
+        failed_at_s, failure, failure_code, message, the metrics (:func:`metric_columns`,
+        null where the config's controller has no such state), backend, wall_s; stored
+        under :func:`mobman.export.names.column_name` (``plant.actual.R`` ->
+        ``plant_actual_half_track_R``), one schema for every part of the campaign.
     """
+    from mobman.export.names import state_units
+
     pa = storage.pyarrow()
     n = samples.size
     cols: dict[str, object] = {
@@ -199,11 +242,39 @@ def rows_table(spec: CampaignSpec, config, samples, seeds, values, res, wall_s: 
     cols["failure"] = pa.array(_failure_names(code), pa.string())
     cols["failure_code"] = pa.array(code, pa.int8())
     cols["message"] = pa.array([str(m) for m in res.message], pa.string())
-    for k, v in _metrics_of(res).items():
-        cols[k] = pa.array(v, pa.float64())
+    metrics = _metrics_of(res)
+    for k in dict.fromkeys([*metric_columns(spec), *metrics]):
+        cols[k] = (pa.array(metrics[k], pa.float64()) if k in metrics
+                   else pa.nulls(n, pa.float64()))
     cols["backend"] = pa.array([str(getattr(res, "backend", "numpy"))] * n, pa.string())
     cols["wall_s"] = pa.array(np.full(n, wall_s / max(n, 1)), pa.float64())
-    return pa.table(cols)
+    return named_table(pa, cols, state_units(c.controller for c in spec.configs))
+
+
+def write_units(root: Path, spec, traces: bool = False) -> None:
+    """Write the folder's units table (``units.csv``: :mod:`mobman.export.names`).
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The campaign folder.
+    spec : CampaignSpec
+        The campaign (its targets, controllers and metrics name the columns).
+    traces : bool, optional
+        Whether the folder stores traces (then their columns are described as well).
+    """
+    from mobman.export import names
+    from mobman.simulation import STATE_LABELS, STATE_UNITS
+
+    fixed = ["sample", "seed", "config", "controller", "config_label"]
+    outcome = ["success", "failed_at_s", "failure", "failure_code", "message"]
+    series = ["t", *STATE_LABELS, "tau_right", "tau_left", "tau_1", "tau_2"] if traces else []
+    cols = [*fixed, *spec.targets, *outcome, *metric_columns(spec), "backend", "wall_s", *series]
+    units = {**names.state_units(c.controller for c in spec.configs),
+             **dict(zip(STATE_LABELS, STATE_UNITS)),
+             **dict.fromkeys(("tau_right", "tau_left", "tau_1", "tau_2"), "N m")}
+    frame = names.units_frame(names.column_names(cols), units)
+    names.write_units(Path(root), frame)
 
 
 def traces_table(config, samples, res):
@@ -221,20 +292,24 @@ def traces_table(config, samples, res):
     Returns
     -------
     pyarrow.Table
-        Columns sample, config, t (s), the state and the four torques (N m).
+        Columns sample, config, controller, t (s), the state and the four torques (N m),
+        each field with its unit and mobman's name in its metadata.
     """
     pa = storage.pyarrow()
-    from mobman.simulation import STATE_LABELS
+    from mobman.simulation import STATE_LABELS, STATE_UNITS
 
     nb, nt = res.x.shape[0], res.t.size
     cols = {"sample": pa.array(np.repeat(samples, nt), pa.int64()),
             "config": pa.array(np.full(nb * nt, config.index), pa.int16()),
+            "controller": pa.array([config.controller] * (nb * nt), pa.string()),
             "t": pa.array(np.tile(res.t, nb), pa.float64())}
     for i, name in enumerate(STATE_LABELS):
         cols[name] = pa.array(res.x[..., i].ravel(), pa.float64())
     for i, name in enumerate(("tau_right", "tau_left", "tau_1", "tau_2")):
         cols[name] = pa.array(res.tau[..., i].ravel(), pa.float64())
-    return pa.table(cols)
+    units = {**dict(zip(STATE_LABELS, STATE_UNITS)), "tau_right": "N m", "tau_left": "N m",
+             "tau_1": "N m", "tau_2": "N m"}
+    return named_table(pa, cols, units)
 
 
 def run_task(spec: CampaignSpec, task: Task, seeds, values, *, threads: int | None = None,
