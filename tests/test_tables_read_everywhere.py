@@ -24,6 +24,8 @@ pl = pytest.importorskip("polars")
 duckdb = pytest.importorskip("duckdb")
 
 import mobman.campaign as mc
+from mobman.campaign import storage
+from mobman.errors import MobmanInputError
 from mobman.export import names
 
 #: What a stored column name may be (capitals allowed: uniqueness ignores case).
@@ -149,6 +151,51 @@ def assert_one_schema(files: list[str]) -> None:
         assert s.types == schemas[0].types
 
 
+def test_duckdb_select_half_track_R_returns_R_not_r(campaign):
+    """The bug of issue 16: ``SELECT "plant.actual.R"`` returned r's values (0.099 instead
+    of 0.154). Oracle: the design as mobman reads it (``plant.actual.R`` in 0.14..0.17)."""
+    design = storage.read_design(campaign)
+    got = duckdb.sql(f"SELECT plant_actual_half_track_r FROM '{campaign}/rows/*.parquet' "
+                     "WHERE config = 0 ORDER BY sample").fetchall()
+    assert [v for (v,) in got] == design["plant.actual.R"].tolist()
+    got = duckdb.sql(f"SELECT PLANT_ACTUAL_WHEEL_RADIUS_R FROM '{campaign}/rows/*.parquet' "
+                     "WHERE config = 0 ORDER BY sample").fetchall()
+    assert [v for (v,) in got] == design["plant.actual.r"].tolist()
+    assert all(0.14 <= v <= 0.17 for v in design["plant.actual.R"])
+    assert all(0.09 <= v <= 0.11 for v in design["plant.actual.r"])
+
+
+def test_campaign_rows_read_the_same_everywhere(campaign):
+    files = sorted(glob.glob(f"{campaign}/rows/*.parquet"))
+    assert_one_schema(files)
+    pattern = f"{campaign}/rows/*.parquet"
+    table = assert_identical(pattern)
+    assert_safe(list(table))
+    finals = [c for c in table if c.startswith("final_")]
+    assert len(finals) == 8  # pandas used to drop them (59 columns instead of 67)
+    rows = storage.read_rows(campaign)
+    assert len(table) == rows.shape[1]
+    for c, ctrl in zip(table[finals[0]], table["controller"]):
+        assert (c is None) == (ctrl == "computed_torque")
+    assert set(table["controller"]) == {"computed_torque", "robust_adaptive"}
+    assert_case_insensitive_lookup(pattern, table)
+    # mobman reads its names back: the same values under plant.actual.R
+    np.testing.assert_array_equal(rows["plant.actual.R"].to_numpy(),
+                                  np.asarray(table["plant_actual_half_track_R"], float))
+
+
+def test_campaign_traces_and_design_read_the_same_everywhere(campaign):
+    files = sorted(glob.glob(f"{campaign}/traces/*.parquet"))
+    assert files
+    assert_one_schema(files)
+    table = assert_identical(f"{campaign}/traces/*.parquet")
+    assert_safe(list(table))
+    assert set(table["controller"]) == {"computed_torque", "robust_adaptive"}
+    design = assert_identical(f"{campaign}/design.parquet", [str(campaign / "design.parquet")])
+    assert list(design) == ["sample", "seed", "plant_actual_wheel_radius_r",
+                            "plant_actual_half_track_R", "initial_x"]
+
+
 def test_run_folder_time_series_read_the_same_everywhere(run_folder):
     """``pl.scan_parquet("run/timeseries_*.parquet").collect()`` raised SchemaError."""
     files = sorted(glob.glob(f"{run_folder}/timeseries_*.parquet"))
@@ -185,7 +232,7 @@ def test_an_export_of_several_results_reads_the_same_everywhere(run_folder, tmp_
         np.testing.assert_array_equal(back[k].controller_state, res.controller_state)
 
 
-@pytest.mark.parametrize("where", ["run_folder"])
+@pytest.mark.parametrize("where", ["campaign", "run_folder"])
 def test_units_table_is_read_by_duckdb_and_polars(where, request):
     """Oracle: the Arrow field metadata (unit, mobman_name) of every column of the folder's
     tables, and the target table (m for r and R)."""
@@ -229,3 +276,33 @@ def test_every_target_name_gets_a_safe_name_unique_regardless_of_case():
     assert names.column_name("rms_torque_wheels_Nm") == "rms_torque_wheels_Nm"
     assert names.column_names(["a.b", "A_b"]) == {"a.b": "a_b", "A_b": "A_b_1"}
 
+
+def test_a_folder_of_the_previous_format_is_read_but_not_resumed(campaign, tmp_path):
+    """Oracle: the campaign's own rows. A format-2 folder (dotted names, no field metadata)
+    still reads to the same rows; resuming it is refused (its new parts would not share
+    one schema with the old ones)."""
+    import json
+    import shutil
+
+    old = tmp_path / "old"
+    shutil.copytree(campaign, old)
+    meta = json.loads((old / "campaign.json").read_text())
+    meta["format"] = 2
+    (old / "campaign.json").write_text(json.dumps(meta))
+    files = [old / "design.parquet", *sorted((old / "rows").glob("*.parquet"))]
+    for f in files:
+        t = pq.read_table(f)
+        dotted = names.to_mobman_names(t)
+        plain = pa.schema([fld.with_metadata({}) for fld in dotted.schema])
+        pq.write_table(dotted.cast(plain), f)
+    meta["design_sha256"] = storage.sha256_of(old / "design.parquet")
+    (old / "campaign.json").write_text(json.dumps(meta))
+    recs = [storage.PartRecord(f"rows/{f.name}", pq.ParquetFile(f).metadata.num_rows,
+                               storage.sha256_of(f)) for f in files[1:]]
+    manifest = json.loads((old / storage.MANIFEST_FILE).read_text())
+    manifest["parts"] = [{"file": r.file, "rows": r.rows, "sha256": r.sha256} for r in recs]
+    (old / storage.MANIFEST_FILE).write_text(json.dumps(manifest))
+    assert "plant.actual.R" in pq.read_schema(files[1]).names
+    pd.testing.assert_frame_equal(storage.read_rows(old), storage.read_rows(campaign))
+    with pytest.raises(MobmanInputError, match="earlier mobman"):
+        mc.resume_campaign(old, jobs=1)
