@@ -2,7 +2,7 @@
 
     python benchmarks/explorer.py [--sizes 10000 100000] [--base 64] [--repeat 3]
 
-A small real campaign (the packaged ``paper_uncertainty`` spec: 27 sampled inputs, 3
+A small real campaign (the packaged ``paper_uncertainty`` spec: its sampled inputs, 3
 controllers, ``--base`` samples, a ``--horizon`` s run on the NumPy path) is run once and
 then replicated in memory to each size of ``--sizes``: every replicated sample keeps the
 rows (metrics, outcome) of the real sample it copies and gets fresh inputs drawn uniformly
@@ -35,6 +35,7 @@ import numpy as np
 
 import mobman.campaign as mc
 from mobman.campaign import explorer
+from mobman.campaign.engine import open_campaign
 
 CHROMIUM = "/usr/bin/chromium"
 
@@ -142,8 +143,9 @@ def main() -> None:
         print(f"{name:16s} {n:8d} {page.stat().st_size / 1e6:10.1f} {write:10.2f} {t:9.2f} "
               f"{cpu:17.2f}")
     load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
-    print(f"(3 controller configs, 27 inputs; {os.cpu_count()} CPUs, load average {load}; "
-          f"pages in {tmp})")
+    spec, _ = open_campaign(root)
+    print(f"({len(spec.configs)} controller configs, {len(spec.targets)} sampled inputs; "
+          f"{os.cpu_count()} CPUs, load average {load}; pages in {tmp})")
 
 
 if __name__ == "__main__":
