@@ -306,3 +306,25 @@ def test_a_folder_of_the_previous_format_is_read_but_not_resumed(campaign, tmp_p
     pd.testing.assert_frame_equal(storage.read_rows(old), storage.read_rows(campaign))
     with pytest.raises(MobmanInputError, match="earlier mobman"):
         mc.resume_campaign(old, jobs=1)
+
+
+def test_campaign_exports_store_the_same_names(campaign, tmp_path):
+    """Oracle: the rows folder's stored names; ``mobman export`` of the campaign to Parquet
+    reads the same in every reader, and CSV, NetCDF and MATLAB use the same names."""
+    from scipy.io import loadmat
+
+    from mobman import export
+
+    stored = pq.read_schema(min((campaign / "rows").glob("*.parquet"))).names
+    path = export.write_campaign(campaign, tmp_path / "c.parquet")
+    table = assert_identical(str(path), [str(path)])
+    assert list(table) == stored
+    csv = export.write_campaign(campaign, tmp_path / "c.csv")
+    assert pl.read_csv(csv).columns == stored
+    mat = loadmat(export.write_campaign(campaign, tmp_path / "c.mat"), squeeze_me=True)
+    assert {"plant_actual_wheel_radius_r", "plant_actual_half_track_R"} <= set(
+        mat["inputs"].dtype.names)
+    xr = pytest.importorskip("xarray")
+    ds = xr.open_dataset(export.write_campaign(campaign, tmp_path / "c.nc"))
+    assert ds["plant_actual_half_track_R"].attrs["mobman_name"] == "plant.actual.R"
+    ds.close()

@@ -175,8 +175,9 @@ def campaign_to_xarray(rows, meta):  # -> xarray.Dataset
     -------
     xarray.Dataset
         Outcomes and metrics ``(config, sample)`` (units from
-        :data:`mobman.metrics.METRIC_UNITS`), sampled inputs ``(sample,)``, ``controller``
-        and ``config_label`` per config.
+        :data:`mobman.metrics.METRIC_UNITS`), sampled inputs ``(sample,)`` under their
+        stored names (:func:`mobman.export.names.column_name`, attribute ``mobman_name``),
+        ``controller`` and ``config_label`` per config.
     """
     from mobman.metrics import METRIC_UNITS
 
@@ -185,8 +186,11 @@ def campaign_to_xarray(rows, meta):  # -> xarray.Dataset
     inputs, outcomes = _campaign_columns(rows, meta)
     by_sample = _by_sample(rows, configs, samples)
     data = {}
+    stored = column_names([*inputs, *outcomes])
     for c in inputs:
-        data[c] = (("sample",), by_sample[c].to_numpy(), {"long_name": f"sampled value of {c}"})
+        # the stored name (plant.actual.R -> plant_actual_half_track_R, never R_1 beside r)
+        data[stored[c]] = (("sample",), by_sample[c].to_numpy(),
+                           {"long_name": f"sampled value of {c}", "mobman_name": c})
     for c in outcomes:
         g = grid(c)
         if g.dtype == bool:
