@@ -16,13 +16,17 @@ first removes the temporaries that killed exports left there.
 Layouts (the user's view; ``k`` is a block's number of components):
 
 ``parquet`` (default) and ``csv``
-    A long table, one row per (``run``,) ``sample``, ``t``: columns ``sample``,
-    ``label``, ``t`` then the state (``x, y, phi, theta1, theta2, v, omega,
-    theta1_dot, theta2_dot``), the torques (``tau_right, tau_left, tau_1, tau_2``), the
-    references (``x_r, y_r, phi_r, v_r, omega_r, theta1_d, theta2_d``), the controller
-    signals as ``<signal>.<label>`` (``nu_d.v_d``, ``e_arm.e_link1``, ...) and the
-    controller state (``Theta1_hat_0`` ...). Parquet stores each column's unit in its
-    field metadata (``unit``) and the per-sample outcome (``success``, ``failed_at_s``,
+    A long table, one row per (``run``,) ``sample``, ``t``: columns (``run``,)
+    ``controller``, ``sample``, ``label``, ``t`` then the state (``x, y, phi, theta1,
+    theta2, v, omega, theta1_dot, theta2_dot``), the torques (``tau_right, tau_left,
+    tau_1, tau_2``), the references (``x_r, y_r, phi_r, v_r, omega_r, theta1_d,
+    theta2_d``), the controller signals as ``<signal>_<label>`` (mobman's
+    ``nu_d.v_d`` is stored ``nu_d_v_d``: SQL-safe names, unique regardless of case,
+    :mod:`mobman.export.names`) and the controller state (``Theta1_hat_0`` ...). The
+    runs of one file, and the files of a folder written by :func:`write_folder` (what
+    ``mobman run`` writes), share one schema: the union of their columns, a run's
+    missing ones null. Parquet stores each column's unit and mobman's name in its field
+    metadata (``unit``, ``mobman_name``) and the per-sample outcome (``success``, ``failed_at_s``,
     ``message``, ``metrics``) in the schema metadata key ``mobman`` (JSON); CSV keeps
     these in a sidecar ``FILE.csv.json`` (the CSV itself stays plain for pandas, R and
     spreadsheets); the sidecar names its table by SHA-256 and the pair is replaced so
