@@ -139,6 +139,46 @@ def allow_imports_option(parser: argparse.ArgumentParser) -> None:
                              "(code from the scenario's folder: only for files you trust)")
 
 
+def strict_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--strict``: exit status 1 when any run failed (default 0: failures are data).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    parser.add_argument("--strict", action="store_true",
+                        help="exit with status 1 when any run failed (diverged, singular mass "
+                             "matrix, ...): for scripts and CI; the outputs are written all "
+                             "the same")
+
+
+def strict_status(args: argparse.Namespace, failed: list[str], total: int) -> int:
+    """Return the exit status of a command that ran ``total`` runs, ``failed`` of them failing.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``args.strict``: :func:`strict_option`).
+    failed : list of str
+        The failed runs' names.
+    total : int
+        The number of runs.
+
+    Returns
+    -------
+    int
+        1 with ``--strict`` and a failed run (one line on stderr naming them), else 0.
+    """
+    if not (failed and getattr(args, "strict", False)):
+        return 0
+    import sys
+
+    sys.stderr.write(f"mobman: error: --strict: {len(failed)} of {total} runs failed: "
+                     f"{', '.join(failed)}\n")
+    return 1
+
+
 def load_scenario(path: Path, args: argparse.Namespace, *, run_plugins: bool = True):
     """Load a scenario file, passing the command's ``--allow-imports``.
 
