@@ -21,6 +21,8 @@ from mobman.commands._args import (
     folder,
     horizon_option,
     load_scenario,
+    strict_option,
+    strict_status,
     whole_number,
 )
 
@@ -68,6 +70,7 @@ def register(subparsers, plants: list[str]) -> argparse.ArgumentParser:
         "installed (mobman[export]); csv otherwise)",
     )
     allow_imports_option(u)
+    strict_option(u)
     u.set_defaults(func=cmd_run)
     return u
 
@@ -107,7 +110,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        0 (failed runs are data: they are named in the last line).
+        0 (failed runs are data: they are named in the last line); 1 with ``--strict``
+        when a run failed.
 
     Raises
     ------
@@ -162,4 +166,4 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"wrote {out}/metrics.csv and {len(results)} runs"
         + (f"; failed: {', '.join(failed)}" if failed else "")
     )
-    return 0
+    return strict_status(args, failed, len(results))
