@@ -27,8 +27,8 @@ for name, res in results.items():
     dist = mm.metrics.xy_distance(res)[0]
     ax.semilogy(res.t, np.maximum(dist, 1e-8), label=name)
 ax.set(xlabel="t (s)", ylabel="|C_r - C| (m)", title=f"paper scenario, variant {variant}")
-ax.grid(alpha=0.3, which="both")
 ax.legend()
+ax.grid(alpha=0.3, which="both")
 
 # %%
 # Every result carries per-sample metrics accumulated in the loop:

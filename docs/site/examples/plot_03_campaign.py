@@ -39,5 +39,5 @@ for label, part in rows.groupby("config_label"):
     v = np.sort(part["ss_xy_rms_m"].dropna().to_numpy())
     ax.step(v, np.arange(1, v.size + 1) / v.size, where="post", label=label)
 ax.set(xscale="log", xlabel="x-y RMS, steady-state window (m)", ylabel="fraction of samples")
-ax.grid(alpha=0.3, which="both")
 ax.legend()
+ax.grid(alpha=0.3, which="both")

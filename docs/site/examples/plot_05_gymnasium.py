@@ -38,8 +38,8 @@ for seed in range(3):
     ax.plot(np.arange(len(rewards)) * 0.01, np.cumsum(rewards), label=f"seed {seed}")
     print(f"seed {seed}: return {sum(rewards):.1f}, terminated={terminated}, truncated={truncated}")
 ax.set(xlabel="t (s)", ylabel="cumulative reward", title="robust adaptive controller as the policy")
-ax.grid(alpha=0.3)
 ax.legend()
+ax.grid(alpha=0.3)
 
 # %%
 # A random policy for comparison (torques drawn from the action space).

@@ -2,16 +2,19 @@
 python-control
 ==============
 
-:func:`mobman.interop.as_nlsys` gives the plant, the reference and a controller as
+:func:`mobman.control_interop.as_nlsys` gives the plant, the reference and a controller as
 :class:`control.NonlinearIOSystem` objects with named signals, and their interconnection.
 Its response is the continuous-time loop of ``mobman.simulate(..., mode="continuous")``.
+The closed loop's inputs are torque disturbances (``U=0``, the default, leaves it
+unperturbed), so ``resp.plot()`` draws a response; ``as_nlsys(..., smooth=eps)`` replaces
+the robust laws' sign terms by a boundary layer so that tight solver tolerances finish.
 """
 
 import control as ct
 import matplotlib.pyplot as plt
 
 import mobman as mm
-from mobman.interop import as_nlsys
+from mobman.control_interop import as_nlsys
 
 sc = mm.paper_scenario()
 v = "continuous"  # the scenario's continuous-time variant (1 ms RK4 step)
