@@ -243,3 +243,53 @@ def test_scenario_imports_need_allow_imports(tmp_path, capsys):
         from mobman.cli import build_parser
 
         assert build_parser().parse_args([*command, "--allow-imports"]).allow_imports is True
+
+
+def test_version_is_the_installed_distribution(capsys):
+    """Oracle: ``importlib.metadata`` (what pip installed), in-process and as a program."""
+    from importlib import metadata
+
+    expected = f"mobman {metadata.version('mobman')}"
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == expected
+    proc = subprocess.run([sys.executable, "-m", "mobman.cli", "--version"],
+                          capture_output=True, text=True, check=False)
+    assert proc.returncode == 0 and proc.stdout.strip() == expected, proc.stderr
+
+
+def _robust_only(tmp_path):
+    text = resources.files("mobman.scenarios").joinpath("peng2014.toml").read_text()
+    text = text.replace(
+        'names = ["computed_torque", "robust", "robust_adaptive"]', 'names = ["robust"]'
+    )
+    return _write(tmp_path, text)
+
+
+@pytest.mark.parametrize("strict", [False, True])
+def test_strict_exits_1_when_a_run_failed(tmp_path, capsys, strict):
+    """``--variant faithful`` (the paper's printed parameters) diverges at t = 7.13 s under
+    the robust law (oracle: metrics.csv's ``success``); without ``--strict`` the exit
+    status stays 0 (failures are data), with it 1 and one line naming the failed run.
+    A run that succeeds exits 0 either way."""
+    import pandas as pd
+
+    path = _robust_only(tmp_path)
+    flag = ["--strict"] if strict else []
+    common = ["--quiet", "--jobs", "1", *flag]
+    out = tmp_path / "faithful"
+    code = main(["run", str(path), "--out", str(out), "--variant", "faithful",
+                 "--horizon", "7.5", *common])
+    captured = capsys.readouterr()
+    df = pd.read_csv(out / "metrics.csv")
+    assert list(df.success) == [False]  # the oracle: the run did fail
+    assert "failed: robust/faithful" in captured.out
+    if strict:
+        assert code == 1
+        assert captured.err == "mobman: error: --strict: 1 of 1 runs failed: robust/faithful\n"
+    else:
+        assert code == 0 and captured.err == ""
+    ok = tmp_path / "ok"
+    assert main(["run", str(path), "--out", str(ok), "--variant", "inertia_floor",
+                 "--horizon", "0.5", *common]) == 0
+    assert list(pd.read_csv(ok / "metrics.csv").success) == [True]

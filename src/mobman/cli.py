@@ -1,8 +1,9 @@
 """The ``mobman`` command line: builds the parser from :mod:`mobman.commands` and dispatches.
 
 Exit codes: 0 done; 2 bad input (one line on stderr naming the field, no traceback);
-1 a file could not be written (a full disk: one line); 130 Ctrl-C; 143 SIGTERM (one line
-each, no worker left running, outputs are complete files or absent).
+1 a file could not be written (a full disk: one line), or a run failed under ``mobman run
+--strict``; 130 Ctrl-C; 143 SIGTERM (one line each, no worker left running, outputs are
+complete files or absent). ``mobman --version`` prints the installed version.
 
 Signals first (issue 13, item 6): :func:`main` installs its SIGINT and SIGTERM handlers
 before it imports anything but this module, :mod:`mobman.parallel` (the handlers' home,
@@ -38,6 +39,26 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def installed_version() -> str:
+    """Return mobman's installed version.
+
+    Returns
+    -------
+    str
+        The version of the installed distribution (``importlib.metadata``: what pip
+        installed); ``mobman.__version__`` when mobman runs from a source tree that is not
+        installed.
+    """
+    from importlib import metadata
+
+    try:
+        return metadata.version("mobman")
+    except metadata.PackageNotFoundError:
+        from mobman import __version__
+
+        return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the parser of every subcommand.
 
@@ -57,6 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
     plants = plant_names()
     p = _Parser(prog="mobman", description="Simulate and control nonholonomic mobile "
                 "manipulators (Peng, Yu & Wang 2014).")
+    p.add_argument("--version", action="version", version=f"mobman {installed_version()}",
+                   help="print mobman's installed version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in CORE_COMMANDS:
         importlib.import_module(name).register(sub, plants)
