@@ -68,7 +68,7 @@ CORE_MODULES = [
     "mobman.reporting.reproduction",
     "mobman.simulation",
 ]
-PACKAGES = ["mobman.controllers", "mobman.plants"]
+PACKAGES = ["mobman.controllers", "mobman.plants", "mobman.scenario"]
 
 
 def _package_modules(package: str) -> list[str]:
@@ -179,7 +179,7 @@ def test_walker_finds_the_public_api() -> None:
     for expected in ("mobman.simulation.simulate", "mobman.simulation.SimulationResult.to_pandas",
                      "mobman.simulation.SimulationResult.nu_d", "mobman.model.reduced_dynamics",
                      "mobman.controllers.robust_adaptive.robust_adaptive_law",
-                     "mobman.controllers.gains.ControllerGains", "mobman.scenario.Scenario.check",
+                     "mobman.controllers.gains.ControllerGains", "mobman.scenario.core.Scenario.check",
                      "mobman.plants.make_plant", "mobman.plants.base.ReducedODEPlant.advance",
                      "mobman.params.Sinusoid.minimum"):
         assert expected in found

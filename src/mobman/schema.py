@@ -41,7 +41,7 @@ import dataclasses
 import functools
 import math
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -387,6 +387,44 @@ def model_for(cls: type, *, name: str | None = None, exclude: tuple[str, ...] = 
     model.__doc__ = doc or (f"Strict schema of :class:`{cls.__module__}.{cls.__qualname__}` "
                            "(from its field metadata).")
     return model
+
+
+def parameters_doc(cls: type, *, exclude: Iterable[str] = (), header: bool = True,
+                   indent: str = "    ") -> str:
+    """Write the numpydoc ``Parameters`` entries of ``cls``'s fields from their metadata.
+
+    A generated schema has the fields of its dataclass, so its documentation is generated
+    from the same declaration (meaning, unit, shape) instead of being copied by hand.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass whose fields carry :func:`meta`.
+    exclude : iterable of str, optional
+        Fields left out (as in :func:`model_for`).
+    header : bool, optional
+        Start with the ``Parameters`` heading; False to continue an existing section.
+    indent : str, optional
+        Indentation of the lines (that of the docstring they are appended to).
+
+    Returns
+    -------
+    str
+        The lines, each ending in a newline.
+    """
+    skip = set(exclude)
+    lines = [f"{indent}Parameters", f"{indent}----------"] if header else []
+    for name, info in field_info(cls).items():
+        if name in skip:
+            continue
+        kind = "array_like" if info.shape else "float"
+        if info.choices:
+            kind = "{" + ", ".join(repr(c) for c in info.choices) + "}"
+        shape = f", shape ``{info.shape}``" if info.shape else ""
+        unit = f" ({info.unit})" if info.unit else ""
+        lines.append(f"{indent}{name} : {kind}{shape}, optional")
+        lines.append(f"{indent}    {(info.doc or name).rstrip('.')}{unit}.")
+    return "\n".join(lines) + "\n"
 
 
 def build_dataclass(where: str, cls: type, values: Mapping[str, object]) -> object:

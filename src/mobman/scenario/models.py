@@ -29,7 +29,7 @@ from mobman.disturbances import SinusoidalDisturbance
 from mobman.params import PARAMETER_FIELDS, ParameterSchedule, RobotParams, Sinusoid
 from mobman.references import Reference, Signal, SinusoidArmReference, UnicycleReference
 from mobman.registry import controller_names, plant_names
-from mobman.schema import model_for
+from mobman.schema import model_for, parameters_doc
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -95,6 +95,8 @@ class ParamsModel(model_for(RobotParams, name="_RobotParamsFields", base=_Strict
             A value :class:`~mobman.params.RobotParams` rejects.
         """
         return RobotParams(**self.model_dump(include=set(PARAMETER_FIELDS)))
+
+ParamsModel.__doc__ += "\n" + parameters_doc(RobotParams)  # fields documented once
 
 
 class SinusoidModel(_Strict):
@@ -168,6 +170,9 @@ class ActualParamsModel(ParamsModel):
                      for k, s in self.varying.items()},
             floors={**self.floors, **(extra_floors or {})},
         )
+
+ActualParamsModel.__doc__ = ActualParamsModel.__doc__.rstrip() + "\n" + parameters_doc(
+    RobotParams, header=False)
 
 
 class PlantModel(_Strict):
@@ -390,6 +395,8 @@ class GainsModel(model_for(ControllerGains, name="_GainsFields", base=_Strict,
             The validated gains.
         """
         return ControllerGains(**self.model_dump())
+
+GainsModel.__doc__ += "\n" + parameters_doc(ControllerGains, exclude=("tracking", "coriolis"))
 
 
 class ControllerModel(_Strict):
