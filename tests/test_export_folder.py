@@ -30,7 +30,7 @@ def _scenario(tmp_path):
     return path
 
 
-@pytest.fixture(scope="module", params=["parquet", "mat"])
+@pytest.fixture(scope="module", params=["parquet", "csv"])
 def run_folder(request, tmp_path_factory):
     """A ``mobman run`` folder, its time series in the format of the parameter."""
     tmp = tmp_path_factory.mktemp(f"run_{request.param}")
@@ -43,10 +43,15 @@ def run_folder(request, tmp_path_factory):
     return out
 
 
+def _series_file(folder, run: str):
+    """The time-series file of one run (not a CSV's ``.csv.json`` sidecar)."""
+    return next(p for p in folder.glob(f"timeseries_{run.replace('/', '_')}.*")
+                if p.suffix in export.SUFFIXES)
+
+
 def _per_file(folder):
     """Oracle: each time-series file of the folder read on its own."""
-    return {run: export.read(next(folder.glob(f"timeseries_{run.replace('/', '_')}.*")))
-            for run in RUNS}
+    return {run: export.read(_series_file(folder, run)) for run in RUNS}
 
 
 def test_folder_to_mat_one_struct_per_run(run_folder, tmp_path, capsys):
@@ -104,17 +109,20 @@ def test_folder_run_and_sample_selection(run_folder, tmp_path):
 
 
 def test_a_run_in_two_formats_is_taken_once(run_folder, tmp_path, capsys):
-    """A folder with a run in two formats: the first of --format's choices, and a note."""
+    """A folder with a run in two formats: the first of --format's choices (Parquet before
+    NetCDF before CSV), and a note naming the file left out."""
     import shutil
 
     folder = tmp_path / "mixed"
     shutil.copytree(run_folder, folder)
-    first = next(folder.glob("timeseries_robust_faithful.*"))
-    export.write(export.read(first), folder / "timeseries_robust_faithful.csv")  # csv: last
+    first = _series_file(folder, "robust/faithful")
+    export.write(export.read(first), folder / "timeseries_robust_faithful.nc4")
     capsys.readouterr()
     assert main(["export", str(folder), "--out", str(tmp_path / "all.nc")]) == 0
     err = capsys.readouterr().err
-    assert f"run robust_faithful is in 2 files; exporting {first.name}" in err
+    kept, left = ((first.name, "timeseries_robust_faithful.nc4") if first.suffix == ".parquet"
+                  else ("timeseries_robust_faithful.nc4", first.name))
+    assert f"run robust_faithful is in 2 files; exporting {kept}, not {left}" in err
     assert sorted("/".join(k) for k in export.read(tmp_path / "all.nc")) == sorted(RUNS)
 
 
