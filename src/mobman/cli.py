@@ -46,17 +46,16 @@ def installed_version() -> str:
     -------
     str
         The version of the installed distribution (``importlib.metadata``: what pip
-        installed); ``mobman.__version__`` when mobman runs from a source tree that is not
-        installed.
+        installed; ``mobman.__version__`` is the same number, but the front door is a floor
+        above this module); ``"unknown (not installed)"`` for a source tree on
+        ``sys.path`` that was never installed.
     """
     from importlib import metadata
 
     try:
         return metadata.version("mobman")
     except metadata.PackageNotFoundError:
-        from mobman import __version__
-
-        return __version__
+        return "unknown (not installed)"
 
 
 def build_parser() -> argparse.ArgumentParser:
