@@ -186,12 +186,15 @@ def describe(name: str, units: Mapping[str, str] | None = None) -> tuple[str, st
     description : str
         What the column holds (``""`` where mobman knows nothing).
     """
+    from mobman.export.model import LONG_NAMES
     from mobman.metrics import METRICS
 
     known = {m.name: m for m in METRICS}
     given = (units or {}).get(name)
     if name in FIXED_COLUMNS:
         return FIXED_COLUMNS[name]
+    if name in LONG_NAMES:
+        return given or "", LONG_NAMES[name]
     if name in known:
         return given if given is not None else known[name].unit, known[name].doc
     if name.startswith("final_"):
@@ -219,12 +222,15 @@ def _target_description(parts: tuple[str, ...]) -> tuple[str, str] | None:
     tuple of str or None
         ``(unit, "sampled value of <name>: <doc>")`` from the target table.
     """
+    from mobman.params import PARAMETER_FIELDS
     from mobman.uncertainty.targets import TARGETS
 
     for kind in TARGETS:
         words = kind.match(parts)
         if words is not None:
-            return kind.unit(words), f"sampled value of {'.'.join(parts)}: {kind.doc}"
+            what = PARAMETER_FIELDS[words["param"]][1] if "param" in words else ""
+            doc = f"{kind.doc}, {what}" if what else kind.doc
+            return kind.unit(words), f"sampled value of {'.'.join(parts)}: {doc}"
     return None
 
 
@@ -376,3 +382,42 @@ def mobman_names(schema) -> dict[str, str]:
         raw = (f.metadata or {}).get(NAME_KEY)
         out[f.name] = raw.decode() if raw is not None else f.name
     return out
+
+
+def stored_columns(path, columns: Iterable[str] | None) -> list[str] | None:
+    """Return the stored columns of a Parquet file that hold some of mobman's names.
+
+    Parameters
+    ----------
+    path : path-like
+        The file (its schema is read).
+    columns : iterable of str or None
+        mobman's names; None: every column.
+
+    Returns
+    -------
+    list of str or None
+        The stored names of those the file has, in the order asked (None for None).
+    """
+    if columns is None:
+        return None
+    import pyarrow.parquet as pq
+
+    back = {v: k for k, v in mobman_names(pq.read_schema(path)).items()}
+    return [back[c] for c in columns if c in back]
+
+
+def to_mobman_names(table):  # -> pyarrow.Table
+    """Return an Arrow table with its columns renamed to mobman's names (:func:`mobman_names`).
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        A table mobman wrote (one without the metadata keeps its names).
+
+    Returns
+    -------
+    pyarrow.Table
+        The same columns under mobman's names.
+    """
+    return table.rename_columns(list(mobman_names(table.schema).values()))
