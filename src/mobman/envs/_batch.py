@@ -21,85 +21,12 @@ import math
 
 from numba import njit
 
+# The RK4 stage arithmetic and the state check are the closed-loop kernel's own (one
+# definition: the vector env and the kernel agree to rounding by construction).
+from mobman.kernel._loop import _axpy, _rk4
+from mobman.kernel._loop import _check_state as _check
 from mobman.kernel._time import disturbance_at, disturbance_rows, schedule_at, schedule_rows
 from mobman.kernel.paper_plant import coeffs, derivative
-
-
-@njit(error_model="numpy")
-def _axpy(x, a, k):
-    """Return ``x + a k`` for 9-tuples (an RK4 stage state).
-
-    Parameters
-    ----------
-    x : tuple of 9 float
-        Canonical state.
-    a : float
-        Step (s): ``h / 2`` or ``h``.
-    k : tuple of 9 float
-        A stage derivative.
-
-    Returns
-    -------
-    tuple of 9 float
-        The stage state.
-    """
-    return (
-        x[0] + a * k[0],
-        x[1] + a * k[1],
-        x[2] + a * k[2],
-        x[3] + a * k[3],
-        x[4] + a * k[4],
-        x[5] + a * k[5],
-        x[6] + a * k[6],
-        x[7] + a * k[7],
-        x[8] + a * k[8],
-    )
-
-
-@njit(error_model="numpy")
-def _rk4(x, h6, k1, k2, k3, k4):
-    """Return ``x + (h/6) (k1 + 2 k2 + 2 k3 + k4)`` for 9-tuples, in the order of operations
-    of :func:`mobman.plants.base.rk4_step`."""
-    return (
-        x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-        x[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-        x[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-        x[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-        x[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-        x[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
-        x[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
-        x[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
-    )
-
-
-@njit(error_model="numpy")
-def _check(x, max_speed, max_pos):
-    """Check a state as :func:`mobman.plants.base.check_state` does.
-
-    Returns
-    -------
-    status : int
-        0 ok, 2 non-finite state, 3 diverged (:class:`mobman.plants.base.Failure`).
-    info : tuple of 5 float
-        Diverged: ``[component, value, 0, 0, 0]`` of the largest ``|x_j| / limit_j``.
-    """
-    for m in range(9):
-        if not math.isfinite(x[m]):
-            return 2, (0.0, 0.0, 0.0, 0.0, 0.0)
-    big = False
-    for m in range(9):
-        if abs(x[m]) > (max_speed if m >= 5 else max_pos):
-            big = True
-    if not big:
-        return 0, (0.0, 0.0, 0.0, 0.0, 0.0)
-    jmax = 0
-    rmax = -1.0
-    for m in range(9):
-        rr = abs(x[m]) / (max_speed if m >= 5 else max_pos)
-        if rr > rmax:
-            rmax, jmax = rr, m
-    return 3, (float(jmax), x[jmax], 0.0, 0.0, 0.0)
 
 
 @njit(error_model="numpy")
