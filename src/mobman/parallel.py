@@ -201,6 +201,15 @@ def stop_workers(pool: ProcessPoolExecutor) -> None:
     for p in procs:
         with contextlib.suppress(Exception):
             p.join(timeout=5)
+    # Wait for the pool's manager thread too: with its workers dead it notices the broken
+    # pool and closes its wake-up pipe. If the interpreter exited meanwhile, CPython 3.11's
+    # atexit hook (concurrent.futures.process._python_exit) could test "not closed" just
+    # before that close and then write to the closed pipe: "Exception ignored ... OSError:
+    # [Errno 9] Bad file descriptor" on stderr after mobman's one-line error (seen in CI).
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        with contextlib.suppress(Exception):
+            manager.join(timeout=5)
 
 
 def _forkserver_context(preload: Iterable[str]):

@@ -341,10 +341,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from mobman.io import check_output_dir
 
     out = check_output_dir(args.out)
-    scenario = None
-    if args.scenario is not None:
-        scenario = load_scenario(args.scenario, args)
-        scenario.check(plant=args.plant, horizon=args.horizon)
+    from mobman.scenario import paper_scenario
+
+    # the paper's scenario unless --scenario; every check of the runs (sizes, horizon,
+    # plant) is made here, before a worker is started
+    scenario = paper_scenario() if args.scenario is None else load_scenario(args.scenario, args)
+    scenario.check(plant=args.plant, horizon=args.horizon)
     rep = reproduce(
         out,
         horizon=args.horizon,
