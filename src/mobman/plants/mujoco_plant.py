@@ -12,24 +12,9 @@ those of :mod:`mobman.plants.mujoco_model`, which builds the model; the pure fun
 of the state (conversions, slip and tilt, the reduced model) are in
 :mod:`mobman.plants.mujoco_state`. Both are re-exported here.
 
-Why slip is not zero: MuJoCo's contact constraints act on accelerations ``J qacc``
-and drop the ``J_dot qvel`` term (for a rolling wheel on a turning robot the
-centripetal acceleration ``v omega`` of the contact point); the velocity feedback of the
-soft constraint (``b = 2 / (dmax timeconst)``) then holds a steady slip velocity of about
-``|J_dot qvel| / b``, i.e. proportional to ``contact_timeconst``. With the defaults it is
-about 1e-3 m/s per m/s^2 of lateral acceleration (see :func:`slip_and_tilt`).
-
-Internal state ``X (nbatch, NX)`` (one MuJoCo state per sample)::
-
-    X[:, 0:11]   qpos: G position (3, m), chassis quaternion (4), wheel angles
-                 psi_right, psi_left (rad), theta1, theta2 (rad)
-    X[:, 11:21]  qvel: G velocity in the world frame (3, m/s), chassis angular velocity
-                 in the chassis frame (3, rad/s), psi_dot_right, psi_dot_left,
-                 theta1_dot, theta2_dot (rad/s)
-    X[:, 21:31]  qacc_warmstart (the constraint solver's warm start, so that advancing
-                 from X is a pure function of X)
-    X[:, 31]     phi, the unwrapped heading (rad) at the last measurement (the
-                 quaternion only gives phi modulo 2 pi)
+Why lateral slip is not zero, and the layout of the internal state ``X (nbatch, NX)``
+(qpos, qvel, the solver's warm start, the unwrapped heading), are written once in
+:mod:`mobman.plants.mujoco_state`.
 
 Canonical state (:func:`canonical_from_mujoco`): ``(x, y)`` is C = G + d x_P,
 ``phi`` the heading of x_P, ``v = v_G . x_P``, ``omega`` the world-vertical component of
